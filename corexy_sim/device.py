@@ -1,0 +1,249 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+One virtual CoreXY machine: state, a step for a fixed-rate loop, limits and status.
+
+:class:`CoreXYDevice` keeps its state as plain Python floats and steps with the
+solvers' float-only functions, so a 1 kHz loop allocates no numpy arrays.
+"""
+
+from dataclasses import dataclass
+import math
+import numbers
+from typing import Optional
+
+from corexy_sim.dead_zone import article_torque_bounds, article_voltage_bounds
+from corexy_sim.dynamics import coefficients
+from corexy_sim.params import CoreXYParams
+from corexy_sim.solvers import (article, AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, exact,
+                                group_flags, SOLVERS, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
+
+
+class InputError(ValueError):
+    """A command was rejected (not a finite number); the device state is unchanged."""
+
+
+@dataclass(frozen=True)
+class DeviceState:
+    """
+    A snapshot of the device after a step, SI units.
+
+    Angles [rad] and rates [rad/s] are the motors' (theta_1, theta_2); torques
+    tau_x, tau_y are the generalized input B v [N m] (Eq. 50); friction_x,
+    friction_y the generalized friction (and end-stop) force [N m] of the last
+    step; motor_torque_k = Kt i_k [N m].
+    """
+
+    t: float
+    step_count: int
+    x: float
+    y: float
+    dx: float
+    dy: float
+    ax: float
+    ay: float
+    theta_1: float
+    theta_2: float
+    omega_1: float
+    omega_2: float
+    v1_command: float
+    v2_command: float
+    v1: float
+    v2: float
+    i1: float
+    i2: float
+    motor_torque_1: float
+    motor_torque_2: float
+    tau_x: float
+    tau_y: float
+    friction_x: float
+    friction_y: float
+    saturated: bool
+    stuck_x: bool
+    stuck_y: bool
+    stuck_u: bool
+    stuck_w: bool
+    at_x_min: bool
+    at_x_max: bool
+    at_y_min: bool
+    at_y_max: bool
+    torque_bound_x: float
+    torque_bound_y: float
+    voltage_bound_sum: float
+    voltage_bound_diff: float
+
+
+class CoreXYDevice:
+    """
+    A single simulated machine.
+
+    :param params: physical parameters (default: Table 1)
+    :param solver: ``'exact'`` (default) or ``'article'``
+    :param x: initial collar x [m]
+    :param y: initial collar y [m]
+    """
+
+    def __init__(self, params: Optional[CoreXYParams] = None, solver: str = 'exact',
+                 x: float = 0.0, y: float = 0.0):
+        if solver not in SOLVERS:
+            raise ValueError(f'solver {solver!r} is invalid: must be one of {SOLVERS}')
+        self.solver = solver
+        self.params = params if params is not None else CoreXYParams()
+        self._coef = coefficients(self.params)
+        self._bounds()
+        self.reset(x, y)
+
+    # -- configuration -------------------------------------------------------------
+
+    def set_params(self, params: CoreXYParams) -> None:
+        """
+        Replace the parameters at run time; the state carries on.
+
+        Already validated by :class:`CoreXYParams`; the article solver restarts
+        its AB2 history, which depends on the time step and the friction.
+        """
+        self.params = params
+        self._coef = coefficients(params)
+        self._bounds()
+        self._history = None
+        self._t_base, self._steps_since_base = self.t, 0
+        self._limit_flags()
+
+    def _bounds(self):
+        c = self._coef
+        self.torque_bound_x, self.torque_bound_y = article_torque_bounds(c.static)
+        self.voltage_bound_sum, self.voltage_bound_diff = article_voltage_bounds(c.static,
+                                                                                 c.gain)
+
+    def reset(self, x: float = 0.0, y: float = 0.0) -> None:
+        """
+        Put the collar at rest at (x, y) [m], time zero, voltages zero.
+
+        :raises InputError: if x or y is not finite or lies outside the travel limits.
+        """
+        p = self.params
+        for name, value, low, high in (('x', x, p.x_min, p.x_max), ('y', y, p.y_min, p.y_max)):
+            if not _finite(value):
+                raise InputError(f'initial {name} = {value!r} is invalid: must be a finite number')
+            if not low <= value <= high:
+                raise InputError(f'initial {name} = {value!r} is invalid: must lie in '
+                                 f'[{low!r}, {high!r}] (the travel limits)')
+        self.t = self._t_base = 0.0
+        self.step_count = self._steps_since_base = 0
+        self.x, self.y = float(x), float(y)
+        self.dx = self.dy = self.ax = self.ay = 0.0
+        r = p.pulley_radius
+        self.theta_1, self.theta_2 = (self.x + self.y) / r, (self.x - self.y) / r
+        self.v1_command = self.v2_command = self.v1 = self.v2 = 0.0
+        self.i1 = self.i2 = 0.0
+        self.tau_x = self.tau_y = 0.0
+        self.friction_x = self.friction_y = 0.0
+        self.saturated = False
+        self.flags = group_flags(0.0, 0.0)
+        self._history = None
+        self._limit_flags()
+
+    def _limit_flags(self):
+        c = self._coef
+        self.flags = (self.flags & (STUCK_X | STUCK_Y | STUCK_U | STUCK_W)
+                      | (self.x <= c.x_min) * AT_X_MIN | (self.x >= c.x_max) * AT_X_MAX
+                      | (self.y <= c.y_min) * AT_Y_MIN | (self.y >= c.y_max) * AT_Y_MAX)
+
+    # -- stepping -------------------------------------------------------------------
+
+    def step(self, v1: float, v2: float) -> None:
+        """
+        Apply motor voltages for one time step.
+
+        :param v1: motor 1 voltage command [V]; beyond ``supply_voltage`` it saturates
+        :param v2: motor 2 voltage command [V]
+        :raises InputError: if a voltage is not a finite number (nothing changes)
+        """
+        if not (_finite(v1) and _finite(v2)):
+            raise InputError(f'voltage command ({v1!r}, {v2!r}) is invalid: '
+                             'both must be finite numbers')
+        c = self._coef
+        lim = c.supply
+        a1 = lim if v1 > lim else (-lim if v1 < -lim else v1)
+        a2 = lim if v2 > lim else (-lim if v2 < -lim else v2)
+        self.saturated = a1 != v1 or a2 != v2
+        self.v1_command, self.v2_command = v1, v2
+        self.v1, self.v2 = a1, a2
+        g = c.gain
+        fx, fy = g * (a1 + a2), g * (a1 - a2)
+        dx0, dy0 = self.dx, self.dy
+        if self.solver == 'exact':
+            out = exact.step(c, self.x, self.y, dx0, dy0, fx, fy)
+        else:
+            out, self._history = article.step(c, self.x, self.y, dx0, dy0, fx, fy, self._history)
+        self.x, self.y, dx, dy, sx, sy, self.friction_x, self.friction_y, self.flags = out
+        self.dx, self.dy = dx, dy
+        tau = c.time_step
+        self.ax, self.ay = (dx - dx0) / tau, (dy - dy0) / tau
+        r = c.radius
+        # Motor angles integrate the same displacement, so a stuck group's motor
+        # angle stays bit-for-bit constant.
+        self.theta_1 += (sx + sy) / r
+        self.theta_2 += (sx - sy) / r
+        ke, res = c.back_emf, c.resistance
+        self.i1 = (a1 - ke * (dx + dy) / r) / res
+        self.i2 = (a2 - ke * (dx - dy) / r) / res
+        self.tau_x, self.tau_y = fx, fy
+        self.step_count += 1
+        # t = t_base + n T rather than t += T, so sim time does not drift by rounding.
+        self._steps_since_base += 1
+        self.t = self._t_base + self._steps_since_base * tau
+
+    # -- status ---------------------------------------------------------------------
+
+    @property
+    def omega_1(self) -> float:
+        """Motor 1 rate [rad/s]."""
+        return (self.dx + self.dy) / self._coef.radius
+
+    @property
+    def omega_2(self) -> float:
+        """Motor 2 rate [rad/s]."""
+        return (self.dx - self.dy) / self._coef.radius
+
+    def stuck(self, group: str) -> bool:
+        """Return whether friction group ``'x'``, ``'y'``, ``'u'`` or ``'w'`` is stuck."""
+        return bool(self.flags & {'x': STUCK_X, 'y': STUCK_Y, 'u': STUCK_U, 'w': STUCK_W}[group])
+
+    def snapshot(self) -> DeviceState:
+        """Return the current state as an immutable :class:`DeviceState`."""
+        f = self.flags
+        kt = self.params.torque_constant
+        return DeviceState(
+            t=self.t, step_count=self.step_count, x=self.x, y=self.y, dx=self.dx, dy=self.dy,
+            ax=self.ax, ay=self.ay, theta_1=self.theta_1, theta_2=self.theta_2,
+            omega_1=self.omega_1, omega_2=self.omega_2,
+            v1_command=self.v1_command, v2_command=self.v2_command, v1=self.v1, v2=self.v2,
+            i1=self.i1, i2=self.i2, motor_torque_1=kt * self.i1, motor_torque_2=kt * self.i2,
+            tau_x=self.tau_x, tau_y=self.tau_y,
+            friction_x=self.friction_x, friction_y=self.friction_y, saturated=self.saturated,
+            stuck_x=bool(f & STUCK_X), stuck_y=bool(f & STUCK_Y),
+            stuck_u=bool(f & STUCK_U), stuck_w=bool(f & STUCK_W),
+            at_x_min=bool(f & AT_X_MIN), at_x_max=bool(f & AT_X_MAX),
+            at_y_min=bool(f & AT_Y_MIN), at_y_max=bool(f & AT_Y_MAX),
+            torque_bound_x=self.torque_bound_x, torque_bound_y=self.torque_bound_y,
+            voltage_bound_sum=self.voltage_bound_sum, voltage_bound_diff=self.voltage_bound_diff)
+
+
+def _finite(value) -> bool:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    return math.isfinite(value)

@@ -1,0 +1,165 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The exact solver: velocity-level time stepping with maximal dissipation (Moreau).
+
+Per step the new velocity z [m/s] minimizes::
+
+    1/2 (z - v_free)^T M (z - v_free) + T * sum_d c_d |d . z|
+
+with v_free = dq + T M^-1 (C dq + B v) and, for each friction group d, its
+static capacity if the group is at rest at the start of the step and its kinetic
+one otherwise.  The four kinks are lines through the origin, so the minimizer is
+the origin, a point on one line (a soft threshold along it) or the stationary
+point of one of the eight open sectors; all are enumerated.  Groups on their
+line end the step with a rate of exactly 0.0, so sticking is exact.
+"""
+
+from typing import Tuple
+
+from corexy_sim.solvers import (apply_travel_limits, AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN,
+                                group_flags, StepOutput)
+
+#: Sign patterns (sigma_x, sigma_y, sigma_u, sigma_w) of the eight sectors between
+#: the lines x = 0, y = 0, x + y = 0 and x - y = 0, counter-clockwise from +x.
+SECTORS = ((1, 1, 1, 1), (1, 1, 1, -1), (-1, 1, 1, -1), (-1, 1, -1, -1),
+           (-1, -1, -1, -1), (-1, -1, -1, 1), (1, -1, -1, 1), (1, -1, 1, 1))
+
+
+def _sector_of(vx: float, vy: float) -> int:
+    if vy >= 0.0:
+        if vx >= 0.0:
+            return 0 if vx >= vy else 1
+        return 2 if vy >= -vx else 3
+    if vx < 0.0:
+        return 4 if -vx >= -vy else 5
+    return 6 if -vy >= vx else 7
+
+
+def _soft(value: float, threshold: float) -> float:
+    if value > threshold:
+        return value - threshold
+    if value < -threshold:
+        return value + threshold
+    return 0.0
+
+
+def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
+                   cx: float, cy: float, cu: float, cw: float) -> Tuple[float, float]:
+    """
+    Minimize 1/2 mx (zx - vx)^2 + 1/2 my (zy - vy)^2 + tau (cx|zx| + cy|zy| + cu|zx + zy| + cw|zx - zy|).
+
+    :param mx: M_11 [kg m]
+    :param my: M_22 [kg m]
+    :param tau: the time step T [s]
+    :param vx: free x velocity [m/s]
+    :param vy: free y velocity [m/s]
+    :param cx: capacity of group x [N m] (likewise cy, cu, cw)
+    :returns: the minimizer (zx, zy) [m/s]; a group on its line has d . z == 0.0 exactly
+    """  # noqa: E501
+    tx, ty = tau / mx, tau / my
+    # Moving freely is the common case: try the sector v_free lies in first.
+    k0 = _sector_of(vx, vy)
+    sx, sy, su, sw = SECTORS[k0]
+    zx = vx - tx * (sx * cx + su * cu + sw * cw)
+    zy = vy - ty * (sy * cy + su * cu - sw * cw)
+    if (sx * zx >= 0.0 and sy * zy >= 0.0 and su * (zx + zy) >= 0.0
+            and sw * (zx - zy) >= 0.0 and (zx != 0.0 or zy != 0.0)):
+        return zx, zy
+    # The origin is optimal when the free momentum per step, M v_free / T, lies in
+    # the holding octagon (the subgradient condition at z = 0).
+    px, py = mx * vx / tau, my * vy / tau
+    if (abs(py) <= cy + cu + cw and abs(px) <= cx + cu + cw
+            and abs(py - px) <= cx + cy + 2.0 * cw and abs(px + py) <= cx + cy + 2.0 * cu):
+        return 0.0, 0.0
+    best = None
+    best_f = 0.0
+    # On a line d . z = 0 the other three terms are linear in the position along it.
+    # Line x = 0 (e = (0, 1)); line y = 0 (e = (1, 0)); line x + y = 0 (e = (1, -1));
+    # line x - y = 0 (e = (1, 1)).
+    for ex, ey, k in ((0.0, 1.0, cy + cu + cw), (1.0, 0.0, cx + cu + cw),
+                      (1.0, -1.0, cx + cy + 2.0 * cw), (1.0, 1.0, cx + cy + 2.0 * cu)):
+        s = _soft(mx * ex * vx + my * ey * vy, tau * k) / (mx * ex * ex + my * ey * ey)
+        if s == 0.0:
+            continue
+        zx, zy = s * ex, s * ey
+        f = _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy)
+        if best is None or f < best_f:
+            best, best_f = (zx, zy), f
+    for k in range(8):
+        if k == k0:
+            continue
+        sx, sy, su, sw = SECTORS[k]
+        zx = vx - tx * (sx * cx + su * cu + sw * cw)
+        zy = vy - ty * (sy * cy + su * cu - sw * cw)
+        if (sx * zx >= 0.0 and sy * zy >= 0.0 and su * (zx + zy) >= 0.0
+                and sw * (zx - zy) >= 0.0):
+            f = _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy)
+            if best is None or f < best_f:
+                best, best_f = (zx, zy), f
+    if best is None:
+        return 0.0, 0.0
+    return best
+
+
+def _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy):
+    ex, ey = zx - vx, zy - vy
+    return (0.5 * (mx * ex * ex + my * ey * ey)
+            + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
+
+
+def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float) -> StepOutput:
+    """
+    Advance one step of length ``c.time_step`` with the exact solver.
+
+    :param c: :class:`corexy_sim.dynamics.Coefficients`
+    :param x: collar x at the start of the step [m] (likewise y)
+    :param dx: collar x velocity [m/s] (likewise dy)
+    :param fx: generalized input v_x = (B v)_1 [N m] (likewise fy)
+    :returns: a :data:`corexy_sim.solvers.StepOutput`
+    """
+    tau = c.time_step
+    mx, my = c.mass_x, c.mass_y
+    vx = dx + tau * (c.damping * dx + fx) / mx
+    vy = dy + tau * (c.damping * dy + fy) / my
+    cs, ck = c.static, c.kinetic
+    cx = cs[0] if dx == 0.0 else ck[0]
+    cy = cs[1] if dy == 0.0 else ck[1]
+    cu = cs[2] if dx + dy == 0.0 else ck[2]
+    cw = cs[3] if dx - dy == 0.0 else ck[3]
+    # An end stop in contact blocks motion into the wall: the minimizer over the
+    # half plane then lies on its boundary, a one-dimensional soft threshold.
+    block_x = (x <= c.x_min and vx < 0.0) or (x >= c.x_max and vx > 0.0)
+    block_y = (y <= c.y_min and vy < 0.0) or (y >= c.y_max and vy > 0.0)
+    if block_x or block_y:
+        zx, zy = solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw)
+        block_x = block_x and ((x <= c.x_min and zx < 0.0) or (x >= c.x_max and zx > 0.0))
+        block_y = block_y and ((y <= c.y_min and zy < 0.0) or (y >= c.y_max and zy > 0.0))
+        if block_x and block_y:
+            zx = zy = 0.0
+        elif block_x:
+            zx, zy = 0.0, _soft(my * vy, tau * (cy + cu + cw)) / my
+        elif block_y:
+            zx, zy = _soft(mx * vx, tau * (cx + cu + cw)) / mx, 0.0
+    else:
+        zx, zy = solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw)
+    friction_x = mx * (zx - vx) / tau
+    friction_y = my * (zy - vy) / tau
+    nx, ny, zx, zy, sx, sy, limits = apply_travel_limits(c, x, y, zx, zy, tau * zx, tau * zy)
+    if limits & (AT_X_MIN | AT_X_MAX | AT_Y_MIN | AT_Y_MAX):
+        friction_x = mx * (zx - vx) / tau
+        friction_y = my * (zy - vy) / tau
+    return nx, ny, zx, zy, sx, sy, friction_x, friction_y, group_flags(zx, zy) | limits
