@@ -20,7 +20,7 @@ One virtual CoreXY machine: state, a step for a fixed-rate loop, limits and stat
 solvers' float-only functions, so a 1 kHz loop allocates no numpy arrays.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import math
 import numbers
 from typing import Optional
@@ -219,28 +219,35 @@ class CoreXYDevice:
         """Motor 2 rate [rad/s]."""
         return (self.dx - self.dy) / self._coef.radius
 
+    @property
+    def motor_torque_1(self) -> float:
+        """Motor 1 torque Kt i_1 [N m]."""
+        return self.params.torque_constant * self.i1
+
+    @property
+    def motor_torque_2(self) -> float:
+        """Motor 2 torque Kt i_2 [N m]."""
+        return self.params.torque_constant * self.i2
+
+    stuck_x = property(lambda self: bool(self.flags & STUCK_X), doc='Group x (axis x) at rest.')
+    stuck_y = property(lambda self: bool(self.flags & STUCK_Y), doc='Group y (axis y) at rest.')
+    stuck_u = property(lambda self: bool(self.flags & STUCK_U), doc='Group u (motor 1) at rest.')
+    stuck_w = property(lambda self: bool(self.flags & STUCK_W), doc='Group w (motor 2) at rest.')
+    at_x_min = property(lambda self: bool(self.flags & AT_X_MIN), doc='On the x_min stop.')
+    at_x_max = property(lambda self: bool(self.flags & AT_X_MAX), doc='On the x_max stop.')
+    at_y_min = property(lambda self: bool(self.flags & AT_Y_MIN), doc='On the y_min stop.')
+    at_y_max = property(lambda self: bool(self.flags & AT_Y_MAX), doc='On the y_max stop.')
+
     def stuck(self, group: str) -> bool:
         """Return whether friction group ``'x'``, ``'y'``, ``'u'`` or ``'w'`` is stuck."""
         return bool(self.flags & {'x': STUCK_X, 'y': STUCK_Y, 'u': STUCK_U, 'w': STUCK_W}[group])
 
     def snapshot(self) -> DeviceState:
         """Return the current state as an immutable :class:`DeviceState`."""
-        f = self.flags
-        kt = self.params.torque_constant
-        return DeviceState(
-            t=self.t, step_count=self.step_count, x=self.x, y=self.y, dx=self.dx, dy=self.dy,
-            ax=self.ax, ay=self.ay, theta_1=self.theta_1, theta_2=self.theta_2,
-            omega_1=self.omega_1, omega_2=self.omega_2,
-            v1_command=self.v1_command, v2_command=self.v2_command, v1=self.v1, v2=self.v2,
-            i1=self.i1, i2=self.i2, motor_torque_1=kt * self.i1, motor_torque_2=kt * self.i2,
-            tau_x=self.tau_x, tau_y=self.tau_y,
-            friction_x=self.friction_x, friction_y=self.friction_y, saturated=self.saturated,
-            stuck_x=bool(f & STUCK_X), stuck_y=bool(f & STUCK_Y),
-            stuck_u=bool(f & STUCK_U), stuck_w=bool(f & STUCK_W),
-            at_x_min=bool(f & AT_X_MIN), at_x_max=bool(f & AT_X_MAX),
-            at_y_min=bool(f & AT_Y_MIN), at_y_max=bool(f & AT_Y_MAX),
-            torque_bound_x=self.torque_bound_x, torque_bound_y=self.torque_bound_y,
-            voltage_bound_sum=self.voltage_bound_sum, voltage_bound_diff=self.voltage_bound_diff)
+        return DeviceState(**{name: getattr(self, name) for name in _STATE_FIELDS})
+
+
+_STATE_FIELDS = tuple(f.name for f in fields(DeviceState))
 
 
 def _finite(value) -> bool:
