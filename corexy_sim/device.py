@@ -175,6 +175,9 @@ class CoreXYDevice:
         if not (_finite(v1) and _finite(v2)):
             raise InputError(f'voltage command ({v1!r}, {v2!r}) is invalid: '
                              'both must be finite numbers')
+        # numpy scalars would turn every later operation into numpy's (slow, and
+        # bool arithmetic differs); the hot path runs on Python floats.
+        v1, v2 = float(v1), float(v2)
         c = self._coef
         lim = c.supply
         a1 = lim if v1 > lim else (-lim if v1 < -lim else v1)
