@@ -25,14 +25,13 @@ No Python loop runs over devices.
 
 from typing import Optional, Sequence, Union
 
-import numpy as np
-
 from corexy_sim.device import InputError
 from corexy_sim.dynamics import coefficients
 from corexy_sim.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, SOLVERS, STUCK_U,
                                 STUCK_W, STUCK_X, STUCK_Y)
 from corexy_sim.solvers.exact import SECTORS
+import numpy as np
 
 _SECTORS = np.array(SECTORS, dtype=np.float64)          # (8, 4)
 # Lines d . z = 0 as (e_x, e_y) along them, in the scalar solver's order.

@@ -27,10 +27,9 @@ collar velocity, the friction groups x, y, u and w (see MODEL.md).
 import math
 from typing import NamedTuple, Tuple
 
-import numpy as np
-
 from corexy_sim.kinematics import PULLEY_DIRECTIONS
 from corexy_sim.params import CoreXYParams
+import numpy as np
 
 #: Group name -> direction d: every element of the group has a rate proportional to d . dq.
 GROUP_DIRECTIONS = {'x': (1.0, 0.0), 'y': (0.0, 1.0), 'u': (1.0, 1.0), 'w': (1.0, -1.0)}
