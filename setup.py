@@ -45,7 +45,6 @@ setup(
     maintainer_email='dev@corexy-sim.invalid',
     description='A virtual CoreXY machine with dry friction and the coupled dead zone.',
     license='Apache-2.0',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             'sim_node = corexy_sim.sim_node:main',
