@@ -1,0 +1,55 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The README is for a new user: its parameter table and Python example must match the code."""
+
+import math
+import pathlib
+import re
+
+from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
+
+README = pathlib.Path(__file__).resolve().parents[1] / 'README.md'
+
+
+def _table_rows():
+    rows = {}
+    for line in README.read_text(encoding='utf-8').splitlines():
+        match = re.match(r'^\| `([a-z_0-9]+)` \|([^|]*)\|([^|]*)\|([^|]*)\|', line)
+        if match and match.group(1) in PARAMETER_NAMES:
+            rows[match.group(1)] = [cell.strip() for cell in match.groups()[1:]]
+    return rows
+
+
+def test_parameter_table_lists_every_parameter_with_unit_and_default():
+    rows = _table_rows()
+    defaults = CoreXYParams()
+    assert set(rows) == set(PARAMETER_NAMES)
+    for name, (symbol, unit, default) in rows.items():
+        assert unit == PARAMETER_UNITS[name], name
+        value = getattr(defaults, name)
+        assert float(default) == value or (math.isinf(value) and default in ('inf', '-inf')), name
+
+
+def test_python_example_runs():
+    text = README.read_text(encoding='utf-8')
+    blocks = re.findall(r'```python\n(.*?)```', text, flags=re.S)
+    assert blocks, 'the README has a Python example'
+    namespace = {}
+    exec(compile(blocks[0], 'README.md', 'exec'), namespace)  # noqa: S102
+    device = namespace['device']
+    # Fig. 6 (P = 1 N, v0 = 2 V) moves: the circle input leaves the dead zone.
+    assert device.step_count == 2000
+    assert math.hypot(device.x, device.y) > 0.01
