@@ -1,0 +1,270 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Input signals for offline runs: motor voltages as functions of time.
+
+Every signal is a callable ``signal(t) -> (v1, v2)`` [V] of the time t [s], and
+also samples many times at once: ``signal.sample(times)`` takes an array of
+shape (n,) [s] and returns an array of shape (n, 2) [V] (columns v1, v2).
+
+The shapes are the article's Section 4 inputs (piecewise rectangular, ramp and
+the harmonic "circle"), a constant, and a table read from CSV (zero-order hold).
+Only numpy and the standard library are used.
+"""
+
+import csv
+import math
+import os
+from typing import Iterable, Sequence, Tuple, Union
+
+import numpy as np
+
+PathLike = Union[str, os.PathLike]
+
+
+class SignalError(ValueError):
+    """A signal definition is invalid; the message says what and where."""
+
+
+class Signal:
+    """Base class: ``signal(t)`` and ``signal.sample(times)``."""
+
+    def __call__(self, t: float) -> Tuple[float, float]:
+        """
+        Return the voltages (v1, v2) [V] at time t [s].
+
+        :param t: time [s]
+        """
+        v = self.sample(np.array([float(t)]))
+        return float(v[0, 0]), float(v[0, 1])
+
+    def sample(self, times: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        """
+        Return the voltages at many times.
+
+        :param times: shape (n,) [s]
+        :returns: shape (n, 2) [V], columns v1, v2
+        """
+        raise NotImplementedError
+
+
+class Constant(Signal):
+    """
+    Constant voltages.
+
+    :param v1: motor 1 voltage [V]
+    :param v2: motor 2 voltage [V]
+    """
+
+    def __init__(self, v1: float, v2: float):
+        self.v1, self.v2 = _finite('v1', v1), _finite('v2', v2)
+
+    def __call__(self, t: float) -> Tuple[float, float]:
+        """Return (v1, v2) [V]; the same at every time t [s]."""
+        return self.v1, self.v2
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """Return shape (n, 2) [V]: (v1, v2) in every row."""
+        out = np.empty((len(times), 2))
+        out[:, 0], out[:, 1] = self.v1, self.v2
+        return out
+
+
+class ZeroOrderHold(Signal):
+    """
+    A table of (t, v1, v2) rows held from each time until the next.
+
+    Before the first row's time the voltages are zero; after the last row its
+    values are held for ever.  This is the CSV input and the piecewise
+    rectangular shape.
+
+    :param times: shape (n,) [s], strictly increasing
+    :param values: shape (n, 2) [V], columns v1, v2
+    """
+
+    def __init__(self, times: Sequence[float], values: Sequence[Sequence[float]]):
+        t = np.asarray(times, dtype=float).reshape(-1)
+        v = np.asarray(values, dtype=float).reshape(-1, 2)
+        if len(t) == 0:
+            raise SignalError('needs at least one row')
+        if len(t) != len(v):
+            raise SignalError(f'{len(t)} times but {len(v)} voltage pairs')
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise SignalError('times and voltages must be finite numbers')
+        bad = np.nonzero(np.diff(t) <= 0.0)[0]
+        if len(bad):
+            k = int(bad[0]) + 1
+            raise SignalError(f'times must increase strictly: row {k + 1} has t = {t[k]!r} '
+                              f'after t = {t[k - 1]!r}')
+        self.times = t
+        # Row 0 of the lookup table is the zero before the first time.
+        self._table = np.vstack([np.zeros((1, 2)), v])
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """Return shape (n, 2) [V]: the last row at or before each time."""
+        idx = np.searchsorted(self.times, np.asarray(times, dtype=float), side='right')
+        return self._table[idx]
+
+
+class Ramp(Signal):
+    """
+    Voltages rising linearly from ``start``: v_k = offset_k + rate_k (t - start) for t >= start.
+
+    Before ``start`` the voltages are the offsets.
+
+    :param rate: (rate_1, rate_2) [V/s]
+    :param start: time the ramp begins [s]
+    :param offset: (v1, v2) [V] before and at ``start``
+    """
+
+    def __init__(self, rate: Sequence[float], start: float = 0.0,
+                 offset: Sequence[float] = (0.0, 0.0)):
+        self.rate = _pair('rate', rate)
+        self.start = _finite('start', start)
+        self.offset = _pair('offset', offset)
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """Return shape (n, 2) [V]."""
+        dt = np.maximum(np.asarray(times, dtype=float) - self.start, 0.0)
+        return np.asarray(self.offset) + dt[:, None] * np.asarray(self.rate)
+
+
+class Circle(Signal):
+    """
+    The article's harmonic input: v1 = v0 cos(2 pi f t + phase), v2 = v0 sin(2 pi f t + phase).
+
+    The voltage vector runs round a circle of radius v0, so the generalized
+    torques B v trace a tilted ellipse (the article's Figs. 6-7).
+
+    :param amplitude: v0 [V], >= 0
+    :param frequency: f [Hz]
+    :param phase: [rad]
+    """
+
+    def __init__(self, amplitude: float, frequency: float, phase: float = 0.0):
+        self.amplitude = _finite('amplitude', amplitude)
+        if self.amplitude < 0.0:
+            raise SignalError(f'amplitude = {amplitude!r} must be >= 0')
+        self.frequency = _finite('frequency', frequency)
+        self.phase = _finite('phase', phase)
+
+    def __call__(self, t: float) -> Tuple[float, float]:
+        """Return (v1, v2) [V] at time t [s]."""
+        a = 2.0 * math.pi * self.frequency * t + self.phase
+        return self.amplitude * math.cos(a), self.amplitude * math.sin(a)
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """Return shape (n, 2) [V]."""
+        a = 2.0 * np.pi * self.frequency * np.asarray(times, dtype=float) + self.phase
+        return self.amplitude * np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
+def constant(v1: float, v2: float) -> Constant:
+    """
+    Return constant voltages v1, v2 [V].
+
+    :param v1: motor 1 voltage [V]
+    :param v2: motor 2 voltage [V]
+    """
+    return Constant(v1, v2)
+
+
+def rectangular(steps: Iterable[Sequence[float]]) -> ZeroOrderHold:
+    """
+    Return piecewise constant ("rectangular") voltages.
+
+    :param steps: rows (t_start [s], v1 [V], v2 [V]), t_start strictly
+        increasing; each pair holds from t_start to the next row's t_start, the
+        last one for ever; before the first t_start the voltages are 0 V
+    """
+    rows = [tuple(row) for row in steps]
+    for k, row in enumerate(rows):
+        if len(row) != 3:
+            raise SignalError(f'step {k + 1} must be [t_start, v1, v2], got {list(row)!r}')
+    return ZeroOrderHold([r[0] for r in rows], [r[1:] for r in rows])
+
+
+def ramp(rate: Sequence[float], start: float = 0.0,
+         offset: Sequence[float] = (0.0, 0.0)) -> Ramp:
+    """
+    Return linearly rising voltages (the article's Fig. 5 uses rate = (r, 0)).
+
+    :param rate: (rate_1, rate_2) [V/s]
+    :param start: time the ramp begins [s]
+    :param offset: (v1, v2) [V] until ``start``
+    """
+    return Ramp(rate, start, offset)
+
+
+def circle(amplitude: float, frequency: float, phase: float = 0.0) -> Circle:
+    """
+    Return the article's harmonic input v1 = v0 cos(2 pi f t + phase), v2 = v0 sin(...).
+
+    :param amplitude: v0 [V]
+    :param frequency: f [Hz]
+    :param phase: [rad]
+    """
+    return Circle(amplitude, frequency, phase)
+
+
+def from_csv(path: PathLike) -> ZeroOrderHold:
+    """
+    Read a zero-order-hold table from a CSV file with columns t, v1, v2.
+
+    The first line may be the header ``t,v1,v2``; blank lines and lines
+    starting with ``#`` are skipped.
+
+    :param path: the file; t [s] strictly increasing, v1, v2 [V]
+    :raises OSError: if the file cannot be read
+    :raises SignalError: naming the line of a malformed row
+    """
+    times, values = [], []
+    with open(path, newline='') as f:
+        for lineno, row in enumerate(csv.reader(f), start=1):
+            cells = [c.strip() for c in row]
+            if not cells or not any(cells) or cells[0].startswith('#'):
+                continue
+            if not times and [c.lower() for c in cells] == ['t', 'v1', 'v2']:
+                continue
+            if len(cells) != 3:
+                raise SignalError(f'{path}, line {lineno}: expected 3 columns t,v1,v2, '
+                                  f'got {len(cells)}')
+            try:
+                t, v1, v2 = (float(c) for c in cells)
+            except ValueError:
+                raise SignalError(f'{path}, line {lineno}: not numbers: {row!r}') from None
+            times.append(t)
+            values.append((v1, v2))
+    if not times:
+        raise SignalError(f'{path}: no data rows (columns t,v1,v2)')
+    try:
+        return ZeroOrderHold(times, values)
+    except SignalError as e:
+        raise SignalError(f'{path}: {e}') from None
+
+
+def _finite(name: str, value: float) -> float:
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not math.isfinite(value)):
+        raise SignalError(f'{name} = {value!r} must be a finite number')
+    return float(value)
+
+
+def _pair(name: str, value: Sequence[float]) -> Tuple[float, float]:
+    try:
+        a, b = value
+    except (TypeError, ValueError):
+        raise SignalError(f'{name} = {value!r} must be a pair [v1, v2]') from None
+    return _finite(name + '[0]', a), _finite(name + '[1]', b)
