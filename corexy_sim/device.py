@@ -251,6 +251,10 @@ _STATE_FIELDS = tuple(f.name for f in fields(DeviceState))
 
 
 def _finite(value) -> bool:
+    # Fast path for plain floats: the numbers.Real check costs an ABC lookup per call,
+    # which is a fifth of a step's time in a tight loop.
+    if type(value) is float:
+        return math.isfinite(value)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return False
     return math.isfinite(value)
