@@ -29,6 +29,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
         (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
+        (os.path.join('share', package_name, 'scenarios'), glob('scenarios/*')),
     ],
     python_requires='>=3.10',
     install_requires=['setuptools', 'numpy'],

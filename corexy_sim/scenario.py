@@ -1,0 +1,293 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Scenario files: what to run offline, in YAML.
+
+A scenario names a duration, a solver, parameters, the initial position and an
+input signal::
+
+    duration: 4.0            # [s]
+    solver: exact            # exact | article
+    parameters:              # any CoreXYParams names, SI units
+      belt_tension_1: 1.0
+      belt_tension_2: 1.0
+    initial: {x: 0.0, y: 0.0}   # [m]
+    input:                   # exactly one of:
+      circle: {amplitude: 2.0, frequency: 0.5, phase: 0.0}   # [V], [Hz], [rad]
+      # csv: inputs.csv              (columns t,v1,v2; relative to this file)
+      # constant: {v1: 1.0, v2: 0.0}
+      # rectangular: {steps: [[0.0, 3.0, 0.0], [1.0, 0.0, 3.0]]}   # [t_start, v1, v2]
+      # ramp: {rate: [1.0, 0.0], start: 0.0, offset: [0.0, 0.0]}   # [V/s], [s], [V]
+
+Every mistake is a :class:`ScenarioError` naming the field (``input.circle.frequency``).
+PyYAML is needed only to read files (:func:`load`); :func:`from_dict` takes plain data.
+"""
+
+import math
+import os
+from typing import Any, Dict, Mapping, Optional
+
+from corexy_sim import signals
+from corexy_sim.device import CoreXYDevice, InputError
+from corexy_sim.params import CoreXYParams, ParameterError
+from corexy_sim.solvers import SOLVERS
+
+#: Top-level keys of a scenario, and whether each is required.
+KEYS = {'duration': True, 'solver': False, 'parameters': False, 'initial': False,
+        'input': True, 'description': False}
+#: Input shapes and their keys (required ones first); ``csv`` takes a file name.
+SHAPES = {
+    'csv': None,
+    'constant': (('v1', 'v2'), ()),
+    'rectangular': (('steps',), ()),
+    'ramp': (('rate',), ('start', 'offset')),
+    'circle': (('amplitude', 'frequency'), ('phase',)),
+}
+
+OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
+
+
+class ScenarioError(ValueError):
+    """
+    A scenario is invalid.
+
+    :param field: dotted name of the offending field, e.g. ``input.circle.amplitude``
+    :param message: what is wrong with it
+    :param source: the scenario file, if any
+    """
+
+    def __init__(self, field: str, message: str, source: Optional[str] = None):
+        self.field = field
+        self.source = source
+        where = f'{source}: ' if source else ''
+        super().__init__(f'{where}field {field!r}: {message}')
+
+
+class Scenario:
+    """
+    A validated scenario, ready to run.
+
+    :ivar duration: simulated time [s]
+    :ivar solver: ``'exact'`` or ``'article'``
+    :ivar params: the full :class:`~corexy_sim.params.CoreXYParams`
+    :ivar x0: initial collar x [m]
+    :ivar y0: initial collar y [m]
+    :ivar signal: the input, a :class:`corexy_sim.signals.Signal`
+    :ivar input_spec: the ``input`` mapping as given (csv path made absolute)
+    :ivar description: free text
+    :ivar source: the file it came from, or None
+    """
+
+    def __init__(self, duration: float, solver: str, params: CoreXYParams, x0: float,
+                 y0: float, signal: signals.Signal, input_spec: Dict[str, Any],
+                 description: str = '', source: Optional[str] = None):
+        self.duration = duration
+        self.solver = solver
+        self.params = params
+        self.x0, self.y0 = x0, y0
+        self.signal = signal
+        self.input_spec = input_spec
+        self.description = description
+        self.source = source
+
+    def device(self) -> CoreXYDevice:
+        """Return a new device in the scenario's initial state."""
+        return CoreXYDevice(self.params, solver=self.solver, x=self.x0, y=self.y0)
+
+    def to_dict(self) -> Dict[str, Any]:
+        """Return the scenario as plain data with every parameter spelled out."""
+        return {
+            'description': self.description,
+            'duration': self.duration,
+            'solver': self.solver,
+            'parameters': self.params.to_dict(),
+            'initial': {'x': self.x0, 'y': self.y0},
+            'input': self.input_spec,
+        }
+
+
+def require_yaml():
+    """Return the ``yaml`` module, or raise ImportError saying how to install it."""
+    try:
+        import yaml
+    except ImportError:
+        raise ImportError('reading YAML files needs PyYAML; ' + OFFLINE_HINT) from None
+    return yaml
+
+
+def load(path: str) -> Scenario:
+    """
+    Read and validate a scenario file.
+
+    :param path: a YAML file; a relative ``input.csv`` is resolved against its folder
+    :raises ScenarioError: on any problem, naming the field (``file`` if unreadable)
+    """
+    yaml = require_yaml()
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except OSError as e:
+        raise ScenarioError('file', f'cannot read scenario: {e.strerror}', path) from None
+    except yaml.YAMLError as e:
+        raise ScenarioError('file', f'not valid YAML: {e}', path) from None
+    return from_dict(data, base_dir=os.path.dirname(os.path.abspath(path)), source=path)
+
+
+def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> Scenario:
+    """
+    Validate scenario data (the parsed YAML).
+
+    :param data: a mapping with the :data:`KEYS`
+    :param base_dir: folder that a relative csv path is resolved against
+    :param source: file name for error messages
+    :raises ScenarioError: naming the first invalid field
+    """
+    def fail(field, message):
+        return ScenarioError(field, message, source)
+
+    if not isinstance(data, Mapping):
+        raise fail('(top level)', f'must be a mapping with keys {", ".join(KEYS)}, '
+                   f'got {_kind(data)}')
+    for key in data:
+        if key not in KEYS:
+            raise fail(str(key), 'unknown key; known: ' + ', '.join(KEYS))
+    for key, required in KEYS.items():
+        if required and key not in data:
+            raise fail(key, 'is required')
+    duration = _number(data['duration'], 'duration', fail)
+    if not duration > 0.0:
+        raise fail('duration', f'= {duration!r} must be > 0 [s]')
+    solver = data.get('solver', 'exact')
+    if not isinstance(solver, str):
+        raise fail('solver', f'must be a string ({" or ".join(SOLVERS)}), got {_kind(solver)}')
+    if solver not in SOLVERS:
+        raise fail('solver', f'= {solver!r} is unknown; must be one of: {", ".join(SOLVERS)}')
+    description = data.get('description', '')
+    if description is None:
+        description = ''
+    if not isinstance(description, str):
+        raise fail('description', f'must be a string, got {_kind(description)}')
+    params = _parameters(data.get('parameters', {}), fail)
+    x0, y0 = _initial(data.get('initial', {}), fail)
+    try:
+        CoreXYDevice(params, solver=solver, x=x0, y=y0)
+    except InputError as e:
+        field = 'initial.x' if str(e).startswith('initial x') else 'initial.y'
+        raise fail(field, str(e)) from None
+    signal, spec = _input(data['input'], base_dir, fail)
+    return Scenario(duration, solver, params, x0, y0, signal, spec, description, source)
+
+
+def _kind(value: Any) -> str:
+    if value is None:
+        return 'nothing (null)'
+    return f'{type(value).__name__} {value!r}'
+
+
+def _number(value: Any, field: str, fail) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise fail(field, f'must be a number, got {_kind(value)}')
+    if not math.isfinite(value):
+        raise fail(field, f'= {value!r} must be finite')
+    return float(value)
+
+
+def _parameters(values: Any, fail) -> CoreXYParams:
+    if values is None:
+        values = {}
+    if not isinstance(values, Mapping):
+        raise fail('parameters', f'must be a mapping of parameter names to numbers, '
+                   f'got {_kind(values)}')
+    for name, value in values.items():
+        # YAML reads 1e-3 (no dot) as a string; CoreXYParams would accept it, but a
+        # scenario should say what it means.  Infinity is .inf in YAML.
+        if isinstance(value, str):
+            raise fail(f'parameters.{name}', f'must be a number, got {_kind(value)} '
+                       '(YAML: write 1.0e-3, not 1e-3; .inf for infinity)')
+    try:
+        return CoreXYParams.from_dict(values)
+    except ParameterError as e:
+        raise fail(f'parameters.{e.name}', f'= {e.value!r} is invalid: {e.rule}') from None
+
+
+def _initial(values: Any, fail):
+    if values is None:
+        values = {}
+    if not isinstance(values, Mapping):
+        raise fail('initial', f'must be a mapping {{x: ..., y: ...}} [m], got {_kind(values)}')
+    for key in values:
+        if key not in ('x', 'y'):
+            raise fail(f'initial.{key}', 'unknown key; known: x, y')
+    return (_number(values.get('x', 0.0), 'initial.x', fail),
+            _number(values.get('y', 0.0), 'initial.y', fail))
+
+
+def _input(spec: Any, base_dir: str, fail):
+    shapes = ', '.join(SHAPES)
+    if not isinstance(spec, Mapping) or len(spec) != 1:
+        raise fail('input', f'must be a mapping with exactly one of: {shapes}; '
+                   f'got {_kind(spec)}')
+    (shape, args), = spec.items()
+    if shape not in SHAPES:
+        raise fail(f'input.{shape}', f'unknown input shape; known: {shapes}')
+    field = f'input.{shape}'
+    if shape == 'csv':
+        if not isinstance(args, str) or not args:
+            raise fail(field, f'must be a file name (columns t,v1,v2), got {_kind(args)}')
+        path = args if os.path.isabs(args) else os.path.join(base_dir, args)
+        path = os.path.normpath(path)
+        if not os.path.isfile(path):
+            raise fail(field, f'file not found: {path}')
+        try:
+            return signals.from_csv(path), {'csv': path}
+        except (OSError, signals.SignalError) as e:
+            raise fail(field, str(e)) from None
+    required, optional = SHAPES[shape]
+    if not isinstance(args, Mapping):
+        raise fail(field, f'must be a mapping with keys {", ".join(required + optional)}, '
+                   f'got {_kind(args)}')
+    for key in args:
+        if key not in required + optional:
+            raise fail(f'{field}.{key}', 'unknown key; known: ' + ', '.join(required + optional))
+    for key in required:
+        if key not in args:
+            raise fail(f'{field}.{key}', 'is required')
+    clean = {}
+    for key, value in args.items():
+        sub = f'{field}.{key}'
+        if key == 'steps':
+            clean[key] = _steps(value, sub, fail)
+        elif key in ('rate', 'offset'):
+            if not isinstance(value, (list, tuple)) or len(value) != 2:
+                raise fail(sub, f'must be a pair [motor 1, motor 2], got {_kind(value)}')
+            clean[key] = [_number(v, f'{sub}[{k}]', fail) for k, v in enumerate(value)]
+        else:
+            clean[key] = _number(value, sub, fail)
+    try:
+        signal = getattr(signals, shape)(**clean)
+    except signals.SignalError as e:
+        raise fail(field, str(e)) from None
+    return signal, {shape: clean}
+
+
+def _steps(value: Any, field: str, fail):
+    if not isinstance(value, (list, tuple)) or not value:
+        raise fail(field, f'must be a non-empty list of [t_start, v1, v2], got {_kind(value)}')
+    rows = []
+    for k, row in enumerate(value):
+        if not isinstance(row, (list, tuple)) or len(row) != 3:
+            raise fail(f'{field}[{k}]', f'must be [t_start, v1, v2], got {_kind(row)}')
+        rows.append([_number(v, f'{field}[{k}][{j}]', fail) for j, v in enumerate(row)])
+    return rows
