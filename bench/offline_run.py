@@ -1,0 +1,91 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Benchmark: a 60 s offline run without bag or plots, against the bare device loop.
+
+Run ``python3 bench/offline_run.py``.  Prints the wall time of the bare loop
+(``device.step`` for every step, nothing recorded), of ``runner.run`` and of
+the whole ``corexy-sim run`` (scenario, run, CSV), their ratios and the
+machine.  Not a test: the numbers depend on the machine and its load.
+"""
+
+import os
+import platform
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from corexy_sim import cli, runner, signals  # noqa: E402
+from corexy_sim.device import CoreXYDevice  # noqa: E402
+
+DURATION = 60.0
+SCENARIO = """\
+duration: 60.0
+solver: {solver}
+parameters: {{belt_tension_1: 1.0, belt_tension_2: 1.0}}
+input:
+  circle: {{amplitude: 2.0, frequency: 0.5}}
+"""
+
+
+def best_of(func, repeat: int = 3) -> float:
+    """Return the shortest wall time [s] of ``repeat`` calls."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> None:
+    """Time the three variants for both solvers and print a table."""
+    signal = signals.circle(2.0, 0.5)
+    n = runner.step_count(DURATION, 0.001)
+    volts = signal.sample(0.001 * np.arange(n)).tolist()
+    print(f'machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, '
+          f'Python {platform.python_version()}, {platform.platform()}')
+    print(f'load average: {os.getloadavg()}')
+    print(f'{DURATION:g} s at T = 1 ms ({n} steps), circle input v0 = 2 V')
+    with tempfile.TemporaryDirectory() as tmp:
+        for solver in ('exact', 'article'):
+            def bare():
+                dev = CoreXYDevice(solver=solver)
+                step = dev.step
+                for v1, v2 in volts:
+                    step(v1, v2)
+
+            def run():
+                runner.run(CoreXYDevice(solver=solver), signal, DURATION)
+
+            path = os.path.join(tmp, f'{solver}.yaml')
+            with open(path, 'w') as f:
+                f.write(SCENARIO.format(solver=solver))
+
+            def whole():
+                cli.main(['run', path, '--out', os.path.join(tmp, 'out'), '-q'])
+
+            t_bare, t_run, t_cli = best_of(bare), best_of(run), best_of(whole)
+            print(f'{solver:8s} bare loop {t_bare:.3f} s | runner.run {t_run:.3f} s '
+                  f'({t_run / t_bare:.2f}x) | corexy-sim run incl. CSV {t_cli:.3f} s '
+                  f'({t_cli / t_bare:.2f}x) | {DURATION / t_cli:.0f}x real time')
+
+
+if __name__ == '__main__':
+    main()
