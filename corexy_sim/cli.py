@@ -360,7 +360,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     except CliError as e:
         print(f'corexy-sim {args.command}: error: {e}', file=sys.stderr)
         return EXIT_USAGE
-    except MissingExtra as e:
+    except (MissingExtra, ImportError) as e:
         print(f'corexy-sim {args.command}: error: {e}\n  {OFFLINE_HINT}', file=sys.stderr)
         return EXIT_MISSING
 
