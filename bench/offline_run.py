@@ -27,12 +27,11 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from corexy_sim import cli, runner, signals  # noqa: E402
+from corexy_sim import cli, runner, signals  # noqa: E402, I100
 from corexy_sim.device import CoreXYDevice  # noqa: E402
+import numpy as np  # noqa: E402
 
 DURATION = 60.0
 SCENARIO = """\

@@ -31,14 +31,13 @@ Needs matplotlib (the ``offline`` extra); the Agg backend is used.
 import os
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-import numpy as np
-
 from corexy_sim import dead_zone, runner, signals
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.dynamics import coefficients, group_capacities, input_gain
 from corexy_sim.params import CoreXYParams
 from corexy_sim.solvers import article as article_solver
 from corexy_sim.solvers import exact as exact_solver
+import numpy as np
 
 OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
 

@@ -24,11 +24,10 @@ every step.
 import math
 from typing import Callable, Dict, Optional, Sequence
 
-import numpy as np
-
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.messages import DEAD_ZONE_FIELDS
 from corexy_sim.solvers import STUCK_U, STUCK_W, STUCK_X, STUCK_Y
+import numpy as np
 
 #: The leading trajectory columns: time [s], position [m], velocity [m/s],
 #: applied (saturated) voltages [V] and armature currents [A].

@@ -16,11 +16,10 @@
 
 import os
 
-import numpy as np
-import pytest
-
 from corexy_sim import dead_zone, figures
 from corexy_sim.dynamics import group_capacities
+import numpy as np
+import pytest
 
 
 def _png(data):

@@ -17,12 +17,11 @@
 import json
 import os
 
-import numpy as np
-import pytest
-
 from corexy_sim import cli, runner, scenario, signals
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.params import CoreXYParams
+import numpy as np
+import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCENARIOS = os.path.join(os.path.dirname(HERE), 'scenarios')
