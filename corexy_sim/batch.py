@@ -175,25 +175,22 @@ def article_step(c: dict, x, y, dx, dy, fx, fy, history: dict):
     rates = (dx, dy, dx + dy, dx - dy)
     base_x = c['damping'] * dx + fx
     base_y = c['damping'] * dy + fy
-    kx = np.zeros_like(dx)
-    ky = np.zeros_like(dx)
+    bx = np.zeros_like(dx)
+    by = np.zeros_like(dx)
     for i, (a, b) in enumerate(_GROUP_DIRS):
-        s = ck[:, i] * np.sign(rates[i])
-        kx = kx - s * a
-        ky = ky - s * b
-    trial_x = (base_x + kx) / mx
-    trial_y = (base_y + ky) / my
-    bx, by = kx, ky
-    for i, (a, b) in enumerate(_GROUP_DIRS):
-        s = np.where(rates[i] == 0.0, cs[:, i] * np.sign(a * trial_x + b * trial_y), 0.0)
+        resting = rates[i] == 0.0
+        rate = np.where(resting, a * base_x / mx + b * base_y / my, rates[i])
+        s = np.where(resting, cs[:, i], ck[:, i]) * np.sign(rate)
         bx = bx - s * a
         by = by - s * b
-    ax = (base_x + bx) / mx
-    ay = (base_y + by) / my
-    hold_x = (dx == 0.0) & (np.abs(fx) <= np.abs(bx - kx))
-    hold_y = (dy == 0.0) & (np.abs(fy) <= np.abs(by - ky))
-    ax = np.where(hold_x, 0.0, ax)
-    ay = np.where(hold_y, 0.0, ay)
+    bound_x = cs[:, 0] + cs[:, 2] + cs[:, 3]
+    bound_y = cs[:, 1] + cs[:, 2] + cs[:, 3]
+    hold_x = (dx == 0.0) & (np.abs(fx) <= bound_x)
+    hold_y = (dy == 0.0) & (np.abs(fy) <= bound_y)
+    bx = np.where(hold_x, -base_x, np.where(dx == 0.0, -bound_x * np.sign(fx), bx))
+    by = np.where(hold_y, -base_y, np.where(dy == 0.0, -bound_y * np.sign(fy), by))
+    ax = np.where(hold_x, 0.0, (base_x + bx) / mx)
+    ay = np.where(hold_y, 0.0, (base_y + by) / my)
     mode = hold_x * 1 | hold_y * 2
     ab2 = history['valid'] & (history['mode'] == mode)
     sx = np.where(ab2, 1.5 * tau * dx - 0.5 * tau * history['dx'], tau * dx)

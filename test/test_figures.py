@@ -36,6 +36,8 @@ def test_fig4_fig5(tmp_path):
     assert d5['start']['exact'] == pytest.approx(1.4665 + 0.001, abs=0.0015)
     tr = d5['exact']
     np.testing.assert_array_equal(tr['x'], tr['y'])
+    # Article: y leaves once |v1 - v2| = v1 passes Eq. 58's 1.871 V (x waits for 2.801 V).
+    assert d5['start']['article'] == pytest.approx(1.8707, abs=0.0015)
 
 
 def test_fig6_fig7(tmp_path):
@@ -45,9 +47,12 @@ def test_fig6_fig7(tmp_path):
     d7a = figures.fig7a(str(tmp_path), duration=2.0, dpi=30)
     _png(d7a)
     assert d7a['moved'][(1.0, 'exact')] == (False, False)
-    # The article solver shows the article's "x stops, y moves slightly".
-    assert d7a['moved'][(1.0, 'article')] == (False, True)
-    assert np.abs(d7a['runs'][(1.0, 'article')]['y']).max() < 0.01
+    # Read literally (rho = 1 m) nothing moves under either solver (MODEL.md); with
+    # rho = 0.3 m the article solver shows the article's "x stops, y moves slightly",
+    # while the exact physics moves both (once y slides the u and w pulls on x cancel).
+    assert d7a['moved'][(1.0, 'article')] == (False, False)
+    assert d7a['moved'][(0.3, 'article')] == (False, True)
+    assert d7a['moved'][(0.3, 'exact')] == (True, True)
     d7b = figures.fig7b(str(tmp_path), duration=2.0, dpi=30)
     _png(d7b)
     tr = d7b['runs'][(1.0, 'exact')]

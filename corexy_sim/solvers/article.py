@@ -16,11 +16,16 @@
 """
 The article's solver: two-step Adams-Bashforth (Eqs. 40-45) with Section 3's modes.
 
-Per step: moving elements give kinetic friction against their rate (Eq. 46);
-resting ones give static friction against their would-be motion (Eq. 47), the
-sign of d . M^-1 (C dq + B v + kinetic forces) (Eqs. 48-49, extended to the u
-and w groups as MODEL.md says); an axis at rest stays stuck while
-|v_i| <= |b_s,i| (Eqs. 50-53) and otherwise accelerates by Eq. 54.
+Per step: moving elements give kinetic friction against their rate (Eq. 46).
+An axis at rest is tested per axis (Eqs. 50-53): Eq. 51 sums the static torques
+of every element in that axis's row of Eq. 39, each signed by the axis's own
+would-be acceleration, sgn(B v)_i (Eqs. 48-49, the only signs the article
+gives), so |b_s1| = c_x + c_u + c_w and |b_s2| = c_y + c_u + c_w, the article's
+torque bounds.  The axis stays stuck while |v_i| <= |b_s,i| and otherwise
+accelerates by Eq. 54 against that full static friction.  (Signing the u and w
+elements by their own would-be rate instead makes b_s collapse to c_y for a
+push along a belt direction, breaking away at 0.13 V in Fig. 5, contrary to the
+article's description and its Figs. 5-7; see the README.)
 
 Discrete velocities rarely land on zero, so an axis velocity that changes sign
 or reaches zero within a step is set to zero, and the stick test decides the
@@ -56,37 +61,40 @@ def accelerations(c, dx: float, dy: float, fx: float, fy: float
     """
     cs, ck = c.static, c.kinetic
     rates = (dx, dy, dx + dy, dx - dy)
-    # Forces of everything that moves: back-EMF, input and kinetic friction.
     base_x = c.damping * dx + fx
     base_y = c.damping * dy + fy
-    kx = ky = 0.0
-    resting = False
-    for i, (a, b) in enumerate(((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))):
+    # Elements of a moving row: kinetic against their own rate (Eq. 46); one whose
+    # rate happens to be exactly zero is static against its would-be motion (Eq. 47).
+    bx = by = 0.0
+    for i, (a, b) in enumerate(_DIRECTIONS):
         rate = rates[i]
-        if rate != 0.0:
-            s = ck[i] * _sign(rate)
-            kx -= s * a
-            ky -= s * b
+        if rate == 0.0:
+            rate = a * base_x / c.mass_x + b * base_y / c.mass_y
+            s = cs[i] * _sign(rate)
         else:
-            resting = True
-    bx, by = kx, ky
-    if resting:
-        trial_x = (base_x + kx) / c.mass_x
-        trial_y = (base_y + ky) / c.mass_y
-        for i, (a, b) in enumerate(((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))):
-            if rates[i] == 0.0:
-                s = cs[i] * _sign(a * trial_x + b * trial_y)
-                bx -= s * a
-                by -= s * b
+            s = ck[i] * _sign(rate)
+        bx -= s * a
+        by -= s * b
     mode = 0
-    ax = (base_x + bx) / c.mass_x
-    ay = (base_y + by) / c.mass_y
-    # Eqs. 52-53: an axis at rest holds while the input does not beat b_s on it.
-    if dx == 0.0 and abs(fx) <= abs(bx - kx):
-        ax, mode = 0.0, 1
-    if dy == 0.0 and abs(fy) <= abs(by - ky):
-        ay, mode = 0.0, mode | 2
+    # A row at rest: all its elements static, signed by the axis (Eqs. 48-53).
+    if dx == 0.0:
+        bound = cs[0] + cs[2] + cs[3]
+        if abs(fx) <= bound:
+            bx, mode = -base_x, 1
+        else:
+            bx = -bound * _sign(fx)
+    if dy == 0.0:
+        bound = cs[1] + cs[2] + cs[3]
+        if abs(fy) <= bound:
+            by, mode = -base_y, mode | 2
+        else:
+            by = -bound * _sign(fy)
+    ax = 0.0 if mode & 1 else (base_x + bx) / c.mass_x
+    ay = 0.0 if mode & 2 else (base_y + by) / c.mass_y
     return ax, ay, bx, by, mode
+
+
+_DIRECTIONS = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))
 
 
 def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
