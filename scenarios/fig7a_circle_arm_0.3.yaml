@@ -1,7 +1,7 @@
 # Fig. 7a with a friction arm of 0.3 m (inside the range where the article's
-# per-axis bounds hold x and not y) and the article's solver.  Measured: the
-# collar moves in both x and y (the direction-dependent b_s of Eq. 51 lets y go
-# first, and once y slides only c_x holds x).
+# per-axis bounds hold x and not y) and the article's solver: x stays stuck
+# while y slides, the article's description.  With solver: exact both move (once
+# y slides, the u and w pulls on x cancel and c_x alone cannot hold x).
 description: Fig. 7a, circle input v0 = 1 V, P1 = P2 = 2 N, friction arm 0.3 m, article solver
 duration: 4.0
 solver: article
