@@ -23,11 +23,10 @@ linear programming; :func:`run` drives a :class:`CoreXYDevice`.
 import math
 from typing import Callable, Tuple
 
-import numpy as np
-from scipy.optimize import linprog
-
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.params import CoreXYParams
+import numpy as np
+from scipy.optimize import linprog
 
 
 def article_capacities(p: CoreXYParams, kinetic: bool = False) -> Tuple[float, ...]:

@@ -54,11 +54,10 @@ capacities (checked against the article's normal forces in the tests) are shared
 import math
 from typing import Callable, List, Optional, Sequence, Tuple
 
-import numpy as np
-from scipy.integrate import solve_ivp
-
 from corexy_sim.dynamics import group_capacities
 from corexy_sim.params import CoreXYParams
+import numpy as np
+from scipy.integrate import solve_ivp
 
 #: The four friction directions, in group_capacities order (x, y, u, w).
 DIRECTIONS = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]])

@@ -21,13 +21,12 @@ the octagon, by linear programming over the group forces, not from dead_zone.py.
 
 import math
 
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.params import CoreXYParams
 from helpers import article_capacities, constant, gain, holding_extent_lp, run, voltages_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import pytest
-
-from corexy_sim.device import CoreXYDevice
-from corexy_sim.params import CoreXYParams
 
 INSIDE, OUTSIDE = 1.0 - 1e-6, 1.0 + 1e-3
 

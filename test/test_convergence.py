@@ -21,13 +21,12 @@ and the exact solver against the event-driven reference.
 
 import math
 
+from corexy_sim.inputs import experiments
+from corexy_sim.params import CoreXYParams
 from helpers import constant, run
 import numpy as np
 import pytest
 from reference import Reference
-
-from corexy_sim.inputs import experiments
-from corexy_sim.params import CoreXYParams
 
 NO_FRICTION = {name: 0.0 for name in CoreXYParams().to_dict() if name.startswith('mu_')}
 

@@ -20,16 +20,15 @@ Also the steady states of both solvers against the analytic steady velocity.
 
 import itertools
 
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.dynamics import coefficients
+from corexy_sim.params import CoreXYParams
+from corexy_sim.solvers import article, exact
 from helpers import article_capacities, constant, gain, holding_extent_lp, run, voltages_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
-
-from corexy_sim.device import CoreXYDevice
-from corexy_sim.dynamics import coefficients
-from corexy_sim.params import CoreXYParams
-from corexy_sim.solvers import article, exact
 
 DIRS = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]])
 

@@ -16,16 +16,15 @@
 
 import math
 
+from corexy_sim import kinematics
+from corexy_sim.dynamics import (damping_matrix, element_forces, friction_elements,
+                                 group_capacities, input_gain, input_matrix, mass_matrix)
+from corexy_sim.params import CoreXYParams
 from helpers import article_capacities
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
-
-from corexy_sim import kinematics
-from corexy_sim.dynamics import (damping_matrix, element_forces, friction_elements,
-                                 group_capacities, input_gain, input_matrix, mass_matrix)
-from corexy_sim.params import CoreXYParams
 
 finite = st.floats(-10.0, 10.0, allow_nan=False)
 R = 0.05

@@ -16,10 +16,9 @@
 
 import math
 
-import pytest
-
 from corexy_sim.device import CoreXYDevice, InputError
 from corexy_sim.params import CoreXYParams, ParameterError
+import pytest
 
 
 @pytest.mark.parametrize('changes, name', [
