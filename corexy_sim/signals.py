@@ -50,6 +50,14 @@ class Signal:
         v = self.sample(np.array([float(t)]))
         return float(v[0, 0]), float(v[0, 1])
 
+    def discontinuities(self, t_end: float) -> Tuple[float, ...]:
+        """
+        Return the times in (0, t_end) [s] where the voltages jump, ascending.
+
+        :param t_end: end of the interval [s]
+        """
+        return ()
+
     def sample(self, times: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         """
         Return the voltages at many times.
@@ -111,6 +119,10 @@ class ZeroOrderHold(Signal):
         self.times = t
         # Row 0 of the lookup table is the zero before the first time.
         self._table = np.vstack([np.zeros((1, 2)), v])
+
+    def discontinuities(self, t_end: float) -> Tuple[float, ...]:
+        """Return the row times in (0, t_end) [s] (where a value may change)."""
+        return tuple(float(t) for t in self.times if 0.0 < t < t_end)
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         """Return shape (n, 2) [V]: the last row at or before each time."""
