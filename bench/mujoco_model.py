@@ -148,3 +148,47 @@ def simulate(model, voltages, x0: float = 0.0, y0: float = 0.0):
         mujoco.mj_step(model, data)
     return (float(data.qpos[ix]), float(data.qpos[iy]), float(data.qvel[ix]),
             float(data.qvel[iy]))
+
+
+def verify(quick: bool = False, noslip_iterations: int = 10) -> dict:
+    """
+    Check the MuJoCo model against corexy_sim's exact solver (Table 1, P = 1 N).
+
+    * mass matrix: MuJoCo's against M / r;
+    * steady velocity outside the dead zone (every group sliding, kinetic
+      frictionloss): both after 1 s of constant voltages;
+    * the dead zone (static frictionloss): position after 1 s at rest under an
+      input inside the holding set, without and with noslip, and a breakaway the
+      exact holding set predicts but the article's per-axis test does not.
+
+    :returns: plain data for the results file
+    """
+    from corexy_sim.device import CoreXYDevice
+    p = CoreXYParams()
+    steps = 200 if quick else 1000
+    out = {'mass_matrix_rel_error': check_mass_matrix(p), 'seconds': steps * p.time_step,
+           'noslip_iterations': noslip_iterations, 'steady': [], 'hold': []}
+
+    def device_run(v):
+        d = CoreXYDevice(p)
+        for _ in range(steps):
+            d.step(*v)
+        return d.x, d.y, d.dx, d.dy
+
+    for v in ((6.0, 0.0), (4.0, 1.0), (-1.0, -5.0)):
+        ref = device_run(v)
+        mj = simulate(build(p, 'kinetic', noslip_iterations), [v] * steps)
+        speed = float(np.hypot(ref[2], ref[3]))
+        out['steady'].append({
+            'v': list(v), 'corexy_velocity': [ref[2], ref[3]], 'mujoco_velocity': [mj[2], mj[3]],
+            'rel_error': float(np.hypot(mj[2] - ref[2], mj[3] - ref[3]) / speed)})
+    for v, what in (((1.2, 0.3), 'inside the holding set'),
+                    ((0.5, -0.8), 'inside the holding set'),
+                    ((1.8, 0.45), 'outside the octagon, inside the article rectangle')):
+        ref = device_run(v)
+        row = {'v': list(v), 'what': what, 'corexy_displacement': float(np.hypot(ref[0], ref[1]))}
+        for ns in (0, noslip_iterations):
+            mj = simulate(build(p, 'static', ns), [v] * steps)
+            row[f'mujoco_displacement_noslip_{ns}'] = float(np.hypot(mj[0], mj[1]))
+        out['hold'].append(row)
+    return out
