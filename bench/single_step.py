@@ -80,7 +80,7 @@ def run(quick: bool = False) -> dict:
     :param quick: a few hundred steps, one repeat (seconds in all)
     :returns: {'experiments': {name: {contender: timing}}, 'verification': ...}
     """
-    repeats = 1 if quick else 7
+    repeats = 3 if quick else 7
     have_mujoco = mujoco_model.available()
     results = {}
     for name, duration in EXPERIMENTS.items():

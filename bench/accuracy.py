@@ -1,0 +1,175 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Accuracy against cost: both solvers against the event-driven reference at T = 1, 0.5, 0.1 ms.
+
+The reference (``test/reference.py``, an event-driven integration of the exact
+solver's physics with scipy) is imported by path: from this repository's
+``test/`` if present, else from the file named by the environment variable
+``COREXY_REFERENCE``; without it the benchmark is skipped with a note.  Each
+reference run happens in a child process with a time limit, so a reference
+that stalls on an input costs a note, not the run.
+
+Error: the largest distance [m] between the solver's and the reference's collar
+position on a 10 ms grid.  Cost: CPU time per simulated second, best of the
+repeats.  The article solver is measured against the same reference, which
+follows the exact physics: where a friction group sticks the article's method
+differs from it by design (MODEL.md), so its error there is a difference in
+physics, not only a discretization error.
+"""
+
+import argparse
+import importlib.util
+import json
+import math
+import multiprocessing
+import os
+import queue
+import time
+
+from bench_util import machine, ROOT
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.params import CoreXYParams
+import numpy as np
+
+TIME_STEPS = (1e-3, 5e-4, 1e-4)
+GRID = 0.01
+
+
+def reference_path():
+    """Return the path of reference.py, or None."""
+    for path in (ROOT / 'test' / 'reference.py', os.environ.get('COREXY_REFERENCE')):
+        if path and os.path.isfile(path):
+            return str(path)
+    return None
+
+
+def _signal(name):
+    if name == 'circle':
+        return (lambda t: (2.0 * math.cos(2.0 * math.pi * t), 2.0 * math.sin(2.0 * math.pi * t)),
+                CoreXYParams(), ())
+    if name == 'ramp':
+        return (lambda t: (1.0 * t, 0.0)), CoreXYParams(), ()
+    if name == 'rectangular':
+        def rect(t):
+            return (4.0 if math.floor(t / 0.5 + 1e-9) % 2 == 0 else -4.0,
+                    1.0 if math.floor(t / 0.25 + 1e-9) % 2 == 0 else -1.0)
+        return rect, CoreXYParams(), (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75)
+    raise ValueError(name)
+
+
+def _reference_child(path, name, duration, out):
+    try:
+        spec = importlib.util.spec_from_file_location('corexy_reference_bench', path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        signal, params, jumps = _signal(name)
+        grid = np.arange(int(round(duration / GRID)) + 1) * GRID
+        t0 = time.process_time()
+        res = module.Reference(params).simulate(signal, duration, grid,
+                                                [t for t in jumps if t < duration])
+        out.put(('ok', res['x'].tolist(), res['y'].tolist(), time.process_time() - t0))
+    except Exception as exc:  # noqa: B902 (report any failure of a file under work)
+        out.put(('error', f'{type(exc).__name__}: {exc}'))
+
+
+def reference(path, name, duration, timeout):
+    """Run the reference in a child process; return (x, y, cpu_s) or a note."""
+    ctx = multiprocessing.get_context('fork' if hasattr(os, 'fork') else 'spawn')
+    out = ctx.Queue()
+    child = ctx.Process(target=_reference_child, args=(path, name, duration, out), daemon=True)
+    child.start()
+    try:
+        res = out.get(timeout=timeout)
+    except queue.Empty:
+        res = ('timeout', f'reference did not finish within {timeout:g} s')
+    child.join(1.0)
+    if child.is_alive():
+        child.terminate()
+        child.join()
+    if res[0] != 'ok':
+        return res[1]
+    return np.array(res[1]), np.array(res[2]), res[3]
+
+
+def solver_run(name, solver, time_step, duration):
+    """Run one solver; return (x on the grid, y on the grid)."""
+    signal, params, _ = _signal(name)
+    params = params.replace(time_step=time_step)
+    steps = int(round(duration / time_step))
+    every = int(round(GRID / time_step))
+    volts = [signal(k * time_step) for k in range(steps)]
+    device = CoreXYDevice(params, solver=solver)
+    xs, ys = [device.x], [device.y]
+    t0 = time.process_time()
+    step = device.step
+    for k, (v1, v2) in enumerate(volts):
+        step(v1, v2)
+        if (k + 1) % every == 0:
+            xs.append(device.x)
+            ys.append(device.y)
+    cpu = time.process_time() - t0
+    return np.array(xs), np.array(ys), cpu
+
+
+def run(quick: bool = False) -> dict:
+    """
+    Measure error and cost for each experiment, solver and time step.
+
+    :param quick: the circle for 0.2 s at T = 1 and 0.5 ms only
+    """
+    path = reference_path()
+    if path is None:
+        return {'skipped': 'test/reference.py (branch physics-tests) is not on this branch '
+                           'yet; set COREXY_REFERENCE to a reference.py to run it'}
+    cases = {'circle': 0.2} if quick else {'circle': 1.0, 'ramp': 3.5, 'rectangular': 1.0}
+    steps = TIME_STEPS[:2] if quick else TIME_STEPS
+    repeats = 1 if quick else 3
+    out = {'reference': path, 'cases': {}}
+    for name, duration in cases.items():
+        ref = reference(path, name, duration, timeout=20.0 if quick else 60.0)
+        if isinstance(ref, str):
+            out['cases'][name] = {'skipped': ref}
+            continue
+        rx, ry, ref_cpu = ref
+        rows = []
+        for solver in ('exact', 'article'):
+            for ts in steps:
+                best = math.inf
+                for _ in range(repeats):
+                    x, y, cpu = solver_run(name, solver, ts, duration)
+                    best = min(best, cpu)
+                err = float(np.max(np.hypot(x - rx, y - ry)))
+                rows.append({'solver': solver, 'time_step': ts, 'max_error_m': err,
+                             'cpu_s_per_sim_s': best / duration,
+                             'final_error_m': float(math.hypot(x[-1] - rx[-1],
+                                                               y[-1] - ry[-1]))})
+        out['cases'][name] = {'duration_s': duration, 'reference_cpu_s': ref_cpu,
+                              'path_length_m': float(np.sum(np.hypot(np.diff(rx),
+                                                                     np.diff(ry)))),
+                              'rows': rows}
+    return out
+
+
+def main() -> None:
+    """Run the benchmark and print its results as JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--quick', action='store_true')
+    args = parser.parse_args()
+    print(json.dumps({'machine': machine(), 'accuracy': run(args.quick)}, indent=1))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,138 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The real-time loop: the node's stepping logic driven by a steady timer, without ROS.
+
+:class:`corexy_sim.realtime.RealTimeStepper` (the node's rclpy-free stepping
+logic) advances a :class:`~corexy_sim.device.CoreXYDevice` from a loop that
+sleeps to each timer deadline on the steady clock and, like an rclpy timer,
+skips deadlines it has missed rather than bursting.  A command is sent every
+10 ms (a circle, v0 = 2 V).  Reported: steps per wall second, dropped steps,
+sim time against wall time at the end (drift), tick callback cost
+percentiles and the process's CPU share (``time.process_time`` over wall).
+
+If ``corexy_sim.realtime`` is not importable, the module named by the
+environment variable ``COREXY_REALTIME`` (a path to a realtime.py) is loaded
+instead; without either the benchmark is skipped with a note.
+"""
+
+import argparse
+import importlib
+import importlib.util
+import json
+import math
+import os
+import time
+
+from bench_util import machine
+from corexy_sim.device import CoreXYDevice
+import numpy as np
+
+
+def load_realtime():
+    """Return the realtime module, or None with the reason why not."""
+    try:
+        return importlib.import_module('corexy_sim.realtime'), 'corexy_sim.realtime'
+    except ImportError:
+        pass
+    path = os.environ.get('COREXY_REALTIME')
+    if path and os.path.isfile(path):
+        spec = importlib.util.spec_from_file_location('corexy_realtime_bench', path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module, path
+    return None, ('corexy_sim.realtime is not on this branch yet (set COREXY_REALTIME '
+                  'to a realtime.py to run it)')
+
+
+def loop(realtime, seconds: float, timer_period: float, solver: str = 'exact',
+         time_step: float = 0.001) -> dict:
+    """
+    Drive the stepper from a steady timer for ``seconds`` of wall time.
+
+    :param realtime: the realtime module
+    :param timer_period: timer period [s] (the node's ``timer_period``)
+    :returns: plain data for the results file
+    """
+    device = CoreXYDevice(solver=solver)
+    clock = time.monotonic
+    stepper = realtime.RealTimeStepper(device, time_step, clock=clock, command_timeout=0.5)
+    costs = []
+    next_command = 0.0
+    cpu0, wall0 = time.process_time(), clock()
+    deadline = wall0
+    end = wall0 + seconds
+    while True:
+        deadline += timer_period
+        now = clock()
+        if deadline > now:
+            time.sleep(deadline - now)
+        else:
+            # Missed deadlines are skipped (an rclpy timer does not burst).
+            deadline += math.floor((now - deadline) / timer_period) * timer_period
+        if deadline >= end:
+            break
+        t0 = time.perf_counter()
+        if device.t >= next_command:
+            w = 2.0 * math.pi * device.t
+            stepper.command([2.0 * math.cos(w), 2.0 * math.sin(w)])
+            next_command += 0.01
+        stepper.tick()
+        costs.append(time.perf_counter() - t0)
+    # One last tick at the end, so the step count is compared with the due count.
+    stepper.tick()
+    wall = clock() - wall0
+    cpu = time.process_time() - cpu0
+    due = stepper.steps + stepper.dropped_steps
+    c = np.array(costs) * 1e6
+    return {
+        'timer_period_s': timer_period, 'wall_s': wall, 'ticks': len(costs),
+        'steps': stepper.steps, 'dropped_steps': stepper.dropped_steps,
+        'steps_per_wall_s': stepper.steps / wall,
+        'sim_minus_wall_s': device.t - wall, 'due_minus_done': due - stepper.steps,
+        'max_steps_per_tick': stepper.max_steps_per_tick,
+        'cpu_share': cpu / wall,
+        'tick_cost_us': {f'p{q}': float(np.percentile(c, q)) for q in (50, 90, 99, 99.9)}
+        | {'max': float(c.max())},
+        'solver': solver,
+    }
+
+
+def run(quick: bool = False) -> dict:
+    """
+    Run the loop at a 1 ms timer (and the node's default 4 ms in full mode).
+
+    :param quick: 0.3 s instead of 10 s, 1 ms timer only
+    """
+    realtime, where = load_realtime()
+    if realtime is None:
+        return {'skipped': where}
+    seconds = 0.3 if quick else 10.0
+    runs = [loop(realtime, seconds, 0.001)]
+    if not quick:
+        runs.append(loop(realtime, seconds, 0.004))
+    return {'module': where, 'runs': runs}
+
+
+def main() -> None:
+    """Run the benchmark and print its results as JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--quick', action='store_true')
+    args = parser.parse_args()
+    print(json.dumps({'machine': machine(), 'realtime': run(args.quick)}, indent=1))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,332 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Run every benchmark and write the results: JSON, a Markdown table and a plot.
+
+Usage: ``python bench/run_all.py [--quick] [--out DIR] [--docs]``.
+
+``--quick`` runs a few hundred steps of each (seconds in all; CI runs it so the
+benchmarks cannot rot).  Results go to DIR (default ``out/bench``, git-ignored):
+``results.json``, ``results.md`` and ``performance.png`` (if matplotlib is
+installed).  ``--docs`` (full mode) also writes the README fragment
+``docs/readme/performance.md`` and its figure ``docs/figures/performance.png``.
+The machines are shared and noisy: every figure is reported as a ratio
+against a baseline measured in the same run, with the machine named.
+"""
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+import time
+
+import accuracy
+import batch_throughput
+from bench_util import fmt, machine, machine_line, ratio, ROOT
+import mujoco_model
+import realtime_loop
+import single_step
+
+FIGURE = 'docs/figures/performance.png'
+FRAGMENT = 'docs/readme/performance.md'
+
+
+def _cell(timing, base):
+    if timing is None:
+        return 'not installed'
+    return f'{fmt(timing["us_per_step"])} us ({fmt(ratio(base, timing["us_per_step"]))}x)'
+
+
+def single_table(res):
+    """Return the single-device step table (Markdown lines)."""
+    ns = res['noslip_iterations']
+    lines = ['| experiment | exact | article | naive numpy Eq. 45 | mj_step | '
+             f'mj_step, noslip {ns} | exact / mj_step speed |',
+             '|---|---|---|---|---|---|---|']
+    for name, r in res['experiments'].items():
+        base = r['naive_numpy']['us_per_step']
+        mj = r.get('mj_step')
+        mjn = r.get(f'mj_step_noslip{ns}')
+        speed = 'not installed'
+        if mj is not None:
+            speed = (f'{fmt(ratio(mj["us_per_step"], r["exact"]["us_per_step"]))} '
+                     f'({fmt(ratio(mjn["us_per_step"], r["exact"]["us_per_step"]))} '
+                     'with noslip)')
+        lines.append(f'| {name} ({r["steps"]} steps) | {_cell(r["exact"], base)} | '
+                     f'{_cell(r["article"], base)} | {fmt(base)} us (1x) | {_cell(mj, base)} | '
+                     f'{_cell(mjn, base)} | {speed} |')
+    return lines
+
+
+def batch_table(res):
+    """Return the batch throughput table (Markdown lines)."""
+    lines = ['| devices N | steps | BatchDevices exact | BatchDevices article | '
+             f'mujoco.rollout (nthread {res["nthread"]}) |', '|---|---|---|---|---|']
+    for n, r in res['sizes'].items():
+        ro = r.get('mujoco_rollout')
+        base = ro['steps_per_s'] if ro else None
+
+        def cell(t):
+            text = f'{fmt(t["steps_per_s"] / 1e6)} M/s'
+            return text + (f' ({fmt(ratio(t["steps_per_s"], base))}x)' if base else '')
+        lines.append(f'| {n} | {r["steps"]} | {cell(r["batch_exact"])} | '
+                     f'{cell(r["batch_article"])} | '
+                     + (f'{fmt(base / 1e6)} M/s (1x) |' if ro else 'not installed |'))
+    return lines
+
+
+def realtime_table(res):
+    """Return the real-time loop table (Markdown lines)."""
+    if 'skipped' in res:
+        return [f'Skipped: {res["skipped"]}.']
+    lines = ['| timer period | wall | steps / wall s | dropped | sim - wall | '
+             'tick cost p50 / p99 / max | CPU share |', '|---|---|---|---|---|---|---|']
+    for r in res['runs']:
+        c = r['tick_cost_us']
+        lines.append(f'| {fmt(r["timer_period_s"] * 1e3)} ms | {fmt(r["wall_s"])} s | '
+                     f'{r["steps_per_wall_s"]:.1f} | {r["dropped_steps"]} | '
+                     f'{r["sim_minus_wall_s"] * 1e3:.3f} ms | {fmt(c["p50"])} / '
+                     f'{fmt(c["p99"])} / {fmt(c["max"])} us | {100 * r["cpu_share"]:.1f} % |')
+    return lines
+
+
+def accuracy_table(res):
+    """Return the accuracy table (Markdown lines)."""
+    if 'skipped' in res:
+        return [f'Skipped: {res["skipped"]}.']
+    lines = ['| experiment | solver | T | max position error | CPU per simulated s |',
+             '|---|---|---|---|---|']
+    notes = []
+    for name, case in res['cases'].items():
+        if 'skipped' in case:
+            notes.append(f'{name}: skipped ({case["skipped"]}).')
+            continue
+        for r in case['rows']:
+            lines.append(f'| {name} ({fmt(case["duration_s"])} s, path '
+                         f'{fmt(case["path_length_m"])} m) | {r["solver"]} | '
+                         f'{fmt(r["time_step"] * 1e3)} ms | {fmt(r["max_error_m"] * 1e3)} mm | '
+                         f'{fmt(r["cpu_s_per_sim_s"] * 1e3)} ms |')
+    return lines + ([''] + notes if notes else [])
+
+
+def verification_lines(v):
+    """Return the MuJoCo model check (Markdown lines)."""
+    if isinstance(v, str):
+        return [f'MuJoCo model check: {v}.']
+    ns = v['noslip_iterations']
+    steady = ', '.join(f'v = {tuple(s["v"])} V: {fmt(100 * s["rel_error"], 2)} %'
+                       for s in v['steady'])
+    lines = [f'MuJoCo model check (same machine, Table 1, P = 1 N, {fmt(v["seconds"])} s): '
+             f'mass matrix equals M / r to {fmt(v["mass_matrix_rel_error"], 2)}; steady '
+             f'velocity outside the dead zone (kinetic frictionloss) differs from corexy_sim '
+             f'by {steady}.', '',
+             '| input (v1, v2) | what | corexy_sim moves | MuJoCo, no noslip | '
+             f'MuJoCo, noslip {ns} |', '|---|---|---|---|---|']
+    for h in v['hold']:
+        lines.append(f'| {tuple(h["v"])} V | {h["what"]} | '
+                     f'{fmt(h["corexy_displacement"] * 1e3)} mm | '
+                     f'{fmt(h["mujoco_displacement_noslip_0"] * 1e3)} mm | '
+                     f'{fmt(h[f"mujoco_displacement_noslip_{ns}"] * 1e3)} mm |')
+    return lines
+
+
+def goals(results):
+    """Return the goals as (goal, measured, met) rows."""
+    rows = []
+    ss = results['single_step']
+    ns = ss['noslip_iterations']
+    if ss['mujoco']:
+        worst = min(ratio(r[f'mj_step_noslip{ns}']['us_per_step'], r['exact']['us_per_step'])
+                    for r in ss['experiments'].values())
+        worst_plain = min(ratio(r['mj_step']['us_per_step'], r['exact']['us_per_step'])
+                          for r in ss['experiments'].values())
+        worst_art = min(ratio(r['mj_step']['us_per_step'], r['article']['us_per_step'])
+                        for r in ss['experiments'].values())
+        rows.append(('single-device step no slower than mj_step from a Python loop',
+                     f'exact: worst experiment {fmt(worst_plain)}x mj_step speed '
+                     f'({fmt(worst)}x with noslip {ns}); article: {fmt(worst_art)}x',
+                     worst_plain >= 1.0 and worst_art >= 1.0))
+    else:
+        rows.append(('single-device step no slower than mj_step', 'mujoco not installed', None))
+    big = results['batch']['sizes'].get('10000')
+    if big and 'mujoco_rollout' in big:
+        r_ex = ratio(big['batch_exact']['steps_per_s'], big['mujoco_rollout']['steps_per_s'])
+        r_ar = ratio(big['batch_article']['steps_per_s'], big['mujoco_rollout']['steps_per_s'])
+        rows.append(('batch at N = 10 000 at least 20x mujoco.rollout',
+                     f'exact {fmt(r_ex)}x, article {fmt(r_ar)}x', r_ex >= 20.0 and r_ar >= 20.0))
+    else:
+        rows.append(('batch at N = 10 000 at least 20x mujoco.rollout', 'not measured', None))
+    rt = results['realtime']
+    if 'runs' in rt:
+        r = rt['runs'][0]
+        ok = (r['dropped_steps'] == 0 and abs(r['sim_minus_wall_s']) <= r['timer_period_s']
+              + 1e-3 and abs(r['steps_per_wall_s'] - 1000.0) <= 1000.0 * r['timer_period_s']
+              / r['wall_s'] + 1.0)
+        rows.append(('real-time loop: 1000 steps per second, no drift, no dropped steps',
+                     f'{r["steps_per_wall_s"]:.1f} steps/s, {r["dropped_steps"]} dropped, '
+                     f'sim - wall {r["sim_minus_wall_s"] * 1e3:.3f} ms after '
+                     f'{fmt(r["wall_s"])} s', ok))
+    else:
+        rows.append(('real-time loop', rt.get('skipped', 'not measured'), None))
+    return rows
+
+
+def markdown(results, figure=None, heading='##'):
+    """Return the whole results document as Markdown."""
+    m = results['machine']
+    mode = ('`--quick` mode: a smoke test, not figures to quote' if results['quick']
+            else 'full mode')
+    out = [f'{heading} Performance', '',
+           f'Measured by `python bench/run_all.py` ({mode}) on {results["date"]}, '
+           f'machine: {machine_line(m)}. The machine is shared, so every figure stands next '
+           'to a baseline measured in the same run; read the ratios, not the absolute times.',
+           '']
+    if figure:
+        out += [f'![Benchmarks]({figure})', '']
+    out += [f'{heading}# Goals', '', '| goal | measured | met |', '|---|---|---|']
+    for goal, measured, met in goals(results):
+        out.append(f'| {goal} | {measured} | '
+                   f'{"n/a" if met is None else ("yes" if met else "**no**")} |')
+    ss = results['single_step']
+    out += ['', f'{heading}# Single-device step', '',
+            'Cost of one `step(v1, v2)` from a Python loop, best of '
+            f'{ss["repeats"]} interleaved runs, the article\'s experiments at T = 1 ms. In '
+            'brackets: speed relative to the naive numpy implementation of Eq. 45 (2x2 numpy '
+            'matrix operations per step, `bench/naive_numpy.py`). MuJoCo runs the same '
+            'machine (`bench/mujoco_model.py`).', '']
+    out += single_table(ss)
+    out += [''] + verification_lines(ss['verification'])
+    bt = results['batch']
+    out += ['', f'{heading}# Batch throughput', '',
+            'Device-steps per second of `BatchDevices` (numpy, one process) against '
+            f'`mujoco.rollout` of the same machine (noslip {bt["noslip_iterations"]}, '
+            f'{bt["nthread"]} threads), best of {bt["repeats"]}; circle inputs of random '
+            'amplitude and phase. In brackets: ratio to mujoco.rollout.', '']
+    out += batch_table(bt)
+    out += ['', f'{heading}# Real-time loop', '',
+            "The node's stepping logic (`RealTimeStepper` from `corexy_sim/realtime.py`) "
+            'driving the exact solver from a steady timer without ROS; a command every 10 ms.',
+            '']
+    out += realtime_table(results['realtime'])
+    out += ['', f'{heading}# Accuracy against cost', '',
+            "Largest distance between the solver's collar position and the event-driven "
+            'reference (`test/reference.py`) on a 10 ms grid. The reference follows the exact '
+            'physics; the article solver differs from it by design where a group sticks.', '']
+    out += accuracy_table(results['accuracy'])
+    return '\n'.join(out) + '\n'
+
+
+def plot(results, path):
+    """Draw the three panels to ``path``; return False if matplotlib is missing."""
+    try:
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    ss = results['single_step']
+    names = list(ss['experiments'])
+    contenders = [k for k in ('exact', 'article', 'naive_numpy', 'mj_step',
+                              f'mj_step_noslip{ss["noslip_iterations"]}')
+                  if k in ss['experiments'][names[0]]]
+    width = 0.8 / len(contenders)
+    for i, c in enumerate(contenders):
+        axes[0].bar([j + i * width for j in range(len(names))],
+                    [ss['experiments'][n][c]['us_per_step'] for n in names], width, label=c)
+    axes[0].set_xticks([j + 0.4 - width / 2 for j in range(len(names))], names)
+    axes[0].set_ylabel('us per step (one device, Python loop)')
+    axes[0].set_title('Single-device step cost')
+    axes[0].legend(fontsize=8)
+    bt = results['batch']['sizes']
+    sizes = [int(n) for n in bt]
+    for c in ('batch_exact', 'batch_article', 'mujoco_rollout'):
+        if c in bt[str(sizes[0])]:
+            axes[1].loglog(sizes, [bt[str(n)][c]['steps_per_s'] for n in sizes], 'o-', label=c)
+    axes[1].set_xlabel('devices N')
+    axes[1].set_ylabel('device-steps per second')
+    axes[1].set_title('Batch throughput')
+    axes[1].legend(fontsize=8)
+    acc = results['accuracy']
+    if 'cases' in acc:
+        for name, case in acc['cases'].items():
+            for solver, marker in (('exact', 'o-'), ('article', 's--')):
+                rows = [r for r in case.get('rows', []) if r['solver'] == solver]
+                if rows:
+                    axes[2].loglog([r['cpu_s_per_sim_s'] * 1e3 for r in rows],
+                                   [max(r['max_error_m'], 1e-12) * 1e3 for r in rows], marker,
+                                   label=f'{solver}, {name}')
+        axes[2].set_xlabel('CPU ms per simulated second (T = 1, 0.5, 0.1 ms)')
+        axes[2].set_ylabel('max position error against the reference [mm]')
+        axes[2].legend(fontsize=7)
+    else:
+        axes[2].text(0.5, 0.5, 'reference not available', ha='center', va='center')
+    axes[2].set_title('Accuracy against cost')
+    fig.suptitle(f'corexy_sim benchmarks: {results["machine"]["cpu"]}, '
+                 f'nproc {results["machine"]["nproc"]}'
+                 + (' (quick mode)' if results['quick'] else ''), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return True
+
+
+def main(argv=None) -> int:
+    """Run everything; write JSON, Markdown and the plot; print the Markdown."""
+    parser = argparse.ArgumentParser(description='Run the corexy_sim benchmarks.')
+    parser.add_argument('--quick', action='store_true', help='seconds, not minutes (CI)')
+    parser.add_argument('--out', default=str(ROOT / 'out' / 'bench'),
+                        help='directory for results.json, results.md, performance.png')
+    parser.add_argument('--docs', action='store_true',
+                        help=f'also write {FRAGMENT} and {FIGURE} (full mode)')
+    args = parser.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    results = {'machine': machine(), 'quick': args.quick,
+               'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
+               'mujoco_installed': mujoco_model.available()}
+    for key, module in (('single_step', single_step), ('batch', batch_throughput),
+                        ('realtime', realtime_loop), ('accuracy', accuracy)):
+        t = time.time()
+        results[key] = module.run(args.quick)
+        print(f'{key}: {time.time() - t:.1f} s', file=sys.stderr)
+    results['wall_s'] = time.time() - t0
+    (out / 'results.json').write_text(json.dumps(results, indent=1, default=float) + '\n')
+    has_plot = plot(results, out / 'performance.png')
+    text = markdown(results, 'performance.png' if has_plot else None)
+    (out / 'results.md').write_text(text)
+    print(text)
+    if args.docs:
+        if args.quick:
+            print('--docs ignored in quick mode (its numbers are not for the README)',
+                  file=sys.stderr)
+        else:
+            fig = ROOT / FIGURE
+            fig.parent.mkdir(parents=True, exist_ok=True)
+            has_plot = plot(results, fig)
+            frag = ROOT / FRAGMENT
+            frag.parent.mkdir(parents=True, exist_ok=True)
+            frag.write_text(markdown(results, FIGURE if has_plot else None))
+            print(f'wrote {frag} and {fig}', file=sys.stderr)
+    if not all(math.isfinite(r['us_per_step']) for e in results['single_step']['experiments']
+               .values() for r in e.values() if isinstance(r, dict)):
+        return 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
