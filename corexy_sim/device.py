@@ -172,12 +172,15 @@ class CoreXYDevice:
         :param v2: motor 2 voltage command [V]
         :raises InputError: if a voltage is not a finite number (nothing changes)
         """
-        if not (_finite(v1) and _finite(v2)):
-            raise InputError(f'voltage command ({v1!r}, {v2!r}) is invalid: '
-                             'both must be finite numbers')
-        # numpy scalars would turn every later operation into numpy's (slow, and
-        # bool arithmetic differs); the hot path runs on Python floats.
-        v1, v2 = float(v1), float(v2)
+        # Fast path: two finite Python floats (x - x is 0.0 unless x is inf or nan).
+        if not (type(v1) is float and type(v2) is float
+                and v1 - v1 == 0.0 and v2 - v2 == 0.0):
+            if not (_finite(v1) and _finite(v2)):
+                raise InputError(f'voltage command ({v1!r}, {v2!r}) is invalid: '
+                                 'both must be finite numbers')
+            # numpy scalars would turn every later operation into numpy's (slow, and
+            # bool arithmetic differs); the hot path runs on Python floats.
+            v1, v2 = float(v1), float(v2)
         c = self._coef
         lim = c.supply
         a1 = lim if v1 > lim else (-lim if v1 < -lim else v1)

@@ -32,7 +32,8 @@ diagonal motion the u and w elements chatter: that is the article's method.
 
 from typing import Optional, Tuple
 
-from corexy_sim.solvers import apply_travel_limits, group_flags, StepOutput
+from corexy_sim.solvers import (apply_travel_limits, StepOutput, STUCK_U, STUCK_W, STUCK_X,
+                                STUCK_Y)
 
 #: AB2 history carried between steps: (dx, dy, ax, ay, stuck-axes mode) of the
 #: previous step, or None to restart with an Euler step.
@@ -121,8 +122,14 @@ def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
         ndx, clamped = 0.0, True
     if dy != 0.0 and ndy * dy <= 0.0:
         ndy, clamped = 0.0, True
-    nx, ny, ndx, ndy, sx, sy, limits = apply_travel_limits(c, x, y, ndx, ndy, sx, sy)
-    if limits:
+    nx, ny = x + sx, y + sy
+    if nx <= c.x_min or nx >= c.x_max or ny <= c.y_min or ny >= c.y_max:
+        nx, ny, ndx, ndy, sx, sy, limits = apply_travel_limits(c, x, y, ndx, ndy, sx, sy)
         clamped = True
-    out = (nx, ny, ndx, ndy, sx, sy, bx, by, group_flags(ndx, ndy) | limits)
+    else:
+        limits = 0
+    # The same expressions as group_flags, inline (the hot path).
+    flags = ((ndx == 0.0) * STUCK_X | (ndy == 0.0) * STUCK_Y
+             | (ndx + ndy == 0.0) * STUCK_U | (ndx - ndy == 0.0) * STUCK_W)
+    out = (nx, ny, ndx, ndy, sx, sy, bx, by, flags | limits)
     return out, (None if clamped else (dx, dy, ax, ay, mode))

@@ -30,8 +30,8 @@ line end the step with a rate of exactly 0.0, so sticking is exact.
 
 from typing import Tuple
 
-from corexy_sim.solvers import (apply_travel_limits, AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN,
-                                group_flags, StepOutput)
+from corexy_sim.solvers import (apply_travel_limits, StepOutput, STUCK_U, STUCK_W, STUCK_X,
+                                STUCK_Y)
 
 #: Sign patterns (sigma_x, sigma_y, sigma_u, sigma_w) of the eight sectors between
 #: the lines x = 0, y = 0, x + y = 0 and x - y = 0, counter-clockwise from +x.
@@ -85,6 +85,9 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
     if (abs(py) <= cy + cu + cw and abs(px) <= cx + cu + cw
             and abs(py - px) <= cx + cy + 2.0 * cw and abs(px + py) <= cx + cy + 2.0 * cu):
         return 0.0, 0.0
+    # The remaining candidates, best objective first-come: the lines, then the
+    # other sectors (the batch path keeps the same order).  The objective is
+    # written out (the same expression as _objective) to spare a call each.
     best = None
     best_f = 0.0
     # On a line d . z = 0 the other three terms are linear in the position along it.
@@ -96,7 +99,9 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
         if s == 0.0:
             continue
         zx, zy = s * ex, s * ey
-        f = _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy)
+        dzx, dzy = zx - vx, zy - vy
+        f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
+             + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
         if best is None or f < best_f:
             best, best_f = (zx, zy), f
     for k in range(8):
@@ -107,7 +112,9 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
         zy = vy - ty * (sy * cy + su * cu - sw * cw)
         if (sx * zx >= 0.0 and sy * zy >= 0.0 and su * (zx + zy) >= 0.0
                 and sw * (zx - zy) >= 0.0):
-            f = _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy)
+            dzx, dzy = zx - vx, zy - vy
+            f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
+                 + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
             if best is None or f < best_f:
                 best, best_f = (zx, zy), f
     if best is None:
@@ -156,10 +163,14 @@ def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float) -> S
             zx, zy = _soft(mx * vx, tau * (cx + cu + cw)) / mx, 0.0
     else:
         zx, zy = solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw)
-    friction_x = mx * (zx - vx) / tau
-    friction_y = my * (zy - vy) / tau
-    nx, ny, zx, zy, sx, sy, limits = apply_travel_limits(c, x, y, zx, zy, tau * zx, tau * zy)
-    if limits & (AT_X_MIN | AT_X_MAX | AT_Y_MIN | AT_Y_MAX):
-        friction_x = mx * (zx - vx) / tau
-        friction_y = my * (zy - vy) / tau
-    return nx, ny, zx, zy, sx, sy, friction_x, friction_y, group_flags(zx, zy) | limits
+    sx, sy = tau * zx, tau * zy
+    nx, ny = x + sx, y + sy
+    if nx <= c.x_min or nx >= c.x_max or ny <= c.y_min or ny >= c.y_max:
+        nx, ny, zx, zy, sx, sy, limits = apply_travel_limits(c, x, y, zx, zy, sx, sy)
+    else:
+        limits = 0
+    # The same expressions as group_flags, inline (the hot path).
+    flags = ((zx == 0.0) * STUCK_X | (zy == 0.0) * STUCK_Y
+             | (zx + zy == 0.0) * STUCK_U | (zx - zy == 0.0) * STUCK_W)
+    return (nx, ny, zx, zy, sx, sy, mx * (zx - vx) / tau, my * (zy - vy) / tau,
+            flags | limits)
