@@ -70,8 +70,36 @@ def solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw):
     """
     Vectorized :func:`corexy_sim.solvers.exact.solve_velocity`; every argument shape (N,).
 
+    Like the scalar solver it first tries, for every device, the sector its
+    free velocity lies in and then the origin; only the devices neither settles
+    go through the full enumeration (:func:`_solve_all_candidates`), usually a
+    small share of the fleet.  Each value is computed by the same expression
+    as there, so the result is the same to the last bit.
+
     :returns: (zx, zy) [m/s], each shape (N,)
     """
+    tx, ty = tau / mx, tau / my
+    signs = _SECTORS[_sector_of(vx, vy)]                                # (N, 4)
+    sx, sy, su, sw = signs[:, 0], signs[:, 1], signs[:, 2], signs[:, 3]
+    zx = vx - tx * (sx * cx + su * cu + sw * cw)
+    zy = vy - ty * (sy * cy + su * cu - sw * cw)
+    first = ((sx * zx >= 0.0) & (sy * zy >= 0.0) & (su * (zx + zy) >= 0.0)
+             & (sw * (zx - zy) >= 0.0) & ((zx != 0.0) | (zy != 0.0)))
+    px, py = mx * vx / tau, my * vy / tau
+    origin = ((np.abs(py) <= cy + cu + cw) & (np.abs(px) <= cx + cu + cw)
+              & (np.abs(py - px) <= cx + cy + 2.0 * cw) & (np.abs(px + py) <= cx + cy + 2.0 * cu))
+    settled = first | origin
+    zx = np.where(first, zx, 0.0)
+    zy = np.where(first, zy, 0.0)
+    if not settled.all():
+        rest = np.flatnonzero(~settled)
+        zx[rest], zy[rest] = _solve_all_candidates(
+            *(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw)))
+    return zx, zy
+
+
+def _solve_all_candidates(mx, my, tau, vx, vy, cx, cy, cu, cw):
+    # Every candidate of every device at once: (N, 8) sectors and (N, 4) lines.
     tx, ty = tau / mx, tau / my
     sx, sy, su, sw = (_SECTORS[:, i][None, :] for i in range(4))        # (1, 8)
     czx = vx[:, None] - tx[:, None] * (sx * cx[:, None] + su * cu[:, None] + sw * cw[:, None])
