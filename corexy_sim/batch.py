@@ -43,6 +43,9 @@ def _coefficient_arrays(params: Sequence[CoreXYParams]) -> dict:
     out = {name: np.array([getattr(c, name) for c in coefs], dtype=np.float64)
            for name in ('time_step', 'radius', 'resistance', 'back_emf', 'mass_x', 'mass_y',
                         'damping', 'gain', 'supply', 'x_min', 'x_max', 'y_min', 'y_max')}
+    #: False when no device has a finite travel limit: the steps skip the end stops.
+    out['finite_limits'] = bool(np.isfinite(np.concatenate(
+        [out['x_min'], out['x_max'], out['y_min'], out['y_max']])).any())
     out['static'] = np.array([c.static for c in coefs], dtype=np.float64)     # (N, 4)
     out['kinetic'] = np.array([c.kinetic for c in coefs], dtype=np.float64)   # (N, 4)
     return out
@@ -171,6 +174,12 @@ def exact_step(c: dict, x, y, dx, dy, fx, fy):
     cu = np.where(dx + dy == 0.0, cs[:, 2], ck[:, 2])
     cw = np.where(dx - dy == 0.0, cs[:, 3], ck[:, 3])
     zx, zy = solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw)
+    if not c['finite_limits']:
+        # No end stops anywhere: nothing blocks, nothing is clamped (the same
+        # values _travel_limits returns with infinite limits).
+        sx, sy = tau * zx, tau * zy
+        return (x + sx, y + sy, zx, zy, sx, sy, mx * (zx - vx) / tau, my * (zy - vy) / tau,
+                _group_flags(zx, zy))
     block_x = (((x <= c['x_min']) & (vx < 0.0) & (zx < 0.0))
                | ((x >= c['x_max']) & (vx > 0.0) & (zx > 0.0)))
     block_y = (((y <= c['y_min']) & (vy < 0.0) & (zy < 0.0))
@@ -236,8 +245,12 @@ def article_step(c: dict, x, y, dx, dy, fx, fy, history: dict):
     clamp_y = (dy != 0.0) & (ndy * dy <= 0.0)
     ndx = np.where(clamp_x, 0.0, ndx)
     ndy = np.where(clamp_y, 0.0, ndy)
-    nx, ny, ndx, ndy, sx, sy, limits = _travel_limits(c, x, y, ndx, ndy, sx, sy)
-    history['valid'] = ~(clamp_x | clamp_y | (limits != 0))
+    if c['finite_limits']:
+        nx, ny, ndx, ndy, sx, sy, limits = _travel_limits(c, x, y, ndx, ndy, sx, sy)
+        history['valid'] = ~(clamp_x | clamp_y | (limits != 0))
+    else:
+        nx, ny, limits = x + sx, y + sy, 0
+        history['valid'] = ~(clamp_x | clamp_y)
     history['dx'], history['dy'], history['ax'], history['ay'] = dx, dy, ax, ay
     history['mode'] = mode
     return nx, ny, ndx, ndy, sx, sy, bx, by, _group_flags(ndx, ndy) | limits
