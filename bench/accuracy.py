@@ -139,7 +139,7 @@ def run(quick: bool = False) -> dict:
     repeats = 1 if quick else 3
     out = {'reference': path, 'cases': {}}
     for name, duration in cases.items():
-        ref = reference(path, name, duration, timeout=20.0 if quick else 60.0)
+        ref = reference(path, name, duration, timeout=10.0 if quick else 30.0)
         if isinstance(ref, str):
             out['cases'][name] = {'skipped': ref}
             continue

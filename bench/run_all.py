@@ -184,6 +184,23 @@ def goals(results):
     return rows
 
 
+#: Why a goal can be missed on this machine (shown only for goals the run missed).
+WHY = {
+    'single-device step': (
+        'single-device step: the exact solver settles most steps on its first two '
+        'candidates (the free sector, the origin), but a step with one friction group '
+        'stuck on its line (partial sticking, e.g. the ramp after breakaway, where the motor 2 '
+        'group holds) enumerates all twelve candidates in Python; `mj_step` is compiled '
+        'code behind one Python call, so both pay about the same interpreter overhead and '
+        'the enumeration decides.'),
+    'batch at N': (
+        'batch: a BatchDevices step is some 60 to 100 numpy calls over arrays of N, and '
+        'the exact solver enumerates all twelve candidates for the devices not settled by '
+        'the first two; `mujoco.rollout` runs compiled `mj_step` on every core. 20x would '
+        'need a few tens of ns per device-step from numpy on this machine.'),
+}
+
+
 def markdown(results, figure=None, heading='##'):
     """Return the whole results document as Markdown."""
     m = results['machine']
@@ -200,6 +217,10 @@ def markdown(results, figure=None, heading='##'):
     for goal, measured, met in goals(results):
         out.append(f'| {goal} | {measured} | '
                    f'{"n/a" if met is None else ("yes" if met else "**no**")} |')
+    missed = [goal for goal, _, met in goals(results) if met is False]
+    if missed:
+        out += ['', 'Where a goal is missed, why:', '']
+        out += [f'- {WHY[key]}' for key in WHY if any(goal.startswith(key) for goal in missed)]
     ss = results['single_step']
     out += ['', f'{heading}# Single-device step', '',
             'Cost of one `step(v1, v2)` from a Python loop, best of '
@@ -235,6 +256,7 @@ def plot(results, path):
         import matplotlib
         matplotlib.use('Agg')
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
     except ImportError:
         return False
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
@@ -269,6 +291,7 @@ def plot(results, path):
                     axes[2].loglog([r['cpu_s_per_sim_s'] * 1e3 for r in rows],
                                    [max(r['max_error_m'], 1e-12) * 1e3 for r in rows], marker,
                                    label=f'{solver}, {name}')
+        axes[2].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         axes[2].set_xlabel('CPU ms per simulated second (T = 1, 0.5, 0.1 ms)')
         axes[2].set_ylabel('max position error against the reference [mm]')
         axes[2].legend(fontsize=7)
