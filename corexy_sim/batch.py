@@ -96,9 +96,42 @@ def solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw):
     zy = np.where(first, zy, 0.0)
     if not settled.all():
         rest = np.flatnonzero(~settled)
-        zx[rest], zy[rest] = _solve_all_candidates(
-            *(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw)))
+        args = tuple(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw))
+        lzx, lzy, on_line = _solve_on_lines(*args)
+        zx[rest], zy[rest] = lzx, lzy
+        if not on_line.all():
+            left = rest[~on_line]
+            zx[left], zy[left] = _solve_all_candidates(*(a[~on_line] for a in args))
     return zx, zy
+
+
+# Per line (x, y, u, w): its direction d = (a, b), and which capacities make the
+# cross term and the cap of the scalar solver's line test.
+_LINE_D = np.array([(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0)])
+
+
+def _solve_on_lines(mx, my, tau, vx, vy, cx, cy, cu, cw):
+    # The scalar solver's line test (a group stuck while the collar slides along
+    # its line), the first line that passes, in the same order.
+    thresholds = np.stack([cy + cu + cw, cx + cu + cw, cx + cy + 2.0 * cw,
+                           cx + cy + 2.0 * cu], axis=1)                  # (N, 4)
+    ex, ey = _LINES[:, 0][None, :], _LINES[:, 1][None, :]
+    s = (_soft(mx[:, None] * ex * vx[:, None] + my[:, None] * ey * vy[:, None],
+               tau[:, None] * thresholds) / (mx[:, None] * ex * ex + my[:, None] * ey * ey))
+    lzx, lzy = s * ex, s * ey
+    a, b = _LINE_D[:, 0][None, :], _LINE_D[:, 1][None, :]
+    cuw, cxy = cu - cw, cx - cy
+    cross = np.stack([cuw, cuw, cxy, cxy], axis=1)
+    cap = np.stack([cx, cy, 2.0 * cu, 2.0 * cw], axis=1)
+    t = tau[:, None]
+    g = (mx[:, None] * (lzx - vx[:, None]) * a + my[:, None] * (lzy - vy[:, None]) * b
+         + np.where(s > 0.0, t * cross, -t * cross))
+    ok = (s != 0.0) & (np.abs(g) <= t * cap)
+    first = np.argmax(ok, axis=1)
+    rows = np.arange(vx.shape[0])
+    on_line = ok[rows, first]
+    return (np.where(on_line, lzx[rows, first], 0.0), np.where(on_line, lzy[rows, first], 0.0),
+            on_line)
 
 
 def _solve_all_candidates(mx, my, tau, vx, vy, cx, cy, cu, cw):

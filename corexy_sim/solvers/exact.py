@@ -85,7 +85,23 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
     if (abs(py) <= cy + cu + cw and abs(px) <= cx + cu + cw
             and abs(py - px) <= cx + cy + 2.0 * cw and abs(px + py) <= cx + cy + 2.0 * cu):
         return 0.0, 0.0
-    # The remaining candidates, best objective first-come: the lines, then the
+    # A group stuck while the collar slides along its line (one motor driving, the
+    # other's group holding): the soft threshold along the line is the minimizer
+    # when what is left of the subgradient across the line fits in that group's
+    # capacity, |g . d| <= T c_d |d|^2 (g: gradient of the other terms).
+    cuw, cxy = cu - cw, cx - cy
+    for ex, ey, k, a, b, cross, cap in ((0.0, 1.0, cy + cu + cw, 1.0, 0.0, cuw, cx),
+                                        (1.0, 0.0, cx + cu + cw, 0.0, 1.0, cuw, cy),
+                                        (1.0, -1.0, cx + cy + 2.0 * cw, 1.0, 1.0, cxy, 2.0 * cu),
+                                        (1.0, 1.0, cx + cy + 2.0 * cu, 1.0, -1.0, cxy, 2.0 * cw)):
+        s = _soft(mx * ex * vx + my * ey * vy, tau * k) / (mx * ex * ex + my * ey * ey)
+        if s == 0.0:
+            continue
+        zx, zy = s * ex, s * ey
+        g = mx * (zx - vx) * a + my * (zy - vy) * b + (tau * cross if s > 0.0 else -tau * cross)
+        if abs(g) <= tau * cap:
+            return zx, zy
+    # Otherwise (rare: near a kink) every candidate, best objective first-come: the lines, then the
     # other sectors (the batch path keeps the same order).  The objective is
     # written out (the same expression as _objective) to spare a call each.
     best = None
