@@ -105,28 +105,28 @@ def solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw):
     return zx, zy
 
 
-# Per line (x, y, u, w): its direction d = (a, b), and which capacities make the
-# cross term and the cap of the scalar solver's line test.
-_LINE_D = np.array([(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0)])
+# The scalar solver's line tests, in its order (w, u, x, y): the direction e along
+# the line and the group direction d = (a, b) across it.
+_TEST_E = np.array([(1.0, 1.0), (1.0, -1.0), (0.0, 1.0), (1.0, 0.0)])
+_TEST_D = np.array([(1.0, -1.0), (1.0, 1.0), (1.0, 0.0), (0.0, 1.0)])
 
 
 def _solve_on_lines(mx, my, tau, vx, vy, cx, cy, cu, cw):
-    # The scalar solver's line test (a group stuck while the collar slides along
-    # its line), the first line that passes, in the same order.
-    thresholds = np.stack([cy + cu + cw, cx + cu + cw, cx + cy + 2.0 * cw,
-                           cx + cy + 2.0 * cu], axis=1)                  # (N, 4)
-    ex, ey = _LINES[:, 0][None, :], _LINES[:, 1][None, :]
+    # A group stuck while the collar slides along its line: the first line whose
+    # soft threshold passes the subgradient test, as the scalar solver does it.
+    thresholds = np.stack([cx + cy + 2.0 * cu, cx + cy + 2.0 * cw, cy + cu + cw,
+                           cx + cu + cw], axis=1)                       # (N, 4)
+    ex, ey = _TEST_E[:, 0][None, :], _TEST_E[:, 1][None, :]
     s = (_soft(mx[:, None] * ex * vx[:, None] + my[:, None] * ey * vy[:, None],
                tau[:, None] * thresholds) / (mx[:, None] * ex * ex + my[:, None] * ey * ey))
     lzx, lzy = s * ex, s * ey
-    a, b = _LINE_D[:, 0][None, :], _LINE_D[:, 1][None, :]
-    cuw, cxy = cu - cw, cx - cy
-    cross = np.stack([cuw, cuw, cxy, cxy], axis=1)
-    cap = np.stack([cx, cy, 2.0 * cu, 2.0 * cw], axis=1)
-    t = tau[:, None]
+    a, b = _TEST_D[:, 0][None, :], _TEST_D[:, 1][None, :]
+    cxy, cuw = tau * (cx - cy), tau * (cu - cw)
+    cross = np.stack([cxy, cxy, cuw, cuw], axis=1)
+    cap = np.stack([2.0 * tau * cw, 2.0 * tau * cu, tau * cx, tau * cy], axis=1)
     g = (mx[:, None] * (lzx - vx[:, None]) * a + my[:, None] * (lzy - vy[:, None]) * b
-         + np.where(s > 0.0, t * cross, -t * cross))
-    ok = (s != 0.0) & (np.abs(g) <= t * cap)
+         + np.where(s > 0.0, cross, -cross))
+    ok = (s != 0.0) & (np.abs(g) <= cap)
     first = np.argmax(ok, axis=1)
     rows = np.arange(vx.shape[0])
     on_line = ok[rows, first]

@@ -89,18 +89,32 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
     # other's group holding): the soft threshold along the line is the minimizer
     # when what is left of the subgradient across the line fits in that group's
     # capacity, |g . d| <= T c_d |d|^2 (g: gradient of the other terms).
-    cuw, cxy = cu - cw, cx - cy
-    for ex, ey, k, a, b, cross, cap in ((0.0, 1.0, cy + cu + cw, 1.0, 0.0, cuw, cx),
-                                        (1.0, 0.0, cx + cu + cw, 0.0, 1.0, cuw, cy),
-                                        (1.0, -1.0, cx + cy + 2.0 * cw, 1.0, 1.0, cxy, 2.0 * cu),
-                                        (1.0, 1.0, cx + cy + 2.0 * cu, 1.0, -1.0, cxy, 2.0 * cw)):
-        s = _soft(mx * ex * vx + my * ey * vy, tau * k) / (mx * ex * ex + my * ey * ey)
-        if s == 0.0:
-            continue
-        zx, zy = s * ex, s * ey
-        g = mx * (zx - vx) * a + my * (zy - vy) * b + (tau * cross if s > 0.0 else -tau * cross)
-        if abs(g) <= tau * cap:
-            return zx, zy
+    # Unrolled, belt lines first (the everyday CoreXY case); at most one passes.
+    cxy, cuw = tau * (cx - cy), tau * (cu - cw)
+    # Line x - y = 0 (group w stuck, motion along (1, 1)).
+    s = _soft(mx * vx + my * vy, tau * (cx + cy + 2.0 * cu)) / (mx + my)
+    if s != 0.0:
+        g = mx * (s - vx) - my * (s - vy) + (cxy if s > 0.0 else -cxy)
+        if abs(g) <= 2.0 * tau * cw:
+            return s, s
+    # Line x + y = 0 (group u stuck, motion along (1, -1)).
+    s = _soft(mx * vx - my * vy, tau * (cx + cy + 2.0 * cw)) / (mx + my)
+    if s != 0.0:
+        g = mx * (s - vx) + my * (-s - vy) + (cxy if s > 0.0 else -cxy)
+        if abs(g) <= 2.0 * tau * cu:
+            return s, -s
+    # Line x = 0 (group x stuck, motion along y).
+    s = _soft(my * vy, tau * (cy + cu + cw)) / my
+    if s != 0.0:
+        g = -mx * vx + (cuw if s > 0.0 else -cuw)
+        if abs(g) <= tau * cx:
+            return 0.0, s
+    # Line y = 0 (group y stuck, motion along x).
+    s = _soft(mx * vx, tau * (cx + cu + cw)) / mx
+    if s != 0.0:
+        g = -my * vy + (cuw if s > 0.0 else -cuw)
+        if abs(g) <= tau * cy:
+            return s, 0.0
     # Otherwise (rare: near a kink) every candidate, best objective first-come: the lines, then the
     # other sectors (the batch path keeps the same order).  The objective is
     # written out (the same expression as _objective) to spare a call each.
