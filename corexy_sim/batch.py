@@ -63,12 +63,6 @@ def _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy):
                      + cw * np.abs(zx - zy)))
 
 
-def _sector_of(vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
-    upper = np.where(vx >= 0.0, np.where(vx >= vy, 0, 1), np.where(vy >= -vx, 2, 3))
-    lower = np.where(vx < 0.0, np.where(-vx >= -vy, 4, 5), np.where(-vy >= vx, 6, 7))
-    return np.where(vy >= 0.0, upper, lower)
-
-
 def solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw):
     """
     Vectorized :func:`corexy_sim.solvers.exact.solve_velocity`; every argument shape (N,).
@@ -82,8 +76,10 @@ def solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw):
     :returns: (zx, zy) [m/s], each shape (N,)
     """
     tx, ty = tau / mx, tau / my
-    signs = _SECTORS[_sector_of(vx, vy)]                                # (N, 4)
-    sx, sy, su, sw = signs[:, 0], signs[:, 1], signs[:, 2], signs[:, 3]
+    sx = np.where(vx >= 0.0, 1.0, -1.0)
+    sy = np.where(vy >= 0.0, 1.0, -1.0)
+    su = np.where(vx + vy >= 0.0, 1.0, -1.0)
+    sw = np.where(vx - vy >= 0.0, 1.0, -1.0)
     zx = vx - tx * (sx * cx + su * cu + sw * cw)
     zy = vy - ty * (sy * cy + su * cu - sw * cw)
     first = ((sx * zx >= 0.0) & (sy * zy >= 0.0) & (su * (zx + zy) >= 0.0)
@@ -143,11 +139,6 @@ def _solve_all_candidates(mx, my, tau, vx, vy, cx, cy, cu, cw):
     consistent = ((sx * czx >= 0.0) & (sy * czy >= 0.0) & (su * (czx + czy) >= 0.0)
                   & (sw * (czx - czy) >= 0.0))                           # (N, 8)
     rows = np.arange(vx.shape[0])
-    k0 = _sector_of(vx, vy)
-    first = consistent[rows, k0] & ((czx[rows, k0] != 0.0) | (czy[rows, k0] != 0.0))
-    px, py = mx * vx / tau, my * vy / tau
-    origin = ((np.abs(py) <= cy + cu + cw) & (np.abs(px) <= cx + cu + cw)
-              & (np.abs(py - px) <= cx + cy + 2.0 * cw) & (np.abs(px + py) <= cx + cy + 2.0 * cu))
     thresholds = np.stack([cy + cu + cw, cx + cu + cw, cx + cy + 2.0 * cw,
                            cx + cy + 2.0 * cu], axis=1)                  # (N, 4)
     ex, ey = _LINES[:, 0][None, :], _LINES[:, 1][None, :]
@@ -158,17 +149,11 @@ def _solve_all_candidates(mx, my, tau, vx, vy, cx, cy, cu, cw):
     cand_y = np.concatenate([lzy, czy], axis=1)
     f = _objective(*(a[:, None] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw)), cand_x, cand_y)
     valid = np.concatenate([s != 0.0, consistent], axis=1)
-    valid[rows, 4 + k0] = False
     f = np.where(valid, f, np.inf)
     best = np.argmin(f, axis=1)
     any_valid = valid[rows, best]
-    zx = np.where(any_valid, cand_x[rows, best], 0.0)
-    zy = np.where(any_valid, cand_y[rows, best], 0.0)
-    zx = np.where(origin, 0.0, zx)
-    zy = np.where(origin, 0.0, zy)
-    zx = np.where(first, czx[rows, k0], zx)
-    zy = np.where(first, czy[rows, k0], zy)
-    return zx, zy
+    return (np.where(any_valid, cand_x[rows, best], 0.0),
+            np.where(any_valid, cand_y[rows, best], 0.0))
 
 
 def _group_flags(dx, dy):

@@ -39,16 +39,6 @@ SECTORS = ((1, 1, 1, 1), (1, 1, 1, -1), (-1, 1, 1, -1), (-1, 1, -1, -1),
            (-1, -1, -1, -1), (-1, -1, -1, 1), (1, -1, -1, 1), (1, -1, 1, 1))
 
 
-def _sector_of(vx: float, vy: float) -> int:
-    if vy >= 0.0:
-        if vx >= 0.0:
-            return 0 if vx >= vy else 1
-        return 2 if vy >= -vx else 3
-    if vx < 0.0:
-        return 4 if -vx >= -vy else 5
-    return 6 if -vy >= vx else 7
-
-
 def _soft(value: float, threshold: float) -> float:
     if value > threshold:
         return value - threshold
@@ -71,9 +61,12 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
     :returns: the minimizer (zx, zy) [m/s]; a group on its line has d . z == 0.0 exactly
     """  # noqa: E501
     tx, ty = tau / mx, tau / my
-    # Moving freely is the common case: try the sector v_free lies in first.
-    k0 = _sector_of(vx, vy)
-    sx, sy, su, sw = SECTORS[k0]
+    # Moving freely is the common case: try the sector v_free lies in first (a
+    # zero rate counts as positive: any closed sector holding v_free will do).
+    sx = 1.0 if vx >= 0.0 else -1.0
+    sy = 1.0 if vy >= 0.0 else -1.0
+    su = 1.0 if vx + vy >= 0.0 else -1.0
+    sw = 1.0 if vx - vy >= 0.0 else -1.0
     zx = vx - tx * (sx * cx + su * cu + sw * cw)
     zy = vy - ty * (sy * cy + su * cu - sw * cw)
     if (sx * zx >= 0.0 and sy * zy >= 0.0 and su * (zx + zy) >= 0.0
@@ -134,10 +127,7 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
              + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
         if best is None or f < best_f:
             best, best_f = (zx, zy), f
-    for k in range(8):
-        if k == k0:
-            continue
-        sx, sy, su, sw = SECTORS[k]
+    for sx, sy, su, sw in SECTORS:
         zx = vx - tx * (sx * cx + su * cu + sw * cw)
         zy = vy - ty * (sy * cy + su * cu - sw * cw)
         if (sx * zx >= 0.0 and sy * zy >= 0.0 and su * (zx + zy) >= 0.0
