@@ -46,8 +46,12 @@ def _coefficient_arrays(params: Sequence[CoreXYParams]) -> dict:
     #: False when no device has a finite travel limit: the steps skip the end stops.
     out['finite_limits'] = bool(np.isfinite(np.concatenate(
         [out['x_min'], out['x_max'], out['y_min'], out['y_max']])).any())
-    out['static'] = np.array([c.static for c in coefs], dtype=np.float64)     # (N, 4)
-    out['kinetic'] = np.array([c.kinetic for c in coefs], dtype=np.float64)   # (N, 4)
+    # Capacities per group (x, y, u, w), each its own contiguous (N,) array: numpy
+    # runs faster on those than on columns of an (N, 4) array.
+    out['static'] = tuple(np.array([c.static[i] for c in coefs], dtype=np.float64)
+                          for i in range(4))
+    out['kinetic'] = tuple(np.array([c.kinetic[i] for c in coefs], dtype=np.float64)
+                           for i in range(4))
     return out
 
 
@@ -187,10 +191,10 @@ def exact_step(c: dict, x, y, dx, dy, fx, fy):
     vx = dx + tau * (c['damping'] * dx + fx) / mx
     vy = dy + tau * (c['damping'] * dy + fy) / my
     cs, ck = c['static'], c['kinetic']
-    cx = np.where(dx == 0.0, cs[:, 0], ck[:, 0])
-    cy = np.where(dy == 0.0, cs[:, 1], ck[:, 1])
-    cu = np.where(dx + dy == 0.0, cs[:, 2], ck[:, 2])
-    cw = np.where(dx - dy == 0.0, cs[:, 3], ck[:, 3])
+    cx = np.where(dx == 0.0, cs[0], ck[0])
+    cy = np.where(dy == 0.0, cs[1], ck[1])
+    cu = np.where(dx + dy == 0.0, cs[2], ck[2])
+    cw = np.where(dx - dy == 0.0, cs[3], ck[3])
     zx, zy = solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw)
     if not c['finite_limits']:
         # No end stops anywhere: nothing blocks, nothing is clamped (the same
@@ -235,11 +239,11 @@ def article_step(c: dict, x, y, dx, dy, fx, fy, history: dict):
     for i, (a, b) in enumerate(_GROUP_DIRS):
         resting = rates[i] == 0.0
         rate = np.where(resting, a * base_x / mx + b * base_y / my, rates[i])
-        s = np.where(resting, cs[:, i], ck[:, i]) * np.sign(rate)
+        s = np.where(resting, cs[i], ck[i]) * np.sign(rate)
         bx = bx - s * a
         by = by - s * b
-    bound_x = cs[:, 0] + cs[:, 2] + cs[:, 3]
-    bound_y = cs[:, 1] + cs[:, 2] + cs[:, 3]
+    bound_x = cs[0] + cs[2] + cs[3]
+    bound_y = cs[1] + cs[2] + cs[3]
     hold_x = (dx == 0.0) & (np.abs(fx) <= bound_x)
     hold_y = (dy == 0.0) & (np.abs(fy) <= bound_y)
     bx = np.where(hold_x, -base_x, np.where(dx == 0.0, -bound_x * np.sign(fx), bx))
