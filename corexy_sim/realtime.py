@@ -1,0 +1,330 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Fixed-step stepping against a steady clock, without rclpy.
+
+A 1 kHz timer jitters and skips late periods, so the node does not step once
+per callback.  Each tick asks :class:`RealTimeStepper` how many fixed steps of
+``time_step`` are due by the steady clock since an anchor, and advances that
+many (at most ``max_catch_up_steps``; the rest are dropped and counted, so
+sim time falls behind by exactly the dropped steps and never races to catch
+up a long stall).  Because the due count is computed from the anchor, not
+summed from tick periods, sim time does not drift from wall time.
+
+The stepper also owns the command path: validation of ``[v1, v2]`` commands,
+the last good command, and the command watchdog.
+"""
+
+import math
+import time
+from typing import Any, Callable, Dict, Optional, Sequence
+
+#: Why a command was rejected (the node logs these, throttled).
+REJECT_LENGTH = 'command must have exactly 2 entries [v1, v2]'
+REJECT_NOT_FINITE = 'command entries must be finite numbers (no NaN or Inf)'
+
+# The due count is floor(elapsed / T); elapsed is a difference of floats, so a
+# tick landing exactly on a step boundary may compute 3.9999999.  The slack (a
+# millionth of a step, 1 ns at T = 1 ms, well above the rounding of a steady
+# clock in float seconds after days of uptime) rounds such ties up.
+_TIE_SLACK = 1e-6
+
+
+class RealTimeStepper:
+    """
+    Decide how many fixed steps are due, advance a device, and guard its command.
+
+    :param device: any object with ``step(v1, v2)`` and ``t`` [s] (a CoreXYDevice)
+    :param time_step: the fixed step T [s]
+    :param clock: steady clock returning seconds (default :func:`time.monotonic`)
+    :param real_time_factor: sim seconds per wall second (> 0)
+    :param max_catch_up_steps: most steps one tick may advance (>= 1)
+    :param command_timeout: watchdog timeout [s]; 0 disables the watchdog
+    :param lockstep: advance only on :meth:`request_steps`, never by the clock
+    :param stats_window: width [s] of the window the step rate is measured over
+    """
+
+    def __init__(self, device: Any, time_step: float,
+                 clock: Callable[[], float] = time.monotonic,
+                 real_time_factor: float = 1.0, max_catch_up_steps: int = 100,
+                 command_timeout: float = 0.5, lockstep: bool = False,
+                 stats_window: float = 1.0):
+        if not (math.isfinite(time_step) and time_step > 0.0):
+            raise ValueError(f'time_step = {time_step!r} is invalid: must be > 0')
+        self.device = device
+        self.time_step = float(time_step)
+        self.clock = clock
+        self._check_rtf(real_time_factor)
+        self._check_cap(max_catch_up_steps)
+        self._check_timeout(command_timeout)
+        self.real_time_factor = float(real_time_factor)
+        self.max_catch_up_steps = int(max_catch_up_steps)
+        self.command_timeout = float(command_timeout)
+        self.lockstep = bool(lockstep)
+        self.paused = False
+        self.stats_window = float(stats_window)
+        # Counters since construction; a reset of the device does not clear them.
+        self.steps = 0
+        self.dropped_steps = 0
+        self.rejected_commands = 0
+        self.accepted_commands = 0
+        self.watchdog_trips = 0
+        self.ticks = 0
+        self.max_steps_per_tick = 0
+        self.last_reject_reason = ''
+        self.pending_steps = 0
+        # The command: last good [v1, v2] [V] and when it came (steady s, sim s).
+        self.v1 = self.v2 = 0.0
+        self._command_wall: Optional[float] = None
+        self._command_sim = 0.0
+        self.watchdog_tripped = False
+        now = clock()
+        self._anchor(now)
+        self._window_start, self._window_steps, self._window_dropped = now, 0, 0
+        self.step_rate = 0.0
+        self.dropped_recent = 0
+
+    # -- configuration ----------------------------------------------------------------
+
+    @staticmethod
+    def _check_rtf(value: float) -> None:
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+            raise ValueError(f'real_time_factor = {value!r} is invalid: must be finite and > 0')
+
+    @staticmethod
+    def _check_cap(value: int) -> None:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f'max_catch_up_steps = {value!r} is invalid: must be an int >= 1')
+
+    @staticmethod
+    def _check_timeout(value: float) -> None:
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+            raise ValueError(f'command_timeout = {value!r} is invalid: must be >= 0 '
+                             '(0 disables)')
+
+    def _anchor(self, now: float) -> None:
+        # Steps due at wall time w: anchor_steps + floor((w - anchor_wall) rtf / T).
+        self._anchor_wall = now
+        self._anchor_steps = self.steps + self.dropped_steps
+
+    def set_real_time_factor(self, value: float) -> None:
+        """
+        Change the real-time factor from now on (no burst, no jump of sim time).
+
+        :param value: sim seconds per wall second, > 0
+        :raises ValueError: if not finite and positive
+        """
+        self._check_rtf(value)
+        self._anchor(self.clock())
+        self.real_time_factor = float(value)
+
+    def set_max_catch_up_steps(self, value: int) -> None:
+        """Change the per-tick cap (an int >= 1)."""
+        self._check_cap(value)
+        self.max_catch_up_steps = int(value)
+
+    def set_command_timeout(self, value: float) -> None:
+        """Change the watchdog timeout [s]; 0 disables it."""
+        self._check_timeout(value)
+        self.command_timeout = float(value)
+
+    def set_paused(self, paused: bool) -> None:
+        """
+        Pause or resume the clock-driven stepping.
+
+        On resume the anchor moves to now, so the paused wall time is not caught up.
+        """
+        if self.paused and not paused:
+            self._anchor(self.clock())
+        self.paused = bool(paused)
+
+    def set_lockstep(self, lockstep: bool) -> None:
+        """Switch lockstep on or off; leaving it re-anchors to now (no burst)."""
+        if self.lockstep and not lockstep:
+            self._anchor(self.clock())
+        self.lockstep = bool(lockstep)
+        self.pending_steps = 0
+
+    def request_steps(self, n: int) -> None:
+        """
+        Ask for n more steps in lockstep mode; :meth:`tick` advances them.
+
+        :raises ValueError: if n is not a positive int or lockstep is off
+        """
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f'step count {n!r} is invalid: must be an int >= 1')
+        if not self.lockstep:
+            raise ValueError('steps can only be requested in lockstep mode')
+        self.pending_steps += n
+
+    def restart(self) -> None:
+        """
+        Forget the command and re-anchor the clock, e.g. after the device was reset.
+
+        Counters are kept (they describe the node's life, not the episode).
+        """
+        self.v1 = self.v2 = 0.0
+        self._command_wall = None
+        self._command_sim = 0.0
+        self.watchdog_tripped = False
+        self.pending_steps = 0
+        self._anchor(self.clock())
+
+    # -- commands ----------------------------------------------------------------------
+
+    def command(self, data: Sequence[float]) -> Optional[str]:
+        """
+        Take a voltage command ``[v1, v2]`` [V]; return None if accepted, else the reason.
+
+        A rejected command (wrong length, NaN, Inf, not a number) is counted and
+        the last good command stays in force.  Values beyond the supply voltage
+        are accepted: the device saturates them and flags it.
+        """
+        if len(data) != 2:
+            return self._reject(REJECT_LENGTH + f', got {len(data)}')
+        v1, v2 = data[0], data[1]
+        try:
+            ok = math.isfinite(v1) and math.isfinite(v2)
+        except TypeError:
+            ok = False
+        if not ok or isinstance(v1, bool) or isinstance(v2, bool):
+            return self._reject(REJECT_NOT_FINITE + f', got [{v1!r}, {v2!r}]')
+        self.v1, self.v2 = float(v1), float(v2)
+        self._command_wall = self.clock()
+        self._command_sim = self.device.t
+        self.watchdog_tripped = False
+        self.accepted_commands += 1
+        return None
+
+    def _reject(self, reason: str) -> str:
+        self.rejected_commands += 1
+        self.last_reject_reason = reason
+        return reason
+
+    def _watchdog(self, now: float) -> None:
+        # Runs once per tick in real time, once per step in lockstep.
+        if self._command_wall is None or self.command_timeout <= 0.0 or self.watchdog_tripped:
+            return
+        if self.lockstep:
+            # Lockstep is for deterministic tests: wall time between step requests
+            # is meaningless there, so the timeout counts sim time since the command.
+            age = self.device.t - self._command_sim
+        else:
+            age = now - self._command_wall
+        if age >= self.command_timeout:
+            self.watchdog_tripped = True
+            self.watchdog_trips += 1
+
+    @property
+    def voltages(self) -> tuple:
+        """Return the voltages [V] the next step applies: the command, or zeros on timeout."""
+        if self.watchdog_tripped:
+            return 0.0, 0.0
+        return self.v1, self.v2
+
+    # -- stepping ----------------------------------------------------------------------
+
+    def due_steps(self, now: float) -> int:
+        """Return how many steps are due at steady time ``now`` [s] (before the cap)."""
+        if self.paused:
+            return 0
+        if self.lockstep:
+            return self.pending_steps
+        elapsed = (now - self._anchor_wall) * self.real_time_factor / self.time_step
+        target = self._anchor_steps + int(math.floor(elapsed + _TIE_SLACK))
+        return max(0, target - self.steps - self.dropped_steps)
+
+    def tick(self, on_step: Optional[Callable[[], None]] = None) -> int:
+        """
+        Advance every due step (at most the cap); call ``on_step()`` after each.
+
+        In real time, due steps beyond the cap are dropped and counted; in
+        lockstep they stay pending for the next tick.
+
+        :returns: the number of steps advanced
+        """
+        now = self.clock()
+        self.ticks += 1
+        due = self.due_steps(now)
+        cap = self.max_catch_up_steps
+        if due > cap:
+            if self.lockstep:
+                self.pending_steps -= cap
+            else:
+                self.dropped_steps += due - cap
+                self._window_dropped += due - cap
+            due = cap
+        elif self.lockstep:
+            self.pending_steps -= due
+        device = self.device
+        if not self.lockstep:
+            self._watchdog(now)
+        for _ in range(due):
+            if self.lockstep:
+                self._watchdog(now)
+            if self.watchdog_tripped:
+                device.step(0.0, 0.0)
+            else:
+                device.step(self.v1, self.v2)
+            self.steps += 1
+            if on_step is not None:
+                on_step()
+        if due > self.max_steps_per_tick:
+            self.max_steps_per_tick = due
+        self._window_steps += due
+        self._update_rate(now)
+        return due
+
+    def _update_rate(self, now: float) -> None:
+        span = now - self._window_start
+        if span >= self.stats_window:
+            self.step_rate = self._window_steps / span
+            self.dropped_recent = self._window_dropped
+            self._window_start, self._window_steps, self._window_dropped = now, 0, 0
+
+    # -- statistics ----------------------------------------------------------------------
+
+    @property
+    def sim_lag(self) -> float:
+        """Return how far sim time trails the clock [s] (the dropped steps), real time only."""
+        return self.dropped_steps * self.time_step
+
+    def stats(self) -> Dict[str, Any]:
+        """
+        Return the loop statistics for /diagnostics.
+
+        ``step_rate`` is steps per wall second over the last window (1/T times
+        the real-time factor when keeping up); ``dropped_steps_recent`` the
+        drops in that window.
+        """
+        return {
+            'step_rate': self.step_rate,
+            'steps': self.steps,
+            'dropped_steps': self.dropped_steps,
+            'dropped_steps_recent': self.dropped_recent,
+            'max_steps_per_tick': self.max_steps_per_tick,
+            'ticks': self.ticks,
+            'accepted_commands': self.accepted_commands,
+            'rejected_commands': self.rejected_commands,
+            'last_reject_reason': self.last_reject_reason,
+            'watchdog': self.watchdog_tripped,
+            'watchdog_trips': self.watchdog_trips,
+            'command_timeout': self.command_timeout,
+            'real_time_factor': self.real_time_factor,
+            'paused': self.paused,
+            'lockstep': self.lockstep,
+            'pending_steps': self.pending_steps,
+        }

@@ -1,0 +1,423 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The fixed-step stepper against an injected clock function (no ROS needed).
+
+The clock is a plain callable returning seconds, moved by the test; the
+device is the real :class:`~corexy_sim.device.CoreXYDevice` unless a test
+only counts steps.
+"""
+
+import math
+import random
+
+import pytest
+
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.realtime import RealTimeStepper, REJECT_LENGTH, REJECT_NOT_FINITE
+
+T = 0.001
+
+
+class Clock:
+    """
+    A settable steady clock [s].
+
+    Like ``time.monotonic`` it counts whole nanoseconds and returns float
+    seconds, so advancing it does not accumulate float rounding.
+    """
+
+    def __init__(self, t: float = 1000.0):
+        self.ns = int(round(t * 1e9))
+
+    def __call__(self) -> float:
+        return self.ns / 1e9
+
+    @property
+    def t(self) -> float:
+        return self.ns / 1e9
+
+    def advance(self, dt: float) -> None:
+        self.ns += int(round(dt * 1e9))
+
+
+class CountingDevice:
+    """Records the voltages of every step; t advances by T per step."""
+
+    def __init__(self, record: bool = True):
+        self.t = 0.0
+        self.n = 0
+        self.applied = [] if record else None
+
+    def step(self, v1, v2):
+        self.n += 1
+        self.t = self.n * T
+        if self.applied is not None:
+            self.applied.append((v1, v2))
+
+
+def make(clock=None, device=None, **kw):
+    clock = clock or Clock()
+    device = device or CountingDevice()
+    return RealTimeStepper(device, T, clock=clock, **kw), clock, device
+
+
+# -- catch-up and drift -------------------------------------------------------------
+
+def test_one_step_per_period_on_a_perfect_timer():
+    s, clock, dev = make()
+    for _ in range(100):
+        clock.advance(T)
+        assert s.tick() == 1
+    assert dev.n == 100 and s.dropped_steps == 0
+
+
+def test_nothing_due_before_a_full_step():
+    s, clock, dev = make()
+    clock.advance(0.4 * T)
+    assert s.tick() == 0
+    clock.advance(0.5 * T)
+    assert s.tick() == 0
+    clock.advance(0.2 * T)
+    assert s.tick() == 1
+
+
+def test_late_tick_catches_up_every_missed_step():
+    s, clock, dev = make()
+    clock.advance(T)
+    assert s.tick() == 1
+    clock.advance(7 * T)  # the timer skipped six periods
+    assert s.tick() == 7
+    assert s.dropped_steps == 0
+
+
+def test_4ms_timer_advances_4_steps_per_tick():
+    s, clock, dev = make()
+    for _ in range(250):
+        clock.advance(0.004)
+        assert s.tick() == 4
+    assert dev.n == 1000
+
+
+@pytest.mark.parametrize('rtf', [1.0, 2.0, 0.5])
+def test_no_drift_over_a_long_jittery_run(rtf):
+    """Twenty simulated minutes of a jittery 1 kHz timer: sim time equals rtf x wall time."""
+    rng = random.Random(7)
+    s, clock, dev = make(device=CountingDevice(record=False), real_time_factor=rtf)
+    start = clock.t
+    wall = 1200.0
+    while clock.t - start < wall:
+        # Jitter of +-40 % and an occasional late tick of several periods.
+        period = T * (rng.uniform(0.6, 1.4) if rng.random() > 0.01 else rng.uniform(2, 9))
+        clock.advance(period)
+        s.tick()
+    elapsed = clock.t - start
+    expected = math.floor(elapsed * rtf / T + 1e-6)
+    assert s.steps == expected
+    assert s.dropped_steps == 0
+    assert abs(dev.t - elapsed * rtf) < T
+
+
+def test_sim_time_of_the_real_device_tracks_the_clock():
+    dev = CoreXYDevice()
+    s, clock, _ = make(device=dev)
+    start = clock.t
+    for _ in range(2500):
+        clock.advance(0.004)
+        s.tick()
+    assert dev.step_count == 10000
+    assert dev.t == pytest.approx(clock.t - start, abs=1e-9)
+
+
+def test_cap_drops_the_excess_and_counts_it():
+    s, clock, dev = make(max_catch_up_steps=10)
+    clock.advance(T)
+    s.tick()
+    clock.advance(250 * T)  # a quarter-second stall
+    assert s.tick() == 10
+    assert s.dropped_steps == 240
+    assert s.sim_lag == pytest.approx(0.240)
+    # Afterwards the loop runs at rate again: no burst to recover the dropped steps.
+    clock.advance(T)
+    assert s.tick() == 1
+    assert s.dropped_steps == 240
+    assert s.max_steps_per_tick == 10
+    assert s.stats()['dropped_steps'] == 240
+
+
+def test_dropped_steps_recent_is_per_window():
+    s, clock, dev = make(max_catch_up_steps=5)
+    clock.advance(20 * T)
+    s.tick()
+    clock.advance(1.0)
+    s.tick()
+    assert s.stats()['dropped_steps_recent'] > 0
+    for _ in range(1100):
+        clock.advance(T)
+        s.tick()
+    assert s.stats()['dropped_steps_recent'] == 0
+
+
+def test_step_rate_is_measured_over_the_window():
+    s, clock, dev = make(real_time_factor=2.0)
+    for _ in range(3000):
+        clock.advance(T)
+        s.tick()
+    assert s.stats()['step_rate'] == pytest.approx(2000.0, rel=0.01)
+
+
+def test_changing_rtf_does_not_jump_sim_time():
+    s, clock, dev = make()
+    for _ in range(100):
+        clock.advance(T)
+        s.tick()
+    s.set_real_time_factor(3.0)
+    clock.advance(T)
+    assert s.tick() == 3
+    for _ in range(99):
+        clock.advance(T)
+        s.tick()
+    assert dev.n == 100 + 300
+
+
+@pytest.mark.parametrize('bad', [0.0, -1.0, math.nan, math.inf])
+def test_bad_rtf_is_refused(bad):
+    s, clock, dev = make()
+    with pytest.raises(ValueError):
+        s.set_real_time_factor(bad)
+    assert s.real_time_factor == 1.0
+
+
+def test_bad_construction_is_refused():
+    with pytest.raises(ValueError):
+        make(max_catch_up_steps=0)
+    with pytest.raises(ValueError):
+        make(command_timeout=-1.0)
+    with pytest.raises(ValueError):
+        RealTimeStepper(CountingDevice(), 0.0, clock=Clock())
+
+
+# -- pause and lockstep -------------------------------------------------------------------
+
+def test_pause_stops_and_resume_does_not_burst():
+    s, clock, dev = make()
+    clock.advance(10 * T)
+    assert s.tick() == 10
+    s.set_paused(True)
+    clock.advance(5.0)
+    assert s.tick() == 0
+    s.set_paused(False)
+    assert s.tick() == 0
+    clock.advance(2 * T)
+    assert s.tick() == 2
+    assert s.dropped_steps == 0
+
+
+def test_lockstep_advances_only_on_request():
+    s, clock, dev = make(lockstep=True)
+    clock.advance(1.0)
+    assert s.tick() == 0
+    s.request_steps(4)
+    assert s.tick() == 4
+    assert s.tick() == 0
+    assert dev.n == 4
+
+
+def test_lockstep_keeps_requests_beyond_the_cap_pending():
+    s, clock, dev = make(lockstep=True, max_catch_up_steps=3)
+    s.request_steps(7)
+    assert [s.tick(), s.tick(), s.tick(), s.tick()] == [3, 3, 1, 0]
+    assert s.dropped_steps == 0
+
+
+def test_lockstep_is_independent_of_the_clock():
+    runs = []
+    for jitter in (0.0, 0.3):
+        dev = CoreXYDevice()
+        s, clock, _ = make(device=dev, lockstep=True)
+        s.command([3.0, 1.0])
+        for k in range(50):
+            clock.advance(jitter * k)
+            s.request_steps(10)
+            s.tick()
+        runs.append((dev.x, dev.y, dev.step_count))
+    assert runs[0] == runs[1]
+    assert runs[0][2] == 500
+
+
+def test_request_steps_needs_lockstep_and_a_positive_int():
+    s, clock, dev = make()
+    with pytest.raises(ValueError):
+        s.request_steps(1)
+    s.set_lockstep(True)
+    for bad in (0, -3, 1.5, True):
+        with pytest.raises(ValueError):
+            s.request_steps(bad)
+
+
+def test_leaving_lockstep_does_not_burst():
+    s, clock, dev = make(lockstep=True)
+    clock.advance(10.0)
+    s.set_lockstep(False)
+    assert s.tick() == 0
+    clock.advance(T)
+    assert s.tick() == 1
+
+
+def test_on_step_is_called_after_every_step():
+    s, clock, dev = make()
+    seen = []
+    clock.advance(5 * T)
+    s.tick(lambda: seen.append(dev.n))
+    assert seen == [1, 2, 3, 4, 5]
+
+
+# -- commands and watchdog -------------------------------------------------------------
+
+def test_command_is_applied_to_every_step():
+    s, clock, dev = make()
+    assert s.command([1.5, -2.0]) is None
+    clock.advance(3 * T)
+    s.tick()
+    assert dev.applied == [(1.5, -2.0)] * 3
+
+
+@pytest.mark.parametrize('bad, reason', [
+    ([1.0], REJECT_LENGTH), ([1.0, 2.0, 3.0], REJECT_LENGTH), ([], REJECT_LENGTH),
+    ([math.nan, 0.0], REJECT_NOT_FINITE), ([0.0, math.inf], REJECT_NOT_FINITE),
+    ([-math.inf, 1.0], REJECT_NOT_FINITE), (['1', 2.0], REJECT_NOT_FINITE),
+    ([None, 2.0], REJECT_NOT_FINITE), ([True, 2.0], REJECT_NOT_FINITE),
+])
+def test_rejected_commands_are_counted_and_the_last_good_one_kept(bad, reason):
+    s, clock, dev = make()
+    s.command([1.0, 2.0])
+    got = s.command(bad)
+    assert got.startswith(reason)
+    assert s.rejected_commands == 1 and s.accepted_commands == 1
+    assert s.last_reject_reason == got
+    assert s.voltages == (1.0, 2.0)
+    clock.advance(T)
+    s.tick()
+    assert dev.applied == [(1.0, 2.0)]
+
+
+def test_a_rejected_command_does_not_feed_the_watchdog():
+    s, clock, dev = make(command_timeout=0.5)
+    s.command([1.0, 1.0])
+    for _ in range(6):
+        clock.advance(0.1)
+        s.command([math.nan, 1.0])
+    s.tick()
+    assert s.watchdog_tripped
+    assert s.voltages == (0.0, 0.0)
+
+
+def test_saturating_commands_are_accepted_and_flagged_by_the_device():
+    dev = CoreXYDevice()
+    s, clock, _ = make(device=dev)
+    assert s.command([100.0, -100.0]) is None
+    clock.advance(T)
+    s.tick()
+    assert dev.saturated
+    assert (dev.v1, dev.v2) == (dev.params.supply_voltage, -dev.params.supply_voltage)
+    assert (dev.v1_command, dev.v2_command) == (100.0, -100.0)
+
+
+def test_watchdog_zeroes_voltages_after_the_timeout():
+    s, clock, dev = make(command_timeout=0.5)
+    s.command([2.0, 1.0])
+    for _ in range(499):
+        clock.advance(T)
+        s.tick()
+    assert not s.watchdog_tripped
+    assert dev.applied[-1] == (2.0, 1.0)
+    for _ in range(5):
+        clock.advance(T)
+        s.tick()
+    assert s.watchdog_tripped and s.watchdog_trips == 1
+    assert dev.applied[-1] == (0.0, 0.0)
+    assert s.stats()['watchdog'] is True
+    # A new good command clears it.
+    s.command([0.5, 0.5])
+    clock.advance(T)
+    s.tick()
+    assert not s.watchdog_tripped and dev.applied[-1] == (0.5, 0.5)
+    assert s.watchdog_trips == 1
+
+
+def test_watchdog_trips_during_a_single_long_tick():
+    s, clock, dev = make(command_timeout=0.05)
+    s.command([2.0, 1.0])
+    clock.advance(0.08)
+    s.tick()
+    assert s.watchdog_tripped
+
+
+def test_watchdog_zero_timeout_disables_it():
+    s, clock, dev = make(command_timeout=0.0)
+    s.command([2.0, 1.0])
+    clock.advance(100.0)
+    s.tick()
+    assert not s.watchdog_tripped
+    assert dev.applied[-1] == (2.0, 1.0)
+    s.set_command_timeout(0.2)
+    clock.advance(T)
+    s.tick()
+    assert s.watchdog_tripped
+
+
+def test_watchdog_in_lockstep_counts_sim_time():
+    s, clock, dev = make(command_timeout=0.01, lockstep=True)
+    s.command([1.0, 1.0])
+    clock.advance(100.0)  # wall time alone never trips it in lockstep
+    s.request_steps(5)
+    s.tick()
+    assert not s.watchdog_tripped
+    s.request_steps(10)
+    s.tick()
+    assert s.watchdog_tripped
+    assert dev.applied[:10] == [(1.0, 1.0)] * 10
+    assert dev.applied[-1] == (0.0, 0.0)
+
+
+def test_no_command_yet_means_zero_volts_and_no_alarm():
+    s, clock, dev = make()
+    clock.advance(10.0)
+    s.tick(), clock.advance(T), s.tick()
+    assert dev.applied[-1] == (0.0, 0.0)
+    assert not s.watchdog_tripped
+
+
+def test_restart_forgets_the_command_and_keeps_counters():
+    dev = CoreXYDevice()
+    s, clock, _ = make(device=dev)
+    s.command([3.0, 3.0])
+    s.command([math.nan, 0.0])
+    clock.advance(0.1)
+    s.tick()
+    dev.reset()
+    s.restart()
+    assert s.voltages == (0.0, 0.0)
+    assert s.rejected_commands == 1
+    clock.advance(T)
+    assert s.tick() == 1
+    assert dev.step_count == 1
+
+
+def test_stats_has_the_diagnostics_keys():
+    s, clock, dev = make()
+    keys = set(s.stats())
+    assert {'step_rate', 'dropped_steps', 'rejected_commands', 'watchdog', 'paused',
+            'lockstep', 'real_time_factor'} <= keys
