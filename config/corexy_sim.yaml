@@ -1,0 +1,46 @@
+# Every parameter of the corexy_sim node with its default (docs/readme/node.md).
+# Physical parameters first (SI units, the article's Table 1, MODEL.md), then the
+# node's own.  Travel limits: .inf / -.inf disable a limit (YAML infinities).
+# Write doubles with a decimal point (1.0, not 1); integers are accepted too.
+corexy_sim:
+  ros__parameters:
+    time_step: 0.001  # [s]
+    collar_mass: 0.5  # [kg]
+    gantry_mass: 1.0  # [kg]
+    rotor_inertia: 0.001  # [kg m^2]
+    pulley_inertia: 0.0005  # [kg m^2]
+    pulley_radius: 0.05  # [m]
+    motor_resistance: 0.9  # [ohm]
+    torque_constant: 2.0  # [N m/A]
+    back_emf_constant: 0.03  # [V s/rad]
+    belt_tension_1: 1.0  # [N]
+    belt_tension_2: 1.0  # [N]
+    mu_belt_1_static: 0.4  # [1]
+    mu_belt_1_kinetic: 0.2  # [1]
+    mu_belt_2_static: 0.4  # [1]
+    mu_belt_2_kinetic: 0.2  # [1]
+    mu_rail_x_static: 0.4  # [1]
+    mu_rail_x_kinetic: 0.2  # [1]
+    mu_rail_y_static: 0.4  # [1]
+    mu_rail_y_kinetic: 0.2  # [1]
+    friction_arm: 1.0  # [m]
+    gravity: 9.81  # [m/s^2]
+    supply_voltage: 24.0  # [V]
+    x_min: -.inf  # [m]
+    x_max: .inf  # [m]
+    y_min: -.inf  # [m]
+    y_max: .inf  # [m]
+    # -- node ------------------------------------------------------------------
+    solver: exact  # 'exact' or 'article'; takes effect on ~/reset
+    timer_period: 0.004  # [s] stepping timer; 4 steps of 1 ms per tick (read-only)
+    real_time_factor: 1.0  # sim seconds per wall second
+    max_catch_up_steps: 100  # [steps] per tick; the excess is dropped and counted
+    lockstep: false  # advance only on ~/step
+    lockstep_steps: 1  # [steps] per ~/step call
+    command_timeout: 0.5  # [s] watchdog; 0 disables
+    publish_clock: false  # sim time on /clock
+    frame_id: corexy_base  # (read-only)
+    initial_x: 0.0  # [m] on start and ~/reset
+    initial_y: 0.0  # [m]
+    diagnostics_period: 1.0  # [s] (read-only)
+    marker_period: 0.03333333333333333  # [s] 0 disables (read-only)

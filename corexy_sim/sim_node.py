@@ -1,0 +1,369 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The ROS 2 device node ``corexy_sim``: the virtual CoreXY machine at 1 kHz.
+
+The node is thin: :class:`corexy_sim.realtime.RealTimeStepper` decides how many
+fixed steps each timer tick advances and guards the command,
+:class:`corexy_sim.messages.MessageSet` fills the preallocated messages, and
+this module wires both to rclpy (parameters, timers, topics, services).
+"""
+
+import array
+import functools
+import math
+import time
+from typing import Any, Dict, List, Optional
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosidl_runtime_py.utilities import get_message
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+
+from corexy_sim.device import CoreXYDevice, InputError
+from corexy_sim.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
+                                 fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
+                                 MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
+                                 TWIST_TYPE)
+from corexy_sim.node_params import (CORE_RANGES, NODE_PARAMETERS, NodeParameter,
+                                    READ_ONLY_CORE)
+from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS, ParameterError
+from corexy_sim.realtime import RealTimeStepper
+from corexy_sim.solvers import SOLVERS
+
+NODE_NAME = 'corexy_sim'
+COMMAND_TOPIC = 'motor_voltages'
+
+#: Per-step topics: reliable and deep enough that `ros2 bag record` and a slow
+#: subscriber get every step of a 4-step tick burst.
+PER_STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                          reliability=ReliabilityPolicy.RELIABLE)
+#: Commands: a best-effort subscription matches reliable and best-effort
+#: publishers alike; a small queue, because only the newest command matters.
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                         reliability=ReliabilityPolicy.BEST_EFFORT)
+SLOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _descriptor_fields(spec: NodeParameter) -> Dict[str, Any]:
+    if spec.limits is None:
+        return {}
+    low, high = spec.limits
+    if isinstance(spec.default, int) and not isinstance(spec.default, bool):
+        return {'integer_range': [IntegerRange(from_value=low, to_value=high, step=1)]}
+    return {'floating_point_range': _range(low, high)}
+
+
+def _range(low: float, high: float) -> List[FloatingPointRange]:
+    return [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
+
+
+def _number(value: Any) -> Optional[float]:
+    # Doubles are declared with dynamic typing so that `ros2 param set ... 2`
+    # (an integer) and YAML `2` work; anything else that is not a number is refused.
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    return float(value)
+
+
+@functools.lru_cache(maxsize=None)
+def _message_class(name: str) -> Any:
+    return get_message(name)
+
+
+def rclpy_backend() -> Backend:
+    """Return the :class:`~corexy_sim.messages.Backend` making rclpy messages."""
+    return Backend(new=lambda name: _message_class(name)(),
+                   float_array=lambda n: array.array('d', [0.0] * n),
+                   byte=lambda k: bytes([k]))
+
+
+class CoreXYSimNode(Node):
+    """
+    The virtual CoreXY machine as a ROS 2 node.
+
+    :param kwargs: passed to :class:`rclpy.node.Node` (e.g. ``context``,
+        ``parameter_overrides``, ``namespace``)
+    :raises ParameterError: if the initial physical parameters are invalid
+    """
+
+    def __init__(self, **kwargs: Any):
+        super().__init__(NODE_NAME, **kwargs)
+        self._declare_parameters()
+        params = CoreXYParams.from_dict(
+            {name: self.get_parameter(name).value for name in PARAMETER_NAMES})
+        get = self._value
+        solver = get('solver')
+        if solver not in SOLVERS:
+            raise ParameterError('solver', solver, f'must be one of {SOLVERS}')
+        self.device = CoreXYDevice(params, solver, get('initial_x'), get('initial_y'))
+        self.stepper = RealTimeStepper(
+            self.device, params.time_step, clock=time.monotonic,
+            real_time_factor=get('real_time_factor'),
+            max_catch_up_steps=get('max_catch_up_steps'),
+            command_timeout=get('command_timeout'), lockstep=get('lockstep'))
+        self.backend = rclpy_backend()
+        self.frame_id = get('frame_id')
+        self.messages = MessageSet(self.backend, self.frame_id)
+        self._create_publishers()
+        self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command,
+                                 COMMAND_QOS)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_service(SetBool, '~/set_paused', self._on_set_paused)
+        self.create_service(Trigger, '~/step', self._on_step)
+        # Timers on the steady clock: they keep running when use_sim_time is set,
+        # and the stepper reads the same steady clock (time.monotonic).
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer_period = get('timer_period')
+        self._tick_timer = self.create_timer(self.timer_period, self._on_tick, clock=steady)
+        self.create_timer(get('diagnostics_period'), self._publish_diagnostics, clock=steady)
+        if get('marker_period') > 0.0:
+            self.create_timer(get('marker_period'), self._publish_markers, clock=steady)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.get_logger().info(
+            f'stepping T = {params.time_step} s, timer {self.timer_period} s, '
+            f"solver {solver}, real_time_factor {get('real_time_factor')}, "
+            f"lockstep {get('lockstep')}")
+
+    # -- setup ------------------------------------------------------------------------
+
+    def _declare_parameters(self) -> None:
+        defaults = CoreXYParams()
+        for name in PARAMETER_NAMES:
+            descriptor = ParameterDescriptor(
+                description=f'{name} [{PARAMETER_UNITS[name]}] (MODEL.md)',
+                read_only=name in READ_ONLY_CORE, dynamic_typing=True,
+                floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)
+                                      for lo, hi in CORE_RANGES.get(name, ())])
+            self.declare_parameter(name, getattr(defaults, name), descriptor)
+        for name, spec in NODE_PARAMETERS.items():
+            descriptor = ParameterDescriptor(description=spec.description,
+                                             read_only=spec.read_only,
+                                             dynamic_typing=isinstance(spec.default, float),
+                                             **_descriptor_fields(spec))
+            self.declare_parameter(name, spec.default, descriptor)
+
+    def _value(self, name: str) -> Any:
+        value = self.get_parameter(name).value
+        default = NODE_PARAMETERS[name].default
+        if isinstance(default, float):
+            number = _number(value)
+            if number is None:
+                raise ParameterError(name, value, 'must be a number')
+            return number
+        return value
+
+    def _create_publishers(self) -> None:
+        cls = _message_class
+        m = self.messages
+        pose = self.create_publisher(cls(POSE_TYPE), 'collar/pose', PER_STEP_QOS)
+        twist = self.create_publisher(cls(TWIST_TYPE), 'collar/twist', PER_STEP_QOS)
+        joints = self.create_publisher(cls(JOINT_STATE_TYPE), 'joint_states', PER_STEP_QOS)
+        currents = self.create_publisher(cls(ARRAY_TYPE), 'motor_currents', PER_STEP_QOS)
+        dead_zone = self.create_publisher(cls(ARRAY_TYPE), 'dead_zone', PER_STEP_QOS)
+        # Bound methods and messages paired once, so a step only calls them.
+        self._per_step = ((pose.publish, m.pose), (twist.publish, m.twist),
+                          (joints.publish, m.joint_states),
+                          (currents.publish, m.motor_currents),
+                          (dead_zone.publish, m.dead_zone))
+        self._diagnostics_pub = self.create_publisher(cls(DIAGNOSTICS_TYPE), '/diagnostics',
+                                                      SLOW_QOS)
+        self._markers_pub = self.create_publisher(cls(MARKERS_TYPE), 'markers', SLOW_QOS)
+        self._clock_pub = None
+        if self._value('publish_clock'):
+            self._enable_clock()
+
+    def _enable_clock(self) -> None:
+        if self._clock_pub is None:
+            self._clock_pub = self.create_publisher(_message_class(CLOCK_TYPE), '/clock',
+                                                    PER_STEP_QOS)
+        self._clock_publish = self._clock_pub.publish
+        self._publish_clock = True
+
+    # -- the hot path ----------------------------------------------------------------
+
+    def _on_tick(self) -> None:
+        self.stepper.tick(self._publish_step)
+
+    def _publish_step(self) -> None:
+        self.messages.update(self.device)
+        for publish, msg in self._per_step:
+            publish(msg)
+        if self._publish_clock:
+            self._clock_publish(self.messages.clock)
+
+    _publish_clock = False
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        reason = self.stepper.command(msg.data)
+        if reason is not None:
+            self.get_logger().warning(
+                f'rejected command on {COMMAND_TOPIC} '
+                f'({self.stepper.rejected_commands} so far): {reason}',
+                throttle_duration_sec=1.0)
+
+    # -- slow outputs ---------------------------------------------------------------
+
+    def stats(self) -> Dict[str, Any]:
+        """Return the loop statistics published on /diagnostics."""
+        stats = self.stepper.stats()
+        stats['timer_period'] = self.timer_period
+        stats['time_step'] = self.stepper.time_step
+        stats['solver'] = self.device.solver
+        return stats
+
+    def _publish_diagnostics(self) -> None:
+        self._diagnostics_pub.publish(
+            fill_diagnostics(self.backend, self.device, self.stats(),
+                             name=f'{self.get_name()}: device',
+                             hardware_id=self.get_fully_qualified_name()))
+
+    def _publish_markers(self) -> None:
+        p = self.device.params
+        geometry = MachineGeometry.from_limits(p.x_min, p.x_max, p.y_min, p.y_max)
+        self._markers_pub.publish(fill_markers(self.backend, self.device, geometry,
+                                               self.frame_id))
+
+    # -- services ------------------------------------------------------------------------
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        x, y = self._value('initial_x'), self._value('initial_y')
+        try:
+            self.device.solver = self._value('solver')
+            self.device.reset(x, y)
+        except InputError as error:
+            response.success, response.message = False, str(error)
+            return response
+        self.stepper.restart()
+        self.messages.update(self.device)
+        response.success = True
+        response.message = f'reset to ({x}, {y}) m, solver {self.device.solver}'
+        return response
+
+    def _on_set_paused(self, request: SetBool.Request, response: SetBool.Response
+                       ) -> SetBool.Response:
+        self.stepper.set_paused(request.data)
+        response.success = True
+        response.message = 'paused' if request.data else 'running'
+        return response
+
+    def _on_step(self, request: Trigger.Request, response: Trigger.Response
+                 ) -> Trigger.Response:
+        if not self.stepper.lockstep:
+            response.success = False
+            response.message = 'not in lockstep mode (set the lockstep parameter to true)'
+            return response
+        if self.stepper.paused:
+            response.success = False
+            response.message = 'paused (call ~/set_paused false)'
+            return response
+        self.stepper.request_steps(self._value('lockstep_steps'))
+        # Step now, so the response follows the published state; a request beyond
+        # max_catch_up_steps finishes on the next timer ticks.
+        done = self.stepper.tick(self._publish_step)
+        response.success = True
+        response.message = (f'advanced {done} steps to t = {self.device.t!r} s; '
+                            f'{self.stepper.pending_steps} pending')
+        return response
+
+    # -- parameters -------------------------------------------------------------------
+
+    def _validate_parameters(self, parameters: List[Parameter]) -> SetParametersResult:
+        try:
+            self._check(parameters)
+        except (ParameterError, ValueError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _check(self, parameters: List[Parameter]) -> None:
+        core = self._core_changes(parameters)
+        if core:
+            new = self.device.params.replace(**core)
+            d = self.device
+            if not (new.x_min <= d.x <= new.x_max and new.y_min <= d.y <= new.y_max):
+                raise ParameterError(next(iter(core)), core[next(iter(core))],
+                                     f'travel limits must contain the collar at '
+                                     f'({d.x!r}, {d.y!r}) m')
+        for p in parameters:
+            name, value = p.name, p.value
+            if name not in NODE_PARAMETERS:
+                continue
+            default = NODE_PARAMETERS[name].default
+            if isinstance(default, float):
+                value = _number(value)
+                if value is None or math.isnan(value):
+                    raise ParameterError(name, p.value, 'must be a number')
+            if name == 'solver' and value not in SOLVERS:
+                raise ParameterError(name, value, f'must be one of {SOLVERS}')
+            if name == 'real_time_factor':
+                RealTimeStepper._check_rtf(value)
+            if name == 'command_timeout':
+                RealTimeStepper._check_timeout(value)
+            if name in ('initial_x', 'initial_y') and not math.isfinite(value):
+                raise ParameterError(name, value, 'must be finite')
+
+    @staticmethod
+    def _core_changes(parameters: List[Parameter]) -> Dict[str, Any]:
+        return {p.name: p.value for p in parameters if p.name in PARAMETER_NAMES}
+
+    def _apply_parameters(self, parameters: List[Parameter]) -> None:
+        core = self._core_changes(parameters)
+        if core:
+            self.device.set_params(self.device.params.replace(**core))
+            self.get_logger().info(f'physical parameters changed: {core}')
+        for p in parameters:
+            name = p.name
+            if name == 'real_time_factor':
+                self.stepper.set_real_time_factor(float(p.value))
+            elif name == 'command_timeout':
+                self.stepper.set_command_timeout(float(p.value))
+            elif name == 'max_catch_up_steps':
+                self.stepper.set_max_catch_up_steps(p.value)
+            elif name == 'lockstep':
+                self.stepper.set_lockstep(p.value)
+            elif name == 'publish_clock':
+                if p.value:
+                    self._enable_clock()
+                else:
+                    self._publish_clock = False
+
+
+def main(args: Optional[List[str]] = None) -> None:
+    """Run the node until Ctrl-C or an external shutdown."""
+    rclpy.init(args=args)
+    node = CoreXYSimNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
