@@ -1,0 +1,276 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The corexy_sim node in-process with real rclpy (skipped without ROS 2).
+
+Every test gets its own rclpy Context and SingleThreadedExecutor, a sim node
+and a tester node on that context; they talk over real topics and services.
+"""
+
+import math
+import time
+
+import pytest
+
+rclpy = pytest.importorskip(
+    'rclpy', reason='needs ROS 2 Jazzy rclpy: source /opt/ros/jazzy/setup.bash (.ci/ros_tests.sh)')
+
+from geometry_msgs.msg import PoseStamped  # noqa: E402, I100 (after the skip)
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import SetBool, Trigger  # noqa: E402
+
+from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402
+from corexy_sim.params import PARAMETER_NAMES  # noqa: E402
+from corexy_sim.sim_node import CoreXYSimNode  # noqa: E402
+
+#: Outside the dead zone: |v1 + v2| = 6 V > 2.801 V (MODEL.md, Table 1, P = 1 N).
+OUTSIDE = [3.0, 3.0]
+#: Inside the exact holding set: |v1 + v2| = 1.5, |v1 - v2| = 0.5, each |v_k| < 1.4665 V.
+INSIDE = [1.0, 0.5]
+
+
+class Harness:
+    """A context, an executor, the sim node and a tester node with its endpoints."""
+
+    def __init__(self, **overrides):
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        params = [Parameter(name, value=value) for name, value in overrides.items()]
+        self.sim = CoreXYSimNode(context=self.context, parameter_overrides=params)
+        self.tester = rclpy.create_node('tester', context=self.context)
+        self.executor.add_node(self.sim)
+        self.executor.add_node(self.tester)
+        self.poses = []
+        self.dead_zone = []
+        self.tester.create_subscription(PoseStamped, 'collar/pose', self.poses.append, 100)
+        self.tester.create_subscription(Float64MultiArray, 'dead_zone',
+                                        self.dead_zone.append, 100)
+        # A reliable publisher: the sim's best-effort subscription must still match.
+        self.command_pub = self.tester.create_publisher(
+            Float64MultiArray, 'motor_voltages',
+            QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.wait_for(lambda: self.command_pub.get_subscription_count() > 0)
+
+    def close(self):
+        self.executor.shutdown()
+        self.sim.destroy_node()
+        self.tester.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def wait_for(self, predicate, timeout=5.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return predicate()
+
+    def spin_for(self, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def command(self, data):
+        msg = Float64MultiArray()
+        msg.data = [float(v) for v in data]
+        self.command_pub.publish(msg)
+
+    def call(self, srv_type, name, request):
+        client = self.tester.create_client(srv_type, name)
+        assert self.wait_for(client.service_is_ready), name
+        future = client.call_async(request)
+        assert self.wait_for(future.done), name
+        self.tester.destroy_client(client)
+        return future.result()
+
+    def accepted(self, n):
+        return self.wait_for(lambda: self.sim.stepper.accepted_commands >= n)
+
+
+@pytest.fixture
+def harness(request):
+    made = []
+
+    def make(**overrides):
+        h = Harness(**overrides)
+        made.append(h)
+        return h
+
+    yield make
+    for h in made:
+        h.close()
+
+
+def test_every_core_parameter_is_declared_with_units(harness):
+    h = harness()
+    for name in PARAMETER_NAMES:
+        descriptor = h.sim.describe_parameter(name)
+        assert '[' in descriptor.description, name
+    assert h.sim.describe_parameter('time_step').read_only
+    assert h.sim.describe_parameter('timer_period').read_only
+    assert not h.sim.describe_parameter('belt_tension_1').read_only
+    assert h.sim.get_parameter('x_max').value == math.inf
+
+
+def test_command_outside_the_dead_zone_moves_the_collar(harness):
+    h = harness()
+    h.command(OUTSIDE)
+    assert h.accepted(1)
+    assert h.wait_for(lambda: h.poses and h.poses[-1].pose.position.x > 1e-3)
+    assert h.sim.device.x > 1e-3 and abs(h.sim.device.y) < 1e-9
+    assert h.poses[-1].header.frame_id == 'corexy_base'
+
+
+def test_command_inside_the_dead_zone_does_not_move_the_collar(harness):
+    h = harness()
+    h.command(INSIDE)
+    assert h.accepted(1)
+    h.spin_for(0.3)
+    assert len(h.poses) > 100
+    assert all(p.pose.position.x == 0.0 and p.pose.position.y == 0.0 for p in h.poses)
+    stuck = DEAD_ZONE_FIELDS.index('stuck_x')
+    v1 = DEAD_ZONE_FIELDS.index('v1')
+    assert h.dead_zone[-1].data[stuck] == 1.0
+    assert h.dead_zone[-1].data[v1] == INSIDE[0]
+
+
+def test_watchdog_zeroes_the_voltages(harness):
+    h = harness(command_timeout=0.1)
+    h.command(OUTSIDE)
+    assert h.accepted(1)
+    assert h.wait_for(lambda: h.sim.device.v1 == OUTSIDE[0])
+    assert h.wait_for(lambda: h.sim.stepper.watchdog_tripped, timeout=2.0)
+    h.spin_for(0.05)
+    v1, v2 = DEAD_ZONE_FIELDS.index('v1'), DEAD_ZONE_FIELDS.index('v2')
+    assert (h.dead_zone[-1].data[v1], h.dead_zone[-1].data[v2]) == (0.0, 0.0)
+    assert h.sim.stats()['watchdog'] is True
+
+
+def test_bad_commands_are_rejected_counted_and_the_last_good_kept(harness):
+    h = harness(command_timeout=0.0)
+    h.command(INSIDE)
+    assert h.accepted(1)
+    for bad in ([math.nan, 1.0], [1.0, 2.0, 3.0], [math.inf, 0.0], [1.0]):
+        h.command(bad)
+    assert h.wait_for(lambda: h.sim.stepper.rejected_commands == 4)
+    h.spin_for(0.05)
+    assert (h.sim.device.v1, h.sim.device.v2) == tuple(INSIDE)
+    assert h.sim.stats()['rejected_commands'] == 4
+
+
+def test_supply_voltage_saturates_and_is_flagged(harness):
+    h = harness()
+    h.command([100.0, 0.0])
+    assert h.accepted(1)
+    assert h.wait_for(lambda: h.sim.device.saturated)
+    assert h.sim.device.v1 == 24.0
+
+
+def test_bad_parameter_is_rejected_good_one_applied(harness):
+    h = harness()
+    before = h.sim.device.params
+    for name, value in (('belt_tension_1', -1.0), ('mu_belt_1_kinetic', 0.5),
+                        ('supply_voltage', 0.0), ('belt_tension_2', 'two'),
+                        ('time_step', 0.002), ('solver', 'euler'),
+                        ('real_time_factor', -1.0)):
+        result, = h.sim.set_parameters([Parameter(name, value=value)])
+        assert not result.successful, name
+        assert result.reason, name
+    assert h.sim.device.params == before
+    result, = h.sim.set_parameters([Parameter('belt_tension_1', value=2.5)])
+    assert result.successful, result.reason
+    assert h.sim.device.params.belt_tension_1 == 2.5
+    # An integer is taken for a double (dynamic typing), as `ros2 param set ... 3` sends.
+    result, = h.sim.set_parameters([Parameter('supply_voltage', value=12)])
+    assert result.successful and h.sim.device.params.supply_voltage == 12.0
+    result, = h.sim.set_parameters([Parameter('command_timeout', value=0.25)])
+    assert result.successful and h.sim.stepper.command_timeout == 0.25
+
+
+def test_parameters_change_together_atomically(harness):
+    h = harness()
+    results = h.sim.set_parameters_atomically([
+        Parameter('mu_belt_1_static', value=0.8), Parameter('mu_belt_1_kinetic', value=0.6)])
+    assert results.successful, results.reason
+    assert h.sim.device.params.mu_belt_1_kinetic == 0.6
+
+
+def test_travel_limits_must_contain_the_collar(harness):
+    h = harness()
+    result, = h.sim.set_parameters([Parameter('x_min', value=0.1)])
+    assert not result.successful and 'travel limits' in result.reason
+    result, = h.sim.set_parameters([Parameter('x_max', value=0.2)])
+    assert result.successful
+
+
+def test_lockstep_steps_only_on_request(harness):
+    h = harness(lockstep=True, lockstep_steps=4)
+    h.command(OUTSIDE)
+    assert h.accepted(1)
+    h.spin_for(0.1)
+    assert h.sim.device.step_count == 0
+    for _ in range(25):
+        response = h.call(Trigger, 'corexy_sim/step', Trigger.Request())
+        assert response.success, response.message
+    assert h.sim.device.step_count == 100
+    assert h.wait_for(lambda: len(h.poses) == 100)
+    assert h.sim.device.x > 0.0
+
+
+def test_step_service_refuses_outside_lockstep(harness):
+    h = harness()
+    response = h.call(Trigger, 'corexy_sim/step', Trigger.Request())
+    assert not response.success and 'lockstep' in response.message
+
+
+def test_pause_and_reset(harness):
+    h = harness(initial_x=0.01)
+    h.command(OUTSIDE)
+    assert h.accepted(1)
+    assert h.wait_for(lambda: h.sim.device.x > 0.02)
+    assert h.call(SetBool, 'corexy_sim/set_paused', SetBool.Request(data=True)).success
+    count = h.sim.device.step_count
+    h.spin_for(0.1)
+    assert h.sim.device.step_count == count
+    response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
+    assert response.success, response.message
+    assert (h.sim.device.x, h.sim.device.t) == (0.01, 0.0)
+    assert h.sim.stepper.voltages == (0.0, 0.0)
+    assert h.call(SetBool, 'corexy_sim/set_paused', SetBool.Request(data=False)).success
+    assert h.wait_for(lambda: h.sim.device.step_count > 10)
+    assert h.sim.device.x == 0.01
+
+
+def test_publish_clock(harness):
+    from rosgraph_msgs.msg import Clock
+    h = harness(publish_clock=True)
+    clocks = []
+    h.tester.create_subscription(Clock, '/clock', clocks.append, 100)
+    assert h.wait_for(lambda: len(clocks) > 10)
+    assert clocks[-1].clock.nanosec > 0 or clocks[-1].clock.sec > 0
+
+
+def test_real_time_stepping_keeps_up(harness):
+    h = harness(timer_period=0.004)
+    start_steps, start = h.sim.stepper.steps, time.monotonic()
+    h.spin_for(1.0)
+    steps = h.sim.stepper.steps - start_steps
+    elapsed = time.monotonic() - start
+    assert steps == pytest.approx(elapsed / 0.001, rel=0.05)
