@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+# The ROS 2 tests of corexy_sim: build the package with colcon into a temporary
+# workspace, source it, run the rclpy node tests and the launch_testing test.
+# Exits non-zero on any failure.  Works on a fresh clone.
+#
+# Environment:
+#   ROS_SETUP      ROS 2 setup file (default /opt/ros/jazzy/setup.bash)
+#   ROS_TEST_PY    python with pytest < 9 for launch_testing's plugin
+#                  (default /opt/ros/jazzy_pytest_venv/bin/python, else python3)
+#   ROS_DOMAIN_ID  default 77; discovery is limited to localhost
+#   KEEP_WS=1      keep the temporary workspace
+
+set -euo pipefail
+
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+ros_setup="${ROS_SETUP:-/opt/ros/jazzy/setup.bash}"
+if [[ ! -f "$ros_setup" ]]; then
+  echo "ros_tests: $ros_setup not found; nothing to do" >&2
+  exit 0
+fi
+
+py="${ROS_TEST_PY:-/opt/ros/jazzy_pytest_venv/bin/python}"
+[[ -x "$py" ]] || py="$(command -v python3)"
+
+ws="$(mktemp -d "${TMPDIR:-/tmp}/corexy_sim_ws.XXXXXX")"
+cleanup() { [[ "${KEEP_WS:-0}" == 1 ]] || rm -rf "$ws"; }
+trap cleanup EXIT
+
+# setup.bash reads unset variables; relax -u while sourcing.
+set +u
+# shellcheck disable=SC1090
+source "$ros_setup"
+set -u
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-77}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export PYTHONUNBUFFERED=1
+
+echo "ros_tests: building corexy_sim from $repo in $ws"
+(cd "$ws" && colcon build --packages-select corexy_sim --base-paths "$repo" \
+   --build-base "$ws/build" --install-base "$ws/install" \
+   --event-handlers console_direct-) > "$ws/build.log" 2>&1 || {
+  cat "$ws/build.log"; echo "ros_tests: colcon build failed" >&2; exit 1; }
+set +u
+# shellcheck disable=SC1091
+source "$ws/install/local_setup.bash"
+set -u
+
+# Run from the workspace, not the repository, so that the installed package
+# (with its config, launch file and console script) is the one under test.
+cd "$ws"
+status=0
+"$py" -m pytest -q -p no:cacheprovider "$repo/test/test_sim_node.py" || status=1
+if command -v launch_test > /dev/null; then
+  launch_test "$repo/test/test_sim_node_launch.py" || status=1
+else
+  "$py" -m pytest -q -p no:cacheprovider "$repo/test/test_sim_node_launch.py" || status=1
+fi
+[[ $status == 0 ]] && echo "ros_tests: all passed" || echo "ros_tests: FAILED" >&2
+exit $status
