@@ -301,6 +301,10 @@ class CoreXYSimNode(Node):
 
     def _check(self, parameters: List[Parameter]) -> None:
         core = self._core_changes(parameters)
+        for name, value in core.items():
+            # Dynamic typing lets any type through rclpy; only numbers are physical.
+            if _number(value) is None:
+                raise ParameterError(name, value, 'must be a number (double or integer)')
         if core:
             new = self.device.params.replace(**core)
             d = self.device
