@@ -36,10 +36,13 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402, I100 (after the skip)
 import launch  # noqa: E402
 import launch_ros.actions  # noqa: E402
 import launch_testing.actions  # noqa: E402
+import launch_testing.asserts  # noqa: E402
 import launch_testing.markers  # noqa: E402
 from launch_testing_ros import WaitForTopics  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
 from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -70,10 +73,10 @@ class TestSimNode(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.context = rclpy.context.Context()
+        cls.context = Context()
         rclpy.init(context=cls.context)
         cls.node = rclpy.create_node('sim_node_tester', context=cls.context)
-        cls.executor = rclpy.executors.SingleThreadedExecutor(context=cls.context)
+        cls.executor = SingleThreadedExecutor(context=cls.context)
         cls.executor.add_node(cls.node)
         cls.poses, cls.dead_zone = [], []
         cls.node.create_subscription(PoseStamped, 'collar/pose', cls.poses.append, 100)
@@ -196,7 +199,7 @@ class TestSimNode(unittest.TestCase):
 
 @launch_testing.post_shutdown_test()
 class TestShutdown(unittest.TestCase):
-    """The node exits cleanly on SIGINT."""
+    """The node exits with 0 on SIGINT (KeyboardInterrupt / ExternalShutdownException)."""
 
     def test_exit_code(self, proc_info):
-        launch_testing.asserts.assertExitCodes(proc_info, allowable_exit_codes=[0, -2])
+        launch_testing.asserts.assertExitCodes(proc_info, allowable_exit_codes=[0])
