@@ -25,6 +25,7 @@ Needs a sourced ROS 2 environment with the package built::
 
 import argparse
 import os
+import signal
 import subprocess
 import time
 
@@ -93,14 +94,19 @@ def main() -> None:
         sim_span = float(diag['sim_time']) - sim0
         print(f'timer_period {args.timer_period} s over {wall1 - wall0:.1f} s wall:')
         print(f'  steps {steps}, sim time {sim_span:.3f} s -> '
-              f'{steps / sim_span:.1f} steps per sim second, '
-              f'{steps / (wall1 - wall0):.1f} steps per wall second')
+              f'{steps / sim_span:.1f} steps per sim second; '
+              f"step_rate {diag['step_rate']} steps per wall second (last window)")
         print(f"  dropped steps {int(diag['dropped_steps']) - dropped0}, "
               f"max steps per tick {diag['max_steps_per_tick']}")
         print(f'  CPU {100.0 * (cpu1 - cpu0) / (wall1 - wall0):.1f} % of one core '
               f'(pid {pid})')
     finally:
-        sim.terminate()
+        # `ros2 run` does not pass SIGTERM on to its child: stop the node itself.
+        for pid in {node_pid(sim), sim.pid}:
+            try:
+                os.kill(pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
         sim.wait(timeout=10)
         node.destroy_node()
         rclpy.try_shutdown()
