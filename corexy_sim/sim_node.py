@@ -28,6 +28,16 @@ import math
 import time
 from typing import Any, Dict, List, Optional
 
+from corexy_sim.device import CoreXYDevice, InputError
+from corexy_sim.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
+                                 fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
+                                 MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
+                                 TWIST_TYPE)
+from corexy_sim.node_params import (CORE_RANGES, NODE_PARAMETERS, NodeParameter,
+                                    READ_ONLY_CORE)
+from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS, ParameterError
+from corexy_sim.realtime import RealTimeStepper
+from corexy_sim.solvers import SOLVERS
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -40,17 +50,6 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosidl_runtime_py.utilities import get_message
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
-
-from corexy_sim.device import CoreXYDevice, InputError
-from corexy_sim.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
-                                 fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
-                                 MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
-                                 TWIST_TYPE)
-from corexy_sim.node_params import (CORE_RANGES, NODE_PARAMETERS, NodeParameter,
-                                    READ_ONLY_CORE)
-from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS, ParameterError
-from corexy_sim.realtime import RealTimeStepper
-from corexy_sim.solvers import SOLVERS
 
 NODE_NAME = 'corexy_sim'
 COMMAND_TOPIC = 'motor_voltages'

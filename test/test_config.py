@@ -17,10 +17,9 @@
 import math
 import pathlib
 
-import pytest
-
 from corexy_sim.node_params import CORE_RANGES, NODE_PARAMETERS, READ_ONLY_CORE
 from corexy_sim.params import CoreXYParams, PARAMETER_NAMES
+import pytest
 
 yaml = pytest.importorskip('yaml', reason='pyyaml is needed to read the config file')
 

@@ -23,10 +23,9 @@ only counts steps.
 import math
 import random
 
-import pytest
-
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.realtime import RealTimeStepper, REJECT_LENGTH, REJECT_NOT_FINITE
+import pytest
 
 T = 0.001
 

@@ -27,7 +27,10 @@ import pytest
 rclpy = pytest.importorskip(
     'rclpy', reason='needs ROS 2 Jazzy rclpy: source /opt/ros/jazzy/setup.bash (.ci/ros_tests.sh)')
 
-from geometry_msgs.msg import PoseStamped  # noqa: E402, I100 (after the skip)
+from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402, I100 (after the skip)
+from corexy_sim.params import PARAMETER_NAMES  # noqa: E402
+from corexy_sim.sim_node import CoreXYSimNode  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -35,9 +38,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
-from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402
-from corexy_sim.params import PARAMETER_NAMES  # noqa: E402
-from corexy_sim.sim_node import CoreXYSimNode  # noqa: E402
 
 #: Outside the dead zone: |v1 + v2| = 6 V > 2.801 V (MODEL.md, Table 1, P = 1 N).
 OUTSIDE = [3.0, 3.0]

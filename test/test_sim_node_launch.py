@@ -32,7 +32,8 @@ rclpy = pytest.importorskip('rclpy', reason=_WHY)
 pytest.importorskip('launch_testing', reason=_WHY)
 pytest.importorskip('launch_testing_ros', reason=_WHY)
 
-from geometry_msgs.msg import PoseStamped  # noqa: E402, I100 (after the skip)
+from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402, I100 (after the skip)
+from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
 import launch_ros.actions  # noqa: E402
 import launch_testing.actions  # noqa: E402
@@ -49,7 +50,6 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402
 
 WATCHDOG = 0.3  # [s]
 NAME = 'corexy_sim'
