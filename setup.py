@@ -36,6 +36,8 @@ setup(
     extras_require={
         # The offline runner: scenario files, rosbag2 output and the article's figures.
         'offline': ['pyyaml', 'rosbags>=0.10', 'matplotlib'],
+        # The peers the benchmarks compare against (bench/run_all.py).
+        'bench': ['mujoco', 'matplotlib'],
         'test': ['pytest', 'hypothesis', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib',
                  'flake8', 'flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',
                  'flake8-comprehensions', 'flake8-deprecated', 'flake8-docstrings',

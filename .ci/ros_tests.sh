@@ -69,5 +69,16 @@ if command -v launch_test > /dev/null; then
 else
   "$py" -m pytest -q -p no:cacheprovider "$repo/test/test_sim_node_launch.py" || status=1
 fi
+# The ament linters, as `colcon test` runs them (from the package's source folder).
+(cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \
+   test/test_copyright.py) || status=1
+# A bag written offline by `corexy-sim run --bag` (see .ci/run) must open with ros2 bag.
+if [[ -n "${BAG_TO_CHECK:-}" ]]; then
+  info="$(ros2 bag info "$BAG_TO_CHECK" 2>&1)" || { echo "$info"; status=1; }
+  for topic in /collar/pose /collar/twist /joint_states /motor_currents /dead_zone /clock; do
+    grep -q "Topic: $topic |" <<< "$info" || { echo "ros2 bag info: $topic missing"; status=1; }
+  done
+  echo "ros_tests: ros2 bag info read $BAG_TO_CHECK"
+fi
 [[ $status == 0 ]] && echo "ros_tests: all passed" || echo "ros_tests: FAILED" >&2
 exit $status
