@@ -34,7 +34,7 @@ corexy_sim:
     solver: exact  # 'exact' or 'article'; takes effect on ~/reset
     timer_period: 0.004  # [s] stepping timer; 4 steps of 1 ms per tick (read-only)
     real_time_factor: 1.0  # sim seconds per wall second
-    max_catch_up_steps: 100  # [steps] per tick; the excess is dropped and counted
+    max_catch_up_steps: 1000  # [steps] per tick; the excess is dropped and counted
     lockstep: false  # advance only on ~/step
     lockstep_steps: 1  # [steps] per ~/step call
     command_timeout: 0.5  # [s] watchdog; 0 disables

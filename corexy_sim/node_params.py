@@ -59,7 +59,7 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'real_time_factor': NodeParameter(
         1.0, 'sim seconds per wall second [1]', limits=(0.001, 1000.0)),
     'max_catch_up_steps': NodeParameter(
-        100, 'most steps one tick advances; the excess is dropped and counted [steps]',
+        1000, 'most steps one tick advances; the excess is dropped and counted [steps]',
         limits=(1, 100000)),
     'lockstep': NodeParameter(
         False, 'advance only on ~/step requests (deterministic controller tests)'),

@@ -59,7 +59,7 @@ class RealTimeStepper:
 
     def __init__(self, device: Any, time_step: float,
                  clock: Callable[[], float] = time.monotonic,
-                 real_time_factor: float = 1.0, max_catch_up_steps: int = 100,
+                 real_time_factor: float = 1.0, max_catch_up_steps: int = 1000,
                  command_timeout: float = 0.5, lockstep: bool = False,
                  stats_window: float = 1.0):
         if not (math.isfinite(time_step) and time_step > 0.0):
@@ -169,6 +169,14 @@ class RealTimeStepper:
         if not self.lockstep:
             raise ValueError('steps can only be requested in lockstep mode')
         self.pending_steps += n
+
+    def resync(self) -> None:
+        """
+        Re-anchor the clock to now: steps due so far are neither run nor dropped.
+
+        For the start of a loop that begins some time after construction.
+        """
+        self._anchor(self.clock())
 
     def restart(self) -> None:
         """

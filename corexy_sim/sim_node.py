@@ -25,6 +25,7 @@ this module wires both to rclpy (parameters, timers, topics, services).
 import array
 import functools
 import math
+import threading
 import time
 from typing import Any, Dict, List, Optional
 
@@ -41,9 +42,10 @@ from corexy_sim.solvers import SOLVERS
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
-from rclpy.clock import Clock
-from rclpy.clock_type import ClockType
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -56,7 +58,7 @@ COMMAND_TOPIC = 'motor_voltages'
 
 #: Per-step topics: reliable and deep enough that `ros2 bag record` and a slow
 #: subscriber get every step of a 4-step tick burst.
-PER_STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+PER_STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE)
 #: Commands: a best-effort subscription matches reliable and best-effort
 #: publishers alike; a small queue, because only the newest command matters.
@@ -132,20 +134,26 @@ class CoreXYSimNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
-        # Timers on the steady clock: they keep running when use_sim_time is set,
-        # and the stepper reads the same steady clock (time.monotonic).
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.timer_period = get('timer_period')
-        self._tick_timer = self.create_timer(self.timer_period, self._on_tick, clock=steady)
-        self.create_timer(get('diagnostics_period'), self._publish_diagnostics, clock=steady)
-        if get('marker_period') > 0.0:
-            self.create_timer(get('marker_period'), self._publish_markers, clock=steady)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
+        # The stepping loop runs in its own thread on the steady clock rather than
+        # as executor timers: each executor wake-up rebuilds the wait set of every
+        # entity in Python, which at 250 Hz cost more CPU than stepping and
+        # publishing together.  The executor then wakes only for commands,
+        # services and parameters; the lock keeps those off a tick in progress.
+        self.timer_period = get('timer_period')
+        self._diagnostics_period = get('diagnostics_period')
+        self._marker_period = get('marker_period')
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name='corexy_sim_stepping',
+                                        daemon=True)
         self.get_logger().info(
-            f'stepping T = {params.time_step} s, timer {self.timer_period} s, '
+            f'stepping T = {params.time_step} s every {self.timer_period} s, '
             f"solver {solver}, real_time_factor {get('real_time_factor')}, "
             f"lockstep {get('lockstep')}")
+        self.stepper.resync()
+        self._thread.start()
 
     # -- setup ------------------------------------------------------------------------
 
@@ -175,37 +183,81 @@ class CoreXYSimNode(Node):
             return number
         return value
 
+    def _publisher(self, type_name: str, topic: str, qos: QoSProfile) -> Any:
+        # No QoS event handlers on the publishers: rclpy adds two default ones to
+        # each (incompatible QoS, incompatible type), and the executor rebuilds
+        # its wait set with every handler on every wake-up, which cost more CPU
+        # than the physics and the publishing together.  The offered QoS is the
+        # most permissive (reliable, volatile), so only a transient-local
+        # subscriber could be incompatible; the command subscription keeps them.
+        return self.create_publisher(_message_class(type_name), topic, qos,
+                                     event_callbacks=PublisherEventCallbacks(
+                                         use_default_callbacks=False))
+
     def _create_publishers(self) -> None:
-        cls = _message_class
         m = self.messages
-        pose = self.create_publisher(cls(POSE_TYPE), 'collar/pose', PER_STEP_QOS)
-        twist = self.create_publisher(cls(TWIST_TYPE), 'collar/twist', PER_STEP_QOS)
-        joints = self.create_publisher(cls(JOINT_STATE_TYPE), 'joint_states', PER_STEP_QOS)
-        currents = self.create_publisher(cls(ARRAY_TYPE), 'motor_currents', PER_STEP_QOS)
-        dead_zone = self.create_publisher(cls(ARRAY_TYPE), 'dead_zone', PER_STEP_QOS)
+        pose = self._publisher(POSE_TYPE, 'collar/pose', PER_STEP_QOS)
+        twist = self._publisher(TWIST_TYPE, 'collar/twist', PER_STEP_QOS)
+        joints = self._publisher(JOINT_STATE_TYPE, 'joint_states', PER_STEP_QOS)
+        currents = self._publisher(ARRAY_TYPE, 'motor_currents', PER_STEP_QOS)
+        dead_zone = self._publisher(ARRAY_TYPE, 'dead_zone', PER_STEP_QOS)
         # Bound methods and messages paired once, so a step only calls them.
         self._per_step = ((pose.publish, m.pose), (twist.publish, m.twist),
                           (joints.publish, m.joint_states),
                           (currents.publish, m.motor_currents),
                           (dead_zone.publish, m.dead_zone))
-        self._diagnostics_pub = self.create_publisher(cls(DIAGNOSTICS_TYPE), '/diagnostics',
-                                                      SLOW_QOS)
-        self._markers_pub = self.create_publisher(cls(MARKERS_TYPE), 'markers', SLOW_QOS)
+        self._diagnostics_pub = self._publisher(DIAGNOSTICS_TYPE, '/diagnostics', SLOW_QOS)
+        self._markers_pub = self._publisher(MARKERS_TYPE, 'markers', SLOW_QOS)
         self._clock_pub = None
         if self._value('publish_clock'):
             self._enable_clock()
 
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
-            self._clock_pub = self.create_publisher(_message_class(CLOCK_TYPE), '/clock',
-                                                    PER_STEP_QOS)
+            self._clock_pub = self._publisher(CLOCK_TYPE, '/clock', PER_STEP_QOS)
         self._clock_publish = self._clock_pub.publish
         self._publish_clock = True
 
     # -- the hot path ----------------------------------------------------------------
 
+    def _run(self) -> None:
+        period = self.timer_period
+        wake = time.monotonic()
+        next_diagnostics = wake + self._diagnostics_period
+        next_markers = wake + self._marker_period if self._marker_period > 0.0 else math.inf
+        stop = self._stop
+        while not stop.is_set():
+            now = time.monotonic()
+            if now < wake:
+                stop.wait(wake - now)
+                continue
+            # The next wake-up keeps its phase; after a stall it restarts from now
+            # (the stepper catches the due steps up, within its cap).
+            wake = wake + period if wake + period > now else now + period
+            try:
+                with self._lock:
+                    self._on_tick()
+                    if now >= next_diagnostics:
+                        next_diagnostics = now + self._diagnostics_period
+                        self._publish_diagnostics()
+                    if now >= next_markers:
+                        next_markers = now + self._marker_period
+                        self._publish_markers()
+            except Exception as error:  # noqa: B902 - the loop must outlive one bad tick
+                if not self.context.ok():
+                    return
+                self.get_logger().error(f'stepping loop: {error!r}',
+                                        throttle_duration_sec=1.0)
+
     def _on_tick(self) -> None:
         self.stepper.tick(self._publish_step)
+
+    def destroy_node(self) -> None:
+        """Stop the stepping thread, then destroy the node."""
+        self._stop.set()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+        super().destroy_node()
 
     def _publish_step(self) -> None:
         self.messages.update(self.device)
@@ -217,7 +269,8 @@ class CoreXYSimNode(Node):
     _publish_clock = False
 
     def _on_command(self, msg: Float64MultiArray) -> None:
-        reason = self.stepper.command(msg.data)
+        with self._lock:
+            reason = self.stepper.command(msg.data)
         if reason is not None:
             self.get_logger().warning(
                 f'rejected command on {COMMAND_TOPIC} '
@@ -250,6 +303,10 @@ class CoreXYSimNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
+        with self._lock:
+            return self._reset(response)
+
+    def _reset(self, response: Trigger.Response) -> Trigger.Response:
         x, y = self._value('initial_x'), self._value('initial_y')
         try:
             self.device.solver = self._value('solver')
@@ -265,13 +322,18 @@ class CoreXYSimNode(Node):
 
     def _on_set_paused(self, request: SetBool.Request, response: SetBool.Response
                        ) -> SetBool.Response:
-        self.stepper.set_paused(request.data)
+        with self._lock:
+            self.stepper.set_paused(request.data)
         response.success = True
         response.message = 'paused' if request.data else 'running'
         return response
 
     def _on_step(self, request: Trigger.Request, response: Trigger.Response
                  ) -> Trigger.Response:
+        with self._lock:
+            return self._step(response)
+
+    def _step(self, response: Trigger.Response) -> Trigger.Response:
         if not self.stepper.lockstep:
             response.success = False
             response.message = 'not in lockstep mode (set the lockstep parameter to true)'
@@ -334,6 +396,10 @@ class CoreXYSimNode(Node):
         return {p.name: p.value for p in parameters if p.name in PARAMETER_NAMES}
 
     def _apply_parameters(self, parameters: List[Parameter]) -> None:
+        with self._lock:
+            self._apply(parameters)
+
+    def _apply(self, parameters: List[Parameter]) -> None:
         core = self._core_changes(parameters)
         if core:
             self.device.set_params(self.device.params.replace(**core))
@@ -356,15 +422,25 @@ class CoreXYSimNode(Node):
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    """Run the node until Ctrl-C or an external shutdown."""
+    """
+    Run the node until Ctrl-C or an external shutdown.
+
+    A bad parameter at start-up (from a params file or ``-p``) is logged with
+    its name, value and rule, and the process exits with status 1.
+    """
     rclpy.init(args=args)
-    node = CoreXYSimNode()
+    node = None
     try:
+        node = CoreXYSimNode()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (ParameterError, ParameterException, InputError) as error:
+        get_logger(NODE_NAME).fatal(f'cannot start: {error}')
+        raise SystemExit(1)
     finally:
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
 
 

@@ -53,3 +53,14 @@ def test_python_example_runs():
     # Fig. 6 (P = 1 N, v0 = 2 V) moves: the circle input leaves the dead zone.
     assert device.step_count == 2000
     assert math.hypot(device.x, device.y) > 0.01
+
+
+def test_readme_holds_the_current_fragments():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        'assemble', README.parent / 'docs' / 'readme' / 'assemble.py')
+    assemble = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(assemble)
+    text = README.read_text(encoding='utf-8')
+    assert '<!-- BEGIN docs/readme/node.md -->' in text
+    assert assemble.assemble(text) == text, 'run python3 docs/readme/assemble.py'

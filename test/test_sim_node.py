@@ -20,6 +20,8 @@ and a tester node on that context; they talk over real topics and services.
 """
 
 import math
+import subprocess
+import sys
 import time
 
 import pytest
@@ -28,7 +30,7 @@ rclpy = pytest.importorskip(
     'rclpy', reason='needs ROS 2 Jazzy rclpy: source /opt/ros/jazzy/setup.bash (.ci/ros_tests.sh)')
 
 from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402, I100 (after the skip)
-from corexy_sim.params import PARAMETER_NAMES  # noqa: E402
+from corexy_sim.params import PARAMETER_NAMES, ParameterError  # noqa: E402
 from corexy_sim.sim_node import CoreXYSimNode  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.context import Context  # noqa: E402
@@ -274,3 +276,23 @@ def test_real_time_stepping_keeps_up(harness):
     steps = h.sim.stepper.steps - start_steps
     elapsed = time.monotonic() - start
     assert steps == pytest.approx(elapsed / 0.001, rel=0.05)
+
+
+def test_bad_start_parameter_is_refused_with_its_name():
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        # Within the descriptor's range [0, 10], but above the static coefficient.
+        with pytest.raises(ParameterError, match='mu_belt_1_kinetic'):
+            CoreXYSimNode(context=context,
+                          parameter_overrides=[Parameter('mu_belt_1_kinetic', value=0.9)])
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_main_exits_with_status_1_on_a_bad_parameter():
+    result = subprocess.run(
+        [sys.executable, '-m', 'corexy_sim.sim_node', '--ros-args', '-p',
+         'mu_belt_1_kinetic:=0.9'], capture_output=True, text=True, timeout=30)
+    assert result.returncode == 1
+    assert 'mu_belt_1_kinetic' in result.stderr + result.stdout
