@@ -25,8 +25,11 @@ README = pathlib.Path(__file__).resolve().parents[1] / 'README.md'
 
 
 def _table_rows():
+    # The core parameter table: the section '## Parameters' up to the next '## '.
+    text = README.read_text(encoding='utf-8')
+    section = text.split('\n## Parameters\n', 1)[1].split('\n## ', 1)[0]
     rows = {}
-    for line in README.read_text(encoding='utf-8').splitlines():
+    for line in section.splitlines():
         match = re.match(r'^\| `([a-z_0-9]+)` \|([^|]*)\|([^|]*)\|([^|]*)\|', line)
         if match and match.group(1) in PARAMETER_NAMES:
             rows[match.group(1)] = [cell.strip() for cell in match.groups()[1:]]
