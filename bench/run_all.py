@@ -187,17 +187,17 @@ def goals(results):
 #: Why a goal can be missed on this machine (shown only for goals the run missed).
 WHY = {
     'single-device step': (
-        'single-device step: the exact solver settles most steps on its first two '
-        'candidates (the free sector, the origin), but a step with one friction group '
-        'stuck on its line (partial sticking, e.g. the ramp after breakaway, where the motor 2 '
-        'group holds) enumerates all twelve candidates in Python; `mj_step` is compiled '
-        'code behind one Python call, so both pay about the same interpreter overhead and '
-        'the enumeration decides.'),
+        'single-device step: both solvers run a few dozen float operations in Python per '
+        'step (the exact one settles a step on the free sector, the origin or one of the '
+        'four lines, tested by their subgradient, before any enumeration); `mj_step` is '
+        'compiled code behind one Python call, so the interpreter overhead of each decides, '
+        'and the margin is within the noise of this shared machine.'),
     'batch at N': (
-        'batch: a BatchDevices step is some 60 to 100 numpy calls over arrays of N, and '
-        'the exact solver enumerates all twelve candidates for the devices not settled by '
-        'the first two; `mujoco.rollout` runs compiled `mj_step` on every core. 20x would '
-        'need a few tens of ns per device-step from numpy on this machine.'),
+        'batch: a BatchDevices step is some 40 to 60 numpy calls over arrays of N (the '
+        'devices not settled by the free sector or the origin go through the line tests, '
+        'the rare rest through a full enumeration); `mujoco.rollout` runs compiled '
+        '`mj_step` on every core. 20x would need a few tens of ns per device-step from '
+        'numpy on this machine.'),
 }
 
 

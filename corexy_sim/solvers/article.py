@@ -61,21 +61,21 @@ def accelerations(c, dx: float, dy: float, fx: float, fy: float
         vector b [N m] that acted, and mode bits (1: x stuck, 2: y stuck)
     """
     cs, ck = c.static, c.kinetic
-    rates = (dx, dy, dx + dy, dx - dy)
     base_x = c.damping * dx + fx
     base_y = c.damping * dy + fy
     # Elements of a moving row: kinetic against their own rate (Eq. 46); one whose
     # rate happens to be exactly zero is static against its would-be motion (Eq. 47).
-    bx = by = 0.0
-    for i, (a, b) in enumerate(_DIRECTIONS):
-        rate = rates[i]
-        if rate == 0.0:
-            rate = a * base_x / c.mass_x + b * base_y / c.mass_y
-            s = cs[i] * _sign(rate)
-        else:
-            s = ck[i] * _sign(rate)
-        bx -= s * a
-        by -= s * b
+    # Unrolled over the groups x, y, u = (1, 1), w = (1, -1) (the hot path).
+    mx, my = c.mass_x, c.mass_y
+    ru, rw = dx + dy, dx - dy
+    if dx == 0.0 or dy == 0.0 or ru == 0.0 or rw == 0.0:
+        tx, ty = base_x / mx, base_y / my
+    s_x = ck[0] * _sign(dx) if dx != 0.0 else cs[0] * _sign(tx)
+    s_y = ck[1] * _sign(dy) if dy != 0.0 else cs[1] * _sign(ty)
+    s_u = ck[2] * _sign(ru) if ru != 0.0 else cs[2] * _sign(tx + ty)
+    s_w = ck[3] * _sign(rw) if rw != 0.0 else cs[3] * _sign(tx - ty)
+    bx = 0.0 - s_x - s_u - s_w
+    by = 0.0 - s_y - s_u + s_w
     mode = 0
     # A row at rest: all its elements static, signed by the axis (Eqs. 48-53).
     if dx == 0.0:
@@ -90,8 +90,8 @@ def accelerations(c, dx: float, dy: float, fx: float, fy: float
             by, mode = -base_y, mode | 2
         else:
             by = -bound * _sign(fy)
-    ax = 0.0 if mode & 1 else (base_x + bx) / c.mass_x
-    ay = 0.0 if mode & 2 else (base_y + by) / c.mass_y
+    ax = 0.0 if mode & 1 else (base_x + bx) / mx
+    ay = 0.0 if mode & 2 else (base_y + by) / my
     return ax, ay, bx, by, mode
 
 
