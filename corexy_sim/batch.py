@@ -50,6 +50,8 @@ def _coefficient_arrays(params: Sequence[CoreXYParams]) -> dict:
     # runs faster on those than on columns of an (N, 4) array.
     out['static'] = tuple(np.array([c.static[i] for c in coefs], dtype=np.float64)
                           for i in range(4))
+    out['torque_bounds'] = tuple(np.array([c.torque_bounds[i] for c in coefs],
+                                          dtype=np.float64) for i in range(2))
     out['kinetic'] = tuple(np.array([c.kinetic[i] for c in coefs], dtype=np.float64)
                            for i in range(4))
     return out
@@ -242,8 +244,7 @@ def article_step(c: dict, x, y, dx, dy, fx, fy, history: dict):
         s = np.where(resting, cs[i], ck[i]) * np.sign(rate)
         bx = bx - s * a
         by = by - s * b
-    bound_x = cs[0] + cs[2] + cs[3]
-    bound_y = cs[1] + cs[2] + cs[3]
+    bound_x, bound_y = c['torque_bounds']
     hold_x = (dx == 0.0) & (np.abs(fx) <= bound_x)
     hold_y = (dy == 0.0) & (np.abs(fy) <= bound_y)
     bx = np.where(hold_x, -base_x, np.where(dx == 0.0, -bound_x * np.sign(fx), bx))

@@ -25,7 +25,7 @@ import math
 import numbers
 from typing import Optional
 
-from corexy_sim.dead_zone import article_torque_bounds, article_voltage_bounds
+from corexy_sim.dead_zone import article_voltage_bounds
 from corexy_sim.dynamics import coefficients
 from corexy_sim.params import CoreXYParams
 from corexy_sim.solvers import (article, AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, exact,
@@ -124,7 +124,7 @@ class CoreXYDevice:
 
     def _bounds(self):
         c = self._coef
-        self.torque_bound_x, self.torque_bound_y = article_torque_bounds(c.static)
+        self.torque_bound_x, self.torque_bound_y = c.torque_bounds
         self.voltage_bound_sum, self.voltage_bound_diff = article_voltage_bounds(c.static,
                                                                                  c.gain)
 

@@ -224,8 +224,8 @@ class Coefficients:
     """
 
     __slots__ = ('time_step', 'radius', 'resistance', 'torque_constant', 'back_emf', 'mass_x',
-                 'mass_y', 'damping', 'gain', 'static', 'kinetic', 'supply', 'x_min', 'x_max',
-                 'y_min', 'y_max')
+                 'mass_y', 'damping', 'gain', 'static', 'kinetic', 'torque_bounds', 'supply',
+                 'x_min', 'x_max', 'y_min', 'y_max')
 
     def __init__(self, p: CoreXYParams):
         self.time_step = p.time_step
@@ -239,6 +239,9 @@ class Coefficients:
         #: group capacities (x, y, u, w) [N m]
         self.static = group_capacities(p)
         self.kinetic = group_capacities(p, kinetic=True)
+        # The article's (b_s1, b_s2) [N m], the article solver's per-axis stick test.
+        from corexy_sim.dead_zone import article_torque_bounds
+        self.torque_bounds = article_torque_bounds(self.static)
         self.supply = p.supply_voltage
         self.x_min, self.x_max = p.x_min, p.x_max
         self.y_min, self.y_max = p.y_min, p.y_max

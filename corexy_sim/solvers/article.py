@@ -79,13 +79,13 @@ def accelerations(c, dx: float, dy: float, fx: float, fy: float
     mode = 0
     # A row at rest: all its elements static, signed by the axis (Eqs. 48-53).
     if dx == 0.0:
-        bound = cs[0] + cs[2] + cs[3]
+        bound = c.torque_bounds[0]
         if abs(fx) <= bound:
             bx, mode = -base_x, 1
         else:
             bx = -bound * _sign(fx)
     if dy == 0.0:
-        bound = cs[1] + cs[2] + cs[3]
+        bound = c.torque_bounds[1]
         if abs(fy) <= bound:
             by, mode = -base_y, mode | 2
         else:
