@@ -74,10 +74,10 @@ def solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw):
     Vectorized :func:`corexy_sim.solvers.exact.solve_velocity`; every argument shape (N,).
 
     Like the scalar solver it first tries, for every device, the sector its
-    free velocity lies in and then the origin; only the devices neither settles
-    go through the full enumeration (:func:`_solve_all_candidates`), usually a
-    small share of the fleet.  Each value is computed by the same expression
-    as there, so the result is the same to the last bit.
+    free velocity lies in; only the devices that does not settle go on to the
+    origin, then the lines, then the full enumeration, each on the shrinking
+    subset.  Each value is computed by the same expression as there, so the
+    result is the same to the last bit.
 
     :returns: (zx, zy) [m/s], each shape (N,)
     """
@@ -90,20 +90,31 @@ def solve_velocity(mx, my, tau, vx, vy, cx, cy, cu, cw):
     zy = vy - ty * (sy * cy + su * cu - sw * cw)
     first = ((sx * zx >= 0.0) & (sy * zy >= 0.0) & (su * (zx + zy) >= 0.0)
              & (sw * (zx - zy) >= 0.0) & ((zx != 0.0) | (zy != 0.0)))
+    if first.all():
+        return zx, zy
+    # The rest, on their own (smaller) arrays: the origin, the lines, then everything.
+    rest = np.flatnonzero(~first)
+    args = tuple(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw))
+    zx[rest], zy[rest] = _solve_unsettled(*args)
+    return zx, zy
+
+
+def _solve_unsettled(mx, my, tau, vx, vy, cx, cy, cu, cw):
+    # The scalar solver after its first sector: the origin, the lines, everything.
     px, py = mx * vx / tau, my * vy / tau
     origin = ((np.abs(py) <= cy + cu + cw) & (np.abs(px) <= cx + cu + cw)
               & (np.abs(py - px) <= cx + cy + 2.0 * cw) & (np.abs(px + py) <= cx + cy + 2.0 * cu))
-    settled = first | origin
-    zx = np.where(first, zx, 0.0)
-    zy = np.where(first, zy, 0.0)
-    if not settled.all():
-        rest = np.flatnonzero(~settled)
-        args = tuple(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw))
-        lzx, lzy, on_line = _solve_on_lines(*args)
-        zx[rest], zy[rest] = lzx, lzy
-        if not on_line.all():
-            left = rest[~on_line]
-            zx[left], zy[left] = _solve_all_candidates(*(a[~on_line] for a in args))
+    zx = np.zeros_like(vx)
+    zy = np.zeros_like(vx)
+    if origin.all():
+        return zx, zy
+    rest = np.flatnonzero(~origin)
+    args = tuple(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw))
+    lzx, lzy, on_line = _solve_on_lines(*args)
+    zx[rest], zy[rest] = lzx, lzy
+    if not on_line.all():
+        left = rest[~on_line]
+        zx[left], zy[left] = _solve_all_candidates(*(a[~on_line] for a in args))
     return zx, zy
 
 
