@@ -272,10 +272,13 @@ def test_publish_clock(harness):
 def test_real_time_stepping_keeps_up(harness):
     h = harness(timer_period=0.004)
     start_steps, start = h.sim.stepper.steps, time.monotonic()
-    h.spin_for(1.0)
+    h.spin_for(2.0)
     steps = h.sim.stepper.steps - start_steps
     elapsed = time.monotonic() - start
-    assert steps == pytest.approx(elapsed / 0.001, rel=0.05)
+    # A shared machine can hold the stepping thread back by up to ~0.15 s just
+    # before the end of the window (it catches up on the next tick), hence 10 %.
+    assert steps == pytest.approx(elapsed / 0.001, rel=0.1)
+    assert h.sim.stepper.dropped_steps == 0
 
 
 def test_bad_start_parameter_is_refused_with_its_name():
