@@ -44,3 +44,9 @@ corexy_sim:
     initial_y: 0.0  # [m]
     diagnostics_period: 1.0  # [s] (read-only)
     marker_period: 0.03333333333333333  # [s] 0 disables (read-only)
+    # Sensor model of the published state (read-only); all zero is an ideal sensor.
+    encoder_counts: 0  # [counts/rev] motor encoders; the pose is computed from them; 0 disables
+    position_noise: 0.0  # [m] std of the collar position noise
+    velocity_noise: 0.0  # [m/s] std of the collar velocity noise
+    current_noise: 0.0  # [A] std of the motor current noise
+    noise_seed: 0  # seed of the noise generator

@@ -80,4 +80,20 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'marker_period': NodeParameter(
         1.0 / 30.0, 'period of the RViz markers [s]; 0 disables', read_only=True,
         limits=(0.0, 10.0), effect='start'),
+    # The sensor model of the published state (corexy_sim.measurement); all zero is ideal.
+    'encoder_counts': NodeParameter(
+        0, 'motor encoder counts per revolution; the pose comes from the quantized angles; '
+        '0 disables', read_only=True, limits=(0, 10000000), effect='start'),
+    'position_noise': NodeParameter(
+        0.0, 'standard deviation of the published collar position noise [m]', read_only=True,
+        limits=(0.0, 1.0), effect='start'),
+    'velocity_noise': NodeParameter(
+        0.0, 'standard deviation of the published collar velocity noise [m/s]',
+        read_only=True, limits=(0.0, 10.0), effect='start'),
+    'current_noise': NodeParameter(
+        0.0, 'standard deviation of the published motor current noise [A]', read_only=True,
+        limits=(0.0, 100.0), effect='start'),
+    'noise_seed': NodeParameter(
+        0, 'seed of the noise generator (the same seed gives the same noise)', read_only=True,
+        limits=(0, 2147483647), effect='start'),
 }

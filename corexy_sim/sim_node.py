@@ -30,6 +30,7 @@ import time
 from typing import Any, Dict, List, Optional
 
 from corexy_sim.device import CoreXYDevice, InputError
+from corexy_sim.measurement import MeasuredState, MeasurementParams
 from corexy_sim.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
                                  fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
                                  MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
@@ -39,6 +40,7 @@ from corexy_sim.node_params import (CORE_RANGES, NODE_PARAMETERS, NodeParameter,
 from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS, ParameterError
 from corexy_sim.realtime import RealTimeStepper
 from corexy_sim.solvers import SOLVERS
+import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -125,6 +127,13 @@ class CoreXYSimNode(Node):
             real_time_factor=get('real_time_factor'),
             max_catch_up_steps=get('max_catch_up_steps'),
             command_timeout=get('command_timeout'), lockstep=get('lockstep'))
+        sensor = MeasurementParams(
+            encoder_counts=get('encoder_counts'), position_noise=get('position_noise'),
+            velocity_noise=get('velocity_noise'), current_noise=get('current_noise'))
+        # What the topics carry: the device itself, or the device seen through the
+        # sensor model (quantized encoders, seeded noise); the physics never changes.
+        self.measured = None if sensor.ideal else MeasuredState(
+            self.device, sensor, np.random.default_rng(get('noise_seed')))
         self.backend = rclpy_backend()
         self.frame_id = get('frame_id')
         self.messages = MessageSet(self.backend, self.frame_id)
@@ -260,7 +269,8 @@ class CoreXYSimNode(Node):
         super().destroy_node()
 
     def _publish_step(self) -> None:
-        self.messages.update(self.device)
+        measured = self.measured
+        self.messages.update(self.device if measured is None else measured.update())
         for publish, msg in self._per_step:
             publish(msg)
         if self._publish_clock:

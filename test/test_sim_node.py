@@ -299,3 +299,22 @@ def test_main_exits_with_status_1_on_a_bad_parameter():
          'mu_belt_1_kinetic:=0.9'], capture_output=True, text=True, timeout=30)
     assert result.returncode == 1
     assert 'mu_belt_1_kinetic' in result.stderr + result.stdout
+
+
+def test_encoder_quantizes_the_published_motor_angles_and_pose(harness):
+    from sensor_msgs.msg import JointState
+    counts = 1000
+    h = harness(encoder_counts=counts)
+    joints = []
+    h.tester.create_subscription(JointState, 'joint_states', joints.append, 100)
+    h.command(OUTSIDE)
+    assert h.wait_for(lambda: joints and joints[-1].position[0] > 1.0)
+    step = 2.0 * math.pi / counts
+    r = h.sim.device.params.pulley_radius
+    for msg in joints[-20:]:
+        for theta in msg.position:
+            assert abs(theta / step - round(theta / step)) < 1e-6
+    # The pose is computed from the quantized angles (Eqs. 11-12): a multiple of r step / 2.
+    x = h.poses[-1].pose.position.x
+    assert abs(x / (r * step / 2.0) - round(x / (r * step / 2.0))) < 1e-6
+    assert abs(x - h.sim.device.x) < 0.5  # and still the device's position, roughly
