@@ -95,9 +95,6 @@ def accelerations(c, dx: float, dy: float, fx: float, fy: float
     return ax, ay, bx, by, mode
 
 
-_DIRECTIONS = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))
-
-
 def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
          history: History) -> Tuple[StepOutput, History]:
     """

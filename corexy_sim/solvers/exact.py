@@ -108,9 +108,8 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
         g = -my * vy + (cuw if s > 0.0 else -cuw)
         if abs(g) <= tau * cy:
             return s, 0.0
-    # Otherwise (rare: near a kink) every candidate, best objective first-come: the lines, then the
-    # other sectors (the batch path keeps the same order).  The objective is
-    # written out (the same expression as _objective) to spare a call each.
+    # Otherwise (rare: near a kink) every candidate, best objective first-come: the
+    # lines, then the sectors (the batch path keeps the same order and expression).
     best = None
     best_f = 0.0
     # On a line d . z = 0 the other three terms are linear in the position along it.
@@ -140,12 +139,6 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
     if best is None:
         return 0.0, 0.0
     return best
-
-
-def _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy):
-    ex, ey = zx - vx, zy - vy
-    return (0.5 * (mx * ex * ex + my * ey * ey)
-            + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
 
 
 def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float) -> StepOutput:
