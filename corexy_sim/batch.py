@@ -198,7 +198,9 @@ def exact_step(c: dict, x, y, dx, dy, fx, fy):
     """
     Vectorized :func:`corexy_sim.solvers.exact.step`; states and inputs shape (N,).
 
-    :returns: (x, y, dx, dy, step_x, step_y, friction_x, friction_y, flags), each (N,)
+    :returns: (x, y, dx, dy, step_x, step_y, friction_x, friction_y, limits), each (N,)
+        except ``limits``, the AT_* bits (shape (N,), or 0 without finite limits); the
+        STUCK_* bits follow from the new velocities (:attr:`BatchDevices.flags`)
     """
     tau, mx, my = c['time_step'], c['mass_x'], c['mass_y']
     vx = dx + tau * (c['damping'] * dx + fx) / mx
@@ -213,8 +215,7 @@ def exact_step(c: dict, x, y, dx, dy, fx, fy):
         # No end stops anywhere: nothing blocks, nothing is clamped (the same
         # values _travel_limits returns with infinite limits).
         sx, sy = tau * zx, tau * zy
-        return (x + sx, y + sy, zx, zy, sx, sy, mx * (zx - vx) / tau, my * (zy - vy) / tau,
-                _group_flags(zx, zy))
+        return (x + sx, y + sy, zx, zy, sx, sy, mx * (zx - vx) / tau, my * (zy - vy) / tau, 0)
     block_x = (((x <= c['x_min']) & (vx < 0.0) & (zx < 0.0))
                | ((x >= c['x_max']) & (vx > 0.0) & (zx > 0.0)))
     block_y = (((y <= c['y_min']) & (vy < 0.0) & (zy < 0.0))
@@ -228,7 +229,7 @@ def exact_step(c: dict, x, y, dx, dy, fx, fy):
     nx, ny, zx, zy, sx, sy, limits = _travel_limits(c, x, y, zx, zy, tau * zx, tau * zy)
     friction_x = mx * (zx - vx) / tau
     friction_y = my * (zy - vy) / tau
-    return nx, ny, zx, zy, sx, sy, friction_x, friction_y, _group_flags(zx, zy) | limits
+    return nx, ny, zx, zy, sx, sy, friction_x, friction_y, limits
 
 
 _GROUP_DIRS = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))
@@ -240,7 +241,7 @@ def article_step(c: dict, x, y, dx, dy, fx, fy, history: dict):
 
     :param history: arrays ``dx, dy, ax, ay, mode`` (N,) and ``valid`` (N,) bool,
         updated in place
-    :returns: (x, y, dx, dy, step_x, step_y, b_x, b_y, flags), each (N,)
+    :returns: (x, y, dx, dy, step_x, step_y, b_x, b_y, limits), as :func:`exact_step`
     """
     tau, mx, my = c['time_step'], c['mass_x'], c['mass_y']
     cs, ck = c['static'], c['kinetic']
@@ -284,7 +285,7 @@ def article_step(c: dict, x, y, dx, dy, fx, fy, history: dict):
         history['valid'] = ~(clamp_x | clamp_y)
     history['dx'], history['dy'], history['ax'], history['ay'] = dx, dy, ax, ay
     history['mode'] = mode
-    return nx, ny, ndx, ndy, sx, sy, bx, by, _group_flags(ndx, ndy) | limits
+    return nx, ny, ndx, ndy, sx, sy, bx, by, limits
 
 
 class BatchDevices:
@@ -335,12 +336,11 @@ class BatchDevices:
         self.theta_2 = (self.x - self.y) / c['radius']
         self.v1 = np.zeros(n)
         self.v2 = np.zeros(n)
-        self.i1 = np.zeros(n)
-        self.i2 = np.zeros(n)
         self.friction_x = np.zeros(n)
         self.friction_y = np.zeros(n)
         self.saturated = np.zeros(n, dtype=bool)
-        self.flags = _group_flags(self.dx, self.dy)
+        self._limits = ((self.x <= c['x_min']) * AT_X_MIN | (self.x >= c['x_max']) * AT_X_MAX
+                        | (self.y <= c['y_min']) * AT_Y_MIN | (self.y >= c['y_max']) * AT_Y_MAX)
         self.step_count = 0
         self._history = {'dx': np.zeros(n), 'dy': np.zeros(n), 'ax': np.zeros(n),
                          'ay': np.zeros(n), 'mode': np.zeros(n, dtype=np.int64),
@@ -375,12 +375,29 @@ class BatchDevices:
             out = exact_step(c, self.x, self.y, self.dx, self.dy, fx, fy)
         else:
             out = article_step(c, self.x, self.y, self.dx, self.dy, fx, fy, self._history)
-        self.x, self.y, dx, dy, sx, sy, self.friction_x, self.friction_y, self.flags = out
+        self.x, self.y, dx, dy, sx, sy, self.friction_x, self.friction_y, self._limits = out
         self.dx, self.dy = dx, dy
         r = c['radius']
         self.theta_1 = self.theta_1 + (sx + sy) / r
         self.theta_2 = self.theta_2 + (sx - sy) / r
-        self.i1 = (a1 - c['back_emf'] * (dx + dy) / r) / c['resistance']
-        self.i2 = (a2 - c['back_emf'] * (dx - dy) / r) / c['resistance']
         self.v1, self.v2 = a1, a2
         self.step_count += 1
+
+    # Derived from the state when read, not every step (a sweep reads them rarely).
+
+    @property
+    def flags(self) -> np.ndarray:
+        """STUCK_* and AT_* bits of every device, shape (N,) (as ``CoreXYDevice.flags``)."""
+        return _group_flags(self.dx, self.dy) | self._limits
+
+    @property
+    def i1(self) -> np.ndarray:
+        """Motor 1 current [A], shape (N,) (Eq. 32)."""
+        c = self._c
+        return (self.v1 - c['back_emf'] * (self.dx + self.dy) / c['radius']) / c['resistance']
+
+    @property
+    def i2(self) -> np.ndarray:
+        """Motor 2 current [A], shape (N,) (Eq. 33)."""
+        c = self._c
+        return (self.v2 - c['back_emf'] * (self.dx - self.dy) / c['radius']) / c['resistance']
