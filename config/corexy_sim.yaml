@@ -32,7 +32,7 @@ corexy_sim:
     y_max: .inf  # [m]
     # -- node ------------------------------------------------------------------
     solver: exact  # 'exact' or 'article'; takes effect on ~/reset
-    timer_period: 0.004  # [s] stepping timer; 4 steps of 1 ms per tick (read-only)
+    timer_period: 0.004  # [s] stepping loop period; 4 steps of 1 ms per tick (read-only)
     real_time_factor: 1.0  # sim seconds per wall second
     max_catch_up_steps: 1000  # [steps] per tick; the excess is dropped and counted
     lockstep: false  # advance only on ~/step

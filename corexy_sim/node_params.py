@@ -54,7 +54,7 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
         'exact', "solver: 'exact' (velocity-level, MODEL.md) or 'article' (AB2)",
         effect='reset'),
     'timer_period': NodeParameter(
-        0.004, 'period of the stepping timer [s]; each tick advances every due step',
+        0.004, 'period of the stepping loop [s]; each tick advances every due step',
         read_only=True, limits=(0.0001, 0.1), effect='start'),
     'real_time_factor': NodeParameter(
         1.0, 'sim seconds per wall second [1]', limits=(0.001, 1000.0)),
