@@ -30,16 +30,14 @@ differs from it by design (MODEL.md), so its error there is a difference in
 physics, not only a discretization error.
 """
 
-import argparse
 import importlib.util
-import json
 import math
 import multiprocessing
 import os
 import queue
 import time
 
-from bench_util import machine, ROOT
+from bench_util import ROOT, standalone_main
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.params import CoreXYParams
 import numpy as np
@@ -165,10 +163,7 @@ def run(quick: bool = False) -> dict:
 
 def main() -> None:
     """Run the benchmark and print its results as JSON."""
-    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('--quick', action='store_true')
-    args = parser.parse_args()
-    print(json.dumps({'machine': machine(), 'accuracy': run(args.quick)}, indent=1))
+    standalone_main(__doc__, 'accuracy', run)
 
 
 if __name__ == '__main__':

@@ -23,11 +23,9 @@ same initial state with the same controls, with one ``MjData`` per CPU
 allocated outside the timing.
 """
 
-import argparse
-import json
 import os
 
-from bench_util import fleet_voltages, interleaved_timings, machine
+from bench_util import fleet_voltages, interleaved_timings, standalone_main
 from corexy_sim.batch import BatchDevices
 from corexy_sim.params import CoreXYParams
 import mujoco_model
@@ -108,10 +106,7 @@ def run(quick: bool = False) -> dict:
 
 def main() -> None:
     """Run the benchmark and print its results as JSON."""
-    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('--quick', action='store_true')
-    args = parser.parse_args()
-    print(json.dumps({'machine': machine(), 'batch': run(args.quick)}, indent=1))
+    standalone_main(__doc__, 'batch', run)
 
 
 if __name__ == '__main__':

@@ -187,3 +187,19 @@ def ratio(a: float, b: float) -> float:
 def as_list(x: Sequence[float]) -> List[float]:
     """Return a plain list of floats (for JSON)."""
     return [float(v) for v in x]
+
+
+def standalone_main(doc: str, key: str, run: Callable[[bool], Dict]) -> None:
+    """
+    Run one benchmark from the command line and print its results as JSON.
+
+    :param doc: the benchmark module's docstring (its first line is the --help text)
+    :param key: the name of its results in run_all's results file
+    :param run: the benchmark, ``run(quick)``
+    """
+    import argparse
+    import json
+    parser = argparse.ArgumentParser(description=doc.strip().splitlines()[0])
+    parser.add_argument('--quick', action='store_true')
+    args = parser.parse_args()
+    print(json.dumps({'machine': machine(), key: run(args.quick)}, indent=1))

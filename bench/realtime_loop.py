@@ -28,15 +28,13 @@ environment variable ``COREXY_REALTIME`` (a path to a realtime.py) is loaded
 instead; without either the benchmark is skipped with a note.
 """
 
-import argparse
 import importlib
 import importlib.util
-import json
 import math
 import os
 import time
 
-from bench_util import machine
+from bench_util import standalone_main
 from corexy_sim.device import CoreXYDevice
 import numpy as np
 
@@ -128,10 +126,7 @@ def run(quick: bool = False) -> dict:
 
 def main() -> None:
     """Run the benchmark and print its results as JSON."""
-    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('--quick', action='store_true')
-    args = parser.parse_args()
-    print(json.dumps({'machine': machine(), 'realtime': run(args.quick)}, indent=1))
+    standalone_main(__doc__, 'realtime', run)
 
 
 if __name__ == '__main__':

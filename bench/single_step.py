@@ -23,10 +23,8 @@ frictionloss, with and without noslip).  Ratios are against the naive numpy
 baseline and against ``mj_step`` measured in the same run.
 """
 
-import argparse
-import json
 
-from bench_util import experiment_voltages, EXPERIMENTS, interleaved_timings, machine
+from bench_util import experiment_voltages, EXPERIMENTS, interleaved_timings, standalone_main
 from corexy_sim.device import CoreXYDevice
 import mujoco_model
 from naive_numpy import NaiveAB2
@@ -102,10 +100,7 @@ def run(quick: bool = False) -> dict:
 
 def main() -> None:
     """Run the benchmark and print its results as JSON."""
-    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('--quick', action='store_true')
-    args = parser.parse_args()
-    print(json.dumps({'machine': machine(), 'single_step': run(args.quick)}, indent=1))
+    standalone_main(__doc__, 'single_step', run)
 
 
 if __name__ == '__main__':
