@@ -22,6 +22,7 @@ every step.
 """
 
 import math
+import operator
 from typing import Callable, Dict, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice
@@ -143,25 +144,18 @@ def run(device: CoreXYDevice, signal, duration: float,
     rows = [None] * n
     dev = device
     step = dev.step
+    # One C call reads the whole row in _PER_STEP order.
+    read_row = operator.attrgetter(*_PER_STEP)
+    observers = tuple(observers)
     done = 0
     while done < n:
         end = min(n, done + chunk)
-        if observers:
-            for k in range(done, end):
-                v1, v2 = volts[k]
-                step(v1, v2)
-                for obs in observers:
-                    obs(dev)
-                rows[k] = (dev.t, dev.x, dev.y, dev.dx, dev.dy, dev.v1, dev.v2, dev.i1, dev.i2,
-                           dev.flags, dev.tau_x, dev.tau_y, dev.friction_x, dev.friction_y,
-                           dev.saturated)
-        else:
-            for k in range(done, end):
-                v1, v2 = volts[k]
-                step(v1, v2)
-                rows[k] = (dev.t, dev.x, dev.y, dev.dx, dev.dy, dev.v1, dev.v2, dev.i1, dev.i2,
-                           dev.flags, dev.tau_x, dev.tau_y, dev.friction_x, dev.friction_y,
-                           dev.saturated)
+        for k in range(done, end):
+            v1, v2 = volts[k]
+            step(v1, v2)
+            for obs in observers:
+                obs(dev)
+            rows[k] = read_row(dev)
         done = end
         if progress is not None:
             progress(done, n)
