@@ -27,7 +27,7 @@ from typing import Optional
 
 from corexy_sim.dead_zone import article_voltage_bounds
 from corexy_sim.dynamics import coefficients
-from corexy_sim.params import CoreXYParams
+from corexy_sim.params import CoreXYParams, ParameterError
 from corexy_sim.solvers import (article, AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, exact,
                                 group_flags, SOLVERS, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 
@@ -108,13 +108,29 @@ class CoreXYDevice:
 
     # -- configuration -------------------------------------------------------------
 
+    def check_params(self, params: CoreXYParams) -> None:
+        """
+        Check that a parameter set can replace the current one now.
+
+        :raises ParameterError: if its travel limits do not contain the collar.
+        """
+        for low, high, value in (('x_min', 'x_max', self.x), ('y_min', 'y_max', self.y)):
+            if not getattr(params, low) <= value <= getattr(params, high):
+                name = low if value < getattr(params, low) else high
+                raise ParameterError(name, getattr(params, name),
+                                     f'travel limits must contain the collar at '
+                                     f'({self.x!r}, {self.y!r}) m')
+
     def set_params(self, params: CoreXYParams) -> None:
         """
         Replace the parameters at run time; the state carries on.
 
         Already validated by :class:`CoreXYParams`; the article solver restarts
         its AB2 history, which depends on the time step and the friction.
+
+        :raises ParameterError: as :meth:`check_params` (nothing changes then).
         """
+        self.check_params(params)
         self.params = params
         self._coef = coefficients(params)
         self._bounds()

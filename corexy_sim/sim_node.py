@@ -377,12 +377,7 @@ class CoreXYSimNode(Node):
             if _number(value) is None:
                 raise ParameterError(name, value, 'must be a number (double or integer)')
         if core:
-            new = self.device.params.replace(**core)
-            d = self.device
-            if not (new.x_min <= d.x <= new.x_max and new.y_min <= d.y <= new.y_max):
-                raise ParameterError(next(iter(core)), core[next(iter(core))],
-                                     f'travel limits must contain the collar at '
-                                     f'({d.x!r}, {d.y!r}) m')
+            self.device.check_params(self.device.params.replace(**core))
         for p in parameters:
             name, value = p.name, p.value
             if name not in NODE_PARAMETERS:

@@ -112,3 +112,15 @@ def test_unsaturated_by_default():
     dev.step(24.0, -24.0)
     assert not dev.snapshot().saturated
     assert math.isinf(CoreXYParams(supply_voltage=math.inf).supply_voltage)
+
+
+def test_new_travel_limits_must_contain_the_collar():
+    device = CoreXYDevice()
+    for _ in range(200):
+        device.step(3.0, 3.0)
+    before = device.params
+    with pytest.raises(ParameterError, match='x_max'):
+        device.set_params(before.replace(x_max=device.x / 2.0))
+    assert device.params is before
+    device.set_params(before.replace(x_max=device.x * 2.0))
+    assert device.params.x_max == device.x * 2.0
