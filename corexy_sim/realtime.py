@@ -67,9 +67,9 @@ class RealTimeStepper:
         self.device = device
         self.time_step = float(time_step)
         self.clock = clock
-        self._check_rtf(real_time_factor)
-        self._check_cap(max_catch_up_steps)
-        self._check_timeout(command_timeout)
+        self.check_real_time_factor(real_time_factor)
+        self.check_max_catch_up_steps(max_catch_up_steps)
+        self.check_command_timeout(command_timeout)
         self.real_time_factor = float(real_time_factor)
         self.max_catch_up_steps = int(max_catch_up_steps)
         self.command_timeout = float(command_timeout)
@@ -100,17 +100,20 @@ class RealTimeStepper:
     # -- configuration ----------------------------------------------------------------
 
     @staticmethod
-    def _check_rtf(value: float) -> None:
+    def check_real_time_factor(value: float) -> None:
+        """Raise ValueError unless ``value`` is a finite number > 0 (sim s per wall s)."""
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
             raise ValueError(f'real_time_factor = {value!r} is invalid: must be finite and > 0')
 
     @staticmethod
-    def _check_cap(value: int) -> None:
+    def check_max_catch_up_steps(value: int) -> None:
+        """Raise ValueError unless ``value`` is an int >= 1 (steps)."""
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f'max_catch_up_steps = {value!r} is invalid: must be an int >= 1')
 
     @staticmethod
-    def _check_timeout(value: float) -> None:
+    def check_command_timeout(value: float) -> None:
+        """Raise ValueError unless ``value`` is a finite number >= 0 [s] (0 disables)."""
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
             raise ValueError(f'command_timeout = {value!r} is invalid: must be >= 0 '
                              '(0 disables)')
@@ -127,18 +130,18 @@ class RealTimeStepper:
         :param value: sim seconds per wall second, > 0
         :raises ValueError: if not finite and positive
         """
-        self._check_rtf(value)
+        self.check_real_time_factor(value)
         self._anchor(self.clock())
         self.real_time_factor = float(value)
 
     def set_max_catch_up_steps(self, value: int) -> None:
         """Change the per-tick cap (an int >= 1)."""
-        self._check_cap(value)
+        self.check_max_catch_up_steps(value)
         self.max_catch_up_steps = int(value)
 
     def set_command_timeout(self, value: float) -> None:
         """Change the watchdog timeout [s]; 0 disables it."""
-        self._check_timeout(value)
+        self.check_command_timeout(value)
         self.command_timeout = float(value)
 
     def set_paused(self, paused: bool) -> None:

@@ -390,9 +390,9 @@ class CoreXYSimNode(Node):
             if name == 'solver' and value not in SOLVERS:
                 raise ParameterError(name, value, f'must be one of {SOLVERS}')
             if name == 'real_time_factor':
-                RealTimeStepper._check_rtf(value)
+                RealTimeStepper.check_real_time_factor(value)
             if name == 'command_timeout':
-                RealTimeStepper._check_timeout(value)
+                RealTimeStepper.check_command_timeout(value)
             if name in ('initial_x', 'initial_y') and not math.isfinite(value):
                 raise ParameterError(name, value, 'must be finite')
 
