@@ -24,6 +24,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'bench.*']),
+    package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -50,8 +51,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'sim_node = corexy_sim.sim_node:main',
-            'corexy-sim = corexy_sim.cli:main',
+            'sim_node = corexy_sim.ros.node:main',
+            'corexy-sim = corexy_sim.offline.cli:main',
         ],
     },
 )

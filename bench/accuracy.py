@@ -39,7 +39,7 @@ import time
 
 from bench_util import ROOT, standalone_main
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 
 TIME_STEPS = (1e-3, 5e-4, 1e-4)

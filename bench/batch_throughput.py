@@ -27,7 +27,7 @@ import os
 
 from bench_util import fleet_voltages, interleaved_timings, standalone_main
 from corexy_sim.batch import BatchDevices
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.params import CoreXYParams
 import mujoco_model
 import numpy as np
 

@@ -35,7 +35,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from corexy_sim.params import CoreXYParams  # noqa: E402
+from corexy_sim.model.params import CoreXYParams  # noqa: E402
 import numpy as np  # noqa: E402
 
 
@@ -112,7 +112,7 @@ def interleaved_timings(runs: Dict[str, Callable[[], int]], repeats: int) -> Dic
 
 # -- the article's experiments (Section 4), as voltage sequences --------------------------
 # The article gives no amplitudes, periods or frequencies except v0 and the tensions of
-# Figs. 6-7; these are the project's defaults (corexy_sim.inputs on branch physics-tests).
+# Figs. 6-7; these are the project's defaults (corexy_sim.offline.experiments).
 
 def _square(t: float, amplitude: float, half_period: float) -> float:
     k = math.floor(t / half_period + 1e-9)

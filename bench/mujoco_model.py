@@ -30,7 +30,7 @@ MuJoCo works in forces [N]; the article's Eq. 34 is in torque units [N m]
   Kt Ke omega_k / R, i.e. damping Kt Ke / (R r^2) on each tendon, together
   2 Kt Ke / (R r^2) = -C / r on each axis;
 * dry friction b / r: frictionloss c_d / r on joints x, y and tendons u, w
-  (the group capacities of :func:`corexy_sim.dynamics.group_capacities`).
+  (the group capacities of :func:`corexy_sim.model.friction.group_capacities`).
   MuJoCo has one friction coefficient per degree of freedom, not a static and
   a kinetic one: pick which with ``friction``.  Its friction is a soft
   constraint; ``noslip_iterations`` > 0 adds the post-solve that makes it hold;
@@ -40,8 +40,9 @@ MuJoCo works in forces [N]; the article's Eq. 34 is in torque units [N m]
 
 from typing import Optional
 
-from corexy_sim.dynamics import group_capacities, mass_diagonal
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.dynamics import mass_diagonal
+from corexy_sim.model.friction import group_capacities
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 
 try:

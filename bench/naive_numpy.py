@@ -24,9 +24,9 @@ step after a mode change).  It is the article solver's method, written the
 straightforward way; the benchmarks use it as the cost baseline.
 """
 
-from corexy_sim.dynamics import (damping_matrix, group_capacities, input_matrix,
-                                 mass_matrix)
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.dynamics import damping_matrix, input_matrix, mass_matrix
+from corexy_sim.model.friction import group_capacities
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 
 #: Group directions x, y, u, w as rows.

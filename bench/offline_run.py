@@ -29,8 +29,10 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from corexy_sim import cli, runner, signals  # noqa: E402, I100
-from corexy_sim.device import CoreXYDevice  # noqa: E402
+from corexy_sim.device import CoreXYDevice  # noqa: E402, I100 (after the path insert)
+from corexy_sim.offline import cli  # noqa: E402
+from corexy_sim.offline import runner  # noqa: E402
+from corexy_sim.offline import signals  # noqa: E402
 import numpy as np  # noqa: E402
 
 DURATION = 60.0

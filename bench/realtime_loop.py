@@ -15,7 +15,7 @@
 """
 The real-time loop: the node's stepping logic driven by a steady timer, without ROS.
 
-:class:`corexy_sim.realtime.RealTimeStepper` (the node's rclpy-free stepping
+:class:`corexy_sim.ros.realtime.RealTimeStepper` (the node's rclpy-free stepping
 logic) advances a :class:`~corexy_sim.device.CoreXYDevice` from a loop that
 sleeps to each timer deadline on the steady clock and, like an rclpy timer,
 skips deadlines it has missed rather than bursting.  A command is sent every
@@ -23,7 +23,7 @@ skips deadlines it has missed rather than bursting.  A command is sent every
 sim time against wall time at the end (drift), tick callback cost
 percentiles and the process's CPU share (``time.process_time`` over wall).
 
-If ``corexy_sim.realtime`` is not importable, the module named by the
+If ``corexy_sim.ros.realtime`` is not importable, the module named by the
 environment variable ``COREXY_REALTIME`` (a path to a realtime.py) is loaded
 instead; without either the benchmark is skipped with a note.
 """
@@ -42,7 +42,7 @@ import numpy as np
 def load_realtime():
     """Return the realtime module, or None with the reason why not."""
     try:
-        return importlib.import_module('corexy_sim.realtime'), 'corexy_sim.realtime'
+        return importlib.import_module('corexy_sim.ros.realtime'), 'corexy_sim.ros.realtime'
     except ImportError:
         pass
     path = os.environ.get('COREXY_REALTIME')
@@ -51,7 +51,7 @@ def load_realtime():
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
         return module, path
-    return None, ('corexy_sim.realtime is not on this branch yet (set COREXY_REALTIME '
+    return None, ('corexy_sim.ros.realtime is not on this branch yet (set COREXY_REALTIME '
                   'to a realtime.py to run it)')
 
 

@@ -13,9 +13,26 @@
 # limitations under the License.
 
 
-"""corexy_sim: a virtual CoreXY machine with dry friction and the coupled dead zone."""
+"""
+corexy_sim: a virtual CoreXY machine with dry friction and the coupled dead zone.
 
-from corexy_sim.params import CoreXYParams, ParameterError
+The public API (numpy only)::
 
-__all__ = ['CoreXYParams', 'ParameterError']
+    from corexy_sim import CoreXYParams, CoreXYDevice, BatchDevices
+
+The rooms, lowest first: :mod:`corexy_sim.errors`, :mod:`corexy_sim.model`
+(parameters, kinematics, friction, dynamics, dead zone, measurement),
+:mod:`corexy_sim.solvers`, :mod:`corexy_sim.device` and :mod:`corexy_sim.batch`;
+then :mod:`corexy_sim.ros` (the node, which alone imports rclpy) and
+:mod:`corexy_sim.offline` (scenarios, bags, figures, the ``corexy-sim`` CLI).
+"""
+
+from corexy_sim.batch import BatchDevices
+from corexy_sim.device import CoreXYDevice, DeviceState
+from corexy_sim.errors import CoreXYError, InputError, MissingExtra, ParameterError
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
+
+__all__ = ['BatchDevices', 'CoreXYDevice', 'CoreXYError', 'CoreXYParams', 'DEFAULT_SOLVER',
+           'DeviceState', 'InputError', 'MissingExtra', 'ParameterError', 'SOLVERS']
 __version__ = '0.1.0'

@@ -25,15 +25,12 @@ import math
 import numbers
 from typing import Optional
 
-from corexy_sim.dead_zone import article_voltage_bounds
-from corexy_sim.dynamics import coefficients
-from corexy_sim.params import CoreXYParams, ParameterError
-from corexy_sim.solvers import (article, AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, exact,
-                                group_flags, SOLVERS, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
-
-
-class InputError(ValueError):
-    """A command was rejected (not a finite number); the device state is unchanged."""
+from corexy_sim.errors import InputError, ParameterError
+from corexy_sim.model.dead_zone import article_voltage_bounds
+from corexy_sim.model.dynamics import coefficients
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
+                                group_flags, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 
 
 @dataclass(frozen=True)
@@ -91,15 +88,13 @@ class CoreXYDevice:
     A single simulated machine.
 
     :param params: physical parameters (default: Table 1)
-    :param solver: ``'exact'`` (default) or ``'article'``
+    :param solver: a name of :data:`corexy_sim.solvers.SOLVERS` (default ``'exact'``)
     :param x: initial collar x [m]
     :param y: initial collar y [m]
     """
 
-    def __init__(self, params: Optional[CoreXYParams] = None, solver: str = 'exact',
+    def __init__(self, params: Optional[CoreXYParams] = None, solver: str = DEFAULT_SOLVER,
                  x: float = 0.0, y: float = 0.0):
-        if solver not in SOLVERS:
-            raise ValueError(f'solver {solver!r} is invalid: must be one of {SOLVERS}')
         self.solver = solver
         self.params = params if params is not None else CoreXYParams()
         self._coef = coefficients(self.params)
@@ -107,6 +102,17 @@ class CoreXYDevice:
         self.reset(x, y)
 
     # -- configuration -------------------------------------------------------------
+
+    @property
+    def solver(self) -> str:
+        """The solver's name; setting it switches solvers (the solver's memory restarts)."""
+        return self._solver_name
+
+    @solver.setter
+    def solver(self, name: str) -> None:
+        self._step = get_solver(name).step
+        self._solver_name = name
+        self._memory = None
 
     def check_params(self, params: CoreXYParams) -> None:
         """
@@ -134,7 +140,7 @@ class CoreXYDevice:
         self.params = params
         self._coef = coefficients(params)
         self._bounds()
-        self._history = None
+        self._memory = None
         self._t_base, self._steps_since_base = self.t, 0
         self._limit_flags()
 
@@ -153,10 +159,10 @@ class CoreXYDevice:
         p = self.params
         for name, value, low, high in (('x', x, p.x_min, p.x_max), ('y', y, p.y_min, p.y_max)):
             if not _finite(value):
-                raise InputError(f'initial {name} = {value!r} is invalid: must be a finite number')
+                raise InputError(f'initial {name}', value, 'must be a finite number')
             if not low <= value <= high:
-                raise InputError(f'initial {name} = {value!r} is invalid: must lie in '
-                                 f'[{low!r}, {high!r}] (the travel limits)')
+                raise InputError(f'initial {name}', value,
+                                 f'must lie in [{low!r}, {high!r}] (the travel limits)')
         self.t = self._t_base = 0.0
         self.step_count = self._steps_since_base = 0
         self.x, self.y = float(x), float(y)
@@ -169,7 +175,7 @@ class CoreXYDevice:
         self.friction_x = self.friction_y = 0.0
         self.saturated = False
         self.flags = group_flags(0.0, 0.0)
-        self._history = None
+        self._memory = None
         self._limit_flags()
 
     def _limit_flags(self):
@@ -192,8 +198,7 @@ class CoreXYDevice:
         if not (type(v1) is float and type(v2) is float
                 and v1 - v1 == 0.0 and v2 - v2 == 0.0):
             if not (_finite(v1) and _finite(v2)):
-                raise InputError(f'voltage command ({v1!r}, {v2!r}) is invalid: '
-                                 'both must be finite numbers')
+                raise InputError('voltage command', (v1, v2), 'both must be finite numbers')
             # numpy scalars would turn every later operation into numpy's (slow, and
             # bool arithmetic differs); the hot path runs on Python floats.
             v1, v2 = float(v1), float(v2)
@@ -207,10 +212,7 @@ class CoreXYDevice:
         g = c.gain
         fx, fy = g * (a1 + a2), g * (a1 - a2)
         dx0, dy0 = self.dx, self.dy
-        if self.solver == 'exact':
-            out = exact.step(c, self.x, self.y, dx0, dy0, fx, fy)
-        else:
-            out, self._history = article.step(c, self.x, self.y, dx0, dy0, fx, fy, self._history)
+        out, self._memory = self._step(c, self.x, self.y, dx0, dy0, fx, fy, self._memory)
         self.x, self.y, dx, dy, sx, sy, self.friction_x, self.friction_y, self.flags = out
         self.dx, self.dy = dx, dy
         tau = c.time_step

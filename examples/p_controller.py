@@ -38,7 +38,7 @@ from std_msgs.msg import Float64MultiArray
 
 #: Defaults of the sim's Table 1 at P1 = P2 = 1 N, until dead_zone arrives [V].
 DEFAULT_BOUND_SUM, DEFAULT_BOUND_DIFF = 2.801, 1.871
-#: Entries of the dead_zone array (corexy_sim.messages.DEAD_ZONE_FIELDS).
+#: Entries of the dead_zone array (corexy_sim.ros.messages.DEAD_ZONE_FIELDS).
 BOUND_SUM_INDEX, BOUND_DIFF_INDEX = 8, 9
 
 

@@ -24,7 +24,7 @@ import math
 from typing import Callable, Tuple
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 from scipy.optimize import linprog
 

@@ -22,7 +22,7 @@ The physics is the exact solver's (MODEL.md): Eq. 34 in torque units,
 where f_d is the friction of group d.  A group whose rate d . dq is nonzero gives
 kinetic friction f_d = -k_d sign(d . dq); a group at rest gives whatever force in
 [-c_d, c_d] keeps it at rest (c_d static, k_d kinetic capacities from
-:func:`corexy_sim.dynamics.group_capacities`).  Between events the motion is in one
+:func:`corexy_sim.model.friction.group_capacities`).  Between events the motion is in one
 of three modes:
 
 * ``slide``: every rate nonzero, a smooth ODE with fixed friction signs sigma;
@@ -54,8 +54,8 @@ capacities (checked against the article's normal forces in the tests) are shared
 import math
 from typing import Callable, List, Optional, Sequence, Tuple
 
-from corexy_sim.dynamics import group_capacities
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.friction import group_capacities
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 from scipy.integrate import solve_ivp
 

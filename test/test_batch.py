@@ -16,8 +16,9 @@
 """The batch path runs the single device's physics: same numbers, to the last bit."""
 
 from corexy_sim.batch import BatchDevices
-from corexy_sim.device import CoreXYDevice, InputError
-from corexy_sim.params import CoreXYParams
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import InputError
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 import pytest
 

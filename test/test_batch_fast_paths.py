@@ -17,7 +17,7 @@
 
 from corexy_sim.batch import BatchDevices
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 import pytest
 

@@ -22,7 +22,7 @@ the octagon, by linear programming over the group forces, not from dead_zone.py.
 import math
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.params import CoreXYParams
 from helpers import article_capacities, constant, gain, holding_extent_lp, run, voltages_for
 from hypothesis import given, settings
 from hypothesis import strategies as st

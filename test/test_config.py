@@ -17,8 +17,8 @@
 import math
 import pathlib
 
-from corexy_sim.node_params import CORE_RANGES, NODE_PARAMETERS, READ_ONLY_CORE
-from corexy_sim.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.ros.node_params import CORE_RANGES, NODE_PARAMETERS, READ_ONLY_CORE
 import pytest
 
 yaml = pytest.importorskip('yaml', reason='pyyaml is needed to read the config file')

@@ -21,8 +21,8 @@ and the exact solver against the event-driven reference.
 
 import math
 
-from corexy_sim.inputs import experiments
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.offline.experiments import experiments
 from helpers import constant, run
 import numpy as np
 import pytest

@@ -21,8 +21,8 @@ Also the steady states of both solvers against the analytic steady velocity.
 import itertools
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.dynamics import coefficients
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.dynamics import coefficients
+from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import article, exact
 from helpers import article_capacities, constant, gain, holding_extent_lp, run, voltages_for
 from hypothesis import given, settings
@@ -145,7 +145,7 @@ def test_single_motor_moves_exactly_diagonally(motor, volts):
 def test_exact_friction_never_does_positive_work(dx, dy, fx, fy, zero_x, zero_y):
     c = coefficients(CoreXYParams(belt_tension_1=1.5))
     dx, dy = dx * zero_x, dy * zero_y  # also start from rest or on an axis
-    out = exact.step(c, 0.0, 0.0, dx, dy, fx, fy)
+    out, _ = exact.step(c, 0.0, 0.0, dx, dy, fx, fy, None)
     zx, zy, friction_x, friction_y = out[2], out[3], out[6], out[7]
     power = friction_x * zx + friction_y * zy
     assert power <= 1e-12 * (1.0 + abs(friction_x) + abs(friction_y))

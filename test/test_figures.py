@@ -16,8 +16,9 @@
 
 import os
 
-from corexy_sim import dead_zone, figures
-from corexy_sim.dynamics import group_capacities
+from corexy_sim.model import dead_zone
+from corexy_sim.model.friction import group_capacities
+from corexy_sim.offline import figures
 import numpy as np
 import pytest
 

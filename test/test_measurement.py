@@ -18,7 +18,7 @@
 import math
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.measurement import MeasuredState, MeasurementParams, quantize_angle
+from corexy_sim.model.measurement import MeasuredState, MeasurementParams, quantize_angle
 import numpy as np
 import pytest
 

@@ -16,10 +16,10 @@
 
 import math
 
-from corexy_sim import kinematics
-from corexy_sim.dynamics import (damping_matrix, element_forces, friction_elements,
-                                 group_capacities, input_gain, input_matrix, mass_matrix)
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model import kinematics
+from corexy_sim.model.dynamics import damping_matrix, input_gain, input_matrix, mass_matrix
+from corexy_sim.model.friction import element_forces, friction_elements, group_capacities
+from corexy_sim.model.params import CoreXYParams
 from helpers import article_capacities
 from hypothesis import given, settings
 from hypothesis import strategies as st

@@ -16,8 +16,10 @@
 
 import math
 
-from corexy_sim.device import CoreXYDevice, InputError
-from corexy_sim.params import CoreXYParams, ParameterError
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import InputError
+from corexy_sim.errors import ParameterError
+from corexy_sim.model.params import CoreXYParams
 import pytest
 
 

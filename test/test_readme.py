@@ -19,7 +19,7 @@ import math
 import pathlib
 import re
 
-from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
 
 README = pathlib.Path(__file__).resolve().parents[1] / 'README.md'
 

@@ -24,7 +24,7 @@ import math
 import random
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.realtime import RealTimeStepper, REJECT_LENGTH, REJECT_NOT_FINITE
+from corexy_sim.ros.realtime import RealTimeStepper, REJECT_LENGTH, REJECT_NOT_FINITE
 import pytest
 
 T = 0.001

@@ -29,9 +29,10 @@ import pytest
 rclpy = pytest.importorskip(
     'rclpy', reason='needs ROS 2 Jazzy rclpy: source /opt/ros/jazzy/setup.bash (.ci/ros_tests.sh)')
 
-from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402, I100 (after the skip)
-from corexy_sim.params import PARAMETER_NAMES, ParameterError  # noqa: E402
-from corexy_sim.sim_node import CoreXYSimNode  # noqa: E402
+from corexy_sim.errors import ParameterError  # noqa: E402, I100
+from corexy_sim.model.params import PARAMETER_NAMES  # noqa: E402
+from corexy_sim.ros.messages import DEAD_ZONE_FIELDS  # noqa: E402
+from corexy_sim.ros.node import CoreXYSimNode  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -295,7 +296,7 @@ def test_bad_start_parameter_is_refused_with_its_name():
 
 def test_main_exits_with_status_1_on_a_bad_parameter():
     result = subprocess.run(
-        [sys.executable, '-m', 'corexy_sim.sim_node', '--ros-args', '-p',
+        [sys.executable, '-m', 'corexy_sim.ros.node', '--ros-args', '-p',
          'mu_belt_1_kinetic:=0.9'], capture_output=True, text=True, timeout=30)
     assert result.returncode == 1
     assert 'mu_belt_1_kinetic' in result.stderr + result.stdout

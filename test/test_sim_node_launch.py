@@ -32,7 +32,7 @@ rclpy = pytest.importorskip('rclpy', reason=_WHY)
 pytest.importorskip('launch_testing', reason=_WHY)
 pytest.importorskip('launch_testing_ros', reason=_WHY)
 
-from corexy_sim.messages import DEAD_ZONE_FIELDS  # noqa: E402, I100 (after the skip)
+from corexy_sim.ros.messages import DEAD_ZONE_FIELDS  # noqa: E402, I100 (after the skip)
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
 import launch_ros.actions  # noqa: E402

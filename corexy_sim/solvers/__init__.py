@@ -14,73 +14,63 @@
 
 
 """
-The two solvers: ``exact`` (velocity-level, sticks exactly) and ``article`` (AB2, Eqs. 40-56).
+The solvers, one registry: name -> :class:`Solver` (a scalar and a batch step).
 
-Both step functions take a :class:`corexy_sim.dynamics.Coefficients`, the state
-at the start of the step and the generalized input (v_x, v_y) = B v [N m], and
-return a :data:`StepOutput` tuple of plain floats:
-``(x, y, dx, dy, step_x, step_y, friction_x, friction_y, flags)`` where
-step_x, step_y [m] are the displacement over the step, friction_x, friction_y
-[N m] the generalized friction (and end-stop) force that acted, and ``flags``
-the bits below.
+Every solver is one module with two functions of one signature::
+
+    step(c, x, y, dx, dy, fx, fy, memory) -> (StepOutput, memory)
+    batch_step(c, x, y, dx, dy, fx, fy, memory) -> (outputs, memory)
+
+``c`` is a :class:`~corexy_sim.model.dynamics.Coefficients` (batch:
+:class:`~corexy_sim.model.dynamics.BatchCoefficients`), the state is the collar
+position [m] and velocity [m/s] at the start of the step, (fx, fy) = B v [N m]
+the generalized input held over the step, and ``memory`` whatever the solver
+carries from one step to the next (None at the start and after a reset; the
+article's AB2 keeps its history there).  :mod:`corexy_sim.solvers.common`
+defines the output tuple and its flag bits.  Adding a solver is one module and
+one line below.
 """
 
-from typing import Tuple
+from typing import Any, Callable, Dict, NamedTuple
 
-#: Flag bits of a step's ``flags``: groups stuck at the end of the step ...
-STUCK_X = 1
-STUCK_Y = 2
-STUCK_U = 4
-STUCK_W = 8
-#: ... and travel limits in contact.
-AT_X_MIN = 16
-AT_X_MAX = 32
-AT_Y_MIN = 64
-AT_Y_MAX = 128
-
-StepOutput = Tuple[float, float, float, float, float, float, float, float, int]
-
-SOLVERS = ('exact', 'article')
+from corexy_sim.solvers import article, exact
+from corexy_sim.solvers.common import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, group_flags,
+                                       StepOutput, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 
 
-def group_flags(dx: float, dy: float) -> int:
-    """Return the STUCK_* bits of the groups whose rate d . (dx, dy) is exactly zero."""
-    return ((dx == 0.0) * STUCK_X | (dy == 0.0) * STUCK_Y
-            | (dx + dy == 0.0) * STUCK_U | (dx - dy == 0.0) * STUCK_W)
+class Solver(NamedTuple):
+    """A solver: its scalar step, its batch step and what it is for."""
+
+    name: str
+    step: Callable[..., Any]
+    batch_step: Callable[..., Any]
+    summary: str
 
 
-def apply_travel_limits(c, x: float, y: float, dx: float, dy: float,
-                        sx: float, sy: float) -> Tuple[float, float, float, float,
-                                                       float, float, int]:
+#: Every solver by name; the first is the default.
+SOLVERS: Dict[str, Solver] = {s.name: s for s in (
+    Solver('exact', exact.step, exact.batch_step,
+           'velocity-level time stepping (Moreau, maximal dissipation); sticks exactly'),
+    Solver('article', article.step, article.batch_step,
+           "the article's two-step Adams-Bashforth with its Section 3 mode logic"),
+)}
+
+#: The solver used when none is named.
+DEFAULT_SOLVER = 'exact'
+
+
+def get_solver(name: str) -> Solver:
     """
-    Move by (sx, sy) [m] and stop inelastically at the travel limits.
+    Return the registered solver called ``name``.
 
-    A limit crossed during the step puts the collar on it with zero velocity
-    into the wall; velocity away from the wall is kept.
-
-    :returns: (x, y, dx, dy, sx, sy, limit flags)
+    :raises ValueError: naming the known solvers, if there is none of that name
     """
-    flags = 0
-    nx = x + sx
-    if nx <= c.x_min:
-        sx, flags = c.x_min - x, AT_X_MIN
-        if dx < 0.0:
-            dx = 0.0
-        nx = c.x_min
-    elif nx >= c.x_max:
-        sx, flags = c.x_max - x, AT_X_MAX
-        if dx > 0.0:
-            dx = 0.0
-        nx = c.x_max
-    ny = y + sy
-    if ny <= c.y_min:
-        sy, flags = c.y_min - y, flags | AT_Y_MIN
-        if dy < 0.0:
-            dy = 0.0
-        ny = c.y_min
-    elif ny >= c.y_max:
-        sy, flags = c.y_max - y, flags | AT_Y_MAX
-        if dy > 0.0:
-            dy = 0.0
-        ny = c.y_max
-    return nx, ny, dx, dy, sx, sy, flags
+    try:
+        return SOLVERS[name]
+    except (KeyError, TypeError):
+        raise ValueError(f'solver {name!r} is invalid: must be one of {tuple(SOLVERS)}') from None
+
+
+__all__ = ['AT_X_MAX', 'AT_X_MIN', 'AT_Y_MAX', 'AT_Y_MIN', 'DEFAULT_SOLVER', 'get_solver',
+           'group_flags', 'Solver', 'SOLVERS', 'StepOutput', 'STUCK_U', 'STUCK_W', 'STUCK_X',
+           'STUCK_Y']

@@ -37,8 +37,10 @@ diagonal motion the u and w elements chatter: that is the article's method.
 
 from typing import Optional, Tuple
 
-from corexy_sim.solvers import (apply_travel_limits, StepOutput, STUCK_U, STUCK_W, STUCK_X,
-                                STUCK_Y)
+from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
+from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch, StepOutput,
+                                       STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
+import numpy as np
 
 #: AB2 history carried between steps: (dx, dy, ax, ay, stuck-axes mode) of the
 #: previous step, or None to restart with an Euler step.
@@ -49,12 +51,12 @@ def _sign(value: float) -> int:
     return (value > 0.0) - (value < 0.0)
 
 
-def accelerations(c, dx: float, dy: float, fx: float, fy: float
+def accelerations(c: Coefficients, dx: float, dy: float, fx: float, fy: float
                   ) -> Tuple[float, float, float, float, int]:
     """
     Evaluate Eq. 43 with the mode logic of Section 3 at one state.
 
-    :param c: :class:`corexy_sim.dynamics.Coefficients`
+    :param c: :class:`corexy_sim.model.dynamics.Coefficients`
     :param dx: collar x velocity [m/s] (likewise dy)
     :param fx: generalized input v_x [N m] (likewise fy)
     :returns: (ax, ay, b_x, b_y, mode): accelerations [m/s^2], the friction
@@ -95,17 +97,17 @@ def accelerations(c, dx: float, dy: float, fx: float, fy: float
     return ax, ay, bx, by, mode
 
 
-def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
+def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
          history: History) -> Tuple[StepOutput, History]:
     """
     Advance one step of length ``c.time_step`` with the article's AB2 scheme.
 
-    :param c: :class:`corexy_sim.dynamics.Coefficients`
+    :param c: :class:`corexy_sim.model.dynamics.Coefficients`
     :param x: collar x at the start of the step [m] (likewise y)
     :param dx: collar x velocity [m/s] (likewise dy)
     :param fx: generalized input v_x = (B v)_1 [N m] (likewise fy)
     :param history: the previous step's :data:`History`, or None
-    :returns: (:data:`corexy_sim.solvers.StepOutput`, the next history)
+    :returns: (:data:`corexy_sim.solvers.common.StepOutput`, the next history)
     """
     tau = c.time_step
     ax, ay, bx, by, mode = accelerations(c, dx, dy, fx, fy)
@@ -138,3 +140,69 @@ def step(c, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
              | (ndx + ndy == 0.0) * STUCK_U | (ndx - ndy == 0.0) * STUCK_W)
     out = (nx, ny, ndx, ndy, sx, sy, bx, by, flags | limits)
     return out, (None if clamped else (dx, dy, ax, ay, mode))
+
+
+# -- the same, vectorized over N devices (BatchDevices) ------------------------------
+
+_GROUP_DIRS = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))
+
+
+def batch_step(c: BatchCoefficients, x: np.ndarray, y: np.ndarray, dx: np.ndarray,
+               dy: np.ndarray, fx: np.ndarray, fy: np.ndarray,
+               history: Optional[dict]) -> Tuple[tuple, dict]:
+    """
+    Vectorized :func:`step`; states and inputs shape (N,).
+
+    :param history: arrays ``dx, dy, ax, ay, mode`` (N,) and ``valid`` (N,) bool from
+        the previous step, or None (no history: the first step is Euler)
+    :returns: ((x, y, dx, dy, step_x, step_y, b_x, b_y, limits), the next history);
+        as :func:`corexy_sim.solvers.exact.batch_step`
+    """
+    if history is None:
+        n = dx.shape[0]
+        history = {'dx': np.zeros(n), 'dy': np.zeros(n), 'ax': np.zeros(n),
+                   'ay': np.zeros(n), 'mode': np.zeros(n, dtype=np.int64),
+                   'valid': np.zeros(n, dtype=bool)}
+    tau, mx, my = c.time_step, c.mass_x, c.mass_y
+    cs, ck = c.static, c.kinetic
+    rates = (dx, dy, dx + dy, dx - dy)
+    base_x = c.damping * dx + fx
+    base_y = c.damping * dy + fy
+    bx = np.zeros_like(dx)
+    by = np.zeros_like(dx)
+    for i, (a, b) in enumerate(_GROUP_DIRS):
+        resting = rates[i] == 0.0
+        rate = np.where(resting, a * base_x / mx + b * base_y / my, rates[i])
+        s = np.where(resting, cs[i], ck[i]) * np.sign(rate)
+        bx = bx - s * a
+        by = by - s * b
+    bound_x, bound_y = c.torque_bounds
+    hold_x = (dx == 0.0) & (np.abs(fx) <= bound_x)
+    hold_y = (dy == 0.0) & (np.abs(fy) <= bound_y)
+    bx = np.where(hold_x, -base_x, np.where(dx == 0.0, -bound_x * np.sign(fx), bx))
+    by = np.where(hold_y, -base_y, np.where(dy == 0.0, -bound_y * np.sign(fy), by))
+    ax = np.where(hold_x, 0.0, (base_x + bx) / mx)
+    ay = np.where(hold_y, 0.0, (base_y + by) / my)
+    mode = hold_x * 1 | hold_y * 2
+    ab2 = history['valid'] & (history['mode'] == mode)
+    sx = np.where(ab2, 1.5 * tau * dx - 0.5 * tau * history['dx'], tau * dx)
+    sy = np.where(ab2, 1.5 * tau * dy - 0.5 * tau * history['dy'], tau * dy)
+    ndx = np.where(ab2, dx + 1.5 * tau * ax - 0.5 * tau * history['ax'], dx + tau * ax)
+    ndy = np.where(ab2, dy + 1.5 * tau * ay - 0.5 * tau * history['ay'], dy + tau * ay)
+    sx = np.where(hold_x, 0.0, sx)
+    ndx = np.where(hold_x, 0.0, ndx)
+    sy = np.where(hold_y, 0.0, sy)
+    ndy = np.where(hold_y, 0.0, ndy)
+    clamp_x = (dx != 0.0) & (ndx * dx <= 0.0)
+    clamp_y = (dy != 0.0) & (ndy * dy <= 0.0)
+    ndx = np.where(clamp_x, 0.0, ndx)
+    ndy = np.where(clamp_y, 0.0, ndy)
+    if c.finite_limits:
+        nx, ny, ndx, ndy, sx, sy, limits = apply_travel_limits_batch(c, x, y, ndx, ndy, sx, sy)
+        history['valid'] = ~(clamp_x | clamp_y | (limits != 0))
+    else:
+        nx, ny, limits = x + sx, y + sy, 0
+        history['valid'] = ~(clamp_x | clamp_y)
+    history['dx'], history['dy'], history['ax'], history['ay'] = dx, dy, ax, ay
+    history['mode'] = mode
+    return (nx, ny, ndx, ndy, sx, sy, bx, by, limits), history

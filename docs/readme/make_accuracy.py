@@ -28,11 +28,12 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path[:0] = [ROOT, os.path.join(ROOT, 'test')]
 
-from corexy_sim.dead_zone import motor_bounds  # noqa: E402, I100
 from corexy_sim.device import CoreXYDevice  # noqa: E402
-from corexy_sim.dynamics import group_capacities, input_gain  # noqa: E402
-from corexy_sim.inputs import experiments  # noqa: E402
-from corexy_sim.params import CoreXYParams  # noqa: E402
+from corexy_sim.model.dead_zone import motor_bounds  # noqa: E402, I100
+from corexy_sim.model.dynamics import input_gain  # noqa: E402
+from corexy_sim.model.friction import group_capacities  # noqa: E402
+from corexy_sim.model.params import CoreXYParams  # noqa: E402
+from corexy_sim.offline.experiments import experiments  # noqa: E402
 import numpy as np  # noqa: E402
 
 from reference import Reference  # noqa: E402, I100
@@ -110,8 +111,8 @@ def write(rows_exact, rows_article, m1, art, elapsed):
         'events at zeros of dx, dy, dx + dy and dx - dy, sliding along the lines d . dq = 0',
         'while a group sticks).  Errors are the largest |x| or |y| difference [m] on a 10 ms',
         'grid over the whole run; the order is fitted between the largest and smallest T.',
-        'Inputs are those of `corexy_sim.inputs.experiments()` (1 Hz circles, a 4 V / 1 V',
-        'rectangular pair, a 1 V/s ramp); rho is the friction arm.',
+        'Inputs are those of `corexy_sim.offline.experiments.experiments()` (1 Hz circles,',
+        'a 4 V / 1 V rectangular pair, a 1 V/s ramp); rho is the friction arm.',
         '',
         '### Exact solver against the reference',
         '',

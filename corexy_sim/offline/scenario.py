@@ -39,10 +39,12 @@ import math
 import os
 from typing import Any, Dict, Mapping, Optional
 
-from corexy_sim import signals
-from corexy_sim.device import CoreXYDevice, InputError
-from corexy_sim.params import CoreXYParams, ParameterError
-from corexy_sim.solvers import SOLVERS
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import InputError
+from corexy_sim.errors import ParameterError
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.offline import signals
+from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
 
 #: Top-level keys of a scenario, and whether each is required.
 KEYS = {'duration': True, 'solver': False, 'parameters': False, 'initial': False,
@@ -81,10 +83,10 @@ class Scenario:
 
     :ivar duration: simulated time [s]
     :ivar solver: ``'exact'`` or ``'article'``
-    :ivar params: the full :class:`~corexy_sim.params.CoreXYParams`
+    :ivar params: the full :class:`~corexy_sim.model.params.CoreXYParams`
     :ivar x0: initial collar x [m]
     :ivar y0: initial collar y [m]
-    :ivar signal: the input, a :class:`corexy_sim.signals.Signal`
+    :ivar signal: the input, a :class:`corexy_sim.offline.signals.Signal`
     :ivar input_spec: the ``input`` mapping as given (csv path made absolute)
     :ivar description: free text
     :ivar source: the file it came from, or None
@@ -169,7 +171,7 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
     duration = _number(data['duration'], 'duration', fail)
     if not duration > 0.0:
         raise fail('duration', f'= {duration!r} must be > 0 [s]')
-    solver = data.get('solver', 'exact')
+    solver = data.get('solver', DEFAULT_SOLVER)
     if not isinstance(solver, str):
         raise fail('solver', f'must be a string ({" or ".join(SOLVERS)}), got {_kind(solver)}')
     if solver not in SOLVERS:

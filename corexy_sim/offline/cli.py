@@ -37,7 +37,8 @@ import tempfile
 import time
 from typing import List, Optional, Sequence
 
-from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS, ParameterError
+from corexy_sim.errors import ParameterError
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
 
 OFFLINE_HINT = 'pip install "corexy_sim[offline]"'
 EXIT_OK, EXIT_MISSING, EXIT_USAGE = 0, 1, 2
@@ -138,7 +139,8 @@ def staged_output(out: str):
 
 def cmd_run(args) -> int:
     """Run a scenario file into an output folder."""
-    from corexy_sim import runner, scenario
+    from corexy_sim.offline import runner
+    from corexy_sim.offline import scenario
     try:
         scen = scenario.load(args.scenario)
     except ImportError as e:
@@ -155,7 +157,7 @@ def cmd_run(args) -> int:
         recorder = None
         if args.bag:
             try:
-                from corexy_sim.bag import BagRecorder
+                from corexy_sim.offline.bag import BagRecorder
                 recorder = BagRecorder(os.path.join(tmp, 'bag'), scen.params).start()
             except ImportError as e:
                 raise MissingExtra(str(e)) from None
@@ -171,7 +173,7 @@ def cmd_run(args) -> int:
             yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
         if args.plot:
             try:
-                from corexy_sim import figures
+                from corexy_sim.offline import figures
             except ImportError as e:
                 raise MissingExtra(str(e)) from None
             figures.plot_run(traj, scen.params, os.path.join(tmp, 'trajectory.png'),
@@ -195,7 +197,7 @@ def load_params_file(path: str) -> dict:
     :raises CliError: if it cannot be read or has another shape
     """
     try:
-        from corexy_sim.scenario import require_yaml
+        from corexy_sim.offline.scenario import require_yaml
         yaml = require_yaml()
     except ImportError as e:
         raise MissingExtra(str(e)) from None
@@ -272,7 +274,7 @@ def format_dead_zone_text(p: CoreXYParams, s: dict) -> str:
 
 def cmd_dead_zone(args) -> int:
     """Print the dead zone of a parameter set."""
-    from corexy_sim.dead_zone import summary
+    from corexy_sim.model.dead_zone import summary
     p = params_from_args(args)
     s = summary(p)
     if args.format == 'json':
@@ -287,7 +289,7 @@ def cmd_dead_zone(args) -> int:
 def cmd_figures(args) -> int:
     """Make every figure of the article."""
     try:
-        from corexy_sim import figures
+        from corexy_sim.offline import figures
     except ImportError as e:
         raise MissingExtra(str(e)) from None
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))

@@ -16,14 +16,14 @@
 """
 The node's own ROS parameters, without rclpy (so the YAML and docs are tested anywhere).
 
-The physical parameters are :data:`corexy_sim.params.PARAMETER_NAMES`; this
+The physical parameters are :data:`corexy_sim.model.params.PARAMETER_NAMES`; this
 module adds the node's (timer, real-time factor, watchdog, ...) and says which
 parameters are read-only and which have a range.
 """
 
 from typing import Any, Dict, NamedTuple, Optional, Tuple
 
-from corexy_sim.params import PARAMETER_NAMES
+from corexy_sim.model.params import PARAMETER_NAMES
 
 
 class NodeParameter(NamedTuple):
@@ -80,7 +80,7 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'marker_period': NodeParameter(
         1.0 / 30.0, 'period of the RViz markers [s]; 0 disables', read_only=True,
         limits=(0.0, 10.0), effect='start'),
-    # The sensor model of the published state (corexy_sim.measurement); all zero is ideal.
+    # The sensor model of the published state (corexy_sim.model.measurement); all zero is ideal.
     'encoder_counts': NodeParameter(
         0, 'motor encoder counts per revolution; the pose comes from the quantized angles; '
         '0 disables', read_only=True, limits=(0, 10000000), effect='start'),

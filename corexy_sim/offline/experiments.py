@@ -18,13 +18,13 @@ The article's experiments (Figs. 4-7) as input signals with their tensions and d
 
 The article gives the shapes but few numbers; the choices here are this
 project's and are stated with each experiment.  The signals are those of
-:mod:`corexy_sim.signals`, so the scenario files, the figures and the accuracy
+:mod:`corexy_sim.offline.signals`, so the scenario files, the figures and the accuracy
 study all speak the same language.
 """
 
 from typing import NamedTuple
 
-from corexy_sim import signals
+from corexy_sim.offline import signals
 
 
 class Experiment(NamedTuple):

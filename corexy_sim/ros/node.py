@@ -16,9 +16,9 @@
 """
 The ROS 2 device node ``corexy_sim``: the virtual CoreXY machine at 1 kHz.
 
-The node is thin: :class:`corexy_sim.realtime.RealTimeStepper` decides how many
+The node is thin: :class:`corexy_sim.ros.realtime.RealTimeStepper` decides how many
 fixed steps each timer tick advances and guards the command,
-:class:`corexy_sim.messages.MessageSet` fills the preallocated messages, and
+:class:`corexy_sim.ros.messages.MessageSet` fills the preallocated messages, and
 this module wires both to rclpy (parameters, timers, topics, services).
 """
 
@@ -29,16 +29,17 @@ import threading
 import time
 from typing import Any, Dict, List, Optional
 
-from corexy_sim.device import CoreXYDevice, InputError
-from corexy_sim.measurement import MeasuredState, MeasurementParams
-from corexy_sim.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
-                                 fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
-                                 MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
-                                 TWIST_TYPE)
-from corexy_sim.node_params import (CORE_RANGES, NODE_PARAMETERS, NodeParameter,
-                                    READ_ONLY_CORE)
-from corexy_sim.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS, ParameterError
-from corexy_sim.realtime import RealTimeStepper
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import InputError
+from corexy_sim.errors import ParameterError
+from corexy_sim.model.measurement import MeasuredState, MeasurementParams
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
+from corexy_sim.ros.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
+                                     fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
+                                     MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
+                                     TWIST_TYPE)
+from corexy_sim.ros.node_params import CORE_RANGES, NODE_PARAMETERS, NodeParameter, READ_ONLY_CORE
+from corexy_sim.ros.realtime import RealTimeStepper
 from corexy_sim.solvers import SOLVERS
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -97,7 +98,7 @@ def _message_class(name: str) -> Any:
 
 
 def rclpy_backend() -> Backend:
-    """Return the :class:`~corexy_sim.messages.Backend` making rclpy messages."""
+    """Return the :class:`~corexy_sim.ros.messages.Backend` making rclpy messages."""
     return Backend(new=lambda name: _message_class(name)(),
                    float_array=lambda n: array.array('d', [0.0] * n),
                    byte=lambda k: bytes([k]))
@@ -120,7 +121,7 @@ class CoreXYSimNode(Node):
         get = self._value
         solver = get('solver')
         if solver not in SOLVERS:
-            raise ParameterError('solver', solver, f'must be one of {SOLVERS}')
+            raise ParameterError('solver', solver, f'must be one of {tuple(SOLVERS)}')
         self.device = CoreXYDevice(params, solver, get('initial_x'), get('initial_y'))
         self.stepper = RealTimeStepper(
             self.device, params.time_step, clock=time.monotonic,
@@ -388,7 +389,7 @@ class CoreXYSimNode(Node):
                 if value is None or math.isnan(value):
                     raise ParameterError(name, p.value, 'must be a number')
             if name == 'solver' and value not in SOLVERS:
-                raise ParameterError(name, value, f'must be one of {SOLVERS}')
+                raise ParameterError(name, value, f'must be one of {tuple(SOLVERS)}')
             if name == 'real_time_factor':
                 RealTimeStepper.check_real_time_factor(value)
             if name == 'command_timeout':

@@ -17,13 +17,13 @@ The article's experiments (Section 4, Figs. 4-10) as plots, plus a comparison.
 
 Every ``fig*`` function runs the model, writes one PNG into ``out_dir`` and
 returns the data it plotted (a dict; trajectories are
-:class:`corexy_sim.runner.Trajectory`), so tests can check the figures against
+:class:`corexy_sim.offline.runner.Trajectory`), so tests can check the figures against
 the model.  Resolution and duration are parameters so tests can make them small.
 
 The article gives no frequency for the circle input nor the shapes' timing;
 this module's choices are the defaults below.  The dead-zone bands drawn are
 the article's (b_s1, b_s2 and the voltage bounds of Eq. 58) and the exact
-holding octagon (:func:`corexy_sim.dead_zone.holding_octagon`).
+holding octagon (:func:`corexy_sim.model.dead_zone.holding_octagon`).
 
 Needs matplotlib (the ``offline`` extra); the Agg backend is used.
 """
@@ -31,12 +31,14 @@ Needs matplotlib (the ``offline`` extra); the Agg backend is used.
 import os
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from corexy_sim import dead_zone, runner, signals
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.dynamics import coefficients, group_capacities, input_gain
-from corexy_sim.params import CoreXYParams
-from corexy_sim.solvers import article as article_solver
-from corexy_sim.solvers import exact as exact_solver
+from corexy_sim.model import dead_zone
+from corexy_sim.model.dynamics import coefficients, input_gain
+from corexy_sim.model.friction import group_capacities
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.offline import runner
+from corexy_sim.offline import signals
+from corexy_sim.solvers import get_solver
 import numpy as np
 
 OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
@@ -81,7 +83,7 @@ def simulate(params: CoreXYParams, signal, duration: float, solver: str = 'exact
     Run one experiment from rest at (x0, y0) [m].
 
     :param params: the parameters
-    :param signal: a :mod:`corexy_sim.signals` signal
+    :param signal: a :mod:`corexy_sim.offline.signals` signal
     :param duration: [s]
     :param solver: ``'exact'`` or ``'article'``
     """
@@ -372,17 +374,14 @@ def acceleration_from_rest(params: CoreXYParams, v1: float, v2: float,
     """
     Return the collar acceleration [m/s^2] from rest under voltages (v1, v2) [V].
 
-    Exact solver: the velocity after one step from rest over T (zero exactly
-    inside the holding set).  Article solver: Eq. 43 with the Section 3 mode
-    logic at zero velocity.
+    The velocity after one step from rest, over T, for any solver: zero exactly
+    inside the holding set for the exact solver; for the article's AB2, whose
+    first step is Euler, Eq. 43 with the Section 3 mode logic at zero velocity.
     """
     c = coefficients(params)
     fx, fy = c.gain * (v1 + v2), c.gain * (v1 - v2)
-    if solver == 'exact':
-        out = exact_solver.step(c, 0.0, 0.0, 0.0, 0.0, fx, fy)
-        return out[2] / c.time_step, out[3] / c.time_step
-    ax, ay, _, _, _ = article_solver.accelerations(c, 0.0, 0.0, fx, fy)
-    return ax, ay
+    out, _ = get_solver(solver).step(c, 0.0, 0.0, 0.0, 0.0, fx, fy, None)
+    return out[2] / c.time_step, out[3] / c.time_step
 
 
 def acceleration_map(params: CoreXYParams, v_max: float = 4.0, n: int = 161,

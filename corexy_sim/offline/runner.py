@@ -26,7 +26,7 @@ import operator
 from typing import Callable, Dict, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.messages import DEAD_ZONE_FIELDS
+from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
 from corexy_sim.solvers import STUCK_U, STUCK_W, STUCK_X, STUCK_Y
 import numpy as np
 
@@ -34,7 +34,7 @@ import numpy as np
 #: applied (saturated) voltages [V] and armature currents [A].
 STATE_COLUMNS = ('t', 'x', 'y', 'vx', 'vy', 'v1', 'v2', 'i1', 'i2')
 #: Every trajectory (and CSV) column: :data:`STATE_COLUMNS`, then the dead-zone
-#: status of :data:`corexy_sim.messages.DEAD_ZONE_FIELDS` (without the v1, v2
+#: status of :data:`corexy_sim.ros.messages.DEAD_ZONE_FIELDS` (without the v1, v2
 #: that already lead).  Booleans are 1 / 0.
 COLUMNS = STATE_COLUMNS + tuple(f for f in DEAD_ZONE_FIELDS if f not in STATE_COLUMNS)
 #: Columns holding booleans (written as 0 / 1).

@@ -23,15 +23,7 @@ from dataclasses import asdict, dataclass, fields, replace
 import math
 from typing import Any, Dict, Mapping
 
-
-class ParameterError(ValueError):
-    """A parameter value breaks its rule; the message names parameter, value and rule."""
-
-    def __init__(self, name: str, value: Any, rule: str):
-        self.name = name
-        self.value = value
-        self.rule = rule
-        super().__init__(f'parameter {name!r} = {value!r} is invalid: {rule}')
+from corexy_sim.errors import ParameterError
 
 
 @dataclass(frozen=True)

@@ -26,32 +26,22 @@ Two descriptions of the set of inputs that cannot move a resting collar:
   (an octagon) inscribed in that rectangle.
 
 Capacities are tuples (c_x, c_y, c_u, c_w) [N m] (see
-:func:`corexy_sim.dynamics.group_capacities`); forces are generalized torques
+:func:`corexy_sim.model.friction.group_capacities`); forces are generalized torques
 (v_x, v_y) = B v [N m] (Eq. 50).
 """
 
 import math
 from typing import List, Sequence, Tuple
 
-from corexy_sim.dynamics import group_capacities, GROUP_DIRECTIONS, input_gain
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.dynamics import input_gain
+from corexy_sim.model.friction import article_torque_bounds, group_capacities, GROUP_DIRECTIONS
+from corexy_sim.model.params import CoreXYParams
 
 Capacities = Sequence[float]
 
 _DIRECTIONS = tuple(GROUP_DIRECTIONS.values())
 #: One normal per group, perpendicular to its direction: the octagon's facet normals.
 _NORMALS = tuple((-b, a) for a, b in _DIRECTIONS)
-
-
-def article_torque_bounds(capacities: Capacities) -> Tuple[float, float]:
-    """
-    Return the article's torque bounds (b_s1, b_s2) [N m] for a push along one axis alone.
-
-    Every x, u and w element resists a push along x; every y, u and w element a
-    push along y (Eq. 51 with the signs of Eqs. 47-49).
-    """
-    cx, cy, cu, cw = capacities
-    return cx + cu + cw, cy + cu + cw
 
 
 def article_voltage_bounds(capacities: Capacities, gain: float) -> Tuple[float, float]:
@@ -63,36 +53,6 @@ def article_voltage_bounds(capacities: Capacities, gain: float) -> Tuple[float, 
     """
     b1, b2 = article_torque_bounds(capacities)
     return b1 / gain, b2 / gain
-
-
-def article_static_friction(capacities: Capacities, ax: float, ay: float) -> Tuple[float, float]:
-    """
-    Return the article's b_s (Eq. 51) [N m]: full static friction of every group at rest.
-
-    Each group pushes against the sign of its rate under the trial
-    acceleration (ax, ay), the direction it would start to move (Eq. 47).
-    """
-    bx = by = 0.0
-    for c, (a, b) in zip(capacities, _DIRECTIONS):
-        s = a * ax + b * ay
-        sgn = (s > 0.0) - (s < 0.0)
-        bx -= c * sgn * a
-        by -= c * sgn * b
-    return bx, by
-
-
-def article_axis_holds(capacities: Capacities, fx: float, fy: float,
-                       ax: float, ay: float) -> Tuple[bool, bool]:
-    """
-    Apply the article's stick test at rest (Eqs. 51-53) to the push (fx, fy) [N m].
-
-    :param ax: trial x acceleration [m/s^2], M^-1 times the push (and the forces
-        of moving elements): its signs orient each element's static friction
-    :param ay: trial y acceleration [m/s^2]
-    :returns: (x holds, y holds)
-    """
-    bx, by = article_static_friction(capacities, ax, ay)
-    return abs(fx) <= abs(bx), abs(fy) <= abs(by)
 
 
 def facet_bounds(capacities: Capacities) -> Tuple[float, float, float, float]:
@@ -163,17 +123,6 @@ def holding_octagon(capacities: Capacities) -> List[Tuple[float, float]]:
             px += sign * gx
             py += sign * gy
     return vertices
-
-
-def polygon_area(vertices: Sequence[Tuple[float, float]]) -> float:
-    """Return the area of a simple polygon (shoelace formula), positive if counter-clockwise."""
-    n = len(vertices)
-    s = 0.0
-    for i in range(n):
-        x0, y0 = vertices[i]
-        x1, y1 = vertices[(i + 1) % n]
-        s += x0 * y1 - x1 * y0
-    return 0.5 * s
 
 
 def motor_bounds(capacities: Capacities, gain: float) -> Tuple[float, float]:

@@ -15,9 +15,10 @@
 """
 rosbag2 output of an offline run: the node's topics, types and stamps, in MCAP.
 
-:class:`BagRecorder` is an observer for :func:`corexy_sim.runner.run`: after
+:class:`BagRecorder` is an observer for :func:`corexy_sim.offline.runner.run`: after
 every step it fills the messages with the same mapping layer the node uses
-(:class:`corexy_sim.messages.MessageSet` with :func:`~corexy_sim.messages.rosbags_backend`),
+(:class:`corexy_sim.ros.messages.MessageSet` with
+:func:`~corexy_sim.ros.messages.rosbags_backend`),
 serializes them as CDR with the ROS 2 Jazzy typestore and writes them with the
 message stamp (sim time) as the bag time.  Per-step topics, /clock every step,
 /diagnostics about once a second and markers about 30 times a second; offered
@@ -28,9 +29,9 @@ Needs the ``rosbags`` library (the ``offline`` extra).
 
 from typing import Any, Dict, Mapping, Optional
 
-from corexy_sim.messages import (fill_diagnostics, fill_markers, MachineGeometry, MessageSet,
-                                 rosbags_backend, TOPICS)
-from corexy_sim.params import CoreXYParams
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.ros.messages import (fill_diagnostics, fill_markers, MachineGeometry, MessageSet,
+                                     rosbags_backend, TOPICS)
 
 OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
 #: rosbag2 metadata version (Jazzy writes and reads version 9).
@@ -85,7 +86,7 @@ class BagRecorder:
     """
     Write a device's topics into a new rosbag2 (MCAP storage) as it steps.
 
-    Use as a context manager and pass it to :func:`corexy_sim.runner.run` as an
+    Use as a context manager and pass it to :func:`corexy_sim.offline.runner.run` as an
     observer.
 
     :param path: the bag directory to create (must not exist)
@@ -117,7 +118,7 @@ class BagRecorder:
         self._open = False
 
     def start(self) -> 'BagRecorder':
-        """Create the bag and register every topic of :data:`corexy_sim.messages.TOPICS`."""
+        """Create the bag and register every topic of :data:`corexy_sim.ros.messages.TOPICS`."""
         self.writer.open()
         self._open = True
         for topic in TOPICS:

@@ -1,0 +1,86 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The errors corexy_sim raises, one family for every user mistake.
+
+Every rejection of a value is a :class:`CoreXYError` (a ``ValueError``), so a
+caller can catch them all at once; :class:`ParameterError` and
+:class:`InputError` carry the offending ``name``, ``value`` and ``rule`` as
+fields.  A missing optional library is a :class:`MissingExtra` (an
+``ImportError``) whose message ends with the install command.
+"""
+
+from typing import Any
+
+#: How to get the optional libraries of the offline side (scenario files, bags, plots).
+OFFLINE_EXTRA = 'pip install "corexy_sim[offline]"'
+
+
+class CoreXYError(ValueError):
+    """Base class: a value given to corexy_sim was rejected; nothing changed."""
+
+
+class _NamedValueError(CoreXYError):
+    """A value broke a rule: ``name``, ``value`` and ``rule`` are kept as fields."""
+
+    def __init__(self, name: str, value: Any, rule: str):
+        self.name = name
+        self.value = value
+        self.rule = rule
+        super().__init__(f'{self._subject()} = {value!r} is invalid: {rule}')
+
+    def _subject(self) -> str:
+        return self.name
+
+
+class ParameterError(_NamedValueError):
+    """A parameter value breaks its rule; the message names parameter, value and rule."""
+
+    def _subject(self) -> str:
+        return f'parameter {self.name!r}'
+
+
+class InputError(_NamedValueError):
+    """A command or initial state was rejected; the device state is unchanged."""
+
+
+class MissingExtra(ImportError):
+    """
+    An optional library is missing; the message says which and how to install it.
+
+    :param library: the importable name, e.g. ``'yaml'``
+    :param purpose: what needs it, e.g. ``'reading YAML files'``
+    """
+
+    def __init__(self, library: str, purpose: str, extra: str = OFFLINE_EXTRA):
+        self.library = library
+        self.hint = extra
+        super().__init__(f'{purpose} needs the {library!r} library: {extra}', name=library)
+
+
+def require(module: str, purpose: str):
+    """
+    Import an optional library or raise :class:`MissingExtra`.
+
+    :param module: the module to import, e.g. ``'matplotlib.pyplot'``
+    :param purpose: what it is needed for, for the message
+    :returns: the module
+    """
+    import importlib
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtra(module.split('.')[0], purpose) from None
