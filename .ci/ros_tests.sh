@@ -63,11 +63,11 @@ set -u
 # (with its config, launch file and console script) is the one under test.
 cd "$ws"
 status=0
-"$py" -m pytest -q -p no:cacheprovider "$repo/test/test_sim_node.py" || status=1
+"$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node.py" || status=1
 if command -v launch_test > /dev/null; then
-  launch_test "$repo/test/test_sim_node_launch.py" || status=1
+  launch_test "$repo/test/ros/test_sim_node_launch.py" || status=1
 else
-  "$py" -m pytest -q -p no:cacheprovider "$repo/test/test_sim_node_launch.py" || status=1
+  "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node_launch.py" || status=1
 fi
 # The ament linters, as `colcon test` runs them (from the package's source folder).
 (cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \

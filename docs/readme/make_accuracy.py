@@ -146,7 +146,7 @@ def write(rows_exact, rows_article, m1, art, elapsed):
                      + ' | '.join(fmt(e) for e in aerrs) + f' | {o} |')
     lines += [
         '',
-        'AB2 is second order on smooth stretches (checked in `test/test_convergence.py`',
+        'AB2 is second order on smooth stretches (checked in `test/solvers/test_convergence.py`',
         'on a friction-free run against the analytic solution), but every clamp of an axis',
         'velocity and every mode change restarts it with an Euler step, and in diagonal',
         'motion the u and w elements flip kinetic sign from step to step, so on the',

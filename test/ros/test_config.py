@@ -23,7 +23,7 @@ import pytest
 
 yaml = pytest.importorskip('yaml', reason='pyyaml is needed to read the config file')
 
-CONFIG = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'corexy_sim.yaml'
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'corexy_sim.yaml'
 
 
 def load():

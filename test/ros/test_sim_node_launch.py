@@ -15,7 +15,7 @@
 """
 The installed sim_node as a process, driven over ROS (launch_testing).
 
-Run with ``launch_test test/test_sim_node_launch.py`` or pytest (launch_testing's
+Run with ``launch_test test/ros/test_sim_node_launch.py`` or pytest (launch_testing's
 plugin needs pytest < 9) after the package is built and sourced; see
 .ci/ros_tests.sh.  Skipped when ROS 2 is missing.
 """

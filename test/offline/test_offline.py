@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SCENARIOS = os.path.join(os.path.dirname(HERE), 'scenarios')
+SCENARIOS = os.path.join(os.path.dirname(os.path.dirname(HERE)), 'scenarios')
 
 GOOD = """\
 duration: 0.5
