@@ -84,7 +84,8 @@ def run(quick: bool = False) -> dict:
     for name, duration in EXPERIMENTS.items():
         steps = 100 if quick else int(round(duration * 1000))
         voltages, params = experiment_voltages(name, steps)
-        runs = {'exact': _device_run(params, 'exact', voltages),
+        runs = {'zoh': _device_run(params, 'zoh', voltages),
+                'exact': _device_run(params, 'exact', voltages),
                 'article': _device_run(params, 'article', voltages),
                 'naive_numpy': _naive_run(params, voltages)}
         if have_mujoco:

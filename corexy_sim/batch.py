@@ -56,6 +56,10 @@ class BatchDevices:
         params = list(params)
         if not params:
             raise ValueError('params is empty: need at least one device')
+        check = get_solver(solver).check
+        if check is not None:
+            for p in set(params):
+                check(p)
         self.params = params
         self.n = len(params)
         self.solver = solver

@@ -97,6 +97,7 @@ class CoreXYDevice:
                  x: float = 0.0, y: float = 0.0):
         self.solver = solver
         self.params = params if params is not None else CoreXYParams()
+        self._check_solver(self._solver_name, self.params)
         self._coef = coefficients(self.params)
         self._bounds()
         self.reset(x, y)
@@ -110,6 +111,8 @@ class CoreXYDevice:
 
     @solver.setter
     def solver(self, name: str) -> None:
+        if hasattr(self, 'params'):
+            self._check_solver(name, self.params)
         self._step = get_solver(name).step
         self._solver_name = name
         self._memory = None
@@ -118,14 +121,22 @@ class CoreXYDevice:
         """
         Check that a parameter set can replace the current one now.
 
-        :raises ParameterError: if its travel limits do not contain the collar.
+        :raises ParameterError: if its travel limits do not contain the collar, or the
+            solver cannot run it (its ``check``, e.g. a time step beyond its stability limit).
         """
+        self._check_solver(self._solver_name, params)
         for low, high, value in (('x_min', 'x_max', self.x), ('y_min', 'y_max', self.y)):
             if not getattr(params, low) <= value <= getattr(params, high):
                 name = low if value < getattr(params, low) else high
                 raise ParameterError(name, getattr(params, name),
                                      f'travel limits must contain the collar at '
                                      f'({self.x!r}, {self.y!r}) m')
+
+    @staticmethod
+    def _check_solver(name: str, params: CoreXYParams) -> None:
+        check = get_solver(name).check
+        if check is not None:
+            check(params)
 
     def set_params(self, params: CoreXYParams) -> None:
         """

@@ -38,13 +38,28 @@ diagonal motion the u and w elements chatter: that is the article's method.
 from typing import Optional, Tuple
 
 from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
-from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch, StepOutput,
-                                       STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch,
+                                       check_explicit_damping, StepOutput, STUCK_U, STUCK_W,
+                                       STUCK_X, STUCK_Y)
 import numpy as np
 
 #: AB2 history carried between steps: (dx, dy, ax, ay, stuck-axes mode) of the
 #: previous step, or None to restart with an Euler step.
 History = Optional[Tuple[float, float, float, float, int]]
+
+
+def check(p: CoreXYParams) -> None:
+    """
+    Reject a time step beyond M_11 / |C|, AB2's stability limit on the back-EMF damping.
+
+    (AB2 is stable on the negative real axis for h lambda in [-1, 0]; beyond it the
+    article's velocities oscillate and grow, held in check only by its zero-crossing
+    clamp, so the run is meaningless rather than overflowing.)
+
+    :raises ParameterError: naming time_step
+    """
+    check_explicit_damping(p, 'article', 1.0)
 
 
 def _sign(value: float) -> int:

@@ -26,8 +26,12 @@ the bits below.  A batch step does the same on arrays of shape (N,) with a
 :class:`corexy_sim.model.dynamics.BatchCoefficients`.
 """
 
+import math
 from typing import Tuple, TYPE_CHECKING
 
+from corexy_sim.errors import ParameterError
+from corexy_sim.model.dynamics import damping_coefficient, mass_diagonal
+from corexy_sim.model.params import CoreXYParams
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -122,3 +126,25 @@ def soft_threshold_batch(value: np.ndarray, threshold: np.ndarray) -> np.ndarray
     """Shrink ``value`` towards zero by ``threshold`` (elementwise, the batch soft threshold)."""
     return np.where(value > threshold, value - threshold,
                     np.where(value < -threshold, value + threshold, 0.0))
+
+
+def check_explicit_damping(p: CoreXYParams, solver: str, factor: float) -> None:
+    """
+    Reject a time step beyond the stability limit of an explicit back-EMF term.
+
+    A scheme that takes the damping C dq explicitly is stable on dv/dt = (c/m) v
+    only for T <= factor * m / |c| (explicit Euler: factor 2; AB2: factor 1), m the
+    smaller diagonal entry of M; beyond it the velocity grows without bound.
+
+    :param p: the parameter set to check
+    :param solver: the solver's name, for the message
+    :param factor: the scheme's stability interval on the negative real axis
+    :raises ParameterError: naming time_step, with the limit [s]
+    """
+    c = abs(damping_coefficient(p))
+    limit = factor * min(mass_diagonal(p)) / c if c > 0.0 else math.inf
+    if p.time_step > limit:
+        raise ParameterError('time_step', p.time_step,
+                             f'must be <= {limit:.6g} s with solver {solver!r} (its explicit '
+                             f'back-EMF term is unstable beyond {factor:g} M_11 / |C|); '
+                             "solver 'zoh' is exact for any time step")

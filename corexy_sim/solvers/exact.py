@@ -31,15 +31,25 @@ line end the step with a rate of exactly 0.0, so sticking is exact.
 from typing import Tuple
 
 from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
+from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch,
-                                       soft_threshold_batch, StepOutput, STUCK_U, STUCK_W,
-                                       STUCK_X, STUCK_Y)
+                                       check_explicit_damping, soft_threshold_batch, StepOutput,
+                                       STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 import numpy as np
 
 #: Sign patterns (sigma_x, sigma_y, sigma_u, sigma_w) of the eight sectors between
 #: the lines x = 0, y = 0, x + y = 0 and x - y = 0, counter-clockwise from +x.
 SECTORS = ((1, 1, 1, 1), (1, 1, 1, -1), (-1, 1, 1, -1), (-1, 1, -1, -1),
            (-1, -1, -1, -1), (-1, -1, -1, 1), (1, -1, -1, 1), (1, -1, 1, 1))
+
+
+def check(p: CoreXYParams) -> None:
+    """
+    Reject a time step beyond 2 M_11 / |C|, where the explicit back-EMF term of v_free diverges.
+
+    :raises ParameterError: naming time_step
+    """
+    check_explicit_damping(p, 'exact', 2.0)
 
 
 def _soft(value: float, threshold: float) -> float:

@@ -1,0 +1,639 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The zoh solver: each zero-order-hold step integrated in closed form, events included.
+
+With the input held over the step, M diagonal and C = c I, the motion between
+events is linear with constant forcing, in one of three friction modes:
+
+* slide: every group moves, friction k_d against its fixed sign; each axis
+  obeys m v' = c v + G, so v(t) = v0 e^{a t} + g phi1(t) and the displacement
+  v0 phi1(t) + g phi2(t), a = c / m, g = G / m, phi1 = (e^{a t} - 1) / a,
+  phi2 = (phi1 - t) / a (a = c / M_11 for x and c / M_22 for y);
+* line: one group d is stuck (static force lambda d, |lambda| <= its static
+  capacity) and the collar moves along its line, v = s e, with the same form in
+  s and a = c (e . e) / (e^T M e) (so three decay rates in all);
+* rest: v = 0 while B v lies in the static holding octagon (no event within a
+  step: the input is constant).
+
+Events are a sliding group's rate reaching zero (the sum of two exponentials
+for u and w: its single extremum is located first, so a rate that touches zero
+and turns back inside a step is caught), the collar stopping on a line, and a
+stuck line's force reaching its static capacity; each is found by bracketed,
+safeguarded Newton iteration on a monotone piece.  At an event the next mode is
+the maximal-dissipation one (:func:`corexy_sim.solvers.exact.solve_velocity`'s
+prox from rest; for one group at zero rate it reduces to the stiction rule: the
+group sticks if the force that holds it is within its *static* capacity).  The
+step factors e^{a T}, phi1(T), phi2(T) are computed once per parameter set (in
+the solver's memory), so a step without events costs a few dozen float
+operations.  Stuck rates are exactly 0.0 (the collar's velocity is built from
+s along e), a state at rest is bit-for-bit constant.  Travel limits and
+saturation are as in the exact solver: the end stops act at step ends.
+
+The exponential inside a step is computed from + - * / and ldexp only
+(:func:`_exp`), so the batch path computes the same bits with numpy.
+"""
+
+import math
+from typing import Optional, Tuple
+
+from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
+from corexy_sim.solvers.common import (apply_travel_limits, StepOutput, STUCK_U, STUCK_W, STUCK_X,
+                                       STUCK_Y)
+from corexy_sim.solvers.exact import solve_velocity
+import numpy as np
+
+#: Most events one step resolves; beyond it the step ends in the mode it is in.
+MAX_EVENTS = 32
+#: Most iterations of one root search (it converges in a handful).
+MAX_ITERATIONS = 60
+
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e+00
+_SQRT_HALF = math.sqrt(0.5)
+
+# Friction groups by index: 0 x = (1, 0), 1 y = (0, 1), 2 u = (1, 1), 3 w = (1, -1).
+# Group d's line d . v = 0 is spanned by _E[d].
+_E = ((0.0, 1.0), (1.0, 0.0), (1.0, -1.0), (1.0, 1.0))
+SLIDE, LINE, REST = 0, 1, 2
+
+
+# -- elementary functions from + - * / (the same bits in the batch) --------------------
+# Polynomials are Taylor series in Horner form: e^r for |r| <= ln2 / 2 after range
+# reduction (coefficients 1/k!, k = 13 ... 0), and phi1 / t = (e^z - 1) / z,
+# phi2 / t^2 = (e^z - 1 - z) / z^2 for |z| < 0.1 (1/(k+1)!, 1/(k+2)!, k = 10 ... 0).
+
+_EXP_COEF = tuple(1.0 / math.factorial(k) for k in range(13, -1, -1))
+_Q1_COEF = tuple(1.0 / math.factorial(k + 1) for k in range(10, -1, -1))
+_Q2_COEF = tuple(1.0 / math.factorial(k + 2) for k in range(10, -1, -1))
+(_E13, _E12, _E11, _E10, _E9, _E8, _E7, _E6, _E5, _E4, _E3, _E2, _E1, _E0) = _EXP_COEF
+(_A10, _A9, _A8, _A7, _A6, _A5, _A4, _A3, _A2, _A1, _A0) = _Q1_COEF
+(_B10, _B9, _B8, _B7, _B6, _B5, _B4, _B3, _B2, _B1, _B0) = _Q2_COEF
+_SERIES = 0.1
+
+
+def _exp(z: float) -> float:
+    """Return e**z (0.0 below -700), to about 1 ulp, from + - * / and ldexp."""
+    if z < -700.0:
+        return 0.0
+    n = math.floor(z * _INV_LN2 + 0.5)
+    r = (z - n * _LN2_HI) - n * _LN2_LO
+    p = _E13 * r + _E12
+    p = p * r + _E11
+    p = p * r + _E10
+    p = p * r + _E9
+    p = p * r + _E8
+    p = p * r + _E7
+    p = p * r + _E6
+    p = p * r + _E5
+    p = p * r + _E4
+    p = p * r + _E3
+    p = p * r + _E2
+    p = p * r + _E1
+    p = p * r + _E0
+    return math.ldexp(p, int(n))
+
+
+def _log(v: float) -> float:
+    """Return log(v) for v > 0, to about 1 ulp, from + - * / and frexp."""
+    m, e = math.frexp(v)
+    if m < _SQRT_HALF:
+        m, e = m * 2.0, e - 1
+    f = (m - 1.0) / (m + 1.0)
+    s = f * f
+    # 2 atanh(f) = 2 f (1 + s/3 + s^2/5 + ...), |f| <= 0.172: ten terms.
+    p = 1.0 / 21.0 * s + 1.0 / 19.0
+    p = p * s + 1.0 / 17.0
+    p = p * s + 1.0 / 15.0
+    p = p * s + 1.0 / 13.0
+    p = p * s + 1.0 / 11.0
+    p = p * s + 1.0 / 9.0
+    p = p * s + 1.0 / 7.0
+    p = p * s + 1.0 / 5.0
+    p = p * s + 1.0 / 3.0
+    p = p * s + 1.0 / 1.0
+    return e * _LN2_HI + (e * _LN2_LO + 2.0 * f * p)
+
+
+def _exp_phi1(a: float, t: float) -> Tuple[float, float]:
+    """Return (e^{a t}, phi1(t) = (e^{a t} - 1) / a) [1, s]; a = 0 allowed."""
+    z = a * t
+    if -_SERIES < z < _SERIES:
+        q1 = _A10 * z + _A9
+        q1 = q1 * z + _A8
+        q1 = q1 * z + _A7
+        q1 = q1 * z + _A6
+        q1 = q1 * z + _A5
+        q1 = q1 * z + _A4
+        q1 = q1 * z + _A3
+        q1 = q1 * z + _A2
+        q1 = q1 * z + _A1
+        q1 = q1 * z + _A0
+        return 1.0 + z * q1, t * q1
+    e = _exp(z)
+    return e, (e - 1.0) / a
+
+
+def _phi(a: float, t: float) -> Tuple[float, float, float]:
+    """Return (e^{a t}, phi1(t), phi2(t) = (phi1(t) - t) / a) [1, s, s^2]; a = 0 allowed."""
+    z = a * t
+    if -_SERIES < z < _SERIES:
+        q1 = _A10 * z + _A9
+        q1 = q1 * z + _A8
+        q1 = q1 * z + _A7
+        q1 = q1 * z + _A6
+        q1 = q1 * z + _A5
+        q1 = q1 * z + _A4
+        q1 = q1 * z + _A3
+        q1 = q1 * z + _A2
+        q1 = q1 * z + _A1
+        q1 = q1 * z + _A0
+        q2 = _B10 * z + _B9
+        q2 = q2 * z + _B8
+        q2 = q2 * z + _B7
+        q2 = q2 * z + _B6
+        q2 = q2 * z + _B5
+        q2 = q2 * z + _B4
+        q2 = q2 * z + _B3
+        q2 = q2 * z + _B2
+        q2 = q2 * z + _B1
+        q2 = q2 * z + _B0
+        return 1.0 + z * q1, t * q1, t * t * q2
+    e = _exp(z)
+    p1 = (e - 1.0) / a
+    return e, p1, (p1 - t) / a
+
+
+def factors(c: Coefficients) -> tuple:
+    """
+    Return the step factors of a parameter set.
+
+    :returns: (a_x, a_y, a_l, then e^{aT}, phi1(T), phi2(T) for a_x, a_y and a_l):
+        a_x = c/M_11, a_y = c/M_22, a_l = 2c/(M_11 + M_22) [1/s], phi1 [s], phi2 [s^2]
+    """
+    mx, my, cc, tau = c.mass_x, c.mass_y, c.damping, c.time_step
+    ax, ay, al = cc / mx, cc / my, 2.0 * cc / (mx + my)
+    return (ax, ay, al) + _phi(ax, tau) + _phi(ay, tau) + _phi(al, tau)
+
+
+# -- one group stuck: the line mode ----------------------------------------------------
+
+def _line_setup(c: Coefficients, d: int, ss: float, fx: float, fy: float):
+    """
+    Return (g, lambda0, lambda1) of group d stuck, the collar moving along e with sign ss.
+
+    s' = a s + g along the line; the holding force is lambda = lambda0 + lambda1 s.
+    """
+    mx, my, cc = c.mass_x, c.mass_y, c.damping
+    kx, ky, ku, kw = c.kinetic
+    if d == 0:
+        return (fy - ss * (ky + ku + kw)) / my, ss * (ku - kw) - fx, 0.0
+    if d == 1:
+        return (fx - ss * (kx + ku + kw)) / mx, ss * (ku - kw) - fy, 0.0
+    dm = 1.0 / mx + 1.0 / my
+    lam1 = -cc * (1.0 / mx - 1.0 / my) / dm
+    if d == 2:
+        return ((fx - fy - ss * (kx + ky + 2.0 * kw)) / (mx + my),
+                -((fx - ss * (kx + kw)) / mx + (fy + ss * (ky + kw)) / my) / dm, lam1)
+    return ((fx + fy - ss * (kx + ky + 2.0 * ku)) / (mx + my),
+            -((fx - ss * (kx + ku)) / mx - (fy - ss * (ky + ku)) / my) / dm, lam1)
+
+
+def _slide_g(c: Coefficients, sg, fx: float, fy: float) -> Tuple[float, float]:
+    """Return (g_x, g_y) [m/s^2] of the slide mode with rate signs sg = (x, y, u, w)."""
+    kx, ky, ku, kw = c.kinetic
+    sx, sy, su, sw = sg
+    return ((fx - (sx * kx + su * ku + sw * kw)) / c.mass_x,
+            (fy - (sy * ky + su * ku - sw * kw)) / c.mass_y)
+
+
+def _sgn(v: float) -> float:
+    return 1.0 if v > 0.0 else -1.0
+
+
+def _in_octagon(cs, fx: float, fy: float) -> bool:
+    # The holding octagon's facets (the exact solver's origin test at tau = 1).
+    cx, cy, cu, cw = cs
+    return (abs(fy) <= cy + cu + cw and abs(fx) <= cx + cu + cw
+            and abs(fy - fx) <= cx + cy + 2.0 * cw and abs(fx + fy) <= cx + cy + 2.0 * cu)
+
+
+def _from_rest(c: Coefficients, fx: float, fy: float, wall_x: float, wall_y: float):
+    """
+    Return the mode of a collar at rest under the push (fx, fy) [N m].
+
+    Stuck inside the holding octagon; otherwise the maximal-dissipation direction
+    (the prox with static capacities), then settled with kinetic friction once
+    moving, as the event-driven reference does it.  An end stop in contact blocks
+    motion into it.
+    """
+    cs = c.static
+    if _in_octagon(cs, fx, fy):
+        return (REST,)
+    mx, my = c.mass_x, c.mass_y
+    zx, zy = solve_velocity(mx, my, 1.0, fx / mx, fy / my, cs[0], cs[1], cs[2], cs[3])
+    if zx == 0.0 and zy == 0.0:
+        return (REST,)
+    if zx == 0.0:
+        mode = (LINE, 0, _sgn(zy))
+    elif zy == 0.0:
+        mode = (LINE, 1, _sgn(zx))
+    elif zx + zy == 0.0:
+        mode = (LINE, 2, _sgn(zx))
+    elif zx - zy == 0.0:
+        mode = (LINE, 3, _sgn(zx))
+    else:
+        mode = (SLIDE, (_sgn(zx), _sgn(zy), _sgn(zx + zy), _sgn(zx - zy)))
+    kx, ky, ku, kw = c.kinetic
+    for _ in range(6):
+        if mode[0] == LINE:
+            _, d, ss = mode
+            g, lam, _l1 = _line_setup(c, d, ss, fx, fy)
+            if abs(lam) > cs[d]:
+                sg = _line_signs(d, ss)
+                sg[d] = -_sgn(lam)
+                mode = (SLIDE, tuple(sg))
+                continue
+            if not g * ss > 0.0:
+                return (REST,)
+            break
+        sg = mode[1]
+        gx, gy = _slide_g(c, sg, fx, fy)
+        rates = (gx, gy, gx + gy, gx - gy)
+        bad = [d for d in range(4) if not sg[d] * rates[d] > 0.0]
+        if not bad:
+            break
+        d = bad[0]
+        mode = (LINE, d, sg[1] if d == 0 else sg[0])
+    else:
+        return (REST,)
+    return _blocked(c, mode, fx, fy, wall_x, wall_y)
+
+
+def _line_signs(d: int, ss: float) -> list:
+    # The rate signs of every group when the collar moves along group d's line with sign ss.
+    ex, ey = _E[d]
+    return [_sgn(ex) * ss if ex != 0.0 else 0.0, _sgn(ey) * ss if ey != 0.0 else 0.0,
+            (ss if ex + ey > 0.0 else -ss) if ex + ey != 0.0 else 0.0,
+            (ss if ex - ey > 0.0 else -ss) if ex - ey != 0.0 else 0.0]
+
+
+def _blocked(c: Coefficients, mode, fx: float, fy: float, wall_x: float, wall_y: float):
+    # An end stop in contact holds the collar against motion into it: the motion left
+    # is along the free axis (a 1-D breakaway test, static capacities), or none.
+    if wall_x == 0.0 and wall_y == 0.0:
+        return mode
+    if mode[0] == SLIDE:
+        mvx, mvy = mode[1][0], mode[1][1]
+    else:
+        ex, ey = _E[mode[1]]
+        mvx, mvy = ex * mode[2], ey * mode[2]
+    into_x = wall_x != 0.0 and mvx * wall_x > 0.0
+    into_y = wall_y != 0.0 and mvy * wall_y > 0.0
+    if into_x and into_y:
+        return (REST,)
+    cx, cy, cu, cw = c.static
+    if into_x:
+        return (LINE, 0, _sgn(fy), True) if abs(fy) > cy + cu + cw else (REST,)
+    if into_y:
+        return (LINE, 1, _sgn(fx), True) if abs(fx) > cx + cu + cw else (REST,)
+    return mode
+
+
+def _moving(c: Coefficients, vx: float, vy: float, fx: float, fy: float, wall_x: float,
+            wall_y: float, slip: int = -1):
+    """
+    Return the mode of a moving collar; at most one group has a rate of exactly 0.0.
+
+    That group sticks if the force holding it is within its static capacity
+    (unless ``slip`` names it: its capacity was just reached), otherwise it
+    passes through zero (the stiction rule).
+    """
+    if vx == 0.0:
+        d, s = 0, vy
+    elif vy == 0.0:
+        d, s = 1, vx
+    elif vx + vy == 0.0:
+        d, s = 2, vx
+    elif vx - vy == 0.0:
+        d, s = 3, vx
+    else:
+        return (SLIDE, (_sgn(vx), _sgn(vy), _sgn(vx + vy), _sgn(vx - vy)))
+    ss = _sgn(s)
+    _g, lam0, lam1 = _line_setup(c, d, ss, fx, fy)
+    lam = lam0 + lam1 * s
+    wall = (d == 0 and wall_x != 0.0) or (d == 1 and wall_y != 0.0)
+    if slip != d and abs(lam) <= c.static[d]:
+        return (LINE, d, ss, False)
+    sg = _line_signs(d, ss)
+    sg[d] = -_sgn(lam)
+    if wall and sg[d] == (wall_x if d == 0 else wall_y):
+        return (LINE, d, ss, True)
+    return (SLIDE, tuple(sg))
+
+
+# -- event times ------------------------------------------------------------------------
+
+def _time_to(y0: float, g: float, a: float, target: float, left: float) -> float:
+    """
+    Return when y' = a y + g, y(0) = y0, reaches ``target`` (closed form), within [0, left].
+
+    The caller knows it does: y is monotone (a * y + g never changes sign).
+    """
+    if a == 0.0:
+        t = (target - y0) / g
+    else:
+        ratio = (a * target + g) / (a * y0 + g)
+        t = _log(ratio) / a if ratio > 0.0 else left
+    return t if 0.0 <= t < left else (0.0 if t < 0.0 else left)
+
+
+def _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t):
+    # mu . v(t) and its time derivative.
+    ex, p1x = _exp_phi1(ax, t)
+    ey, p1y = _exp_phi1(ay, t)
+    return (mux * (vx0 * ex + gx * p1x) + muy * (vy0 * ey + gy * p1y),
+            mux * (ax * vx0 + gx) * ex + muy * (ay * vy0 + gy) * ey)
+
+
+def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, hi):
+    """
+    Return the zero in [lo, hi] of f = mu . v(t), monotone there with f(lo) > 0 >= f(hi).
+
+    Newton's method kept inside the bracket (bisection when a step leaves it),
+    stopped when a step is below 1e-15 of the bracket.
+    """
+    tol = 1e-15 * hi
+    t = hi
+    for _ in range(MAX_ITERATIONS):
+        f, df = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
+        if f > 0.0:
+            lo = t
+        else:
+            hi = t
+        nt = t - f / df if df != 0.0 else lo
+        if not lo <= nt <= hi:
+            nt = 0.5 * (lo + hi)
+        if -tol <= nt - t <= tol or hi - lo <= tol:
+            return nt
+        t = nt
+    return hi
+
+
+def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
+    """
+    Return the first t in (0, left] where f = mu . v(t) (u or w rate, signed) reaches 0, or -1.
+
+    f(0) > 0, or f(0) = 0 and rising.  f' = b_x e^{a_x t} + b_y e^{a_y t} changes sign
+    at most once: that extremum t* splits the step into monotone pieces, so a rate
+    that touches zero and turns back inside the step is found too.
+    """
+    bx, by = mux * (ax * vx0 + gx), muy * (ay * vy0 + gy)
+    if ax != ay and bx != 0.0 and by != 0.0:
+        ex, _ = _exp_phi1(ax, left)
+        ey, _ = _exp_phi1(ay, left)
+        d0, d1 = bx + by, bx * ex + by * ey
+        if (d0 < 0.0 < d1) or (d1 < 0.0 < d0):
+            ts = _log(-by / bx) / (ax - ay)
+            if 0.0 < ts < left:
+                fs, _ = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
+                if d0 < 0.0:
+                    # Falling, then rising: zero only if the minimum reaches it.
+                    if fs <= 0.0:
+                        return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, ts)
+                    return -1.0
+                return (_root(mux, muy, vx0, gx, ax, vy0, gy, ay, ts, left) if f_end <= 0.0
+                        else -1.0)
+    if f_end <= 0.0:
+        return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, left)
+    return -1.0
+
+
+# -- the step --------------------------------------------------------------------------
+
+def _advance(c: Coefficients, fac: tuple, x: float, y: float, dx: float, dy: float,
+             fx: float, fy: float, pieces: Optional[list] = None):
+    """
+    Integrate one step through its events; return (vx, vy, qx, qy) at its end.
+
+    :param pieces: if a list, every piece (mode, duration, v0, v1, q) is appended to it
+    """
+    tau = c.time_step
+    wall_x = -1.0 if x <= c.x_min else (1.0 if x >= c.x_max else 0.0)
+    wall_y = -1.0 if y <= c.y_min else (1.0 if y >= c.y_max else 0.0)
+    if dx == 0.0 and dy == 0.0:
+        mode = _from_rest(c, fx, fy, wall_x, wall_y)
+    else:
+        mode = _moving(c, dx, dy, fx, fy, wall_x, wall_y)
+    ax, ay, al = fac[0], fac[1], fac[2]
+    vx, vy, qx, qy = dx, dy, 0.0, 0.0
+    left = tau
+    for n_event in range(MAX_EVENTS + 1):
+        if mode[0] == REST:
+            if pieces is not None:
+                pieces.append((mode, left, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)))
+            return 0.0, 0.0, qx, qy
+        events = n_event < MAX_EVENTS
+        if mode[0] == SLIDE:
+            sg = mode[1]
+            gx, gy = _slide_g(c, sg, fx, fy)
+            if left == tau:
+                ex, p1x, p2x, ey, p1y, p2y = fac[3:9]
+            else:
+                ex, p1x, p2x = _phi(ax, left)
+                ey, p1y, p2y = _phi(ay, left)
+            v1x, v1y = vx * ex + gx * p1x, vy * ey + gy * p1y
+            best, kind = left, -1
+            if events and not sg[0] * v1x > 0.0:
+                best, kind = _time_to(vx, gx, ax, 0.0, left), 0
+            if events and not sg[1] * v1y > 0.0:
+                t = _time_to(vy, gy, ay, 0.0, left)
+                if t < best or kind < 0:
+                    best, kind = t, 1
+            for d, muy in ((2, 1.0), (3, -1.0)):
+                if events:
+                    s = sg[d]
+                    t = _first_zero(s, s * muy, vx, gx, ax, vy, gy, ay, left,
+                                    s * (v1x + muy * v1y))
+                    if t >= 0.0 and (t < best or kind < 0):
+                        best, kind = t, d
+            if kind < 0:
+                q = (vx * p1x + gx * p2x, vy * p1y + gy * p2y)
+                if pieces is not None:
+                    pieces.append((mode, left, (vx, vy), (v1x, v1y), q))
+                return v1x, v1y, qx + q[0], qy + q[1]
+            ex, p1x, p2x = _phi(ax, best)
+            ey, p1y, p2y = _phi(ay, best)
+            nvx, nvy = vx * ex + gx * p1x, vy * ey + gy * p1y
+            q = (vx * p1x + gx * p2x, vy * p1y + gy * p2y)
+            # Put the velocity exactly on the line of the group whose rate reached zero.
+            if kind == 0:
+                nvx = 0.0
+            elif kind == 1:
+                nvy = 0.0
+            elif kind == 2:
+                nvy = -nvx
+            else:
+                nvy = nvx
+        else:
+            d, ss = mode[1], mode[2]
+            wall = len(mode) > 3 and mode[3]
+            g, lam0, lam1 = _line_setup(c, d, ss, fx, fy)
+            s0 = vy if d == 0 else vx
+            a = ay if d == 0 else (ax if d == 1 else al)
+            if left == tau:
+                k = 3 if d == 1 else (6 if d == 0 else 9)
+                e, p1, p2 = fac[k], fac[k + 1], fac[k + 2]
+            else:
+                e, p1, p2 = _phi(a, left)
+            s1 = s0 * e + g * p1
+            best, kind = left, -1
+            if events and not ss * s1 > 0.0:
+                best, kind = _time_to(s0, g, a, 0.0, left), 'stop'
+            if events and lam1 != 0.0 and not wall:
+                cap = c.static[d]
+                lam_end = lam0 + lam1 * s1
+                if lam_end > cap or lam_end < -cap:
+                    lim = cap if lam_end > cap else -cap
+                    t = _time_to(s0, g, a, (lim - lam0) / lam1, left)
+                    if t < best or kind == -1:
+                        best, kind = t, 'slip'
+            ex_, ey_ = _E[d]
+            if kind == -1:
+                qs = s0 * p1 + g * p2
+                nvx, nvy, q = ex_ * s1, ey_ * s1, (ex_ * qs, ey_ * qs)
+                if pieces is not None:
+                    pieces.append((mode, left, (vx, vy), (nvx, nvy), q))
+                return nvx, nvy, qx + q[0], qy + q[1]
+            e, p1, p2 = _phi(a, best)
+            sn = 0.0 if kind == 'stop' else s0 * e + g * p1
+            qs = s0 * p1 + g * p2
+            nvx, nvy, q = ex_ * sn, ey_ * sn, (ex_ * qs, ey_ * qs)
+        if pieces is not None:
+            pieces.append((mode, best, (vx, vy), (nvx, nvy), q))
+        vx, vy, qx, qy = nvx, nvy, qx + q[0], qy + q[1]
+        left = left - best
+        if vx == 0.0 and vy == 0.0:
+            mode = _from_rest(c, fx, fy, wall_x, wall_y)
+        else:
+            mode = _moving(c, vx, vy, fx, fy, wall_x, wall_y,
+                           slip=mode[1] if kind == 'slip' else -1)
+    raise AssertionError('unreachable')  # pragma: no cover
+
+
+def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
+         memory: Optional[tuple] = None) -> Tuple[StepOutput, tuple]:
+    """
+    Advance one step of length ``c.time_step`` exactly (zero-order hold on the input).
+
+    :param c: :class:`corexy_sim.model.dynamics.Coefficients`
+    :param x: collar x at the start of the step [m] (likewise y)
+    :param dx: collar x velocity [m/s] (likewise dy)
+    :param fx: generalized input v_x = (B v)_1 [N m], held over the step (likewise fy)
+    :param memory: (c, :func:`factors` of c) from the previous step, or None
+    :returns: (a :data:`corexy_sim.solvers.common.StepOutput`, the memory); friction_x,
+        friction_y are the mean generalized friction (and end-stop) force over the step
+    """
+    if memory is None or memory[0] is not c:
+        memory = (c, factors(c), c.x_min > -math.inf or c.x_max < math.inf
+                  or c.y_min > -math.inf or c.y_max < math.inf)
+    _, fac, bounded = memory
+    tau = c.time_step
+    mx, my = c.mass_x, c.mass_y
+    vx = None
+    if not bounded or (c.x_min < x < c.x_max and c.y_min < y < c.y_max):
+        # The common cases, without events, inline (the hot path).
+        ru, rw = dx + dy, dx - dy
+        if dx != 0.0 and dy != 0.0 and ru != 0.0 and rw != 0.0:
+            kx, ky, ku, kw = c.kinetic
+            ku = ku if ru > 0.0 else -ku
+            kw = kw if rw > 0.0 else -kw
+            gx = (fx - ((kx if dx > 0.0 else -kx) + ku + kw)) / mx
+            gy = (fy - ((ky if dy > 0.0 else -ky) + ku - kw)) / my
+            v1x = dx * fac[3] + gx * fac[4]
+            v1y = dy * fac[6] + gy * fac[7]
+            # Each axis rate is monotone over the step; the u and w rates are bounded
+            # by the sums of their terms' ends nearer zero: no zero if both keep the sign.
+            if v1x * dx > 0.0 and v1y * dy > 0.0:
+                a = dx if (dx < v1x) == (ru > 0.0) else v1x
+                b = dy if (dy < v1y) == (ru > 0.0) else v1y
+                if (a + b > 0.0) == (ru > 0.0) and a + b != 0.0:
+                    a = dx if (dx < v1x) == (rw > 0.0) else v1x
+                    b = dy if (dy > v1y) == (rw > 0.0) else v1y
+                    if (a - b > 0.0) == (rw > 0.0) and a - b != 0.0:
+                        vx, vy = v1x, v1y
+                        qx = dx * fac[4] + gx * fac[5]
+                        qy = dy * fac[7] + gy * fac[8]
+        elif dx == 0.0 and dy == 0.0:
+            if _in_octagon(c.static, fx, fy):
+                return (x, y, 0.0, 0.0, 0.0, 0.0, -fx, -fy,
+                        STUCK_X | STUCK_Y | STUCK_U | STUCK_W), memory
+        else:
+            if dx == 0.0:
+                d, s = 0, dy
+            elif dy == 0.0:
+                d, s = 1, dx
+            elif ru == 0.0:
+                d, s = 2, dx
+            else:
+                d, s = 3, dx
+            ss = 1.0 if s > 0.0 else -1.0
+            g, lam0, lam1 = _line_setup(c, d, ss, fx, fy)
+            cap = c.static[d]
+            if -cap <= lam0 + lam1 * s <= cap:
+                k = 3 if d == 1 else (6 if d == 0 else 9)
+                s1 = s * fac[k] + g * fac[k + 1]
+                if ss * s1 > 0.0 and -cap <= lam0 + lam1 * s1 <= cap:
+                    qs = s * fac[k + 1] + g * fac[k + 2]
+                    ex, ey = _E[d]
+                    vx, vy, qx, qy = ex * s1, ey * s1, ex * qs, ey * qs
+    if vx is None:
+        vx, vy, qx, qy = _advance(c, fac, x, y, dx, dy, fx, fy)
+    nx, ny = x + qx, y + qy
+    if bounded and (nx <= c.x_min or nx >= c.x_max or ny <= c.y_min or ny >= c.y_max):
+        nx, ny, vx, vy, qx, qy, limits = apply_travel_limits(c, x, y, vx, vy, qx, qy)
+    else:
+        limits = 0
+    cc = c.damping
+    flags = ((vx == 0.0) * STUCK_X | (vy == 0.0) * STUCK_Y
+             | (vx + vy == 0.0) * STUCK_U | (vx - vy == 0.0) * STUCK_W)
+    return (nx, ny, vx, vy, qx, qy, (mx * (vx - dx) - cc * qx) / tau - fx,
+            (my * (vy - dy) - cc * qy) / tau - fy, flags | limits), memory
+
+
+def step_pieces(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float,
+                fy: float) -> list:
+    """
+    Return the pieces of one step between its events (for checks such as energy balance).
+
+    :returns: list of (mode, duration [s], v at its start, v at its end, displacement),
+        mode (0,) + signs for slide, (1, group, sign, wall) for line, (2,) for rest
+    """
+    pieces: list = []
+    _advance(c, factors(c), x, y, dx, dy, fx, fy, pieces)
+    return pieces
+
+
+def batch_step(c: BatchCoefficients, x: np.ndarray, y: np.ndarray, dx: np.ndarray,
+               dy: np.ndarray, fx: np.ndarray, fy: np.ndarray,
+               memory: Optional[tuple] = None) -> Tuple[tuple, tuple]:
+    """Vectorized :func:`step` (see :mod:`corexy_sim.solvers.zoh_batch`)."""
+    from corexy_sim.solvers import zoh_batch
+    return zoh_batch.batch_step(c, x, y, dx, dy, fx, fy, memory)
+
+
+__all__ = ['batch_step', 'factors', 'step', 'step_pieces']
