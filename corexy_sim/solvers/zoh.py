@@ -544,17 +544,13 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
     :param x: collar x at the start of the step [m] (likewise y)
     :param dx: collar x velocity [m/s] (likewise dy)
     :param fx: generalized input v_x = (B v)_1 [N m], held over the step (likewise fy)
-    :param memory: (c, :func:`factors` of c) from the previous step, or None
+    :param memory: what the previous step returned (c and its :func:`factors`), or None
     :returns: (a :data:`corexy_sim.solvers.common.StepOutput`, the memory); friction_x,
         friction_y are the mean generalized friction (and end-stop) force over the step
     """
     if memory is None or memory[0] is not c:
-        memory = (c, factors(c), c.x_min > -math.inf or c.x_max < math.inf
-                  or c.y_min > -math.inf or c.y_max < math.inf)
-    _, fac, bounded = memory
-    tau = c.time_step
-    mx, my = c.mass_x, c.mass_y
-    vx = None
+        memory = _memory(c)
+    _, bounded, mx, my, cc, tau, ex, p1x, p2x, ey, p1y, p2y, fac = memory
     if not bounded or (c.x_min < x < c.x_max and c.y_min < y < c.y_max):
         # The common cases, without events, inline (the hot path).
         ru, rw = dx + dy, dx - dy
@@ -564,20 +560,25 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
             kw = kw if rw > 0.0 else -kw
             gx = (fx - ((kx if dx > 0.0 else -kx) + ku + kw)) / mx
             gy = (fy - ((ky if dy > 0.0 else -ky) + ku - kw)) / my
-            v1x = dx * fac[3] + gx * fac[4]
-            v1y = dy * fac[6] + gy * fac[7]
-            # Each axis rate is monotone over the step; the u and w rates are bounded
-            # by the sums of their terms' ends nearer zero: no zero if both keep the sign.
-            if v1x * dx > 0.0 and v1y * dy > 0.0:
-                a = dx if (dx < v1x) == (ru > 0.0) else v1x
-                b = dy if (dy < v1y) == (ru > 0.0) else v1y
+            vx = dx * ex + gx * p1x
+            vy = dy * ey + gy * p1y
+            # Each axis rate is monotone over the step; a u or w rate is bounded by the
+            # sum of its terms' ends nearer zero: no zero inside if that keeps its sign.
+            # Then every rate is nonzero at the end too: no group is stuck.
+            if vx * dx > 0.0 and vy * dy > 0.0:
+                a = dx if (dx < vx) == (ru > 0.0) else vx
+                b = dy if (dy < vy) == (ru > 0.0) else vy
                 if (a + b > 0.0) == (ru > 0.0) and a + b != 0.0:
-                    a = dx if (dx < v1x) == (rw > 0.0) else v1x
-                    b = dy if (dy > v1y) == (rw > 0.0) else v1y
+                    a = dx if (dx < vx) == (rw > 0.0) else vx
+                    b = dy if (dy > vy) == (rw > 0.0) else vy
                     if (a - b > 0.0) == (rw > 0.0) and a - b != 0.0:
-                        vx, vy = v1x, v1y
-                        qx = dx * fac[4] + gx * fac[5]
-                        qy = dy * fac[7] + gy * fac[8]
+                        qx = dx * p1x + gx * p2x
+                        qy = dy * p1y + gy * p2y
+                        if not bounded:
+                            return (x + qx, y + qy, vx, vy, qx, qy,
+                                    (mx * (vx - dx) - cc * qx) / tau - fx,
+                                    (my * (vy - dy) - cc * qy) / tau - fy, 0), memory
+                        return _finish(c, x, y, dx, dy, fx, fy, vx, vy, qx, qy), memory
         elif dx == 0.0 and dy == 0.0:
             if _in_octagon(c.static, fx, fy):
                 return (x, y, 0.0, 0.0, 0.0, 0.0, -fx, -fy,
@@ -599,20 +600,35 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
                 s1 = s * fac[k] + g * fac[k + 1]
                 if ss * s1 > 0.0 and -cap <= lam0 + lam1 * s1 <= cap:
                     qs = s * fac[k + 1] + g * fac[k + 2]
-                    ex, ey = _E[d]
-                    vx, vy, qx, qy = ex * s1, ey * s1, ex * qs, ey * qs
-    if vx is None:
-        vx, vy, qx, qy = _advance(c, fac, x, y, dx, dy, fx, fy)
+                    a, b = _E[d]
+                    return _finish(c, x, y, dx, dy, fx, fy, a * s1, b * s1, a * qs,
+                                   b * qs), memory
+    vx, vy, qx, qy = _advance(c, fac, x, y, dx, dy, fx, fy)
+    return _finish(c, x, y, dx, dy, fx, fy, vx, vy, qx, qy), memory
+
+
+def _memory(c: Coefficients) -> tuple:
+    # What every step reads, unpacked at once: c, any finite travel limit, M, C, T,
+    # the x and y step factors, and all the factors.
+    fac = factors(c)
+    bounded = (c.x_min > -math.inf or c.x_max < math.inf or c.y_min > -math.inf
+               or c.y_max < math.inf)
+    return (c, bounded, c.mass_x, c.mass_y, c.damping, c.time_step) + fac[3:9] + (fac,)
+
+
+def _finish(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
+            vx: float, vy: float, qx: float, qy: float) -> StepOutput:
+    # End stops, flags and the mean friction over the step.
     nx, ny = x + qx, y + qy
-    if bounded and (nx <= c.x_min or nx >= c.x_max or ny <= c.y_min or ny >= c.y_max):
+    if nx <= c.x_min or nx >= c.x_max or ny <= c.y_min or ny >= c.y_max:
         nx, ny, vx, vy, qx, qy, limits = apply_travel_limits(c, x, y, vx, vy, qx, qy)
     else:
         limits = 0
-    cc = c.damping
+    cc, tau = c.damping, c.time_step
     flags = ((vx == 0.0) * STUCK_X | (vy == 0.0) * STUCK_Y
              | (vx + vy == 0.0) * STUCK_U | (vx - vy == 0.0) * STUCK_W)
-    return (nx, ny, vx, vy, qx, qy, (mx * (vx - dx) - cc * qx) / tau - fx,
-            (my * (vy - dy) - cc * qy) / tau - fy, flags | limits), memory
+    return (nx, ny, vx, vy, qx, qy, (c.mass_x * (vx - dx) - cc * qx) / tau - fx,
+            (c.mass_y * (vy - dy) - cc * qy) / tau - fy, flags | limits)
 
 
 def step_pieces(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float,
