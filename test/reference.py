@@ -13,7 +13,11 @@
 # limitations under the License.
 
 """
-High-accuracy reference for the exact solver: event-driven integration (test code only).
+High-accuracy reference: an event-driven integration of the physics (test code only).
+
+It is the independent check of the zoh solver (which integrates each
+zero-order-hold step in closed form: :meth:`Reference.simulate_zoh` holds the
+input over the same steps) and the limit the exact solver converges to.
 
 The physics is the exact solver's (MODEL.md): Eq. 34 in torque units,
 
@@ -85,7 +89,7 @@ class Reference:
         octagon-exit events are searched for while stuck under smooth inputs)
     """
 
-    def __init__(self, params: CoreXYParams, rtol: float = 1e-10, atol: float = 1e-12,
+    def __init__(self, params: CoreXYParams, rtol: float = 1e-12, atol: float = 1e-14,
                  max_step: float = 2e-3):
         p = params
         r = p.pulley_radius
@@ -166,14 +170,17 @@ class Reference:
             e = a - a0
             return 0.5 * float(e @ (self.m * e)) + float(self.cs @ np.abs(DIRECTIONS @ a))
 
-        best, best_cost = np.zeros(2), cost(np.zeros(2))
+        # Called outside the octagon only, where the origin is not the minimizer: the
+        # best of the other candidates, so that a push 1e-9 beyond the threshold still
+        # moves (its cost differs from the origin's by less than a rounding).
+        best, best_cost = np.zeros(2), math.inf
         for d in range(4):
             e = LINE_DIRECTIONS[d]
             k = float(np.sum(self.cs * np.abs(DIRECTIONS @ e)))  # the others' |d' . e|
             p = float(e @ force)
             s = _sign(p) * max(abs(p) - k, 0.0) / float(e @ (self.m * e))
             cand = s * e
-            if cost(cand) < best_cost:
+            if s != 0.0 and cost(cand) < best_cost:
                 best, best_cost = cand, cost(cand)
         for sx in (-1, 1):
             for sy in (-1, 1):
@@ -348,6 +355,28 @@ class Reference:
                 if mode[0] == 'stuck':
                     state[2:] = 0.0
         return {'t': t_grid, 'x': out[0], 'y': out[1], 'dx': out[2], 'dy': out[3]}
+
+    def simulate_zoh(self, signal: Callable[[float], Tuple[float, float]], time_step: float,
+                     steps: int, x0: float = 0.0, y0: float = 0.0) -> dict:
+        """
+        Integrate from rest with v(k T) held over each step k, sampled at every step end.
+
+        The input the node and every scenario apply: a zero-order hold on the
+        command, one value per step.  Every step boundary is an input jump.
+
+        :param signal: t [s] -> (v1, v2) [V], read at t = k T only
+        :param time_step: T [s]
+        :param steps: number of steps
+        :returns: dict of arrays ``t, x, y, dx, dy``, shape (steps + 1,), at t = k T
+        """
+        held = [signal(k * time_step) for k in range(steps)]
+
+        def hold(t: float) -> Tuple[float, float]:
+            k = min(max(int(math.floor(t / time_step)), 0), steps - 1)
+            return held[k]
+
+        grid = np.arange(steps + 1) * time_step
+        return self.simulate(hold, steps * time_step, grid, list(grid[1:-1]), x0, y0)
 
     def _decide(self, state, signal, t, zero, breakaway):
         dq = state[2:]

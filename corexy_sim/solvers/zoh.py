@@ -357,8 +357,16 @@ def _time_to(y0: float, g: float, a: float, target: float, left: float) -> float
     if a == 0.0:
         t = (target - y0) / g
     else:
-        ratio = (a * target + g) / (a * y0 + g)
-        t = _log(ratio) / a if ratio > 0.0 else left
+        # t = log(1 + u) / a, u = a (target - y0) / (a y0 + g); log(1 + u) as
+        # log(w) u / (w - 1), w = 1 + u, keeps full precision for a short time.
+        u = a * (target - y0) / (a * y0 + g)
+        w = 1.0 + u
+        if not w > 0.0:
+            t = left
+        elif w == 1.0:
+            t = u / a
+        else:
+            t = _log(w) * u / (w - 1.0) / a
     return t if 0.0 <= t < left else (0.0 if t < 0.0 else left)
 
 
@@ -370,15 +378,16 @@ def _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t):
             mux * (ax * vx0 + gx) * ex + muy * (ay * vy0 + gy) * ey)
 
 
-def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, hi):
+def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
     """
     Return the zero in [lo, hi] of f = mu . v(t), monotone there with f(lo) > 0 >= f(hi).
 
-    Newton's method kept inside the bracket (bisection when a step leaves it),
-    stopped when a step is below 1e-15 of the bracket.
+    Newton's method from the secant point, kept inside the bracket (bisection when
+    a step leaves it), stopped when a step is below 1e-15 of t: relative, so an
+    event a rounding after the start of a piece (a collar at 1e-200 m/s) is
+    located as precisely as one at its end.
     """
-    tol = 1e-15 * hi
-    t = hi
+    t = lo + (hi - lo) * (flo / (flo - fhi))
     for _ in range(MAX_ITERATIONS):
         f, df = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
         if f > 0.0:
@@ -388,7 +397,8 @@ def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, hi):
         nt = t - f / df if df != 0.0 else lo
         if not lo <= nt <= hi:
             nt = 0.5 * (lo + hi)
-        if -tol <= nt - t <= tol or hi - lo <= tol:
+        tol = 1e-15 * nt
+        if -tol <= nt - t <= tol or hi - lo <= 1e-15 * hi:
             return nt
         t = nt
     return hi
@@ -403,6 +413,7 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
     that touches zero and turns back inside the step is found too.
     """
     bx, by = mux * (ax * vx0 + gx), muy * (ay * vy0 + gy)
+    f0 = mux * vx0 + muy * vy0
     if ax != ay and bx != 0.0 and by != 0.0:
         ex, _ = _exp_phi1(ax, left)
         ey, _ = _exp_phi1(ay, left)
@@ -414,12 +425,13 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
                 if d0 < 0.0:
                     # Falling, then rising: zero only if the minimum reaches it.
                     if fs <= 0.0:
-                        return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, ts)
+                        return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, f0, ts, fs)
                     return -1.0
-                return (_root(mux, muy, vx0, gx, ax, vy0, gy, ay, ts, left) if f_end <= 0.0
-                        else -1.0)
+                if f_end <= 0.0:
+                    return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, ts, fs, left, f_end)
+                return -1.0
     if f_end <= 0.0:
-        return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, left)
+        return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, f0, left, f_end)
     return -1.0
 
 

@@ -318,9 +318,11 @@ def _moving(c, m, vx, vy, fx, fy, wall_x, wall_y, slip, mode):
 def _time_to(y0, g, a, target, left):
     with np.errstate(divide='ignore', invalid='ignore'):
         t0 = (target - y0) / g
-        ratio = (a * target + g) / (a * y0 + g)
-        pos = ratio > 0.0
-        tl = np.where(pos, _log(np.where(pos, ratio, 1.0)) / a, left)
+        u = a * (target - y0) / (a * y0 + g)
+        w = 1.0 + u
+        pos = w > 0.0
+        tl = np.where(pos, np.where(w == 1.0, u / a,
+                                    _log(np.where(pos, w, 1.0)) * u / (w - 1.0) / a), left)
     t = np.where(a == 0.0, t0, tl)
     return np.where((0.0 <= t) & (t < left), t, np.where(t < 0.0, 0.0, left))
 
@@ -332,9 +334,8 @@ def _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t):
             mux * (ax * vx0 + gx) * ex + muy * (ay * vy0 + gy) * ey)
 
 
-def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, hi):
-    tol = 1e-15 * hi
-    t = hi.copy()
+def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
+    t = lo + (hi - lo) * (flo / (flo - fhi))
     out = hi.copy()
     active = np.ones(t.shape, dtype=bool)
     for _ in range(MAX_ITERATIONS):
@@ -345,8 +346,9 @@ def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, hi):
         with np.errstate(divide='ignore', invalid='ignore'):
             nt = np.where(df != 0.0, t - f / df, lo)
         nt = np.where((lo <= nt) & (nt <= hi), nt, 0.5 * (lo + hi))
+        tol = 1e-15 * nt
         step = nt - t
-        done = active & (((-tol <= step) & (step <= tol)) | (hi - lo <= tol))
+        done = active & (((-tol <= step) & (step <= tol)) | (hi - lo <= 1e-15 * hi))
         out = np.where(done, nt, out)
         active &= ~done
         if not active.any():
@@ -368,6 +370,7 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
     ext = cand & (0.0 < ts) & (ts < left)
     ts = np.where(ext, ts, left)
     fs, _ = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
+    f0 = mux * vx0 + muy * vy0
     fall = d0 < 0.0
     need = ((ext & fall & (fs <= 0.0)) | (ext & ~fall & (f_end <= 0.0))
             | (~ext & (f_end <= 0.0)))
@@ -375,8 +378,11 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
     if need.any():
         i = np.flatnonzero(need)
         lo = np.where(ext & ~fall, ts, 0.0)[i]
+        flo = np.where(ext & ~fall, fs, f0)[i]
         hi = np.where(ext & fall, ts, left)[i]
-        out[i] = _root(mux[i], muy[i], vx0[i], gx[i], ax[i], vy0[i], gy[i], ay[i], lo, hi)
+        fhi = np.where(ext & fall, fs, f_end)[i]
+        out[i] = _root(mux[i], muy[i], vx0[i], gx[i], ax[i], vy0[i], gy[i], ay[i], lo, flo,
+                       hi, fhi)
     return out
 
 

@@ -32,7 +32,7 @@ def _random_fleet(rng, n):
                          x_min=-0.05, y_max=0.08, supply_voltage=3.5) for _ in range(n)]
 
 
-@pytest.mark.parametrize('solver', ['exact', 'article'])
+@pytest.mark.parametrize('solver', ['zoh', 'exact', 'article'])
 def test_batch_matches_single_devices_bit_for_bit(solver):
     rng = np.random.default_rng(7)
     n, steps = 24, 1500

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 
-@pytest.mark.parametrize('solver', ['exact', 'article'])
+@pytest.mark.parametrize('solver', ['zoh', 'exact', 'article'])
 def test_batch_without_travel_limits_matches_single_devices(solver):
     # No device has a finite limit, so the steps skip the end stops entirely;
     # circle-like inputs of mixed amplitude keep devices sticking, sliding on a

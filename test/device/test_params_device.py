@@ -53,7 +53,7 @@ def _state(dev):
     return dev.snapshot()
 
 
-@pytest.mark.parametrize('solver', ['exact', 'article'])
+@pytest.mark.parametrize('solver', ['zoh', 'exact', 'article'])
 @pytest.mark.parametrize('bad', [float('nan'), float('inf'), -float('inf'), 'one', None, True])
 def test_bad_voltages_are_rejected_with_state_unchanged(solver, bad):
     dev = CoreXYDevice(solver=solver)
@@ -68,7 +68,7 @@ def test_bad_voltages_are_rejected_with_state_unchanged(solver, bad):
     assert dev.step_count == before.step_count + 1
 
 
-@pytest.mark.parametrize('solver', ['exact', 'article'])
+@pytest.mark.parametrize('solver', ['zoh', 'exact', 'article'])
 def test_travel_limit_is_an_inelastic_stop(solver):
     p = CoreXYParams(x_max=0.05)
     dev = CoreXYDevice(p, solver=solver)
@@ -94,7 +94,7 @@ def test_travel_limit_is_an_inelastic_stop(solver):
     assert s.x < 0.05 and not s.at_x_max
 
 
-@pytest.mark.parametrize('solver', ['exact', 'article'])
+@pytest.mark.parametrize('solver', ['zoh', 'exact', 'article'])
 def test_supply_saturation_is_flagged(solver):
     p = CoreXYParams(supply_voltage=5.0)
     a, b = CoreXYDevice(p, solver=solver), CoreXYDevice(p, solver=solver)
