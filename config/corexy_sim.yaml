@@ -31,7 +31,7 @@ corexy_sim:
     y_min: -.inf  # [m]
     y_max: .inf  # [m]
     # -- node ------------------------------------------------------------------
-    solver: exact  # 'exact' or 'article'; takes effect on ~/reset
+    solver: zoh  # 'zoh', 'exact' or 'article'; takes effect on ~/reset
     timer_period: 0.004  # [s] stepping loop period; 4 steps of 1 ms per tick (read-only)
     real_time_factor: 1.0  # sim seconds per wall second
     max_catch_up_steps: 1000  # [steps] per tick; the excess is dropped and counted

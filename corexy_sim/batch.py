@@ -39,7 +39,7 @@ class BatchDevices:
 
     :param params: one parameter set for all, or a sequence of N
     :param n: number of devices when ``params`` is a single set
-    :param solver: a name of :data:`corexy_sim.solvers.SOLVERS` (default ``'exact'``),
+    :param solver: a name of :data:`corexy_sim.solvers.SOLVERS` (default ``'zoh'``),
         for all devices
     :param x: initial x [m], scalar or shape (N,)
     :param y: initial y [m], scalar or shape (N,)

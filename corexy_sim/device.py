@@ -88,7 +88,7 @@ class CoreXYDevice:
     A single simulated machine.
 
     :param params: physical parameters (default: Table 1)
-    :param solver: a name of :data:`corexy_sim.solvers.SOLVERS` (default ``'exact'``)
+    :param solver: a name of :data:`corexy_sim.solvers.SOLVERS` (default ``'zoh'``)
     :param x: initial collar x [m]
     :param y: initial collar y [m]
     """

@@ -82,7 +82,8 @@ class Scenario:
     A validated scenario, ready to run.
 
     :ivar duration: simulated time [s]
-    :ivar solver: ``'exact'`` or ``'article'``
+    :ivar solver: a name of :data:`corexy_sim.solvers.SOLVERS` (``'zoh'``, ``'exact'``,
+        ``'article'``)
     :ivar params: the full :class:`~corexy_sim.model.params.CoreXYParams`
     :ivar x0: initial collar x [m]
     :ivar y0: initial collar y [m]

@@ -24,6 +24,7 @@ parameters are read-only and which have a range.
 from typing import Any, Dict, NamedTuple, Optional, Tuple
 
 from corexy_sim.model.params import PARAMETER_NAMES
+from corexy_sim.solvers import DEFAULT_SOLVER
 
 
 class NodeParameter(NamedTuple):
@@ -51,7 +52,8 @@ CORE_RANGES.update(belt_tension_1=((0.0, 1.0e4),), belt_tension_2=((0.0, 1.0e4),
 
 NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'solver': NodeParameter(
-        'exact', "solver: 'exact' (velocity-level, MODEL.md) or 'article' (AB2)",
+        DEFAULT_SOLVER, "solver: 'zoh' (each step in closed form, exact in time), 'exact' "
+        "(velocity-level, MODEL.md) or 'article' (AB2)",
         effect='reset'),
     'timer_period': NodeParameter(
         0.004, 'period of the stepping loop [s]; each tick advances every due step',

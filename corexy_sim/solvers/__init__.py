@@ -57,16 +57,16 @@ class Solver(NamedTuple):
 
 #: Every solver by name; the first is the default.
 SOLVERS: Dict[str, Solver] = {s.name: s for s in (
+    Solver('zoh', zoh.step, zoh.batch_step, 'every zero-order-hold step in closed form: exact'),
     Solver('exact', exact.step, exact.batch_step,
            'velocity-level time stepping (Moreau, maximal dissipation); sticks exactly',
            exact.check),
     Solver('article', article.step, article.batch_step,
            "the article's two-step Adams-Bashforth with its Section 3 mode logic", article.check),
-    Solver('zoh', zoh.step, zoh.batch_step, 'every zero-order-hold step in closed form: exact'),
 )}
 
 #: The solver used when none is named.
-DEFAULT_SOLVER = 'exact'
+DEFAULT_SOLVER = 'zoh'
 
 
 def get_solver(name: str) -> Solver:

@@ -72,7 +72,7 @@ def test_article_solver_along_v1_equals_minus_v2(p1, p2):
 
 
 def _exact_constant(p, v1, v2, steps):
-    dev = CoreXYDevice(p)
+    dev = CoreXYDevice(p, solver='exact')
     states = set()
     for _ in range(steps):
         dev.step(v1, v2)

@@ -91,7 +91,7 @@ def test_steady_state(solver, v, unique):
 
 def test_coasting_collar_stops_exactly_in_finite_time():
     p = CoreXYParams()
-    dev = CoreXYDevice(p)
+    dev = CoreXYDevice(p, solver='exact')
     for _ in range(300):
         dev.step(3.0, 1.0)
     assert dev.dx > 0.5 and dev.dy > 0.5
@@ -117,7 +117,7 @@ def test_rest_inside_holding_set_is_bit_for_bit_constant(angle, fraction):
     direction = (np.cos(angle), np.sin(angle))
     extent = holding_extent_lp(article_capacities(p), direction) * fraction
     v1, v2 = voltages_for(p, extent * direction[0], extent * direction[1])
-    dev = CoreXYDevice(p, x=0.1, y=-0.2)
+    dev = CoreXYDevice(p, solver='exact', x=0.1, y=-0.2)
     before = (dev.x, dev.y, dev.theta_1, dev.theta_2)
     for _ in range(1000):
         dev.step(v1, v2)

@@ -339,3 +339,20 @@ def test_batch_with_mixed_time_steps_matches_single_devices_bit_for_bit():
         np.testing.assert_array_equal(getattr(batch, name),
                                       np.array([getattr(d, name) for d in singles]),
                                       err_msg=name)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.0, 2.0 * math.pi), st.sampled_from([(1.0, 1.0), (2.0, 1.0), (1.0, 2.5)]),
+       st.sampled_from([1e-3, 0.1]))
+def test_octagon_boundary_in_every_direction(angle, tensions, time_step):
+    # Inside the octagon (LP extent, 1e-9 short): bit-for-bit at rest; beyond it: moves.
+    p = CoreXYParams(belt_tension_1=tensions[0], belt_tension_2=tensions[1],
+                     time_step=time_step)
+    direction = (math.cos(angle), math.sin(angle))
+    extent = holding_extent_lp(article_capacities(p), direction)
+    inside = voltages_for(p, (extent - 1e-9) * direction[0], (extent - 1e-9) * direction[1])
+    held, _ = _held(p, *inside, steps=300)
+    assert held
+    outside = voltages_for(p, (extent + 1e-6) * direction[0], (extent + 1e-6) * direction[1])
+    held, _ = _held(p, *outside, steps=10)
+    assert not held
