@@ -143,7 +143,7 @@ def run(quick: bool = False) -> dict:
             continue
         rx, ry, ref_cpu = ref
         rows = []
-        for solver in ('exact', 'article'):
+        for solver in ('zoh', 'exact', 'article'):
             for ts in steps:
                 best = math.inf
                 for _ in range(repeats):

@@ -85,7 +85,8 @@ def run(quick: bool = False) -> dict:
     have_mujoco = mujoco_model.available()
     for n, steps in sizes.items():
         voltages = fleet_voltages(n, steps)
-        runs = {'batch_exact': _batch_run(n, 'exact', voltages),
+        runs = {'batch_zoh': _batch_run(n, 'zoh', voltages),
+                'batch_exact': _batch_run(n, 'exact', voltages),
                 'batch_article': _batch_run(n, 'article', voltages)}
         rollout_state = None
         if have_mujoco:

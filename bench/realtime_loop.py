@@ -55,7 +55,7 @@ def load_realtime():
                   'to a realtime.py to run it)')
 
 
-def loop(realtime, seconds: float, timer_period: float, solver: str = 'exact',
+def loop(realtime, seconds: float, timer_period: float, solver: str = 'zoh',
          time_step: float = 0.001) -> dict:
     """
     Drive the stepper from a steady timer for ``seconds`` of wall time.

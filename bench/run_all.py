@@ -39,6 +39,7 @@ from bench_util import fmt, machine, machine_line, ratio, ROOT
 import mujoco_model
 import realtime_loop
 import single_step
+import time_step
 
 FIGURE = 'docs/figures/performance.png'
 FRAGMENT = 'docs/readme/performance.md'
@@ -53,28 +54,47 @@ def _cell(timing, base):
 def single_table(res):
     """Return the single-device step table (Markdown lines)."""
     ns = res['noslip_iterations']
-    lines = ['| experiment | exact | article | naive numpy Eq. 45 | mj_step | '
-             f'mj_step, noslip {ns} | exact / mj_step speed |',
-             '|---|---|---|---|---|---|---|']
+    lines = ['| experiment | zoh | exact | article | naive numpy Eq. 45 | mj_step | '
+             f'mj_step, noslip {ns} | zoh / exact cost | exact / mj_step speed | '
+             'zoh / mj_step speed |',
+             '|---|---|---|---|---|---|---|---|---|---|']
     for name, r in res['experiments'].items():
         base = r['naive_numpy']['us_per_step']
         mj = r.get('mj_step')
         mjn = r.get(f'mj_step_noslip{ns}')
-        speed = 'not installed'
+        speed = zspeed = 'not installed'
         if mj is not None:
             speed = (f'{fmt(ratio(mj["us_per_step"], r["exact"]["us_per_step"]))} '
                      f'({fmt(ratio(mjn["us_per_step"], r["exact"]["us_per_step"]))} '
                      'with noslip)')
-        lines.append(f'| {name} ({r["steps"]} steps) | {_cell(r["exact"], base)} | '
+            zspeed = f'{fmt(ratio(mj["us_per_step"], r["zoh"]["us_per_step"]))}'
+        cost = fmt(ratio(r['zoh']['us_per_step'], r['exact']['us_per_step']))
+        lines.append(f'| {name} ({r["steps"]} steps) | {_cell(r["zoh"], base)} | '
+                     f'{_cell(r["exact"], base)} | '
                      f'{_cell(r["article"], base)} | {fmt(base)} us (1x) | {_cell(mj, base)} | '
-                     f'{_cell(mjn, base)} | {speed} |')
+                     f'{_cell(mjn, base)} | {cost} | {speed} | {zspeed} |')
+    return lines
+
+
+def time_step_table(res):
+    """Return the T = 10 ms against T = 1 ms table (Markdown lines)."""
+    lines = ['| input | zoh, T = 1 ms | zoh, T = 10 ms | time ratio (bare loop) | '
+             'time ratio (runner.run) | zoh: largest difference at the 10 ms instants | '
+             'exact: the same |', '|---|---|---|---|---|---|---|']
+    for name, r in res['inputs'].items():
+        t = r['timings']
+        lines.append(f'| {name} ({fmt(res["duration_s"])} s) | {fmt(t["zoh_1ms"]["best_s"])} s | '
+                     f'{fmt(t["zoh_10ms"]["best_s"])} s | {fmt(r["ratio_bare"])}x | '
+                     f'{fmt(r["ratio_runner"])}x | {fmt(r["zoh_max_difference_m"], 2)} m | '
+                     f'{fmt(r["exact_max_difference_m"], 2)} m |')
     return lines
 
 
 def batch_table(res):
     """Return the batch throughput table (Markdown lines)."""
-    lines = ['| devices N | steps | BatchDevices exact | BatchDevices article | '
-             f'mujoco.rollout (nthread {res["nthread"]}) |', '|---|---|---|---|---|']
+    lines = ['| devices N | steps | BatchDevices zoh | BatchDevices exact | '
+             f'BatchDevices article | mujoco.rollout (nthread {res["nthread"]}) |',
+             '|---|---|---|---|---|---|']
     for n, r in res['sizes'].items():
         ro = r.get('mujoco_rollout')
         base = ro['steps_per_s'] if ro else None
@@ -82,8 +102,8 @@ def batch_table(res):
         def cell(t):
             text = f'{fmt(t["steps_per_s"] / 1e6)} M/s'
             return text + (f' ({fmt(ratio(t["steps_per_s"], base))}x)' if base else '')
-        lines.append(f'| {n} | {r["steps"]} | {cell(r["batch_exact"])} | '
-                     f'{cell(r["batch_article"])} | '
+        lines.append(f'| {n} | {r["steps"]} | {cell(r["batch_zoh"])} | '
+                     f'{cell(r["batch_exact"])} | {cell(r["batch_article"])} | '
                      + (f'{fmt(base / 1e6)} M/s (1x) |' if ro else 'not installed |'))
     return lines
 
@@ -148,7 +168,15 @@ def goals(results):
     rows = []
     ss = results['single_step']
     ns = ss['noslip_iterations']
+    worst_cost = max(ratio(r['zoh']['us_per_step'], r['exact']['us_per_step'])
+                     for r in ss['experiments'].values())
+    rows.append(('zoh step at most 1.2x the exact step',
+                 f'worst experiment {fmt(worst_cost)}x', worst_cost <= 1.2))
     if ss['mujoco']:
+        worst_zoh = min(ratio(r['mj_step']['us_per_step'], r['zoh']['us_per_step'])
+                        for r in ss['experiments'].values())
+        rows.append(('zoh step no slower than mj_step from a Python loop',
+                     f'worst experiment {fmt(worst_zoh)}x mj_step speed', worst_zoh >= 1.0))
         worst = min(ratio(r[f'mj_step_noslip{ns}']['us_per_step'], r['exact']['us_per_step'])
                     for r in ss['experiments'].values())
         worst_plain = min(ratio(r['mj_step']['us_per_step'], r['exact']['us_per_step'])
@@ -237,15 +265,30 @@ def markdown(results, figure=None, heading='##'):
             f'{bt["nthread"]} threads), best of {bt["repeats"]}; circle inputs of random '
             'amplitude and phase. In brackets: ratio to mujoco.rollout.', '']
     out += batch_table(bt)
+    out += ['', f'{heading}# Coarse steps: T = 10 ms against T = 1 ms', '',
+            'The zoh solver integrates each held step exactly, so for an input that is '
+            'piecewise constant on a 10 ms grid a run at T = 10 ms gives the states of a run '
+            "at T = 1 ms at the 10 ms instants (`bench/time_step.py`: the article's "
+            "rectangular voltages repeated, and a 100 Hz controller's random command). "
+            'Time ratio: T = 1 ms time over T = 10 ms time, best of '
+            f'{results["time_step"]["repeats"]}, same run. Steps with events (a breakaway, a '
+            'stop or a reversal inside the step) cost tens of microseconds each, so an input '
+            'that changes direction every 10 ms gains less than one that rarely does.', '']
+    out += time_step_table(results['time_step'])
     out += ['', f'{heading}# Real-time loop', '',
             "The node's stepping logic (`RealTimeStepper` from `corexy_sim/realtime.py`) "
-            'driving the exact solver from a steady timer without ROS; a command every 10 ms.',
+            "driving the zoh solver (the node's default) from a steady timer without ROS; a "
+            'command every 10 ms.',
             '']
     out += realtime_table(results['realtime'])
     out += ['', f'{heading}# Accuracy against cost', '',
             "Largest distance between the solver's collar position and the event-driven "
-            'reference (`test/reference.py`) on a 10 ms grid. The reference follows the exact '
-            'physics; the article solver differs from it by design where a group sticks.', '']
+            'reference (`test/reference.py`) on a 10 ms grid, the reference driven by the '
+            'continuous input. The solvers see the input held over each step (zero-order '
+            "hold, as the node applies commands), so zoh's error here is that of sampling the "
+            'input itself (first order in T; against the held input it is 1e-15 m, see '
+            'Accuracy). The reference follows the exact physics; the article solver differs '
+            'from it by design where a group sticks.', '']
     out += accuracy_table(results['accuracy'])
     return '\n'.join(out) + '\n'
 
@@ -262,7 +305,7 @@ def plot(results, path):
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     ss = results['single_step']
     names = list(ss['experiments'])
-    contenders = [k for k in ('exact', 'article', 'naive_numpy', 'mj_step',
+    contenders = [k for k in ('zoh', 'exact', 'article', 'naive_numpy', 'mj_step',
                               f'mj_step_noslip{ss["noslip_iterations"]}')
                   if k in ss['experiments'][names[0]]]
     width = 0.8 / len(contenders)
@@ -275,7 +318,7 @@ def plot(results, path):
     axes[0].legend(fontsize=8)
     bt = results['batch']['sizes']
     sizes = [int(n) for n in bt]
-    for c in ('batch_exact', 'batch_article', 'mujoco_rollout'):
+    for c in ('batch_zoh', 'batch_exact', 'batch_article', 'mujoco_rollout'):
         if c in bt[str(sizes[0])]:
             axes[1].loglog(sizes, [bt[str(n)][c]['steps_per_s'] for n in sizes], 'o-', label=c)
     axes[1].set_xlabel('devices N')
@@ -285,7 +328,7 @@ def plot(results, path):
     acc = results['accuracy']
     if 'cases' in acc:
         for name, case in acc['cases'].items():
-            for solver, marker in (('exact', 'o-'), ('article', 's--')):
+            for solver, marker in (('zoh', 'd-'), ('exact', 'o-'), ('article', 's--')):
                 rows = [r for r in case.get('rows', []) if r['solver'] == solver]
                 if rows:
                     axes[2].loglog([r['cpu_s_per_sim_s'] * 1e3 for r in rows],
@@ -323,7 +366,8 @@ def main(argv=None) -> int:
                'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
                'mujoco_installed': mujoco_model.available()}
     for key, module in (('single_step', single_step), ('batch', batch_throughput),
-                        ('realtime', realtime_loop), ('accuracy', accuracy)):
+                        ('time_step', time_step), ('realtime', realtime_loop),
+                        ('accuracy', accuracy)):
         t = time.time()
         results[key] = module.run(args.quick)
         print(f'{key}: {time.time() - t:.1f} s', file=sys.stderr)

@@ -404,10 +404,11 @@ def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
     return hi
 
 
-def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
+def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
     """
     Return the first t in (0, left] where f = mu . v(t) (u or w rate, signed) reaches 0, or -1.
 
+    ex, ey are e^{a_x left}, e^{a_y left}; f_end = f(left).
     f(0) > 0, or f(0) = 0 and rising.  f' = b_x e^{a_x t} + b_y e^{a_y t} changes sign
     at most once: that extremum t* splits the step into monotone pieces, so a rate
     that touches zero and turns back inside the step is found too.
@@ -415,8 +416,6 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
     bx, by = mux * (ax * vx0 + gx), muy * (ay * vy0 + gy)
     f0 = mux * vx0 + muy * vy0
     if ax != ay and bx != 0.0 and by != 0.0:
-        ex, _ = _exp_phi1(ax, left)
-        ey, _ = _exp_phi1(ay, left)
         d0, d1 = bx + by, bx * ex + by * ey
         if (d0 < 0.0 < d1) or (d1 < 0.0 < d0):
             ts = _log(-by / bx) / (ax - ay)
@@ -479,7 +478,7 @@ def _advance(c: Coefficients, fac: tuple, x: float, y: float, dx: float, dy: flo
             for d, muy in ((2, 1.0), (3, -1.0)):
                 if events:
                     s = sg[d]
-                    t = _first_zero(s, s * muy, vx, gx, ax, vy, gy, ay, left,
+                    t = _first_zero(s, s * muy, vx, gx, ax, vy, gy, ay, left, ex, ey,
                                     s * (v1x + muy * v1y))
                     if t >= 0.0 and (t < best or kind < 0):
                         best, kind = t, d

@@ -357,11 +357,9 @@ def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
     return np.where(active, hi, out)
 
 
-def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, f_end):
+def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
     bx, by = mux * (ax * vx0 + gx), muy * (ay * vy0 + gy)
     cand = (ax != ay) & (bx != 0.0) & (by != 0.0)
-    ex, _ = _exp_phi1(ax, left)
-    ey, _ = _exp_phi1(ay, left)
     d0, d1 = bx + by, bx * ex + by * ey
     cand &= ((d0 < 0.0) & (0.0 < d1)) | ((d1 < 0.0) & (0.0 < d0))
     with np.errstate(divide='ignore', invalid='ignore'):
@@ -444,7 +442,8 @@ def _advance(c, fac, x, y, dx, dy, fx, fy, xmin, xmax, ymin, ymax):
                     s = sg[d][si]
                     t = np.full(n, -1.0)
                     t[si] = _first_zero(s, s * muy, vx[si], gx[si], ax[si], vy[si], gy[si],
-                                        ay[si], left[si], s * (v1x[si] + muy * v1y[si]))
+                                        ay[si], left[si], ex[si], ey[si],
+                                        s * (v1x[si] + muy * v1y[si]))
                     take = slide & (t >= 0.0) & ((t < best) | (kind < 0))
                     best, kind = np.where(take, t, best), np.where(take, d, kind)
         s_done = slide & (kind < 0)
