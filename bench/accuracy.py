@@ -16,11 +16,10 @@
 Accuracy against cost: both solvers against the event-driven reference at T = 1, 0.5, 0.1 ms.
 
 The reference (``test/reference.py``, an event-driven integration of the exact
-solver's physics with scipy) is imported by path: from this repository's
-``test/`` if present, else from the file named by the environment variable
-``COREXY_REFERENCE``; without it the benchmark is skipped with a note.  Each
-reference run happens in a child process with a time limit, so a reference
-that stalls on an input costs a note, not the run.
+solver's physics with scipy) is imported by path from this repository's
+``test/``.  Each reference run happens in a child process with a time limit, so
+a reference that stalls on an input costs a note, not the run.  The inputs are
+:data:`corexy_sim.offline.experiments.ACCURACY_EXPERIMENTS`.
 
 Error: the largest distance [m] between the solver's and the reference's collar
 position on a 10 ms grid.  Cost: CPU time per simulated second, best of the
@@ -39,33 +38,22 @@ import time
 
 from bench_util import ROOT, standalone_main
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.model.params import CoreXYParams
+from corexy_sim.offline.experiments import ACCURACY_EXPERIMENTS
 import numpy as np
 
 TIME_STEPS = (1e-3, 5e-4, 1e-4)
 GRID = 0.01
 
 
-def reference_path():
-    """Return the path of reference.py, or None."""
-    for path in (ROOT / 'test' / 'reference.py', os.environ.get('COREXY_REFERENCE')):
-        if path and os.path.isfile(path):
-            return str(path)
-    return None
+#: The reference integration (scipy), part of this repository's tests.
+REFERENCE = str(ROOT / 'test' / 'reference.py')
+#: Benchmark case -> experiment of ACCURACY_EXPERIMENTS.
+CASES = {'circle': 'fig6_circle', 'ramp': 'fig5_ramp', 'rectangular': 'fig4_rectangular'}
 
 
 def _signal(name):
-    if name == 'circle':
-        return (lambda t: (2.0 * math.cos(2.0 * math.pi * t), 2.0 * math.sin(2.0 * math.pi * t)),
-                CoreXYParams(), ())
-    if name == 'ramp':
-        return (lambda t: (1.0 * t, 0.0)), CoreXYParams(), ()
-    if name == 'rectangular':
-        def rect(t):
-            return (4.0 if math.floor(t / 0.5 + 1e-9) % 2 == 0 else -4.0,
-                    1.0 if math.floor(t / 0.25 + 1e-9) % 2 == 0 else -1.0)
-        return rect, CoreXYParams(), (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75)
-    raise ValueError(name)
+    exp = ACCURACY_EXPERIMENTS[CASES[name]]
+    return exp.signal, exp.params(), exp.signal.discontinuities(exp.duration)
 
 
 def _reference_child(path, name, duration, out):
@@ -128,10 +116,7 @@ def run(quick: bool = False) -> dict:
 
     :param quick: the circle for 0.2 s at T = 1 and 0.5 ms only
     """
-    path = reference_path()
-    if path is None:
-        return {'skipped': 'test/reference.py (branch physics-tests) is not on this branch '
-                           'yet; set COREXY_REFERENCE to a reference.py to run it'}
+    path = REFERENCE
     cases = {'circle': 0.2} if quick else {'circle': 1.0, 'ramp': 3.5, 'rectangular': 1.0}
     steps = TIME_STEPS[:2] if quick else TIME_STEPS
     repeats = 1 if quick else 3

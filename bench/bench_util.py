@@ -36,6 +36,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from corexy_sim.model.params import CoreXYParams  # noqa: E402
+from corexy_sim.offline.experiments import ACCURACY_EXPERIMENTS  # noqa: E402
 import numpy as np  # noqa: E402
 
 
@@ -111,47 +112,33 @@ def interleaved_timings(runs: Dict[str, Callable[[], int]], repeats: int) -> Dic
 
 
 # -- the article's experiments (Section 4), as voltage sequences --------------------------
-# The article gives no amplitudes, periods or frequencies except v0 and the tensions of
-# Figs. 6-7; these are the project's defaults (corexy_sim.offline.experiments).
+# From corexy_sim.offline.experiments.ACCURACY_EXPERIMENTS, the short excerpts meant for
+# timing many repeats; the benchmark's own names are kept in the results.
 
-def _square(t: float, amplitude: float, half_period: float) -> float:
-    k = math.floor(t / half_period + 1e-9)
-    return amplitude if k % 2 == 0 else -amplitude
+#: Benchmark case -> experiment of ACCURACY_EXPERIMENTS (``stuck``: Fig. 7b, v0 = 1 V at
+#: P = 3 N, inside the holding set all the time).
+CASES = {'rectangular': 'fig4_rectangular', 'ramp': 'fig5_ramp', 'circle': 'fig6_circle',
+         'stuck': 'fig7b_circle'}
 
 
 def experiment_voltages(name: str, steps: int, time_step: float = 0.001
                         ) -> Tuple[List[Tuple[float, float]], CoreXYParams]:
     """
-    Return the voltages (v1, v2) [V] of one experiment at each step, and its parameters.
+    Return the voltages (v1, v2) [V] of one benchmark case at each step, and its parameters.
 
-    ``rectangular`` (Fig. 4: 4 V / 1 s and 1 V / 0.5 s square waves), ``ramp``
-    (Fig. 5: v1 = 1 V/s t, v2 = 0), ``circle`` (Fig. 6: v1 = v0 cos, v2 = v0 sin,
-    v0 = 2 V, 1 Hz, P = 1 N) and ``stuck`` (Fig. 7b: v0 = 1 V at P = 3 N, inside
-    the holding set all the time).
-
+    :param name: a key of :data:`CASES`
     :param steps: number of steps
     :param time_step: T [s]
     """
-    tension = 3.0 if name == 'stuck' else 1.0
-    params = CoreXYParams(time_step=time_step, belt_tension_1=tension, belt_tension_2=tension)
-    out = []
-    for k in range(steps):
-        t = k * time_step
-        if name == 'rectangular':
-            out.append((_square(t, 4.0, 0.5), _square(t, 1.0, 0.25)))
-        elif name == 'ramp':
-            out.append((1.0 * t, 0.0))
-        elif name in ('circle', 'stuck'):
-            v0 = 2.0 if name == 'circle' else 1.0
-            w = 2.0 * math.pi * t
-            out.append((v0 * math.cos(w), v0 * math.sin(w)))
-        else:
-            raise ValueError(f'experiment {name!r} is unknown')
-    return out, params
+    if name not in CASES:
+        raise ValueError(f'experiment {name!r} is unknown: one of {tuple(CASES)}')
+    exp = ACCURACY_EXPERIMENTS[CASES[name]]
+    return ([exp.signal(k * time_step) for k in range(steps)],
+            exp.params(time_step=time_step))
 
 
-#: The single-device experiments and their durations [s] at full length.
-EXPERIMENTS = {'rectangular': 1.0, 'ramp': 3.5, 'circle': 1.0, 'stuck': 1.0}
+#: The single-device cases and their durations [s] at full length.
+EXPERIMENTS = {name: ACCURACY_EXPERIMENTS[exp].duration for name, exp in CASES.items()}
 
 
 def fleet_voltages(n: int, steps: int, time_step: float = 0.001,

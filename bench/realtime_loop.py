@@ -22,45 +22,22 @@ skips deadlines it has missed rather than bursting.  A command is sent every
 10 ms (a circle, v0 = 2 V).  Reported: steps per wall second, dropped steps,
 sim time against wall time at the end (drift), tick callback cost
 percentiles and the process's CPU share (``time.process_time`` over wall).
-
-If ``corexy_sim.ros.realtime`` is not importable, the module named by the
-environment variable ``COREXY_REALTIME`` (a path to a realtime.py) is loaded
-instead; without either the benchmark is skipped with a note.
 """
 
-import importlib
-import importlib.util
 import math
-import os
 import time
 
 from bench_util import standalone_main
 from corexy_sim.device import CoreXYDevice
+from corexy_sim.ros import realtime
 import numpy as np
 
 
-def load_realtime():
-    """Return the realtime module, or None with the reason why not."""
-    try:
-        return importlib.import_module('corexy_sim.ros.realtime'), 'corexy_sim.ros.realtime'
-    except ImportError:
-        pass
-    path = os.environ.get('COREXY_REALTIME')
-    if path and os.path.isfile(path):
-        spec = importlib.util.spec_from_file_location('corexy_realtime_bench', path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        return module, path
-    return None, ('corexy_sim.ros.realtime is not on this branch yet (set COREXY_REALTIME '
-                  'to a realtime.py to run it)')
-
-
-def loop(realtime, seconds: float, timer_period: float, solver: str = 'exact',
+def loop(seconds: float, timer_period: float, solver: str = 'exact',
          time_step: float = 0.001) -> dict:
     """
     Drive the stepper from a steady timer for ``seconds`` of wall time.
 
-    :param realtime: the realtime module
     :param timer_period: timer period [s] (the node's ``timer_period``)
     :returns: plain data for the results file
     """
@@ -114,14 +91,11 @@ def run(quick: bool = False) -> dict:
 
     :param quick: 0.3 s instead of 10 s, 1 ms timer only
     """
-    realtime, where = load_realtime()
-    if realtime is None:
-        return {'skipped': where}
     seconds = 0.3 if quick else 10.0
-    runs = [loop(realtime, seconds, 0.001)]
+    runs = [loop(seconds, 0.001)]
     if not quick:
-        runs.append(loop(realtime, seconds, 0.004))
-    return {'module': where, 'runs': runs}
+        runs.append(loop(seconds, 0.004))
+    return {'module': 'corexy_sim.ros.realtime', 'runs': runs}
 
 
 def main() -> None:

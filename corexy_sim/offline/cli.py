@@ -173,11 +173,11 @@ def cmd_run(args) -> int:
             yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
         if args.plot:
             try:
-                from corexy_sim.offline import figures
+                from corexy_sim.offline import plots
             except ImportError as e:
                 raise MissingExtra(str(e)) from None
-            figures.plot_run(traj, scen.params, os.path.join(tmp, 'trajectory.png'),
-                             title=scen.description or os.path.basename(args.scenario))
+            plots.plot_run(traj, scen.params, os.path.join(tmp, 'trajectory.png'),
+                           title=scen.description or os.path.basename(args.scenario))
     if not args.quiet:
         print(f'wrote {len(traj)} steps to {os.path.join(args.out, "trajectory.csv")}'
               + (f' and {os.path.join(args.out, "bag")}' if args.bag else ''), file=sys.stderr)
@@ -289,12 +289,12 @@ def cmd_dead_zone(args) -> int:
 def cmd_figures(args) -> int:
     """Make every figure of the article."""
     try:
-        from corexy_sim.offline import figures
+        from corexy_sim.offline import plots
     except ImportError as e:
         raise MissingExtra(str(e)) from None
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     with staged_output(args.out) as tmp:
-        made = figures.make_all(tmp, dpi=args.dpi, log=log)
+        made = plots.make_all(tmp, dpi=args.dpi, log=log)
     if not args.quiet:
         for name in made:
             print(os.path.join(args.out, name))

@@ -14,16 +14,27 @@
 
 
 """
-The article's experiments (Figs. 4-7) as input signals with their tensions and durations.
+The article's experiments (Figs. 4-7): the one definition of their inputs, tensions, durations.
 
 The article gives the shapes but few numbers; the choices here are this
-project's and are stated with each experiment.  The signals are those of
-:mod:`corexy_sim.offline.signals`, so the scenario files, the figures and the accuracy
-study all speak the same language.
+project's and are stated with each experiment.  Two sets, both defined here:
+
+* :data:`FIGURE_EXPERIMENTS`, the experiments as the figures
+  (:mod:`corexy_sim.offline.analysis`) and the shipped scenario files
+  (``scenarios/*.yaml``, checked against this table by a test) run them: circles
+  at 0.5 Hz for two periods, Fig. 4's five rectangular pieces, Fig. 5's ramp;
+* :data:`ACCURACY_EXPERIMENTS`, short excerpts for the accuracy study and the
+  benchmarks, which integrate a 1e-10 reference and time many repeats: 1 s
+  long, circles at 1 Hz (a full period in that second) and Fig. 4 as two
+  square waves switching every 0.25 s (more events per simulated second).
+
+The signals are those of :mod:`corexy_sim.offline.signals`, the language of the
+scenario files.
 """
 
-from typing import NamedTuple
+from typing import Any, Dict, NamedTuple
 
+from corexy_sim.model.params import CoreXYParams
 from corexy_sim.offline import signals
 
 
@@ -35,6 +46,11 @@ class Experiment(NamedTuple):
     belt_tension_2: float
     duration: float
     description: str
+
+    def params(self, **changes: Any) -> CoreXYParams:
+        """Return Table 1 with this experiment's tensions (and ``changes``, by name)."""
+        return CoreXYParams(belt_tension_1=self.belt_tension_1,
+                            belt_tension_2=self.belt_tension_2, **changes)
 
 
 def square_waves(amplitude_1: float = 4.0, amplitude_2: float = 1.0, period_1: float = 1.0,
@@ -62,27 +78,42 @@ def square_waves(amplitude_1: float = 4.0, amplitude_2: float = 1.0, period_1: f
     return signals.rectangular(rows)
 
 
-def experiments() -> dict:
-    """
-    Return the article's experiments by name.
+#: Fig. 4's pieces as the figures run them: [t_start [s], v1 [V], v2 [V]], each outside
+#: the article's dead zone (|v1 + v2| > 2.801 V and |v1 - v2| > 1.871 V at P = 1 N), then 0.
+FIG4_STEPS = ((0.0, 3.0, 0.5), (1.0, 0.5, 3.0), (2.0, -3.0, -0.5), (3.0, -0.5, -3.0),
+              (4.0, 0.0, 0.0))
+#: Fig. 5's ramp rate on motor 1 [V/s].
+FIG5_RATE = 1.0
+#: Frequency of the figures' circle input [Hz] (not given in the article).
+CIRCLE_FREQUENCY = 0.5
+#: Duration of the figures' circle runs [s]: two periods.
+CIRCLE_DURATION = 4.0
 
-    ``fig4_rectangular`` (P = 1 N, 1 s, :func:`square_waves`), ``fig5_ramp``
-    (P = 1 N, 3.5 s, v1 rising at 1 V/s: it crosses the exact single-motor
-    breakaway 1.4665 V after 1.47 s and the article's bounds on |v1 - v2| and
-    |v1 + v2| after 1.87 s and 2.80 s), ``fig6_circle`` (P = 1 N, v0 = 2 V),
-    ``fig7a_circle`` (P = 2 N, v0 = 1 V) and ``fig7b_circle`` (P = 3 N,
-    v0 = 1 V), the circles at 1 Hz for 1 s (the article gives no frequency; 1 Hz
-    is slow against the mechanical time constants of about 55 ms).
-    """
-    return {
-        'fig4_rectangular': Experiment(square_waves(), 1.0, 1.0, 1.0,
-                                       'Fig. 4: rectangular 4 V / 1 s and 1 V / 0.5 s'),
-        'fig5_ramp': Experiment(signals.ramp((1.0, 0.0)), 1.0, 1.0, 3.5,
-                                'Fig. 5: v1 = 1 V/s * t, v2 = 0'),
-        'fig6_circle': Experiment(signals.circle(2.0, 1.0), 1.0, 1.0, 1.0,
-                                  'Fig. 6: circle v0 = 2 V, 1 Hz, P = 1 N'),
-        'fig7a_circle': Experiment(signals.circle(1.0, 1.0), 2.0, 2.0, 1.0,
-                                   'Fig. 7a: circle v0 = 1 V, 1 Hz, P = 2 N'),
-        'fig7b_circle': Experiment(signals.circle(1.0, 1.0), 3.0, 3.0, 1.0,
-                                   'Fig. 7b: circle v0 = 1 V, 1 Hz, P = 3 N'),
-    }
+FIGURE_EXPERIMENTS: Dict[str, Experiment] = {
+    'fig4_rectangular': Experiment(signals.rectangular(FIG4_STEPS), 1.0, 1.0, 5.0,
+                                   'Fig. 4: piecewise rectangular input, P1 = P2 = 1 N'),
+    'fig5_ramp': Experiment(signals.ramp((FIG5_RATE, 0.0)), 1.0, 1.0, 4.0,
+                            f'Fig. 5: ramp v1 = {FIG5_RATE:g} V/s * t, v2 = 0, P1 = P2 = 1 N'),
+    'fig6_circle': Experiment(signals.circle(2.0, CIRCLE_FREQUENCY), 1.0, 1.0, CIRCLE_DURATION,
+                              'Fig. 6: circle input v0 = 2 V, P1 = P2 = 1 N'),
+    'fig7a_circle': Experiment(signals.circle(1.0, CIRCLE_FREQUENCY), 2.0, 2.0,
+                               CIRCLE_DURATION, 'Fig. 7a: circle input v0 = 1 V, P1 = P2 = 2 N'),
+    'fig7b_circle': Experiment(signals.circle(1.0, CIRCLE_FREQUENCY), 3.0, 3.0,
+                               CIRCLE_DURATION, 'Fig. 7b: circle input v0 = 1 V, P1 = P2 = 3 N'),
+}
+
+#: The short excerpts of the accuracy study and the benchmarks (see the module docstring):
+#: ``fig5_ramp`` runs 3.5 s so that v1 crosses the single-motor breakaway 1.4665 V (after
+#: 1.47 s) and the article's bounds on |v1 - v2| and |v1 + v2| (after 1.87 s and 2.80 s).
+ACCURACY_EXPERIMENTS: Dict[str, Experiment] = {
+    'fig4_rectangular': Experiment(square_waves(), 1.0, 1.0, 1.0,
+                                   'Fig. 4: rectangular 4 V / 1 s and 1 V / 0.5 s'),
+    'fig5_ramp': Experiment(signals.ramp((FIG5_RATE, 0.0)), 1.0, 1.0, 3.5,
+                            'Fig. 5: v1 = 1 V/s * t, v2 = 0'),
+    'fig6_circle': Experiment(signals.circle(2.0, 1.0), 1.0, 1.0, 1.0,
+                              'Fig. 6: circle v0 = 2 V, 1 Hz, P = 1 N'),
+    'fig7a_circle': Experiment(signals.circle(1.0, 1.0), 2.0, 2.0, 1.0,
+                               'Fig. 7a: circle v0 = 1 V, 1 Hz, P = 2 N'),
+    'fig7b_circle': Experiment(signals.circle(1.0, 1.0), 3.0, 3.0, 1.0,
+                               'Fig. 7b: circle v0 = 1 V, 1 Hz, P = 3 N'),
+}

@@ -33,7 +33,7 @@ from corexy_sim.model.dead_zone import motor_bounds  # noqa: E402, I100
 from corexy_sim.model.dynamics import input_gain  # noqa: E402
 from corexy_sim.model.friction import group_capacities  # noqa: E402
 from corexy_sim.model.params import CoreXYParams  # noqa: E402
-from corexy_sim.offline.experiments import experiments  # noqa: E402
+from corexy_sim.offline.experiments import ACCURACY_EXPERIMENTS  # noqa: E402
 import numpy as np  # noqa: E402
 
 from reference import Reference  # noqa: E402, I100
@@ -57,7 +57,7 @@ def sampled(p, exp, solver, step):
 
 
 def cases():
-    exps = experiments()
+    exps = ACCURACY_EXPERIMENTS
     for name, exp in exps.items():
         yield name, exp, 1.0
     yield 'fig7a_circle', exps['fig7a_circle'], 0.3
@@ -111,7 +111,7 @@ def write(rows_exact, rows_article, m1, art, elapsed):
         'events at zeros of dx, dy, dx + dy and dx - dy, sliding along the lines d . dq = 0',
         'while a group sticks).  Errors are the largest |x| or |y| difference [m] on a 10 ms',
         'grid over the whole run; the order is fitted between the largest and smallest T.',
-        'Inputs are those of `corexy_sim.offline.experiments.experiments()` (1 Hz circles,',
+        'Inputs are `corexy_sim.offline.experiments.ACCURACY_EXPERIMENTS` (1 Hz circles,',
         'a 4 V / 1 V rectangular pair, a 1 V/s ramp); rho is the friction arm.',
         '',
         '### Exact solver against the reference',

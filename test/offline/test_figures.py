@@ -18,9 +18,14 @@ import os
 
 from corexy_sim.model import dead_zone
 from corexy_sim.model.friction import group_capacities
-from corexy_sim.offline import figures
 import numpy as np
 import pytest
+
+pytest.importorskip('matplotlib', reason='the figures need matplotlib: pip install ".[offline]"')
+
+from corexy_sim.model.dynamics import input_gain  # noqa: E402, I100 (after the skip)
+from corexy_sim.model.params import CoreXYParams  # noqa: E402
+from corexy_sim.offline import plots as figures  # noqa: E402
 
 
 def _png(data):
@@ -66,7 +71,7 @@ def test_tension_families(tmp_path, func):
     d = func(str(tmp_path), alphas=(1.0, 2.0), dpi=30)
     _png(d)
     for (p1, p2), oc, rect in zip(d['tensions'], d['octagons'], d['rectangles']):
-        p = figures.CoreXYParams(belt_tension_1=p1, belt_tension_2=p2)
+        p = CoreXYParams(belt_tension_1=p1, belt_tension_2=p2)
         caps = group_capacities(p)
         np.testing.assert_array_equal(oc, np.array(dead_zone.holding_octagon(caps)))
         assert rect == dead_zone.article_torque_bounds(caps)
@@ -88,7 +93,7 @@ def test_fig10a_zero_exactly_inside(tmp_path):
     m = d['exact']
     mag = np.hypot(m['ax'], m['ay'])
     caps = group_capacities(d['params'])
-    gain = figures.input_gain(d['params'])
+    gain = input_gain(d['params'])
     # Points not on the boundary: scaled by 1 +- 1e-6 they stay on the same side.
     v1, v2 = np.meshgrid(m['v1'], m['v2'])
     for i2, i1 in np.ndindex(mag.shape):

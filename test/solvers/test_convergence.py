@@ -22,7 +22,7 @@ and the exact solver against the event-driven reference.
 import math
 
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.offline.experiments import experiments
+from corexy_sim.offline.experiments import ACCURACY_EXPERIMENTS
 from helpers import constant, run
 import numpy as np
 import pytest
@@ -83,7 +83,7 @@ def _sampled(p, exp, solver, step, dt=0.01):
 
 @pytest.mark.parametrize('name', ['fig4_rectangular', 'fig5_ramp', 'fig6_circle'])
 def test_article_solver_self_convergence(name):
-    exp = experiments()[name]
+    exp = ACCURACY_EXPERIMENTS[name]
     p = _params(exp)
     runs = {s: _sampled(p, exp, 'article', s) for s in (1e-3, 2.5e-4, 3.125e-5)}
     fine = runs[3.125e-5]
@@ -105,7 +105,7 @@ def _reference(p, exp, dt=0.01):
 @pytest.mark.parametrize('name, arm', [('fig4_rectangular', 1.0), ('fig5_ramp', 1.0),
                                        ('fig6_circle', 1.0), ('fig7a_circle', 0.3)])
 def test_exact_solver_converges_to_reference(name, arm):
-    exp = experiments()[name]
+    exp = ACCURACY_EXPERIMENTS[name]
     p = _params(exp, friction_arm=arm)
     ref, q = _reference(p, exp)
     assert ref.events > 0  # the run does switch modes
@@ -119,7 +119,7 @@ def test_exact_solver_converges_to_reference(name, arm):
 
 @pytest.mark.parametrize('name', ['fig7a_circle', 'fig7b_circle'])
 def test_fig7_literal_arm_never_moves(name):
-    exp = experiments()[name]
+    exp = ACCURACY_EXPERIMENTS[name]
     p = _params(exp)
     ref, q = _reference(p, exp)
     # The reference never leaves the holding octagon, and the exact solver stays

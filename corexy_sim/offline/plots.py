@@ -12,18 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
+
 """
-The article's experiments (Section 4, Figs. 4-10) as plots, plus a comparison.
+The article's figures (Section 4, Figs. 4-10) and a comparison, drawn with matplotlib.
 
-Every ``fig*`` function runs the model, writes one PNG into ``out_dir`` and
-returns the data it plotted (a dict; trajectories are
-:class:`corexy_sim.offline.runner.Trajectory`), so tests can check the figures against
-the model.  Resolution and duration are parameters so tests can make them small.
-
-The article gives no frequency for the circle input nor the shapes' timing;
-this module's choices are the defaults below.  The dead-zone bands drawn are
-the article's (b_s1, b_s2 and the voltage bounds of Eq. 58) and the exact
-holding octagon (:func:`corexy_sim.model.dead_zone.holding_octagon`).
+Every ``fig*`` function takes its data from :mod:`corexy_sim.offline.analysis`,
+writes one PNG into ``out_dir`` and returns that data plus the PNG's ``path``
+(trajectories are :class:`corexy_sim.offline.runner.Trajectory`).  Resolution and
+duration are parameters so tests can make them small.  The dead-zone bands
+drawn are the article's (b_s1, b_s2 and the voltage bounds of Eq. 58) and the
+exact holding octagon (:func:`corexy_sim.model.dead_zone.holding_octagon`).
 
 Needs matplotlib (the ``offline`` extra); the Agg backend is used.
 """
@@ -31,40 +29,19 @@ Needs matplotlib (the ``offline`` extra); the Agg backend is used.
 import os
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from corexy_sim.device import CoreXYDevice
-from corexy_sim.model import dead_zone
-from corexy_sim.model.dynamics import coefficients, input_gain
-from corexy_sim.model.friction import group_capacities
+from corexy_sim.errors import require
+from corexy_sim.model.dynamics import input_gain
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.offline import runner
-from corexy_sim.offline import signals
-from corexy_sim.solvers import get_solver
+from corexy_sim.offline import analysis, runner
+from corexy_sim.offline.analysis import ALPHAS, ARMS, FIG10B_VOLTAGES, octagon, rectangle
+from corexy_sim.offline.experiments import CIRCLE_FREQUENCY, FIGURE_EXPERIMENTS
 import numpy as np
-
-OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
-
-#: Frequency of the article's circle input [Hz] (not given in the article).
-CIRCLE_FREQUENCY = 0.5
-#: Duration of the circle runs [s]: two periods.
-CIRCLE_DURATION = 4.0
-#: The friction arms [m] of Figs. 6-7: the literal reading and one in [0.25, 0.37).
-ARMS = (1.0, 0.3)
-#: Fig. 4's pieces: [t_start [s], v1 [V], v2 [V]].
-FIG4_STEPS = ((0.0, 3.0, 0.5), (1.0, 0.5, 3.0), (2.0, -3.0, -0.5), (3.0, -0.5, -3.0),
-              (4.0, 0.0, 0.0))
-#: Fig. 5's ramp rate on motor 1 [V/s].
-FIG5_RATE = 1.0
-#: Tension ratios alpha of Figs. 8-9.
-ALPHAS = (1.0, 1.5, 2.0, 2.5, 3.0)
 
 _SOLVER_STYLE = {'exact': '-', 'article': '--'}
 
 
 def _plt():
-    try:
-        import matplotlib
-    except ImportError:
-        raise ImportError('figures need matplotlib; ' + OFFLINE_HINT) from None
+    matplotlib = require('matplotlib', 'drawing figures')
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     return plt
@@ -75,29 +52,6 @@ def _save(fig, out_dir: str, name: str, dpi: int) -> str:
     fig.savefig(path, dpi=dpi)
     _plt().close(fig)
     return path
-
-
-def simulate(params: CoreXYParams, signal, duration: float, solver: str = 'exact',
-             x0: float = 0.0, y0: float = 0.0) -> runner.Trajectory:
-    """
-    Run one experiment from rest at (x0, y0) [m].
-
-    :param params: the parameters
-    :param signal: a :mod:`corexy_sim.offline.signals` signal
-    :param duration: [s]
-    :param solver: ``'exact'`` or ``'article'``
-    """
-    return runner.run(CoreXYDevice(params, solver=solver, x=x0, y=y0), signal, duration)
-
-
-def rectangle(params: CoreXYParams) -> Tuple[float, float]:
-    """Return the article's torque bounds (b_s1, b_s2) [N m] of a parameter set."""
-    return dead_zone.article_torque_bounds(group_capacities(params))
-
-
-def octagon(params: CoreXYParams) -> np.ndarray:
-    """Return the exact holding octagon [N m] of a parameter set, shape (k, 2), CCW."""
-    return np.array(dead_zone.holding_octagon(group_capacities(params)))
 
 
 def _draw_zone(ax, params: CoreXYParams, label: bool = True, color: str = 'tab:red') -> None:
@@ -182,38 +136,30 @@ def _run_panels(axs, traj, params) -> None:
 
 # -- Figs. 4-5 -----------------------------------------------------------------------------
 
-def fig4(out_dir: str, duration: float = 5.0, dpi: int = 100) -> Dict:
+def fig4(out_dir: str, duration: Optional[float] = None, dpi: int = 100) -> Dict:
     """
     Fig. 4: piecewise rectangular voltages outside the dead zone (P1 = P2 = 1 N).
 
     :returns: {'params', 'signal', 'exact', 'article'} (trajectories per solver), 'path'
     """
-    return _single('fig4_rectangular.png', CoreXYParams(), signals.rectangular(FIG4_STEPS),
-                   duration, 'Fig. 4: piecewise rectangular input, P1 = P2 = 1 N', out_dir,
-                   dpi)
+    return _single('fig4_rectangular', duration, out_dir, dpi)
 
 
-def fig5(out_dir: str, duration: float = 4.0, dpi: int = 100) -> Dict:
+def fig5(out_dir: str, duration: Optional[float] = None, dpi: int = 100) -> Dict:
     """
-    Fig. 5: v1 a ramp of FIG5_RATE V/s, v2 = 0 (P1 = P2 = 1 N).
+    Fig. 5: v1 a ramp, v2 = 0 (P1 = P2 = 1 N).
 
     :returns: {'params', 'signal', 'exact', 'article', 'start'} with 'start' the
         first time [s] each solver's collar moves (None if never), 'path'
     """
-    data = _single('fig5_ramp.png', CoreXYParams(), signals.ramp((FIG5_RATE, 0.0)), duration,
-                   f'Fig. 5: ramp v1 = {FIG5_RATE:g} V/s * t, v2 = 0, P1 = P2 = 1 N', out_dir,
-                   dpi)
-    return data
+    return _single('fig5_ramp', duration, out_dir, dpi)
 
 
-def _first_motion(traj) -> Optional[float]:
-    moving = (traj['vx'] != 0.0) | (traj['vy'] != 0.0)
-    return float(traj['t'][np.argmax(moving)]) if moving.any() else None
-
-
-def _single(name, params, signal, duration, title, out_dir, dpi) -> Dict:
+def _single(name: str, duration: Optional[float], out_dir: str, dpi: int) -> Dict:
+    data = analysis.experiment_runs(name, duration)
+    params = data['params']
     plt = _plt()
-    trajs = {s: simulate(params, signal, duration, s) for s in ('exact', 'article')}
+    trajs = {s: data[s] for s in analysis.FIGURE_SOLVERS}
     fig, axs = plt.subplots(2, 3, figsize=(14, 7.5))
     _run_panels(axs, trajs['exact'], params)
     art = trajs['article']
@@ -224,41 +170,37 @@ def _single(name, params, signal, duration, title, out_dir, dpi) -> Dict:
     axs[0, 1].plot(art['t'], art['vy'], 'C1--', lw=1)
     axs[1, 1].plot(art['x'], art['y'], 'C1--', lw=1, label='article solver')
     axs[1, 1].legend(['exact solver', 'start', 'article solver'], fontsize=7)
-    starts = {s: _first_motion(tr) for s, tr in trajs.items()}
-    fig.suptitle(title + ' -- solid: exact solver, dashed: article solver; first motion: '
+    starts = data['start']
+    fig.suptitle(FIGURE_EXPERIMENTS[name].description
+                 + ' -- solid: exact solver, dashed: article solver; first motion: '
                  + ', '.join(f'{s} {v:.3f} s' if v is not None else f'{s} never'
                              for s, v in starts.items()))
     fig.tight_layout()
-    path = _save(fig, out_dir, name, dpi)
-    return dict(trajs, params=params, signal=signal, start=starts, path=path)
+    data['path'] = _save(fig, out_dir, name + '.png', dpi)
+    return data
 
 
 # -- Figs. 6-7 -----------------------------------------------------------------------------
 
-def circle_experiment(out_dir: str, name: str, tension: float, v0: float, title: str,
-                      duration: float = CIRCLE_DURATION, arms: Sequence[float] = ARMS,
-                      dpi: int = 100) -> Dict:
+def circle_experiment(out_dir: str, name: str, title: str, duration: Optional[float] = None,
+                      arms: Sequence[float] = ARMS, dpi: int = 100) -> Dict:
     """
-    Run the harmonic input for every friction arm and both solvers, plot one column per arm.
+    Plot a circle experiment for every friction arm and both solvers, one column per arm.
 
-    :param tension: P1 = P2 [N]
-    :param v0: amplitude [V]
-    :returns: {'runs': {(arm [m], solver): trajectory}, 'params': {arm: params},
-        'moved': {(arm, solver): (x moved, y moved)}, 'path'}
+    :param name: the experiment, e.g. ``'fig6_circle'`` (also the PNG's name)
+    :returns: :func:`corexy_sim.offline.analysis.circle_runs`'s data and 'path'
     """
     plt = _plt()
-    signal = signals.circle(v0, CIRCLE_FREQUENCY)
-    runs, plist, moved = {}, {}, {}
+    data = analysis.circle_runs(name, duration, arms)
+    runs, plist, moved = data['runs'], data['params'], data['moved']
+    exp = data['experiment']
     fig, axs = plt.subplots(3, len(arms), figsize=(6.5 * len(arms), 12), squeeze=False)
     for j, arm in enumerate(arms):
-        p = CoreXYParams(belt_tension_1=tension, belt_tension_2=tension, friction_arm=arm)
-        plist[arm] = p
+        p = plist[arm]
         b1, b2 = rectangle(p)
-        for solver in ('exact', 'article'):
-            tr = simulate(p, signal, duration, solver)
-            runs[(arm, solver)] = tr
-            mx, my = bool(np.any(tr['x'] != 0.0)), bool(np.any(tr['y'] != 0.0))
-            moved[(arm, solver)] = (mx, my)
+        for solver in analysis.FIGURE_SOLVERS:
+            tr = runs[(arm, solver)]
+            mx, my = moved[(arm, solver)]
             ls = _SOLVER_STYLE[solver]
             axs[0, j].plot(tr['t'], tr['x'], 'C0' + ls, label=f'x, {solver}')
             axs[0, j].plot(tr['t'], tr['y'], 'C1' + ls, label=f'y, {solver}')
@@ -277,11 +219,11 @@ def circle_experiment(out_dir: str, name: str, tension: float, v0: float, title:
                       title=f'torque plane: b_s1 = {b1:.3g}, b_s2 = {b2:.3g} N m')
         axs[2, j].set_aspect('equal', adjustable='datalim')
         axs[2, j].legend(fontsize=7, loc='upper right')
-    fig.suptitle(f'{title}: circle input v0 = {v0:g} V, f = {CIRCLE_FREQUENCY:g} Hz, '
-                 f'P1 = P2 = {tension:g} N')
+    fig.suptitle(f'{title}: circle input v0 = {exp.signal.amplitude:g} V, '
+                 f'f = {CIRCLE_FREQUENCY:g} Hz, P1 = P2 = {exp.belt_tension_1:g} N')
     fig.tight_layout()
-    path = _save(fig, out_dir, name, dpi)
-    return {'runs': runs, 'params': plist, 'moved': moved, 'signal': signal, 'path': path}
+    data['path'] = _save(fig, out_dir, name + '.png', dpi)
+    return data
 
 
 def _moved_text(mx: bool, my: bool) -> str:
@@ -292,21 +234,19 @@ def _moved_text(mx: bool, my: bool) -> str:
     return 'does not move'
 
 
-def fig6(out_dir: str, duration: float = CIRCLE_DURATION, dpi: int = 100) -> Dict:
+def fig6(out_dir: str, duration: Optional[float] = None, dpi: int = 100) -> Dict:
     """Fig. 6: circle input v0 = 2 V, P1 = P2 = 1 N (see :func:`circle_experiment`)."""
-    return circle_experiment(out_dir, 'fig6_circle.png', 1.0, 2.0, 'Fig. 6', duration, dpi=dpi)
+    return circle_experiment(out_dir, 'fig6_circle', 'Fig. 6', duration, dpi=dpi)
 
 
-def fig7a(out_dir: str, duration: float = CIRCLE_DURATION, dpi: int = 100) -> Dict:
+def fig7a(out_dir: str, duration: Optional[float] = None, dpi: int = 100) -> Dict:
     """Fig. 7a: circle input v0 = 1 V, P1 = P2 = 2 N (see :func:`circle_experiment`)."""
-    return circle_experiment(out_dir, 'fig7a_circle.png', 2.0, 1.0, 'Fig. 7a', duration,
-                             dpi=dpi)
+    return circle_experiment(out_dir, 'fig7a_circle', 'Fig. 7a', duration, dpi=dpi)
 
 
-def fig7b(out_dir: str, duration: float = CIRCLE_DURATION, dpi: int = 100) -> Dict:
+def fig7b(out_dir: str, duration: Optional[float] = None, dpi: int = 100) -> Dict:
     """Fig. 7b: circle input v0 = 1 V, P1 = P2 = 3 N (see :func:`circle_experiment`)."""
-    return circle_experiment(out_dir, 'fig7b_circle.png', 3.0, 1.0, 'Fig. 7b', duration,
-                             dpi=dpi)
+    return circle_experiment(out_dir, 'fig7b_circle', 'Fig. 7b', duration, dpi=dpi)
 
 
 # -- Figs. 8-9 -----------------------------------------------------------------------------
@@ -323,21 +263,16 @@ def tension_family(out_dir: str, name: str, tensions: Callable[[float], Tuple[fl
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 7))
     cmap = plt.get_cmap('viridis')
-    data = {'alpha': list(alphas), 'tensions': [], 'octagons': [], 'rectangles': []}
+    data = analysis.tension_family(tensions, alphas)
     for k, alpha in enumerate(alphas):
-        p1, p2 = tensions(alpha)
-        p = CoreXYParams(belt_tension_1=p1, belt_tension_2=p2)
+        (p1, p2), (b1, b2), oc = (data['tensions'][k], data['rectangles'][k],
+                                  data['octagons'][k])
         color = cmap(k / max(1, len(alphas) - 1))
-        b1, b2 = rectangle(p)
-        oc = octagon(p)
         closed = np.vstack([oc, oc[:1]])
         ax.plot(closed[:, 0], closed[:, 1], color=color, lw=1.5,
                 label=f'alpha = {alpha:g}: P1 = {p1:g} N, P2 = {p2:g} N')
         ax.add_patch(plt.Rectangle((-b1, -b2), 2 * b1, 2 * b2, fill=False, ls=':',
                                    color=color))
-        data['tensions'].append((p1, p2))
-        data['octagons'].append(oc)
-        data['rectangles'].append((b1, b2))
     ax.set(xlabel='v_x [N m]', ylabel='v_y [N m]',
            title=title + "\nsolid: exact holding octagon, dotted: article's rectangle")
     ax.set_aspect('equal', adjustable='datalim')
@@ -351,61 +286,23 @@ def tension_family(out_dir: str, name: str, tensions: Callable[[float], Tuple[fl
 
 def fig8a(out_dir: str, alphas: Sequence[float] = ALPHAS, dpi: int = 100) -> Dict:
     """Fig. 8a: P1 = alpha P2, P2 = 2 N (see :func:`tension_family`)."""
-    return tension_family(out_dir, 'fig8a_tension_p1.png', lambda a: (2.0 * a, 2.0),
+    return tension_family(out_dir, 'fig8a_tension_p1.png', analysis.TENSION_FAMILIES['fig8a'],
                           'Fig. 8a: dead zone for P1 = alpha P2, P2 = 2 N', alphas, dpi)
 
 
 def fig8b(out_dir: str, alphas: Sequence[float] = ALPHAS, dpi: int = 100) -> Dict:
     """Fig. 8b: P2 = alpha P1, P1 = 2 N (see :func:`tension_family`)."""
-    return tension_family(out_dir, 'fig8b_tension_p2.png', lambda a: (2.0, 2.0 * a),
+    return tension_family(out_dir, 'fig8b_tension_p2.png', analysis.TENSION_FAMILIES['fig8b'],
                           'Fig. 8b: dead zone for P2 = alpha P1, P1 = 2 N', alphas, dpi)
 
 
 def fig9(out_dir: str, alphas: Sequence[float] = ALPHAS, dpi: int = 100) -> Dict:
     """Fig. 9: P1 = P2 = 2 alpha (see :func:`tension_family`)."""
-    return tension_family(out_dir, 'fig9_tension_both.png', lambda a: (2.0 * a, 2.0 * a),
+    return tension_family(out_dir, 'fig9_tension_both.png', analysis.TENSION_FAMILIES['fig9'],
                           'Fig. 9: dead zone for P1 = P2 = 2 alpha', alphas, dpi)
 
 
 # -- Fig. 10 --------------------------------------------------------------------------------
-
-def acceleration_from_rest(params: CoreXYParams, v1: float, v2: float,
-                           solver: str = 'exact') -> Tuple[float, float]:
-    """
-    Return the collar acceleration [m/s^2] from rest under voltages (v1, v2) [V].
-
-    The velocity after one step from rest, over T, for any solver: zero exactly
-    inside the holding set for the exact solver; for the article's AB2, whose
-    first step is Euler, Eq. 43 with the Section 3 mode logic at zero velocity.
-    """
-    c = coefficients(params)
-    fx, fy = c.gain * (v1 + v2), c.gain * (v1 - v2)
-    out, _ = get_solver(solver).step(c, 0.0, 0.0, 0.0, 0.0, fx, fy, None)
-    return out[2] / c.time_step, out[3] / c.time_step
-
-
-def acceleration_map(params: CoreXYParams, v_max: float = 4.0, n: int = 161,
-                     solver: str = 'exact') -> Dict:
-    """
-    Return the acceleration from rest over a grid of (v1, v2).
-
-    :param v_max: the grid spans [-v_max, v_max] [V] in v1 and v2
-    :param n: points per side
-    :returns: {'v1', 'v2': shape (n,) [V]; 'ax', 'ay': shape (n, n) [m/s^2]
-        indexed [i2, i1]; 'inside': shape (n, n), the exact holding-set test}
-    """
-    c = coefficients(params)
-    v = np.linspace(-v_max, v_max, n)
-    ax = np.zeros((n, n))
-    ay = np.zeros((n, n))
-    inside = np.zeros((n, n), dtype=bool)
-    for i2, b in enumerate(v.tolist()):
-        for i1, a in enumerate(v.tolist()):
-            ax[i2, i1], ay[i2, i1] = acceleration_from_rest(params, a, b, solver)
-            inside[i2, i1] = dead_zone.in_holding_set(c.static, c.gain * (a + b),
-                                                      c.gain * (a - b))
-    return {'v1': v, 'v2': v, 'ax': ax, 'ay': ay, 'inside': inside}
-
 
 def fig10a(out_dir: str, n: int = 161, v_max: float = 4.0, dpi: int = 100) -> Dict:
     """
@@ -415,13 +312,10 @@ def fig10a(out_dir: str, n: int = 161, v_max: float = 4.0, dpi: int = 100) -> Di
     """
     plt = _plt()
     p = CoreXYParams()
-    maps = {s: acceleration_map(p, v_max, n, s) for s in ('exact', 'article')}
+    maps = {s: analysis.acceleration_map(p, v_max, n, s) for s in analysis.FIGURE_SOLVERS}
     gain = input_gain(p)
     b1, b2 = rectangle(p)
-    oc = octagon(p)
-    # The octagon in voltages: v = B^-1 F, B^-1 = 1 / (2 gain) [[1, 1], [1, -1]].
-    ov = np.column_stack([oc[:, 0] + oc[:, 1], oc[:, 0] - oc[:, 1]]) / (2.0 * gain)
-    ov = np.vstack([ov, ov[:1]])
+    ov = analysis.octagon_in_voltages(p)
     fig, axs = plt.subplots(1, 2, figsize=(13, 6))
     for a, (solver, m) in zip(axs, maps.items()):
         mag = np.hypot(m['ax'], m['ay'])
@@ -447,10 +341,6 @@ def fig10a(out_dir: str, n: int = 161, v_max: float = 4.0, dpi: int = 100) -> Di
     return dict(maps, params=p, path=path)
 
 
-#: Fig. 10b's voltage pairs [V].
-FIG10B_VOLTAGES = ((2.0, 0.0), (2.0, 1.0), (3.0, 0.5), (4.0, 0.0))
-
-
 def fig10b(out_dir: str, n: int = 121, p_max: float = 6.0,
            voltages: Sequence[Tuple[float, float]] = FIG10B_VOLTAGES, dpi: int = 100) -> Dict:
     """
@@ -460,16 +350,12 @@ def fig10b(out_dir: str, n: int = 121, p_max: float = 6.0,
         shape (n,) [m/s^2]}, 'path'}
     """
     plt = _plt()
-    tension = np.linspace(0.0, p_max, n)
-    data = {'tension': tension, 'voltages': list(voltages), 'exact': {}, 'article': {}}
+    data = analysis.acceleration_against_tension(n, p_max, voltages)
+    tension = data['tension']
     fig, ax = plt.subplots(figsize=(8, 5.5))
     for k, (v1, v2) in enumerate(voltages):
-        for solver in ('exact', 'article'):
-            mags = []
-            for ptens in tension.tolist():
-                p = CoreXYParams(belt_tension_1=ptens, belt_tension_2=ptens)
-                mags.append(float(np.hypot(*acceleration_from_rest(p, v1, v2, solver))))
-            data[solver][(v1, v2)] = np.array(mags)
+        for solver in analysis.FIGURE_SOLVERS:
+            mags = data[solver][(v1, v2)]
             ax.plot(tension, mags, color=f'C{k}', ls=_SOLVER_STYLE[solver],
                     label=f'v = ({v1:g}, {v2:g}) V, {solver}')
     ax.set(xlabel='belt tension P1 = P2 [N]', ylabel='|acceleration| from rest [m/s^2]',
@@ -483,10 +369,6 @@ def fig10b(out_dir: str, n: int = 121, p_max: float = 6.0,
 
 # -- comparison -------------------------------------------------------------------------------
 
-#: The example push of MODEL.md [N m]: inside the rectangle, outside the octagon.
-EXAMPLE_PUSH = (5.0, 3.0)
-
-
 def comparison(out_dir: str, duration: float = 1.0, dpi: int = 100) -> Dict:
     """
     Where the article's rectangle and the exact octagon differ.
@@ -499,17 +381,11 @@ def comparison(out_dir: str, duration: float = 1.0, dpi: int = 100) -> Dict:
         'in_rectangle', 'in_octagon'}}, 'exact', 'article': trajectories, 'path'}
     """
     plt = _plt()
-    fx, fy = EXAMPLE_PUSH
+    data = analysis.comparison(duration)
+    fx, fy = data['push']
     fig, axs = plt.subplots(1, 2, figsize=(13, 6))
-    sets = {}
-    for (p1, p2), color in (((1.0, 1.0), 'tab:red'), ((2.0, 1.0), 'tab:blue')):
-        p = CoreXYParams(belt_tension_1=p1, belt_tension_2=p2)
-        b1, b2 = rectangle(p)
-        caps = group_capacities(p)
-        sets[(p1, p2)] = {'rectangle': (b1, b2), 'octagon': octagon(p),
-                          'in_rectangle': abs(fx) <= b1 and abs(fy) <= b2,
-                          'in_octagon': dead_zone.in_holding_set(caps, fx, fy)}
-        _draw_zone(axs[0], p, label=False, color=color)
+    for ((p1, p2), zone), color in zip(data['sets'].items(), ('tab:red', 'tab:blue')):
+        _draw_zone(axs[0], zone['params'], label=False, color=color)
         axs[0].plot([], [], color=color, label=f'P1 = {p1:g} N, P2 = {p2:g} N: octagon '
                     '(filled), rectangle (dashed)')
     axs[0].plot([fx], [fy], 'k*', ms=12, label=f'F = ({fx:g}, {fy:g}) N m')
@@ -517,13 +393,9 @@ def comparison(out_dir: str, duration: float = 1.0, dpi: int = 100) -> Dict:
                title="article's rectangle vs exact holding octagon")
     axs[0].set_aspect('equal', adjustable='datalim')
     axs[0].legend(fontsize=7, loc='lower left')
-    p = CoreXYParams()
-    gain = input_gain(p)
-    v1, v2 = (fx + fy) / (2 * gain), (fx - fy) / (2 * gain)
-    trajs = {}
-    for solver in ('exact', 'article'):
-        tr = simulate(p, signals.constant(v1, v2), duration, solver)
-        trajs[solver] = tr
+    v1, v2 = data['voltages']
+    for solver in analysis.FIGURE_SOLVERS:
+        tr = data[solver]
         axs[1].plot(tr['x'], tr['y'], _SOLVER_STYLE[solver], lw=2 if solver == 'exact' else 1,
                     label=f'{solver} solver: ends at ({tr["x"][-1]:.3f}, {tr["y"][-1]:.3f}) m')
     axs[1].plot([0], [0], 'go')
@@ -533,8 +405,8 @@ def comparison(out_dir: str, duration: float = 1.0, dpi: int = 100) -> Dict:
     axs[1].set_aspect('equal', adjustable='datalim')
     axs[1].legend(fontsize=8)
     fig.tight_layout()
-    path = _save(fig, out_dir, 'comparison_rectangle_octagon.png', dpi)
-    return dict(trajs, push=EXAMPLE_PUSH, voltages=(v1, v2), sets=sets, path=path)
+    data['path'] = _save(fig, out_dir, 'comparison_rectangle_octagon.png', dpi)
+    return data
 
 
 #: Every figure function, in the article's order.
