@@ -117,7 +117,7 @@ def test_only_the_node_imports_rclpy():
     assert users == ['corexy_sim.ros.node'], users
 
 
-_BLOCKED = '''
+_BLOCKED = """
 import importlib.abc, sys
 BLOCKED = {'rclpy', 'yaml', 'matplotlib', 'rosbags'}
 class Block(importlib.abc.MetaPathFinder):
@@ -141,7 +141,7 @@ m = analysis.acceleration_map(CoreXYParams(), n=5)
 assert m['ax'].shape == (5, 5)
 assert not any(name.split('.')[0] in BLOCKED for name in sys.modules)
 print('ok')
-'''
+"""
 
 
 def test_core_imports_with_the_optional_libraries_blocked():

@@ -67,3 +67,14 @@ def test_readme_holds_the_current_fragments():
     text = README.read_text(encoding='utf-8')
     assert '<!-- BEGIN docs/readme/node.md -->' in text
     assert assemble.assemble(text) == text, 'run python3 docs/readme/assemble.py'
+
+
+def test_module_table_matches_the_tree():
+    # The Development section's table lists every module of the package, and nothing else.
+    text = README.read_text(encoding='utf-8')
+    section = text.split('\n## Development\n', 1)[1].split('\n## ', 1)[0]
+    listed = set(re.findall(r'^\| `([\w/]+\.py)` \|', section, flags=re.M))
+    package = README.parent / 'corexy_sim'
+    present = {str(p.relative_to(package)) for p in package.rglob('*.py')}
+    assert listed == present, (f'missing from the README: {sorted(present - listed)}; '
+                               f'not in the tree: {sorted(listed - present)}')

@@ -11,3 +11,10 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
+
+
+"""
+The physics of the article, numpy and the standard library only.
+
+Parameters, kinematics, friction, dynamics, the dead zone, the sensor model.
+"""

@@ -11,3 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
+
+
+"""
+The offline side, without ROS.
+
+Input signals, the article's experiments, scenario files, the run loop, rosbag2 output,
+the figures' data and plots, the corexy-sim CLI.
+"""

@@ -11,3 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
+
+
+"""
+The ROS 2 side.
+
+The topics, the state-to-message mapping, the node's parameters and stepping loop (all
+rclpy-free), and the rclpy node itself (node.py).
+"""
