@@ -25,7 +25,7 @@ Error: the largest distance [m] between the solver's and the reference's collar
 position on a 10 ms grid.  Cost: CPU time per simulated second, best of the
 repeats.  The article solver is measured against the same reference, which
 follows the exact physics: where a friction group sticks the article's method
-differs from it by design (MODEL.md), so its error there is a difference in
+differs from it by design (README, Accuracy), so its error there is a difference in
 physics, not only a discretization error.
 """
 

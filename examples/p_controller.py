@@ -20,7 +20,7 @@ goal_y:=-0.05``.  It reads ``collar/pose``, ``collar/twist`` and the live
 dead-zone bounds on ``dead_zone`` (they follow belt-tension changes), and
 publishes ``motor_voltages`` every ``control_period``.
 
-Per axis (x = v1 + v2, y = v1 - v2 in voltage, MODEL.md) the command is
+Per axis (x = v1 + v2, y = v1 - v2 in voltage, README: the model) the command is
 kp e - kd de plus a push of the breakaway voltage in the direction of the
 error (the static bound at rest, ``kinetic_ratio`` of it while moving), and
 zero inside ``tolerance``, where friction holds the collar without chatter.

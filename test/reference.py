@@ -15,7 +15,7 @@
 """
 High-accuracy reference for the exact solver: event-driven integration (test code only).
 
-The physics is the exact solver's (MODEL.md): Eq. 34 in torque units,
+The physics is the exact solver's (README, 'The model in a paragraph'): Eq. 34 in torque units,
 
     M ddq = C dq + B v + sum_d f_d d,      d in {x=(1,0), y=(0,1), u=(1,1), w=(1,-1)},
 

@@ -14,7 +14,7 @@
 
 
 """
-The coupled dead zone (the article's Section 3.3, Eqs. 48-58, and MODEL.md).
+The coupled dead zone (the article's Section 3.3, Eqs. 48-58; README, 'The model in a paragraph').
 
 Two descriptions of the set of inputs that cannot move a resting collar:
 

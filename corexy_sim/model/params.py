@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Physical parameters of the CoreXY machine (the article's Table 1 plus MODEL.md).
+Physical parameters of the CoreXY machine (the article's Table 1; README, Parameters).
 
 All values are SI.  The field names are the project's vocabulary: the same names
 are used in YAML files, on the command line and as ROS parameters.
@@ -33,7 +33,7 @@ class CoreXYParams:
 
     Defaults are the article's Table 1; belt tensions default to 1 N (the article
     varies them), the friction arm to 1 m (the article's literal reading, see
-    MODEL.md), the supply to 24 V and the travel limits to none (+-inf).
+    the README's model section), the supply to 24 V and the travel limits to none (+-inf).
     """
 
     #: Integration step T [s] (Table 1).

@@ -38,7 +38,7 @@ def test_fig4_fig5(tmp_path):
     assert np.abs(d4['exact']['x']).max() > 0.1
     d5 = figures.fig5(str(tmp_path), duration=3.0, dpi=30)
     _png(d5)
-    # Exact: the collar leaves along u = (1, 1) once v1 > 1.4665 V (MODEL.md).
+    # Exact: the collar leaves along u = (1, 1) once v1 > 1.4665 V (README, the model).
     assert d5['start']['exact'] == pytest.approx(1.4665 + 0.001, abs=0.0015)
     tr = d5['exact']
     np.testing.assert_array_equal(tr['x'], tr['y'])
@@ -53,7 +53,7 @@ def test_fig6_fig7(tmp_path):
     d7a = figures.fig7a(str(tmp_path), duration=2.0, dpi=30)
     _png(d7a)
     assert d7a['moved'][(1.0, 'exact')] == (False, False)
-    # Read literally (rho = 1 m) nothing moves under either solver (MODEL.md); with
+    # Read literally (rho = 1 m) nothing moves under either solver (README, Accuracy); with
     # rho = 0.3 m the article solver shows the article's "x stops, y moves slightly",
     # while the exact physics moves both (once y slides the u and w pulls on x cancel).
     assert d7a['moved'][(1.0, 'article')] == (False, False)

@@ -42,7 +42,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 
-#: Outside the dead zone: |v1 + v2| = 6 V > 2.801 V (MODEL.md, Table 1, P = 1 N).
+#: Outside the dead zone: |v1 + v2| = 6 V > 2.801 V (README's model section, Table 1, P = 1 N).
 OUTSIDE = [3.0, 3.0]
 #: Inside the exact holding set: |v1 + v2| = 1.5, |v1 - v2| = 0.5, each |v_k| < 1.4665 V.
 INSIDE = [1.0, 0.5]

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Convergence of both solvers (issue 2).
+Convergence of both solvers (README, Accuracy).
 
 AB2's order on a smooth friction-free run, the article solver's own convergence,
 and the exact solver against the event-driven reference.
