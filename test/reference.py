@@ -19,7 +19,7 @@ It is the independent check of the zoh solver (which integrates each
 zero-order-hold step in closed form: :meth:`Reference.simulate_zoh` holds the
 input over the same steps) and the limit the exact solver converges to.
 
-The physics is the exact solver's (MODEL.md): Eq. 34 in torque units,
+The physics is the exact solver's (README, 'The model in a paragraph'): Eq. 34 in torque units,
 
     M ddq = C dq + B v + sum_d f_d d,      d in {x=(1,0), y=(0,1), u=(1,1), w=(1,-1)},
 

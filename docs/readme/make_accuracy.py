@@ -33,7 +33,7 @@ from corexy_sim.model.dead_zone import motor_bounds  # noqa: E402, I100
 from corexy_sim.model.dynamics import input_gain  # noqa: E402
 from corexy_sim.model.friction import group_capacities  # noqa: E402
 from corexy_sim.model.params import CoreXYParams  # noqa: E402
-from corexy_sim.offline.experiments import experiments  # noqa: E402
+from corexy_sim.offline.experiments import ACCURACY_EXPERIMENTS  # noqa: E402
 import numpy as np  # noqa: E402
 
 from reference import Reference  # noqa: E402, I100
@@ -73,7 +73,7 @@ def held_errors(p, exp, solver, step):
 
 
 def cases():
-    exps = experiments()
+    exps = ACCURACY_EXPERIMENTS
     for name, exp in exps.items():
         yield name, exp, 1.0
     yield 'fig7a_circle', exps['fig7a_circle'], 0.3
@@ -132,8 +132,8 @@ def write(rows_exact, rows_article, rows_zoh, m1, art, elapsed):
         'The solvers are checked against an independent event-driven integration of the',
         'same physics (`test/reference.py`: scipy `solve_ivp`, DOP853, rtol 1e-12, atol 1e-14,',
         'events at zeros of dx, dy, dx + dy and dx - dy, sliding along the lines d . dq = 0',
-        'while a group sticks, the stiction rule at every stop).  Inputs are those of',
-        '`corexy_sim.offline.experiments.experiments()` (1 Hz circles, a 4 V / 1 V',
+        'while a group sticks, the stiction rule at every stop).  Inputs are',
+        '`corexy_sim.offline.experiments.ACCURACY_EXPERIMENTS` (1 Hz circles, a 4 V / 1 V',
         'rectangular pair, a 1 V/s ramp); rho is the friction arm.',
         '',
         '### zoh and exact against the reference, the input held over each step',
@@ -211,8 +211,8 @@ def write(rows_exact, rows_article, rows_zoh, m1, art, elapsed):
         '  alone for 1 s, T = 0.1 ms, P = 1 N the article solver ends at',
         *[f'  (x, y) = ({x:.3f}, {y:.3f}) m for v1 = {v:g} V;' for v, (x, y) in art.items()],
         '  the exact solver does not move below 1.4665 V and moves 0.84 m along (1, 1) in',
-        '  1 s at 1.8 V.  (Signing the u and w groups by their own would-be rate, as',
-        '  MODEL.md first suggested, makes b_s2 collapse to c_y for a push along (1, 1),',
+        '  1 s at 1.8 V.  (Signing the u and w groups by their own would-be rate, another',
+        '  reading of the article, makes b_s2 collapse to c_y for a push along (1, 1),',
         "  because M_11 < M_22 orients the w group's static friction with the push: the",
         "  collar would leave at 0.13 V, against the article's Fig. 5.)",
         '- Chatter: the article solver clamps dx and dy separately, so dx + dy or dx - dy is',

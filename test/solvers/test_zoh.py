@@ -28,7 +28,7 @@ from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import ParameterError
 from corexy_sim.model.dynamics import coefficients
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.offline.experiments import experiments
+from corexy_sim.offline.experiments import ACCURACY_EXPERIMENTS
 from corexy_sim.solvers import zoh
 from helpers import article_capacities, gain, holding_extent_lp, voltages_for
 from hypothesis import given, settings
@@ -70,7 +70,7 @@ def _experiment_params(exp, **extra):
                                        ('fig6_circle', 1.0), ('fig7a_circle', 0.3),
                                        ('fig7b_circle', 1.0)])
 def test_article_experiments_match_reference(name, arm, time_step):
-    exp = experiments()[name]
+    exp = ACCURACY_EXPERIMENTS[name]
     p = _experiment_params(exp, friction_arm=arm, time_step=time_step)
     steps = int(round(exp.duration / time_step))
     pos, vel, r, _ = _errors(p, exp.signal, steps)
@@ -132,7 +132,7 @@ def _ten_ms_grid_signal(seed):
     return signal
 
 
-@pytest.mark.parametrize('signal', [experiments()['fig4_rectangular'].signal,
+@pytest.mark.parametrize('signal', [ACCURACY_EXPERIMENTS['fig4_rectangular'].signal,
                                     _ten_ms_grid_signal(3)], ids=['fig4', 'random'])
 def test_ten_ms_steps_equal_one_ms_steps_on_a_ten_ms_input(signal):
     fine = _run(CoreXYParams(time_step=1e-3), signal, 2000)
@@ -286,7 +286,7 @@ def test_finite_for_any_time_step(log_step, v1, v2, steps):
 
 def test_one_second_steps_stay_exact():
     # T = 1 s, ten times the exact solver's stability limit: still the reference's states.
-    exp = experiments()['fig4_rectangular']
+    exp = ACCURACY_EXPERIMENTS['fig4_rectangular']
     p = _experiment_params(exp, time_step=0.25)
     pos, vel, _, _ = _errors(p, exp.signal, 4)
     assert pos <= 1e-9 and vel <= 1e-9
