@@ -372,11 +372,12 @@ def _time_to(y0: float, g: float, a: float, target: float, left: float) -> float
 
 
 def _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t):
-    # mu . v(t) and its time derivative.
+    # mu . v(t), its time derivative and the size of its terms (its rounding scale).
     ex, p1x = _exp_phi1(ax, t)
     ey, p1y = _exp_phi1(ay, t)
-    return (mux * (vx0 * ex + gx * p1x) + muy * (vy0 * ey + gy * p1y),
-            mux * (ax * vx0 + gx) * ex + muy * (ay * vy0 + gy) * ey)
+    a, b, e, f = mux * vx0 * ex, mux * gx * p1x, muy * vy0 * ey, muy * gy * p1y
+    return ((a + b) + (e + f), mux * (ax * vx0 + gx) * ex + muy * (ay * vy0 + gy) * ey,
+            abs(a) + abs(b) + abs(e) + abs(f))
 
 
 def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
@@ -384,13 +385,13 @@ def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
     Return the zero in [lo, hi] of f = mu . v(t), monotone there with f(lo) > 0 >= f(hi).
 
     Newton's method from the secant point, kept inside the bracket (bisection when
-    a step leaves it), stopped when a step is below 1e-15 of t: relative, so an
-    event a rounding after the start of a piece (a collar at 1e-200 m/s) is
-    located as precisely as one at its end.
+    a step leaves it), stopped when a step is below 1e-15 of t (relative, so an
+    event a rounding after the start of a piece, a collar at 1e-200 m/s, is
+    located as precisely as one at its end) or f is zero to the rounding of its terms.
     """
     t = lo + (hi - lo) * (flo / (flo - fhi))
     for _ in range(MAX_ITERATIONS):
-        f, df = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
+        f, df, size = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
         if f > 0.0:
             lo = t
         else:
@@ -399,7 +400,7 @@ def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
         if not lo <= nt <= hi:
             nt = 0.5 * (lo + hi)
         tol = 1e-15 * nt
-        if -tol <= nt - t <= tol or hi - lo <= 1e-15 * hi:
+        if -tol <= nt - t <= tol or hi - lo <= 1e-15 * hi or -4e-16 * size <= f <= 4e-16 * size:
             return nt
         t = nt
     return hi
@@ -421,7 +422,7 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
         if (d0 < 0.0 < d1) or (d1 < 0.0 < d0):
             ts = _log(-by / bx) / (ax - ay)
             if 0.0 < ts < left:
-                fs, _ = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
+                fs, _, _ = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
                 if d0 < 0.0:
                     # Falling, then rising: zero only if the minimum reaches it.
                     if fs <= 0.0:
@@ -725,17 +726,19 @@ def _q1_batch(z):
 def _exp_phi1_batch(a, t):
     z = a * t
     series = (-_SERIES < z) & (z < _SERIES)
-    q1 = _q1_batch(z)
+    if series.all():
+        q1 = _q1_batch(z)
+        return 1.0 + z * q1, t * q1
     e = _exp_batch(z)
     with np.errstate(divide='ignore', invalid='ignore'):
         p1 = (e - 1.0) / a
+    if not series.any():
+        return e, p1
+    q1 = _q1_batch(z)
     return np.where(series, 1.0 + z * q1, e), np.where(series, t * q1, p1)
 
 
-def _phi_batch(a, t):
-    z = a * t
-    series = (-_SERIES < z) & (z < _SERIES)
-    q1 = _q1_batch(z)
+def _q2_batch(z):
     q2 = _B10 * z + _B9
     q2 = q2 * z + _B8
     q2 = q2 * z + _B7
@@ -745,13 +748,25 @@ def _phi_batch(a, t):
     q2 = q2 * z + _B3
     q2 = q2 * z + _B2
     q2 = q2 * z + _B1
-    q2 = q2 * z + _B0
+    return q2 * z + _B0
+
+
+def _phi_batch(a, t):
+    # Each branch only where some device takes it (the values are the same either way).
+    z = a * t
+    series = (-_SERIES < z) & (z < _SERIES)
+    if series.all():
+        q1 = _q1_batch(z)
+        return 1.0 + z * q1, t * q1, t * t * _q2_batch(z)
     e = _exp_batch(z)
     with np.errstate(divide='ignore', invalid='ignore'):
         p1 = (e - 1.0) / a
         p2 = (p1 - t) / a
+    if not series.any():
+        return e, p1, p2
+    q1 = _q1_batch(z)
     return (np.where(series, 1.0 + z * q1, e), np.where(series, t * q1, p1),
-            np.where(series, t * t * q2, p2))
+            np.where(series, t * t * _q2_batch(z), p2))
 
 
 def factors_batch(c: BatchCoefficients) -> tuple:
@@ -923,6 +938,8 @@ def _from_rest_batch(c, m, fx, fy, wall_x, wall_y, mode):
 
 def _moving_batch(c, m, vx, vy, fx, fy, wall_x, wall_y, slip, mode):
     """Set the mode of devices m (moving) as _moving does."""
+    if not m.any():
+        return
     on = [vx == 0.0, vy == 0.0, vx + vy == 0.0, vx - vy == 0.0]
     anyz = on[0] | on[1] | on[2] | on[3]
     mode.set_slide(m & ~anyz, [_sgn_batch(vx), _sgn_batch(vy), _sgn_batch(vx + vy),
@@ -961,8 +978,9 @@ def _time_to_batch(y0, g, a, target, left):
 def _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, t):
     ex, p1x = _exp_phi1_batch(ax, t)
     ey, p1y = _exp_phi1_batch(ay, t)
-    return (mux * (vx0 * ex + gx * p1x) + muy * (vy0 * ey + gy * p1y),
-            mux * (ax * vx0 + gx) * ex + muy * (ay * vy0 + gy) * ey)
+    a, b, e, f = mux * vx0 * ex, mux * gx * p1x, muy * vy0 * ey, muy * gy * p1y
+    return ((a + b) + (e + f), mux * (ax * vx0 + gx) * ex + muy * (ay * vy0 + gy) * ey,
+            np.abs(a) + np.abs(b) + np.abs(e) + np.abs(f))
 
 
 def _root_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
@@ -970,7 +988,7 @@ def _root_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
     out = hi.copy()
     active = np.ones(t.shape, dtype=bool)
     for _ in range(MAX_ITERATIONS):
-        f, df = _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
+        f, df, size = _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
         pos = f > 0.0
         lo = np.where(active & pos, t, lo)
         hi = np.where(active & ~pos, t, hi)
@@ -979,7 +997,8 @@ def _root_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
         nt = np.where((lo <= nt) & (nt <= hi), nt, 0.5 * (lo + hi))
         tol = 1e-15 * nt
         step = nt - t
-        done = active & (((-tol <= step) & (step <= tol)) | (hi - lo <= 1e-15 * hi))
+        done = active & (((-tol <= step) & (step <= tol)) | (hi - lo <= 1e-15 * hi)
+                         | ((-4e-16 * size <= f) & (f <= 4e-16 * size)))
         out = np.where(done, nt, out)
         active &= ~done
         if not active.any():
@@ -998,7 +1017,7 @@ def _first_zero_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
         ts = _log_batch(ratio) / (ax - ay)
     ext = cand & (0.0 < ts) & (ts < left)
     ts = np.where(ext, ts, left)
-    fs, _ = _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
+    fs, _, _ = _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
     f0 = mux * vx0 + muy * vy0
     fall = d0 < 0.0
     need = ((ext & fall & (fs <= 0.0)) | (ext & ~fall & (f_end <= 0.0))
@@ -1043,87 +1062,97 @@ def _advance_batch(c, fac, x, y, dx, dy, fx, fy, xmin, xmax, ymin, ymax):
         full = left == tau
         slide = active & (mode.kind == SLIDE)
         line = active & (mode.kind == LINE)
-        # Slide pieces.
-        sg = mode.sg
-        gx, gy = _slide_g_batch(c, sg, fx, fy)
-        pex, pp1x, pp2x = _phi_batch(ax, left)
-        pey, pp1y, pp2y = _phi_batch(ay, left)
-        ex = np.where(full, fac[3], pex)
-        p1x = np.where(full, fac[4], pp1x)
-        p2x = np.where(full, fac[5], pp2x)
-        ey = np.where(full, fac[6], pey)
-        p1y = np.where(full, fac[7], pp1y)
-        p2y = np.where(full, fac[8], pp2y)
-        v1x, v1y = vx * ex + gx * p1x, vy * ey + gy * p1y
-        best = left.copy()
-        kind = np.full(n, -1)
-        if events:
-            ev = slide & ~(sg[0] * v1x > 0.0)
-            if ev.any():
-                best = np.where(ev, _time_to_batch(vx, gx, ax, 0.0, left), best)
-                kind = np.where(ev, 0, kind)
-            ev = slide & ~(sg[1] * v1y > 0.0)
-            if ev.any():
-                t = _time_to_batch(vy, gy, ay, 0.0, left)
-                take = ev & ((t < best) | (kind < 0))
-                best, kind = np.where(take, t, best), np.where(take, 1, kind)
-            si = np.flatnonzero(slide)
-            for d, muy in ((2, 1.0), (3, -1.0)):
-                if si.size:
-                    s = sg[d][si]
-                    t = np.full(n, -1.0)
-                    t[si] = _first_zero_batch(s, s * muy, vx[si], gx[si], ax[si], vy[si],
-                                              gy[si], ay[si], left[si], ex[si], ey[si],
-                                              s * (v1x[si] + muy * v1y[si]))
-                    take = slide & (t >= 0.0) & ((t < best) | (kind < 0))
-                    best, kind = np.where(take, t, best), np.where(take, d, kind)
-        s_done = slide & (kind < 0)
-        s_ev = slide & (kind >= 0)
-        bex, bp1x, bp2x = _phi_batch(ax, best)
-        bey, bp1y, bp2y = _phi_batch(ay, best)
-        sfin_q = (vx * p1x + gx * p2x, vy * p1y + gy * p2y)
-        snvx, snvy = vx * bex + gx * bp1x, vy * bey + gy * bp1y
-        sq = (vx * bp1x + gx * bp2x, vy * bp1y + gy * bp2y)
-        snvx = np.where(kind == 0, 0.0, snvx)
-        snvy = np.where(kind == 1, 0.0, np.where(kind == 2, -snvx,
-                                                 np.where(kind == 3, snvx, snvy)))
-        # Line pieces.
-        d, ss = mode.d, mode.ss
-        g, lam0, lam1 = _line_setup_batch(c, d, ss, fx, fy)
-        s0 = np.where(d == 0, vy, vx)
-        a = np.where(d == 0, ay, np.where(d == 1, ax, al))
-        pe, pp1, pp2 = _phi_batch(a, left)
-        fe = np.where(d == 1, fac[3], np.where(d == 0, fac[6], fac[9]))
-        fp1 = np.where(d == 1, fac[4], np.where(d == 0, fac[7], fac[10]))
-        fp2 = np.where(d == 1, fac[5], np.where(d == 0, fac[8], fac[11]))
-        e = np.where(full, fe, pe)
-        p1 = np.where(full, fp1, pp1)
-        p2 = np.where(full, fp2, pp2)
-        s1 = s0 * e + g * p1
-        lbest = left.copy()
+        no = np.zeros(n, dtype=bool)
+        zero = np.zeros(n)
+        s_done = s_ev = l_done = l_ev = no
+        v1x = v1y = snvx = snvy = s1 = qs_full = sn = qs = zero
+        sfin_q = sq = (zero, zero)
+        best = lbest = left
         lkind = np.full(n, -1)
-        if events:
-            ev = line & ~(ss * s1 > 0.0)
-            if ev.any():
-                lbest = np.where(ev, _time_to_batch(s0, g, a, 0.0, left), lbest)
-                lkind = np.where(ev, _STOP, lkind)
-            cap = _pick_batch(c.static, d)
-            lam_end = lam0 + lam1 * s1
-            ev = line & (lam1 != 0.0) & ~mode.wall & ((lam_end > cap) | (lam_end < -cap))
-            if ev.any():
-                lim = np.where(lam_end > cap, cap, -cap)
-                with np.errstate(divide='ignore', invalid='ignore'):
-                    target = (lim - lam0) / lam1
-                t = _time_to_batch(s0, g, a, target, left)
-                take = ev & ((t < lbest) | (lkind == -1))
-                lbest, lkind = np.where(take, t, lbest), np.where(take, _SLIP, lkind)
+        d = mode.d
+        # Slide pieces (skipped when no device slides: the values are the same).
+        if slide.any():
+            sg = mode.sg
+            gx, gy = _slide_g_batch(c, sg, fx, fy)
+            pex, pp1x, pp2x = _phi_batch(ax, left)
+            pey, pp1y, pp2y = _phi_batch(ay, left)
+            ex = np.where(full, fac[3], pex)
+            p1x = np.where(full, fac[4], pp1x)
+            p2x = np.where(full, fac[5], pp2x)
+            ey = np.where(full, fac[6], pey)
+            p1y = np.where(full, fac[7], pp1y)
+            p2y = np.where(full, fac[8], pp2y)
+            v1x, v1y = vx * ex + gx * p1x, vy * ey + gy * p1y
+            best = left.copy()
+            kind = np.full(n, -1)
+            if events:
+                ev = slide & ~(sg[0] * v1x > 0.0)
+                if ev.any():
+                    best = np.where(ev, _time_to_batch(vx, gx, ax, 0.0, left), best)
+                    kind = np.where(ev, 0, kind)
+                ev = slide & ~(sg[1] * v1y > 0.0)
+                if ev.any():
+                    t = _time_to_batch(vy, gy, ay, 0.0, left)
+                    take = ev & ((t < best) | (kind < 0))
+                    best, kind = np.where(take, t, best), np.where(take, 1, kind)
+                si = np.flatnonzero(slide)
+                for d, muy in ((2, 1.0), (3, -1.0)):
+                    if si.size:
+                        s = sg[d][si]
+                        t = np.full(n, -1.0)
+                        t[si] = _first_zero_batch(s, s * muy, vx[si], gx[si], ax[si], vy[si],
+                                                  gy[si], ay[si], left[si], ex[si], ey[si],
+                                                  s * (v1x[si] + muy * v1y[si]))
+                        take = slide & (t >= 0.0) & ((t < best) | (kind < 0))
+                        best, kind = np.where(take, t, best), np.where(take, d, kind)
+            s_done = slide & (kind < 0)
+            s_ev = slide & (kind >= 0)
+            bex, bp1x, bp2x = _phi_batch(ax, best)
+            bey, bp1y, bp2y = _phi_batch(ay, best)
+            sfin_q = (vx * p1x + gx * p2x, vy * p1y + gy * p2y)
+            snvx, snvy = vx * bex + gx * bp1x, vy * bey + gy * bp1y
+            sq = (vx * bp1x + gx * bp2x, vy * bp1y + gy * bp2y)
+            snvx = np.where(kind == 0, 0.0, snvx)
+            snvy = np.where(kind == 1, 0.0, np.where(kind == 2, -snvx,
+                                                     np.where(kind == 3, snvx, snvy)))
+        # Line pieces.
+        if line.any():
+            d, ss = mode.d, mode.ss
+            g, lam0, lam1 = _line_setup_batch(c, d, ss, fx, fy)
+            s0 = np.where(d == 0, vy, vx)
+            a = np.where(d == 0, ay, np.where(d == 1, ax, al))
+            pe, pp1, pp2 = _phi_batch(a, left)
+            fe = np.where(d == 1, fac[3], np.where(d == 0, fac[6], fac[9]))
+            fp1 = np.where(d == 1, fac[4], np.where(d == 0, fac[7], fac[10]))
+            fp2 = np.where(d == 1, fac[5], np.where(d == 0, fac[8], fac[11]))
+            e = np.where(full, fe, pe)
+            p1 = np.where(full, fp1, pp1)
+            p2 = np.where(full, fp2, pp2)
+            s1 = s0 * e + g * p1
+            lbest = left.copy()
+            lkind = np.full(n, -1)
+            if events:
+                ev = line & ~(ss * s1 > 0.0)
+                if ev.any():
+                    lbest = np.where(ev, _time_to_batch(s0, g, a, 0.0, left), lbest)
+                    lkind = np.where(ev, _STOP, lkind)
+                cap = _pick_batch(c.static, d)
+                lam_end = lam0 + lam1 * s1
+                ev = line & (lam1 != 0.0) & ~mode.wall & ((lam_end > cap) | (lam_end < -cap))
+                if ev.any():
+                    lim = np.where(lam_end > cap, cap, -cap)
+                    with np.errstate(divide='ignore', invalid='ignore'):
+                        target = (lim - lam0) / lam1
+                    t = _time_to_batch(s0, g, a, target, left)
+                    take = ev & ((t < lbest) | (lkind == -1))
+                    lbest, lkind = np.where(take, t, lbest), np.where(take, _SLIP, lkind)
+            l_done = line & (lkind == -1)
+            l_ev = line & (lkind != -1)
+            qs_full = s0 * p1 + g * p2
+            be, bp1, bp2 = _phi_batch(a, lbest)
+            sn = np.where(lkind == _STOP, 0.0, s0 * be + g * bp1)
+            qs = s0 * bp1 + g * bp2
         ex_, ey_ = _EX[d], _EY[d]
-        l_done = line & (lkind == -1)
-        l_ev = line & (lkind != -1)
-        qs_full = s0 * p1 + g * p2
-        be, bp1, bp2 = _phi_batch(a, lbest)
-        sn = np.where(lkind == _STOP, 0.0, s0 * be + g * bp1)
-        qs = s0 * bp1 + g * bp2
         # Finished devices.
         out_vx = np.where(s_done, v1x, np.where(l_done, ex_ * s1, out_vx))
         out_vy = np.where(s_done, v1y, np.where(l_done, ey_ * s1, out_vy))
@@ -1139,6 +1168,8 @@ def _advance_batch(c, fac, x, y, dx, dy, fx, fy, xmin, xmax, ymin, ymax):
         vx, vy = np.where(moved, nvx, vx), np.where(moved, nvy, vy)
         qx, qy = np.where(moved, qx + nqx, qx), np.where(moved, qy + nqy, qy)
         left = np.where(moved, left - np.where(s_ev, best, lbest), left)
+        if not moved.any():
+            continue
         stopped = moved & (vx == 0.0) & (vy == 0.0)
         slip = np.where(l_ev & (lkind == _SLIP), d, -1)
         new = _Mode(n)
@@ -1191,28 +1222,36 @@ def batch_step(c: BatchCoefficients, x: np.ndarray, y: np.ndarray, dx: np.ndarra
     qy = np.where(slide_ok, dy * fac[7] + gy * fac[8], 0.0)
     # At rest inside the holding octagon.
     at_rest = (dx == 0.0) & (dy == 0.0)
-    rest_ok = inside & at_rest & _in_octagon_batch(c.static, fx, fy)
-    # One group stuck, the collar sliding along its line, no event.
-    on_line = inside & ~moving & ~at_rest
-    d = np.where(dx == 0.0, 0, np.where(dy == 0.0, 1, np.where(ru == 0.0, 2, 3)))
-    s = np.where(d == 0, dy, dx)
-    ss = _sgn_batch(s)
-    g, lam0, lam1 = _line_setup_batch(c, d, ss, fx, fy)
-    cap = _pick_batch(c.static, d)
-    lam = lam0 + lam1 * s
-    k_e = np.where(d == 1, fac[3], np.where(d == 0, fac[6], fac[9]))
-    k_p1 = np.where(d == 1, fac[4], np.where(d == 0, fac[7], fac[10]))
-    k_p2 = np.where(d == 1, fac[5], np.where(d == 0, fac[8], fac[11]))
-    s1 = s * k_e + g * k_p1
-    lam_end = lam0 + lam1 * s1
-    line_ok = (on_line & (-cap <= lam) & (lam <= cap) & (ss * s1 > 0.0)
-               & (-cap <= lam_end) & (lam_end <= cap))
-    qs = s * k_p1 + g * k_p2
-    ex, ey = _EX[d], _EY[d]
-    vx = np.where(line_ok, ex * s1, vx)
-    vy = np.where(line_ok, ey * s1, vy)
-    qx = np.where(line_ok, ex * qs, qx)
-    qy = np.where(line_ok, ey * qs, qy)
+    rest_ok = np.zeros(n, dtype=bool)
+    ri = np.flatnonzero(inside & at_rest)
+    if ri.size:
+        rest_ok[ri] = _in_octagon_batch(tuple(a[ri] for a in c.static), fx[ri], fy[ri])
+    # One group stuck, the collar sliding along its line, no event (on those devices only).
+    line_ok = np.zeros(n, dtype=bool)
+    li = np.flatnonzero(inside & ~moving & ~at_rest)
+    if li.size:
+        lc = _Sub(c, li)
+        ldx, ldy = dx[li], dy[li]
+        d = np.where(ldx == 0.0, 0, np.where(ldy == 0.0, 1, np.where(ldx + ldy == 0.0, 2, 3)))
+        s = np.where(d == 0, ldy, ldx)
+        ss = _sgn_batch(s)
+        g, lam0, lam1 = _line_setup_batch(lc, d, ss, fx[li], fy[li])
+        cap = _pick_batch(lc.static, d)
+        lam = lam0 + lam1 * s
+        k_e = np.where(d == 1, fac[3][li], np.where(d == 0, fac[6][li], fac[9][li]))
+        k_p1 = np.where(d == 1, fac[4][li], np.where(d == 0, fac[7][li], fac[10][li]))
+        k_p2 = np.where(d == 1, fac[5][li], np.where(d == 0, fac[8][li], fac[11][li]))
+        s1 = s * k_e + g * k_p1
+        lam_end = lam0 + lam1 * s1
+        ok = ((-cap <= lam) & (lam <= cap) & (ss * s1 > 0.0)
+              & (-cap <= lam_end) & (lam_end <= cap))
+        qs = s * k_p1 + g * k_p2
+        ex, ey = _EX[d], _EY[d]
+        line_ok[li] = ok
+        vx[li] = np.where(ok, ex * s1, vx[li])
+        vy[li] = np.where(ok, ey * s1, vy[li])
+        qx[li] = np.where(ok, ex * qs, qx[li])
+        qy[li] = np.where(ok, ey * qs, qy[li])
     rest = ~(slide_ok | rest_ok | line_ok)
     if rest.any():
         i = np.flatnonzero(rest)
@@ -1230,7 +1269,6 @@ def batch_step(c: BatchCoefficients, x: np.ndarray, y: np.ndarray, dx: np.ndarra
     friction_y = np.where(rest_ok, -fy, (my * (vy - dy) - cc * qy) / tau - fy)
     nx = np.where(rest_ok, x, nx)
     ny = np.where(rest_ok, y, ny)
-    del n
     return (nx, ny, vx, vy, qx, qy, friction_x, friction_y, limits), memory
 
 
