@@ -32,8 +32,9 @@ events is linear with constant forcing, in one of three friction modes:
 Events are a sliding group's rate reaching zero (the sum of two exponentials
 for u and w: its single extremum is located first, so a rate that touches zero
 and turns back inside a step is caught), the collar stopping on a line, and a
-stuck line's force reaching its static capacity; each is found by bracketed,
-safeguarded Newton iteration on a monotone piece.  At an event the next mode is
+stuck line's force reaching its static capacity.  All but the u and w rates are
+one exponential, solved in closed form (a logarithm); the u and w rates by
+Newton's method kept inside a bracket on a monotone piece.  At an event the next mode is
 the maximal-dissipation one (:func:`corexy_sim.solvers.exact.solve_velocity`'s
 prox from rest; for one group at zero rate it reduces to the stiction rule: the
 group sticks if the force that holds it is within its *static* capacity).  The
@@ -41,7 +42,10 @@ step factors e^{a T}, phi1(T), phi2(T) are computed once per parameter set (in
 the solver's memory), so a step without events costs a few dozen float
 operations.  Stuck rates are exactly 0.0 (the collar's velocity is built from
 s along e), a state at rest is bit-for-bit constant.  Travel limits and
-saturation are as in the exact solver: the end stops act at step ends.
+saturation are as in the exact solver: the end stops act at step ends (a stop
+reached inside a step holds the collar there from the step's end on, and a
+collar in contact cannot move into the stop during the step), so a run that
+touches a travel limit is exact up to that step only.
 
 The exponential inside a step is computed from + - * / and ldexp only
 (:func:`_exp`), so :func:`batch_step`, the same step vectorized over N devices,
