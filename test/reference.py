@@ -298,9 +298,9 @@ class Reference:
 
     def simulate(self, signal, t_end: float, t_grid: np.ndarray,
                  discontinuities: Sequence[float] = (), x0: float = 0.0,
-                 y0: float = 0.0) -> dict:
+                 y0: float = 0.0, v0: Tuple[float, float] = (0.0, 0.0)) -> dict:
         """
-        Integrate from rest at (x0, y0) to t_end and sample on t_grid.
+        Integrate from (x0, y0) with velocity v0 [m/s] (default rest) to t_end, sample on t_grid.
 
         :param signal: t [s] -> (v1, v2) [V]; right-continuous
         :param t_end: end time [s]
@@ -310,7 +310,7 @@ class Reference:
         """
         t_grid = np.asarray(t_grid, dtype=float)
         out = np.full((4, t_grid.size), np.nan)
-        state = np.array([x0, y0, 0.0, 0.0])
+        state = np.array([x0, y0, float(v0[0]), float(v0[1])])
         cuts = [0.0] + [t for t in sorted(discontinuities) if 0.0 < t < t_end] + [t_end]
         self.events = 0
         for a, b in zip(cuts[:-1], cuts[1:]):
@@ -357,9 +357,10 @@ class Reference:
         return {'t': t_grid, 'x': out[0], 'y': out[1], 'dx': out[2], 'dy': out[3]}
 
     def simulate_zoh(self, signal: Callable[[float], Tuple[float, float]], time_step: float,
-                     steps: int, x0: float = 0.0, y0: float = 0.0) -> dict:
+                     steps: int, x0: float = 0.0, y0: float = 0.0,
+                     v0: Tuple[float, float] = (0.0, 0.0)) -> dict:
         """
-        Integrate from rest with v(k T) held over each step k, sampled at every step end.
+        Integrate from (x0, y0, v0) with v(k T) held over each step k, sampled at step ends.
 
         The input the node and every scenario apply: a zero-order hold on the
         command, one value per step.  Every step boundary is an input jump.
@@ -376,7 +377,7 @@ class Reference:
             return held[k]
 
         grid = np.arange(steps + 1) * time_step
-        return self.simulate(hold, steps * time_step, grid, list(grid[1:-1]), x0, y0)
+        return self.simulate(hold, steps * time_step, grid, list(grid[1:-1]), x0, y0, v0)
 
     def _decide(self, state, signal, t, zero, breakaway):
         dq = state[2:]

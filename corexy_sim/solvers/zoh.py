@@ -567,7 +567,7 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
     """
     if memory is None or memory[0] is not c:
         memory = _memory(c)
-    _, bounded, mx, my, cc, tau, ex, p1x, p2x, ey, p1y, p2y, fac = memory
+    _, bounded, mx, my, cc, tau, ax, ay, ex, p1x, p2x, ey, p1y, p2y, fac = memory
     if not bounded or (c.x_min < x < c.x_max and c.y_min < y < c.y_max):
         # The common cases, without events, inline (the hot path).
         ru, rw = dx + dy, dx - dy
@@ -579,23 +579,32 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
             gy = (fy - ((ky if dy > 0.0 else -ky) + ku - kw)) / my
             vx = dx * ex + gx * p1x
             vy = dy * ey + gy * p1y
-            # Each axis rate is monotone over the step; a u or w rate is bounded by the
-            # sum of its terms' ends nearer zero: no zero inside if that keeps its sign.
-            # Then every rate is nonzero at the end too: no group is stuck.
-            if vx * dx > 0.0 and vy * dy > 0.0:
-                a = dx if (dx < vx) == (ru > 0.0) else vx
-                b = dy if (dy < vy) == (ru > 0.0) else vy
-                if (a + b > 0.0) == (ru > 0.0) and a + b != 0.0:
+            # Each axis rate is monotone over the step, so the x and y rates keep their
+            # signs if their ends do.  A u or w rate whose ends keep the sign does too if
+            # it is monotone (its derivative, a sum of two exponentials, has the same
+            # sign at both ends) or if the sum of its terms' ends nearer zero keeps it.
+            if (vx * dx > 0.0 and vy * dy > 0.0 and (vx + vy > 0.0) == (ru > 0.0)
+                    and (vx - vy > 0.0) == (rw > 0.0) and vx + vy != 0.0 and vx - vy != 0.0):
+                a, b = ax * dx + gx, ay * dy + gy
+                e, f = ax * vx + gx, ay * vy + gy
+                ok = (a + b) * (e + f) > 0.0
+                if not ok:
+                    a = dx if (dx < vx) == (ru > 0.0) else vx
+                    b = dy if (dy < vy) == (ru > 0.0) else vy
+                    ok = (a + b > 0.0) == (ru > 0.0) and a + b != 0.0
+                    a, b = ax * dx + gx, ay * dy + gy
+                if ok and not (a - b) * (e - f) > 0.0:
                     a = dx if (dx < vx) == (rw > 0.0) else vx
                     b = dy if (dy > vy) == (rw > 0.0) else vy
-                    if (a - b > 0.0) == (rw > 0.0) and a - b != 0.0:
-                        qx = dx * p1x + gx * p2x
-                        qy = dy * p1y + gy * p2y
-                        if not bounded:
-                            return (x + qx, y + qy, vx, vy, qx, qy,
-                                    (mx * (vx - dx) - cc * qx) / tau - fx,
-                                    (my * (vy - dy) - cc * qy) / tau - fy, 0), memory
-                        return _finish(c, x, y, dx, dy, fx, fy, vx, vy, qx, qy), memory
+                    ok = (a - b > 0.0) == (rw > 0.0) and a - b != 0.0
+                if ok:
+                    qx = dx * p1x + gx * p2x
+                    qy = dy * p1y + gy * p2y
+                    if not bounded:
+                        return (x + qx, y + qy, vx, vy, qx, qy,
+                                (mx * (vx - dx) - cc * qx) / tau - fx,
+                                (my * (vy - dy) - cc * qy) / tau - fy, 0), memory
+                    return _finish(c, x, y, dx, dy, fx, fy, vx, vy, qx, qy), memory
         elif dx == 0.0 and dy == 0.0:
             if _in_octagon(c.static, fx, fy):
                 return (x, y, 0.0, 0.0, 0.0, 0.0, -fx, -fy,
@@ -626,11 +635,11 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
 
 def _memory(c: Coefficients) -> tuple:
     # What every step reads, unpacked at once: c, any finite travel limit, M, C, T,
-    # the x and y step factors, and all the factors.
+    # the x and y decay rates and step factors, and all the factors.
     fac = factors(c)
     bounded = (c.x_min > -math.inf or c.x_max < math.inf or c.y_min > -math.inf
                or c.y_max < math.inf)
-    return (c, bounded, c.mass_x, c.mass_y, c.damping, c.time_step) + fac[3:9] + (fac,)
+    return (c, bounded, c.mass_x, c.mass_y, c.damping, c.time_step) + fac[0:2] + fac[3:9] + (fac,)
 
 
 def _finish(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
@@ -1212,14 +1221,18 @@ def batch_step(c: BatchCoefficients, x: np.ndarray, y: np.ndarray, dx: np.ndarra
     v1x = dx * fac[3] + gx * fac[4]
     v1y = dy * fac[6] + gy * fac[7]
     pu, pw = ru > 0.0, rw > 0.0
+    ends = ((v1x * dx > 0.0) & (v1y * dy > 0.0) & ((v1x + v1y > 0.0) == pu)
+            & ((v1x - v1y > 0.0) == pw) & (v1x + v1y != 0.0) & (v1x - v1y != 0.0))
+    a0x, a0y = fac[0] * dx + gx, fac[1] * dy + gy
+    a1x, a1y = fac[0] * v1x + gx, fac[1] * v1y + gy
     a = np.where((dx < v1x) == pu, dx, v1x)
     b = np.where((dy < v1y) == pu, dy, v1y)
-    ok_u = ((a + b > 0.0) == pu) & (a + b != 0.0)
+    ok_u = ((a0x + a0y) * (a1x + a1y) > 0.0) | (((a + b > 0.0) == pu) & (a + b != 0.0))
     a = np.where((dx < v1x) == pw, dx, v1x)
     b = np.where((dy > v1y) == pw, dy, v1y)
-    ok_w = ((a - b > 0.0) == pw) & (a - b != 0.0)
+    ok_w = ((a0x - a0y) * (a1x - a1y) > 0.0) | (((a - b > 0.0) == pw) & (a - b != 0.0))
     moving = (dx != 0.0) & (dy != 0.0) & (ru != 0.0) & (rw != 0.0)
-    slide_ok = inside & moving & (v1x * dx > 0.0) & (v1y * dy > 0.0) & ok_u & ok_w
+    slide_ok = inside & moving & ends & ok_u & ok_w
     vx = np.where(slide_ok, v1x, 0.0)
     vy = np.where(slide_ok, v1y, 0.0)
     qx = np.where(slide_ok, dx * fac[4] + gx * fac[5], 0.0)

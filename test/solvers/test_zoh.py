@@ -356,3 +356,46 @@ def test_octagon_boundary_in_every_direction(angle, tensions, time_step):
     outside = voltages_for(p, (extent + 1e-6) * direction[0], (extent + 1e-6) * direction[1])
     held, _ = _held(p, *outside, steps=10)
     assert not held
+
+
+def _dipping_states(count, seed=1, time_step=0.1):
+    """
+    Find sliding states whose u or w rate is positive at both ends of a step but dips to zero.
+
+    The test's own closed form, sampled finely: per axis v(t) = v0 e^{a t} + (g / a)
+    (e^{a t} - 1) with a = c / m and g = (F - sum_d k_d sigma_d d) / m (Eq. 34, kinetic
+    friction with the signs of v0).
+    """
+    ref = Reference(CoreXYParams(time_step=time_step))
+    a = ref.c / ref.m
+    t = np.linspace(0.0, time_step, 401)
+    rng = np.random.default_rng(seed)
+    found = []
+    while len(found) < count:
+        v0, force = rng.uniform(-1.0, 1.0, 2), rng.uniform(-10.0, 10.0, 2)
+        sigma = np.sign(DIRS @ v0)
+        g = (force - (ref.ck * sigma) @ DIRS) / ref.m
+        grow = np.exp(np.outer(a, t))
+        rates = DIRS @ (v0[:, None] * grow + (g / a)[:, None] * (grow - 1.0))
+        signed = sigma[:, None] * rates
+        if np.all(signed[:, [0, -1]] > 0.0) and np.any(signed < -1e-6):
+            found.append((v0, force))
+    return found
+
+
+@pytest.mark.parametrize('v0, force', _dipping_states(4))
+def test_rate_that_touches_zero_inside_a_step_is_caught(v0, force):
+    # Both ends of the step say "no sign change"; the reference (internal steps of at
+    # most 0.1 ms, so it sees the dip) switches modes inside the step.
+    p = CoreXYParams(time_step=0.1)
+    c = coefficients(p)
+    out, _ = zoh.step(c, 0.0, 0.0, float(v0[0]), float(v0[1]), float(force[0]),
+                      float(force[1]), None)
+    volts = voltages_for(p, *force)
+    r = Reference(p, max_step=1e-4).simulate_zoh(lambda t: volts, 0.1, 1, v0=tuple(v0))
+    assert r['x'][-1] == pytest.approx(out[0], abs=1e-9)
+    assert r['y'][-1] == pytest.approx(out[1], abs=1e-9)
+    assert r['dx'][-1] == pytest.approx(out[2], abs=1e-9)
+    assert r['dy'][-1] == pytest.approx(out[3], abs=1e-9)
+    assert len(zoh.step_pieces(c, 0.0, 0.0, float(v0[0]), float(v0[1]), float(force[0]),
+                               float(force[1]))) > 1
