@@ -399,3 +399,18 @@ def test_rate_that_touches_zero_inside_a_step_is_caught(v0, force):
     assert r['dy'][-1] == pytest.approx(out[3], abs=1e-9)
     assert len(zoh.step_pieces(c, 0.0, 0.0, float(v0[0]), float(v0[1]), float(force[0]),
                                float(force[1]))) > 1
+
+
+@pytest.mark.parametrize('time_step', [1e-3, 0.1])
+@pytest.mark.parametrize('motor, volts', [(1, 2.0), (1, -3.0), (2, 6.0), (2, -2.0)])
+def test_one_motor_moves_exactly_along_its_belt_diagonal(motor, volts, time_step):
+    p = CoreXYParams(time_step=time_step)
+    v = (volts, 0.0) if motor == 1 else (0.0, volts)
+    dev = CoreXYDevice(p, solver='zoh')
+    for _ in range(int(round(1.0 / time_step))):
+        dev.step(*v)
+        if motor == 1:
+            assert dev.theta_2 == 0.0 and dev.x == dev.y and dev.dx == dev.dy
+        else:
+            assert dev.theta_1 == 0.0 and dev.x == -dev.y and dev.dx == -dev.dy
+    assert abs(dev.x) > 0.1
