@@ -49,8 +49,11 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-77}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export PYTHONUNBUFFERED=1
 
+# colcon as a command where it is one, else as the module of the python that has it
+# (a pyenv python's console scripts may lack a shim).
+if command -v colcon > /dev/null; then colcon=(colcon); else colcon=(python3 -m colcon); fi
 echo "ros_tests: building corexy_sim from $repo in $ws"
-(cd "$ws" && colcon build --packages-select corexy_sim --base-paths "$repo" \
+(cd "$ws" && "${colcon[@]}" build --packages-select corexy_sim --base-paths "$repo" \
    --build-base "$ws/build" --install-base "$ws/install" \
    --event-handlers console_direct-) > "$ws/build.log" 2>&1 || {
   cat "$ws/build.log"; echo "ros_tests: colcon build failed" >&2; exit 1; }

@@ -105,7 +105,7 @@ class CoreXYDevice:
 
     @property
     def solver(self) -> str:
-        """The solver's name; setting it switches solvers (the solver's memory restarts)."""
+        """Get the solver's name; setting a name switches solvers (their memory restarts)."""
         return self._solver_name
 
     @solver.setter
