@@ -71,14 +71,14 @@ class NaiveAB2:
         hold = (dq == 0.0) & (np.abs(bv) <= np.abs(bs))
         ddq = np.where(hold, 0.0, ddq)
         mode = int(hold[0]) | 2 * int(hold[1])
-        T = self.T
+        tau = self.T
         if self.prev is None or self.prev[2] != mode:
-            dq_new = dq + T * ddq
-            step = T * dq
+            dq_new = dq + tau * ddq
+            step = tau * dq
         else:
             dq_prev, ddq_prev, _ = self.prev
-            dq_new = dq + T * (1.5 * ddq - 0.5 * ddq_prev)
-            step = T * (1.5 * dq - 0.5 * dq_prev)
+            dq_new = dq + tau * (1.5 * ddq - 0.5 * ddq_prev)
+            step = tau * (1.5 * dq - 0.5 * dq_prev)
         dq_new = np.where(hold, 0.0, dq_new)
         step = np.where(hold, 0.0, step)
         clamp = (dq != 0.0) & (dq_new * dq <= 0.0)

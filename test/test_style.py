@@ -42,10 +42,23 @@ def _python_files():
     return [f for f in files if f.is_file()]
 
 
+# The plugins whose codes setup.cfg selects (ament_flake8's set); flake8 --version names them.
+PINNED_PLUGINS = ('flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',
+                  'flake8-comprehensions', 'flake8-deprecated', 'flake8-docstrings',
+                  'flake8-quotes', 'flake8_import_order', 'mccabe', 'pycodestyle', 'pyflakes')
+
+
 @pytest.mark.linter
 @pytest.mark.flake8
 def test_flake8():
     pytest.importorskip('flake8', reason='flake8 is installed by .ci/run (pip install .[test])')
+    # flake8 --version wraps its plugin list anywhere, even inside a name.
+    version = ''.join(subprocess.run([sys.executable, '-m', 'flake8', '--version'], cwd=ROOT,
+                                     capture_output=True, text=True).stdout.split())
+    # A missing plugin would pass its checks silently: the answer must not depend on it.
+    missing = [name for name in PINNED_PLUGINS if name not in version]
+    assert not missing, f'flake8 plugins selected by setup.cfg are not installed: {missing} ' \
+        '(pip install ".[test]")'
     result = subprocess.run([sys.executable, '-m', 'flake8', *map(str, _python_files())],
                             cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
