@@ -23,7 +23,8 @@ batch of one reproduces :class:`~corexy_sim.device.CoreXYDevice` to the last bit
 No Python loop runs over devices.
 """
 
-from typing import Optional, Sequence, Union
+import numbers
+from typing import Any, Optional, Sequence, Union
 
 from corexy_sim.errors import InputError
 from corexy_sim.model.dynamics import batch_coefficients
@@ -31,6 +32,28 @@ from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
                                 group_flags)
 import numpy as np
+
+#: Most devices one batch takes (memory: about 1 KB per device while stepping).
+MAX_DEVICES = 10**8
+
+
+def _real_array(name: str, value: Any) -> np.ndarray:
+    # What CoreXYDevice accepts, as arrays: real numbers (ints and floats, not
+    # bools, complex numbers, strings or objects such as an int too large for a float).
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as e:
+        raise InputError(name, value, f'must be an array of real numbers ({e})') from None
+    if a.dtype.kind not in 'iuf':
+        raise InputError(name, value, f'must be real numbers, got dtype {a.dtype} (bool, '
+                         'complex, strings and objects are refused, as by CoreXYDevice)')
+    return a
+
+
+def _first(mask: np.ndarray, limit: int = 10) -> str:
+    idx = np.flatnonzero(mask)
+    more = f' and {len(idx) - limit} more' if len(idx) > limit else ''
+    return str(idx[:limit].tolist()) + more
 
 
 class BatchDevices:
@@ -48,34 +71,51 @@ class BatchDevices:
     def __init__(self, params: Union[CoreXYParams, Sequence[CoreXYParams], None] = None,
                  n: Optional[int] = None, solver: str = DEFAULT_SOLVER,
                  x: Union[float, np.ndarray] = 0.0, y: Union[float, np.ndarray] = 0.0):
-        self._step = get_solver(solver).batch_step
+        solver_def = get_solver(solver)
         if params is None or isinstance(params, CoreXYParams):
-            if n is None or n < 1:
-                raise ValueError(f'n = {n!r} is invalid: give n >= 1 with a single parameter set')
-            params = [params or CoreXYParams()] * n
+            if (isinstance(n, bool) or not isinstance(n, numbers.Integral)
+                    or not 1 <= n <= MAX_DEVICES):
+                raise InputError('n', n, f'give an integer 1 <= n <= {MAX_DEVICES} with a '
+                                 'single parameter set')
+            params = [params or CoreXYParams()] * int(n)
+        elif isinstance(params, (str, bytes)) or not isinstance(params, Sequence):
+            raise InputError('params', params, 'must be a CoreXYParams or a sequence of them')
         params = list(params)
         if not params:
-            raise ValueError('params is empty: need at least one device')
+            raise InputError('params', params, 'is empty: need at least one device')
+        self._c = batch_coefficients(params)
+        for p in self._c.distinct:
+            if not isinstance(p, CoreXYParams):
+                raise InputError('params', p, 'every entry must be a CoreXYParams')
+            solver_def.check(p)
+        self._step = solver_def.batch_step
         self.params = params
         self.n = len(params)
         self.solver = solver
-        self._c = batch_coefficients(params)
         self.reset(x, y)
 
     def reset(self, x: Union[float, np.ndarray] = 0.0,
               y: Union[float, np.ndarray] = 0.0) -> None:
-        """Put every collar at rest at (x, y) [m]."""
+        """
+        Put every collar at rest at (x, y) [m].
+
+        :raises InputError: as :meth:`CoreXYDevice.reset`: a non-real, non-finite or
+            out-of-limits position, or a shape other than () or (N,) (nothing changes)
+        """
         n = self.n
-        self.x = np.broadcast_to(np.asarray(x, dtype=np.float64), (n,)).copy()
-        self.y = np.broadcast_to(np.asarray(y, dtype=np.float64), (n,)).copy()
         c = self._c
-        for name, value, low, high in (('x', self.x, c.x_min, c.x_max),
-                                       ('y', self.y, c.y_min, c.y_max)):
-            bad = ~np.isfinite(value) | (value < low) | (value > high)
+        pos = {}
+        for name, value, low, high in (('x', x, c.x_min, c.x_max), ('y', y, c.y_min, c.y_max)):
+            a = _real_array(f'initial {name}', value)
+            if a.shape not in ((), (n,)):
+                raise InputError(f'initial {name}.shape', a.shape, f'must be () or ({n},)')
+            a = np.broadcast_to(a, (n,)).astype(np.float64)
+            bad = ~np.isfinite(a) | (a < low) | (a > high)
             if bad.any():
-                raise InputError(f'initial {name} of devices {np.flatnonzero(bad).tolist()}',
-                                 value[bad].tolist(),
+                raise InputError(f'initial {name} of devices {_first(bad)}', a[bad][:10].tolist(),
                                  'must be finite and within the travel limits')
+            pos[name] = a
+        self.x, self.y = pos['x'], pos['y']
         self.dx = np.zeros(n)
         self.dy = np.zeros(n)
         self.theta_1 = (self.x + self.y) / c.radius
@@ -102,26 +142,48 @@ class BatchDevices:
         :param voltages: [V], shape (N, 2): column 0 is v1, column 1 is v2
         :raises InputError: on a wrong shape or a non-finite voltage (nothing changes)
         """
-        v = np.asarray(voltages, dtype=np.float64)
+        v = _real_array('voltages', voltages)
         if v.shape != (self.n, 2):
             raise InputError('voltages.shape', v.shape,
                              f'the voltages have shape {v.shape}: expected ({self.n}, 2)')
+        v = v.astype(np.float64)
         bad = ~np.isfinite(v).all(axis=1)
         if bad.any():
-            raise InputError(f'voltages of devices {np.flatnonzero(bad).tolist()}',
-                             v[bad].tolist(), 'must be finite numbers')
+            raise InputError(f'voltages of devices {_first(bad)}', v[bad][:10].tolist(),
+                             'must be finite numbers')
         c = self._c
         lim = c.supply
         a1 = np.clip(v[:, 0], -lim, lim)
         a2 = np.clip(v[:, 1], -lim, lim)
+        # The article's history dict is updated in place: give it a copy, so that a
+        # rejected step leaves the batch unchanged.
+        memory = None if self._memory is None else dict(self._memory)
+        with np.errstate(over='ignore', invalid='ignore'):
+            fx, fy = c.gain * (a1 + a2), c.gain * (a1 - a2)
+            out, memory = self._step(c, self.x, self.y, self.dx, self.dy, fx, fy, memory)
+            x, y, dx, dy, sx, sy, friction_x, friction_y, limits = out
+            r = c.radius
+            theta_1 = self.theta_1 + (sx + sy) / r
+            theta_2 = self.theta_2 + (sx - sy) / r
+            # As CoreXYDevice.step: the state and everything derived when read (rates,
+            # currents, motor torques) must be finite, or the step is refused.
+            i1 = (a1 - c.back_emf * (dx + dy) / r) / c.resistance
+            i2 = (a2 - c.back_emf * (dx - dy) / r) / c.resistance
+            total = (x + y + fx + fy + theta_1 + theta_2 + friction_x + friction_y
+                     + c.torque_constant * i1 + c.torque_constant * i2 + (dx + dy) / r
+                     + (dx - dy) / r + (dx - self.dx) / c.time_step
+                     + (dy - self.dy) / c.time_step)
+            bad = ~np.isfinite(total)
+        if bad.any():
+            raise InputError(f'voltages of devices {_first(bad)}', v[bad][:10].tolist(),
+                             'the step would leave a non-finite state: the voltages, or the '
+                             'state they act on, are too large for these parameters; '
+                             'nothing changed')
+        self._memory = memory
         self.saturated = (a1 != v[:, 0]) | (a2 != v[:, 1])
-        fx, fy = c.gain * (a1 + a2), c.gain * (a1 - a2)
-        out, self._memory = self._step(c, self.x, self.y, self.dx, self.dy, fx, fy, self._memory)
-        self.x, self.y, dx, dy, sx, sy, self.friction_x, self.friction_y, self._limits = out
-        self.dx, self.dy = dx, dy
-        r = c.radius
-        self.theta_1 = self.theta_1 + (sx + sy) / r
-        self.theta_2 = self.theta_2 + (sx - sy) / r
+        self.x, self.y, self.dx, self.dy = x, y, dx, dy
+        self.friction_x, self.friction_y, self._limits = friction_x, friction_y, limits
+        self.theta_1, self.theta_2 = theta_1, theta_2
         self.v1, self.v2 = a1, a2
         self.step_count += 1
 

@@ -95,8 +95,10 @@ class CoreXYDevice:
 
     def __init__(self, params: Optional[CoreXYParams] = None, solver: str = DEFAULT_SOLVER,
                  x: float = 0.0, y: float = 0.0):
-        self.solver = solver
+        if params is not None and not isinstance(params, CoreXYParams):
+            raise InputError('params', params, 'must be a CoreXYParams (or None for Table 1)')
         self.params = params if params is not None else CoreXYParams()
+        self.solver = solver
         self._coef = coefficients(self.params)
         self._bounds()
         self.reset(x, y)
@@ -110,7 +112,15 @@ class CoreXYDevice:
 
     @solver.setter
     def solver(self, name: str) -> None:
-        self._step = get_solver(name).step
+        """
+        Switch solvers.
+
+        :raises InputError: for an unknown name
+        :raises ParameterError: if that solver cannot step the current parameters stably
+        """
+        solver = get_solver(name)
+        solver.check(self.params)
+        self._step = solver.step
         self._solver_name = name
         self._memory = None
 
@@ -118,8 +128,12 @@ class CoreXYDevice:
         """
         Check that a parameter set can replace the current one now.
 
-        :raises ParameterError: if its travel limits do not contain the collar.
+        :raises ParameterError: if its travel limits do not contain the collar, or the
+            current solver cannot step it stably (its time step).
         """
+        if not isinstance(params, CoreXYParams):
+            raise InputError('params', params, 'must be a CoreXYParams')
+        get_solver(self._solver_name).check(params)
         for low, high, value in (('x_min', 'x_max', self.x), ('y_min', 'y_max', self.y)):
             if not getattr(params, low) <= value <= getattr(params, high):
                 name = low if value < getattr(params, low) else high
@@ -206,30 +220,52 @@ class CoreXYDevice:
         lim = c.supply
         a1 = lim if v1 > lim else (-lim if v1 < -lim else v1)
         a2 = lim if v2 > lim else (-lim if v2 < -lim else v2)
-        self.saturated = a1 != v1 or a2 != v2
-        self.v1_command, self.v2_command = v1, v2
-        self.v1, self.v2 = a1, a2
         g = c.gain
         fx, fy = g * (a1 + a2), g * (a1 - a2)
         dx0, dy0 = self.dx, self.dy
-        out, self._memory = self._step(c, self.x, self.y, dx0, dy0, fx, fy, self._memory)
-        self.x, self.y, dx, dy, sx, sy, self.friction_x, self.friction_y, self.flags = out
-        self.dx, self.dy = dx, dy
+        out, memory = self._step(c, self.x, self.y, dx0, dy0, fx, fy, self._memory)
+        x, y, dx, dy, sx, sy, friction_x, friction_y, flags = out
         tau = c.time_step
-        self.ax, self.ay = (dx - dx0) / tau, (dy - dy0) / tau
+        ax, ay = (dx - dx0) / tau, (dy - dy0) / tau
         r = c.radius
         # Motor angles integrate the same displacement, so a stuck group's motor
         # angle stays bit-for-bit constant.
-        self.theta_1 += (sx + sy) / r
-        self.theta_2 += (sx - sy) / r
+        theta_1 = self.theta_1 + (sx + sy) / r
+        theta_2 = self.theta_2 + (sx - sy) / r
         ke, res = c.back_emf, c.resistance
-        self.i1 = (a1 - ke * (dx + dy) / r) / res
-        self.i2 = (a2 - ke * (dx - dy) / r) / res
+        i1 = (a1 - ke * (dx + dy) / r) / res
+        i2 = (a2 - ke * (dx - dy) / r) / res
+        # Nothing non-finite leaves a step: s - s is 0.0 for a finite s and nan
+        # otherwise, and a sum is finite only if every term is (or none is huge), so
+        # one comparison covers the state and everything derived from it (rates,
+        # motor torques); the device is unchanged if it fails.
+        kt = c.torque_constant
+        total = (x + y + fx + fy + ax + ay + theta_1 + theta_2 + friction_x + friction_y
+                 + kt * i1 + kt * i2 + (dx + dy) / r + (dx - dy) / r)
+        if total - total != 0.0:
+            self._non_finite(v1, v2, x=x, y=y, dx=dx, dy=dy, i1=i1, i2=i2, tau_x=fx, tau_y=fy,
+                             friction_x=friction_x, friction_y=friction_y)
+        self._memory = memory
+        self.saturated = a1 != v1 or a2 != v2
+        self.v1_command, self.v2_command = v1, v2
+        self.v1, self.v2 = a1, a2
+        self.x, self.y, self.dx, self.dy, self.flags = x, y, dx, dy, flags
+        self.friction_x, self.friction_y = friction_x, friction_y
+        self.ax, self.ay = ax, ay
+        self.theta_1, self.theta_2 = theta_1, theta_2
+        self.i1, self.i2 = i1, i2
         self.tau_x, self.tau_y = fx, fy
         self.step_count += 1
         # t = t_base + n T rather than t += T, so sim time does not drift by rounding.
         self._steps_since_base += 1
         self.t = self._t_base + self._steps_since_base * tau
+
+    def _non_finite(self, v1: float, v2: float, **values: float) -> None:
+        bad = ', '.join(f'{k} = {v!r}' for k, v in values.items() if not math.isfinite(v))
+        raise InputError('voltage command', (v1, v2),
+                         f'the step would leave a non-finite state ({bad or "overflow"}) '
+                         f'at t = {self.t!r} s: the voltages, or the state they act on, are '
+                         'too large for these parameters; nothing changed')
 
     # -- status ---------------------------------------------------------------------
 
@@ -281,4 +317,7 @@ def _finite(value) -> bool:
         return math.isfinite(value)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return False
-    return math.isfinite(value)
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False

@@ -29,6 +29,21 @@ from typing import Any
 OFFLINE_EXTRA = 'pip install "corexy_sim[offline]"'
 
 
+def short_repr(value: Any, limit: int = 60) -> str:
+    """
+    Return ``repr(value)``, shortened if longer than ``limit`` characters (a huge int).
+
+    :param value: anything
+    :param limit: the longest repr kept whole
+    """
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    if isinstance(value, int):
+        return f'{text[:12]}...{text[-4:]} (an integer of {len(text.lstrip("-"))} digits)'
+    return f'{text[:limit - 20]}...{text[-12:]} ({len(text)} characters)'
+
+
 class CoreXYError(ValueError):
     """Base class: a value given to corexy_sim was rejected; nothing changed."""
 
@@ -40,7 +55,7 @@ class _NamedValueError(CoreXYError):
         self.name = name
         self.value = value
         self.rule = rule
-        super().__init__(f'{self._subject()} = {value!r} is invalid: {rule}')
+        super().__init__(f'{self._subject()} = {short_repr(value)} is invalid: {rule}')
 
     def _subject(self) -> str:
         return self.name

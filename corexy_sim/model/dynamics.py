@@ -23,11 +23,20 @@ q = (x, y) [m].  Friction (the vector b, Eq. 39) enters through the four group c
 a solver step needs.
 """
 
+import math
 from typing import Dict, Optional, Sequence, Tuple
 
+from corexy_sim.errors import ParameterError
 from corexy_sim.model.friction import article_torque_bounds, group_capacities
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
+
+#: Every coefficient a step uses (masses, gains, damping, capacities and their sums,
+#: the time step) must lie in this range [SI], or be exactly zero where zero is
+#: allowed.  A step multiplies at most a few of them with the state, so these
+#: bounds keep every intermediate far from the float range (about 1e-308 to 1e308);
+#: physical machines sit near 1e-6 to 1e4.
+DERIVED_RANGE = (1.0e-60, 1.0e60)
 
 
 def mass_matrix(p: CoreXYParams) -> np.ndarray:
@@ -76,6 +85,119 @@ def motor_currents(p: CoreXYParams, v1: float, v2: float,
     return (v1 - ke * (dx + dy) / r) / res, (v2 - ke * (dx - dy) / r) / res
 
 
+def _blame(p: CoreXYParams, names: Sequence[str]) -> str:
+    # The parameter furthest from 1 in magnitude is the likeliest cause of an
+    # out-of-range product of several (ties: the first listed).
+    def distance(name):
+        value = abs(getattr(p, name))
+        return abs(math.log10(value)) if value > 0.0 else -1.0
+    return max(names, key=distance)
+
+
+_MASS_X = ('collar_mass', 'pulley_inertia', 'rotor_inertia', 'pulley_radius')
+_MASS_Y = ('gantry_mass', 'collar_mass', 'pulley_inertia', 'rotor_inertia', 'pulley_radius')
+_GAIN = ('torque_constant', 'motor_resistance')
+_DAMPING = ('torque_constant', 'back_emf_constant', 'pulley_radius', 'motor_resistance')
+_EMF = ('back_emf_constant', 'pulley_radius', 'motor_resistance')
+_FRICTION = {
+    'x': ('belt_tension_1', 'belt_tension_2', 'mu_belt_1_static', 'mu_belt_2_static',
+          'friction_arm', 'mu_rail_x_static', 'collar_mass', 'gravity', 'pulley_radius'),
+    'y': ('mu_rail_y_static', 'gantry_mass', 'collar_mass', 'gravity', 'pulley_radius'),
+    'u': ('belt_tension_1', 'mu_belt_1_static', 'friction_arm'),
+    'w': ('belt_tension_2', 'mu_belt_2_static', 'friction_arm'),
+}
+
+
+def derived_quantities(p: CoreXYParams):
+    """
+    Return the coefficients a step computes from ``p``, with the parameters they come from.
+
+    :returns: tuples (name, value, unit, parameters it depends on, may it be zero)
+    """
+    mx, my = mass_diagonal(p)
+    caps = group_capacities(p)
+    cx, cy, cu, cw = caps
+    every = tuple(n for names in _FRICTION.values() for n in names)
+    out = [('time step T', p.time_step, 's', ('time_step',), False),
+           ("M_11 = m r + 8 J'/r + 2 J/r", mx, 'kg m', _MASS_X, False),
+           ("M_22 = (M + m) r + 4 J'/r + 2 J/r", my, 'kg m', _MASS_Y, False),
+           ('input gain Kt/R', input_gain(p), 'N m/V', _GAIN, False),
+           ('1/R', 1.0 / p.motor_resistance, '1/ohm', ('motor_resistance',), False),
+           ('1/r', 1.0 / p.pulley_radius, '1/m', ('pulley_radius',), False),
+           ('damping |C| = 2 Kt Ke/(r R)', -damping_coefficient(p), 'N s', _DAMPING, True),
+           ('back-EMF current gain Ke/(r R)',
+            p.back_emf_constant / (p.pulley_radius * p.motor_resistance), 'A s/m', _EMF,
+            True)]
+    for g, c in zip('xyuw', caps):
+        out.append((f'static capacity c_{g}', c, 'N m', _FRICTION[g], True))
+    # The sums the solvers and the dead zone form (torque bounds, octagon facets).
+    for label, value in (('c_x + c_u + c_w', cx + cu + cw), ('c_y + c_u + c_w', cy + cu + cw),
+                         ('c_x + c_y + 2 c_u', cx + cy + 2.0 * cu),
+                         ('c_x + c_y + 2 c_w', cx + cy + 2.0 * cw)):
+        out.append((label, value, 'N m', every, True))
+    if math.isfinite(p.supply_voltage):
+        out.append(('largest input torque 2 (Kt/R) supply_voltage',
+                    2.0 * input_gain(p) * p.supply_voltage, 'N m',
+                    ('supply_voltage',) + _GAIN, False))
+    return out
+
+
+def check_derived(p: CoreXYParams) -> None:
+    """
+    Check that every coefficient a step computes from ``p`` is in :data:`DERIVED_RANGE`.
+
+    :raises ParameterError: naming the parameter most likely responsible (the one
+        furthest from 1 among those the coefficient depends on), with the coefficient
+    """
+    low, high = DERIVED_RANGE
+    for label, value, unit, names, may_be_zero in derived_quantities(p):
+        # Small is harmless for what may be zero (nothing divides by it); divisors
+        # must not be tiny.
+        if math.isfinite(value) and (0.0 if may_be_zero else low) <= abs(value) <= high:
+            continue
+        nonzero = [n for n in names if getattr(p, n) != 0.0] or list(names)
+        culprit = _blame(p, nonzero)
+        span = f'at most {high:g}' if may_be_zero else f'between {low:g} and {high:g}'
+        raise ParameterError(culprit, getattr(p, culprit),
+                             f'gives {label} = {value!r} {unit}, which must be {span} so '
+                             f'that every step stays finite (from {", ".join(names)})')
+
+
+def explicit_time_step_limit(p: CoreXYParams, factor: float) -> float:
+    """
+    Return the largest stable time step of a solver explicit in the back-EMF damping [s].
+
+    The damping term of Eq. 34, M ddq = C dq, stepped explicitly multiplies the
+    velocity by 1 + T C/M per step (forward Euler); it decays only while
+    T < 2 M/|C|.  Two-step Adams-Bashforth is stable on the real axis only for
+    T < M/|C| (factor 1).
+
+    :param factor: 2 for forward Euler, 1 for AB2
+    :returns: factor min(M_11, M_22)/|C|, inf without back-EMF
+    """
+    damping = -damping_coefficient(p)
+    if damping == 0.0:
+        return math.inf
+    return factor * min(mass_diagonal(p)) / damping
+
+
+def check_explicit_time_step(p: CoreXYParams, factor: float, solver: str) -> None:
+    """
+    Raise unless ``p.time_step`` is below :func:`explicit_time_step_limit`.
+
+    :param factor: 2 for forward Euler, 1 for AB2
+    :param solver: the solver's name, for the message
+    :raises ParameterError: naming ``time_step``
+    """
+    limit = explicit_time_step_limit(p, factor)
+    if not p.time_step < limit:
+        raise ParameterError('time_step', p.time_step,
+                             f'must be < {limit:.6g} s with the {solver!r} solver: its '
+                             f'explicit back-EMF damping is unstable beyond {factor:g} M/|C| '
+                             f'(M = min(M_11, M_22) = {min(mass_diagonal(p)):.6g} kg m, '
+                             f'|C| = 2 Kt Ke/(r R) = {-damping_coefficient(p):.6g} N s)')
+
+
 class Coefficients:
     """
     Every constant a solver step needs, as plain floats (hot-path friendly).
@@ -121,7 +243,7 @@ class BatchCoefficients:
     no device has a finite travel limit, so that the steps can skip the end stops.
     """
 
-    __slots__ = Coefficients.__slots__ + ('n', 'finite_limits')
+    __slots__ = Coefficients.__slots__ + ('n', 'finite_limits', 'distinct')
 
     def __init__(self, coefs: Sequence[Coefficients], index: Optional[np.ndarray] = None):
         """
@@ -130,8 +252,17 @@ class BatchCoefficients:
         :param coefs: the distinct parameter sets' constants
         :param index: device -> entry of ``coefs``, shape (N,) (default: one entry each)
         """
-        take = (lambda a: a) if index is None else (lambda a: a[index])
         self.n = len(coefs) if index is None else len(index)
+        if index is None:
+            def take(a):
+                return a
+        elif len(coefs) == 1:
+            # One set shared by all (the common sweep over inputs): a fill, not a gather.
+            def take(a):
+                return np.full(self.n, a[0])
+        else:
+            def take(a):
+                return a[index]
         for name in Coefficients.__slots__:
             if name in ('static', 'kinetic', 'torque_bounds'):
                 columns = tuple(take(np.array(col, dtype=np.float64))
@@ -141,15 +272,23 @@ class BatchCoefficients:
             setattr(self, name, columns)
         self.finite_limits = bool(np.isfinite(np.concatenate(
             [self.x_min, self.x_max, self.y_min, self.y_max])).any())
+        self.distinct = ()
 
 
 def batch_coefficients(params: Sequence[CoreXYParams]) -> BatchCoefficients:
     """
     Precompute the solver constants of N parameter sets (arrays of shape (N,)).
 
-    Each distinct parameter set is computed once, however many devices share it.
+    Each distinct parameter set is computed once, however many devices share it:
+    devices holding the same object are grouped by identity (no hashing per
+    device), and the distinct objects by value.
     """
+    ids = np.fromiter(map(id, params), dtype=np.uint64, count=len(params))
+    unique_ids, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
     distinct: Dict[CoreXYParams, int] = {}
-    index = np.fromiter((distinct.setdefault(p, len(distinct)) for p in params),
-                        dtype=np.intp, count=len(params))
-    return BatchCoefficients([coefficients(p) for p in distinct], index)
+    slot = np.fromiter((distinct.setdefault(params[k], len(distinct)) for k in first.tolist()),
+                       dtype=np.intp, count=len(first))
+    out = BatchCoefficients([coefficients(p) for p in distinct], slot[inverse.reshape(-1)])
+    #: The distinct parameter sets, in the order of their constants.
+    out.distinct = tuple(distinct)
+    return out

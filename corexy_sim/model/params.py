@@ -21,6 +21,7 @@ are used in YAML files, on the command line and as ROS parameters.
 
 from dataclasses import asdict, dataclass, fields, replace
 import math
+import numbers
 from typing import Any, Dict, Mapping
 
 from corexy_sim.errors import ParameterError
@@ -79,6 +80,10 @@ class CoreXYParams:
     y_max: float = math.inf
 
     def __post_init__(self):
+        # Stored as Python floats whatever number type was given (an int too large for a
+        # float, a numpy scalar), so that every later computation is float arithmetic.
+        for name in PARAMETER_NAMES:
+            object.__setattr__(self, name, _as_float(name, getattr(self, name), strings=False))
         validate(self)
 
     def to_dict(self) -> Dict[str, float]:
@@ -93,6 +98,11 @@ class CoreXYParams:
         :param values: ``{name: number}``; unknown names are an error.
         :raises ParameterError: on an unknown name, a non-number or a broken rule.
         """
+        if not isinstance(values, Mapping):
+            raise ParameterError('parameters', values, 'must be a mapping of names to numbers')
+        for name, value in values.items():
+            if not isinstance(name, str):
+                raise ParameterError(repr(name), value, 'parameter names must be strings')
         return cls().replace(**dict(values))
 
     def replace(self, **changes: Any) -> 'CoreXYParams':
@@ -138,15 +148,22 @@ _LIMIT_PAIRS = (('x_min', 'x_max'), ('y_min', 'y_max'))
 _MAY_BE_INFINITE = ('supply_voltage', 'x_min', 'x_max', 'y_min', 'y_max')
 
 
-def _as_float(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        if isinstance(value, str):
-            try:
-                return float(value)
-            except ValueError:
-                pass
+def _as_float(name: str, value: Any, strings: bool = True) -> float:
+    if isinstance(value, str) and strings:
+        try:
+            value = float(value)
+        except ValueError:
+            raise ParameterError(name, value, 'must be a number') from None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(name, value, 'must be a number')
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:
+        raise ParameterError(name, value, f'must be representable as a float '
+                             f'(|value| <= {_FLOAT_MAX:.6g})') from None
+
+
+_FLOAT_MAX = 1.7976931348623157e308
 
 
 def validate(p: CoreXYParams) -> None:
@@ -185,3 +202,10 @@ def validate(p: CoreXYParams) -> None:
             raise ParameterError(high, hi, 'must be > -inf (use +inf to disable)')
         if not lo < hi:
             raise ParameterError(high, hi, f'must be > {low} = {lo!r}')
+        if not math.isfinite(hi - lo) and math.isfinite(lo) and math.isfinite(hi):
+            raise ParameterError(high, hi, f'the travel span {high} - {low} must be finite '
+                                 f'({low} = {lo!r})')
+    # What the solvers compute from the parameters must be in range too; the module
+    # that defines those quantities checks them (imported here: it imports this one).
+    from corexy_sim.model.dynamics import check_derived
+    check_derived(p)

@@ -33,6 +33,7 @@ one line below.
 
 from typing import Any, Callable, Dict, NamedTuple
 
+from corexy_sim.errors import InputError
 from corexy_sim.solvers import article, exact
 from corexy_sim.solvers.common import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, group_flags,
                                        StepOutput, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
@@ -45,14 +46,19 @@ class Solver(NamedTuple):
     step: Callable[..., Any]
     batch_step: Callable[..., Any]
     summary: str
+    #: ``check(params)`` raises ParameterError if the solver cannot step that set
+    #: stably (e.g. a time step beyond an explicit scheme's limit).
+    check: Callable[[Any], None]
 
 
 #: Every solver by name; the first is the default.
 SOLVERS: Dict[str, Solver] = {s.name: s for s in (
     Solver('exact', exact.step, exact.batch_step,
-           'velocity-level time stepping (Moreau, maximal dissipation); sticks exactly'),
+           'velocity-level time stepping (Moreau, maximal dissipation); sticks exactly',
+           exact.check_params),
     Solver('article', article.step, article.batch_step,
-           "the article's two-step Adams-Bashforth with its Section 3 mode logic"),
+           "the article's two-step Adams-Bashforth with its Section 3 mode logic",
+           article.check_params),
 )}
 
 #: The solver used when none is named.
@@ -63,12 +69,12 @@ def get_solver(name: str) -> Solver:
     """
     Return the registered solver called ``name``.
 
-    :raises ValueError: naming the known solvers, if there is none of that name
+    :raises InputError: (a ValueError) naming the known solvers, if there is none of that name
     """
     try:
         return SOLVERS[name]
     except (KeyError, TypeError):
-        raise ValueError(f'solver {name!r} is invalid: must be one of {tuple(SOLVERS)}') from None
+        raise InputError('solver', name, f'must be one of {tuple(SOLVERS)}') from None
 
 
 __all__ = ['AT_X_MAX', 'AT_X_MIN', 'AT_Y_MAX', 'AT_Y_MIN', 'DEFAULT_SOLVER', 'get_solver',

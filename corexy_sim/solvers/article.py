@@ -37,7 +37,9 @@ diagonal motion the u and w elements chatter: that is the article's method.
 
 from typing import Optional, Tuple
 
-from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
+from corexy_sim.model.dynamics import (BatchCoefficients, check_explicit_time_step,
+                                       Coefficients)
+from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch, StepOutput,
                                        STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 import numpy as np
@@ -45,6 +47,20 @@ import numpy as np
 #: AB2 history carried between steps: (dx, dy, ax, ay, stuck-axes mode) of the
 #: previous step, or None to restart with an Euler step.
 History = Optional[Tuple[float, float, float, float, int]]
+
+
+def check_params(p: CoreXYParams) -> None:
+    """
+    Check that the article's AB2 steps ``p`` stably.
+
+    Two-step Adams-Bashforth is stable on the negative real axis only for
+    |lambda| T < 1, so the back-EMF damping needs T < M/|C| (half the forward
+    Euler limit); beyond it the oscillating AB2 mode grows, and the sign clamp
+    turns it into chatter instead of a blow-up.
+
+    :raises ParameterError: naming ``time_step`` beyond that limit
+    """
+    check_explicit_time_step(p, 1.0, 'article')
 
 
 def _sign(value: float) -> int:

@@ -30,7 +30,9 @@ line end the step with a rate of exactly 0.0, so sticking is exact.
 
 from typing import Tuple
 
-from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
+from corexy_sim.model.dynamics import (BatchCoefficients, check_explicit_time_step,
+                                       Coefficients)
+from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch,
                                        soft_threshold_batch, StepOutput, STUCK_U, STUCK_W,
                                        STUCK_X, STUCK_Y)
@@ -40,6 +42,18 @@ import numpy as np
 #: the lines x = 0, y = 0, x + y = 0 and x - y = 0, counter-clockwise from +x.
 SECTORS = ((1, 1, 1, 1), (1, 1, 1, -1), (-1, 1, 1, -1), (-1, 1, -1, -1),
            (-1, -1, -1, -1), (-1, -1, -1, 1), (1, -1, -1, 1), (1, -1, 1, 1))
+
+
+def check_params(p: CoreXYParams) -> None:
+    """
+    Check that the exact solver steps ``p`` stably.
+
+    Friction is implicit (the minimization), the back-EMF damping explicit
+    (forward Euler in v_free): stable for T < 2 M/|C|.
+
+    :raises ParameterError: naming ``time_step`` beyond that limit
+    """
+    check_explicit_time_step(p, 2.0, 'exact')
 
 
 def _soft(value: float, threshold: float) -> float:
