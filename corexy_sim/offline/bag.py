@@ -29,11 +29,11 @@ Needs the ``rosbags`` library (the ``offline`` extra).
 
 from typing import Any, Dict, Mapping, Optional
 
+from corexy_sim.errors import require
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.ros.messages import (fill_diagnostics, fill_markers, MachineGeometry, MessageSet,
                                      rosbags_backend, TOPICS)
 
-OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
 #: rosbag2 metadata version (Jazzy writes and reads version 9).
 BAG_VERSION = 9
 #: Queue depth of the node's publishers, written as the offered QoS.
@@ -43,14 +43,21 @@ DIAGNOSTICS_PERIOD = 1.0
 MARKERS_PERIOD = 1.0 / 30.0
 
 
+def require_rosbags() -> None:
+    """
+    Check that the rosbags library is there.
+
+    :raises corexy_sim.errors.MissingExtra: with the install hint, if it is not
+    """
+    require('rosbags.rosbag2', 'writing bags')
+
+
 def _rosbags():
-    try:
-        from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
-                                        QosReliability, QosTime)
-        from rosbags.rosbag2 import StoragePlugin, Writer
-        from rosbags.typesys import get_typestore, Stores
-    except ImportError:
-        raise ImportError('writing bags needs the rosbags library; ' + OFFLINE_HINT) from None
+    require_rosbags()
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import get_typestore, Stores
     zero = QosTime(sec=0, nsec=0)
     qos = Qos(history=QosHistory.KEEP_LAST, depth=QOS_DEPTH,
               reliability=QosReliability.RELIABLE, durability=QosDurability.VOLATILE,

@@ -17,31 +17,50 @@
 
 Commands::
 
-    corexy-sim run SCENARIO.yaml --out DIR [--bag] [--plot]
+    corexy-sim run SCENARIO.yaml --out DIR [--bag] [--plot] [--force]
     corexy-sim dead-zone [--params FILE] [--set NAME=VALUE ...] [--format json|text]
-    corexy-sim figures --out DIR
+    corexy-sim figures --out DIR [--dpi N] [--force]
 
-Exit status: 0 on success, 2 for a bad command line, scenario, parameter or
-file, 1 if a needed optional library (the ``offline`` extra) is missing.
-Outputs are written into a temporary folder next to DIR and moved into DIR
-only when complete.
+Exit status (:data:`EXIT_STATUS`): 0 on success; 1 if an optional library (the
+``offline`` extra) is missing; 2 for any bad input (command line, scenario,
+parameter, file, output folder), with one line naming the field, the value and
+the rule; 128 + N when signal N ends the run (129 SIGHUP, 130 SIGINT / Ctrl-C,
+143 SIGTERM), after removing the temporary folder.  Outputs are written into a
+temporary folder next to DIR, which replaces DIR whole only when complete; DIR
+must be missing or empty unless ``--force``.  The work itself is done by
+:func:`corexy_sim.offline.runner.run_to_folder` (a Python API); this module only
+parses, prints and maps errors to exit codes.
 """
 
 import argparse
-import contextlib
 import json
+import math
 import os
-import shutil
 import sys
-import tempfile
+import threading
 import time
 from typing import List, Optional, Sequence
 
-from corexy_sim.errors import ParameterError
+from corexy_sim.errors import CoreXYError, MissingExtra, ParameterError
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
+from corexy_sim.offline.output import OutputError, terminate_on_signals, Terminated
+from corexy_sim.offline.runner import RunError
+from corexy_sim.offline.scenario import ScenarioError
+from corexy_sim.offline.signals import SignalError
 
-OFFLINE_HINT = 'pip install "corexy_sim[offline]"'
 EXIT_OK, EXIT_MISSING, EXIT_USAGE = 0, 1, 2
+#: Every exit status and its meaning (the README's "Exit status" paragraph).
+EXIT_STATUS = {
+    0: 'success',
+    1: 'an optional library is missing (the message says pip install "corexy_sim[offline]")',
+    2: 'bad input: command line, scenario, parameter, file or output folder; one line '
+       'names the field, the value and the rule; nothing is written',
+    129: 'ended by SIGHUP (128 + 1); the temporary folder is removed, DIR untouched',
+    130: 'ended by SIGINT / Ctrl-C (128 + 2); likewise',
+    143: 'ended by SIGTERM (128 + 15); likewise',
+}
+#: The resolutions ``figures --dpi`` accepts.
+DPI_RANGE = (10, 1000)
 
 _DESCRIPTION = """\
 A virtual CoreXY machine (belt-pulley XY stage) with dry friction and the coupled
@@ -78,10 +97,6 @@ class CliError(Exception):
     """A user error: printed without a traceback, exit status 2."""
 
 
-class MissingExtra(Exception):
-    """An optional library is missing: printed with the install hint, exit status 1."""
-
-
 def _progress_printer(label: str, stream=None):
     stream = stream or sys.stderr
     start = time.perf_counter()
@@ -98,128 +113,102 @@ def _progress_printer(label: str, stream=None):
     return report
 
 
-@contextlib.contextmanager
-def staged_output(out: str):
-    """
-    Yield a temporary folder next to ``out``; on success move its contents into ``out``.
-
-    On an exception the temporary folder is removed and ``out`` is untouched.
-
-    :param out: the output folder (created if missing; same-named entries are replaced)
-    """
-    out = os.path.abspath(out)
-    parent = os.path.dirname(out)
-    os.makedirs(parent, exist_ok=True)
-    tmp = tempfile.mkdtemp(prefix='.' + os.path.basename(out) + '.tmp-', dir=parent)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)
-    done = False
-    try:
-        yield tmp
-        done = True
-    finally:
-        if not done:
-            shutil.rmtree(tmp, ignore_errors=True)
-    if not os.path.exists(out):
-        os.rename(tmp, out)
-        return
-    if not os.path.isdir(out):
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise CliError(f'--out {out}: exists and is not a folder')
-    for name in sorted(os.listdir(tmp)):
-        target = os.path.join(out, name)
-        if os.path.isdir(target) and not os.path.islink(target):
-            shutil.rmtree(target)
-        os.replace(os.path.join(tmp, name), target)
-    os.rmdir(tmp)
-
-
 # -- run ------------------------------------------------------------------------------
 
 def cmd_run(args) -> int:
     """Run a scenario file into an output folder."""
     from corexy_sim.offline import runner
     from corexy_sim.offline import scenario
-    try:
-        scen = scenario.load(args.scenario)
-    except ImportError as e:
-        raise MissingExtra(str(e)) from None
-    except scenario.ScenarioError as e:
-        raise CliError(str(e)) from None
-    yaml = scenario.require_yaml()
+    scen = scenario.load(args.scenario)
     n = runner.step_count(scen.duration, scen.params.time_step)
     progress = None
+
+    def log(msg):
+        if not args.quiet:
+            print(f'run {os.path.basename(args.scenario)}: {msg}', file=sys.stderr, flush=True)
     if not args.quiet and (n >= 20000 or args.bag):
         progress = _progress_printer(f'run {os.path.basename(args.scenario)}')
-    with staged_output(args.out) as tmp:
-        observers = []
-        recorder = None
-        if args.bag:
-            try:
-                from corexy_sim.offline.bag import BagRecorder
-                recorder = BagRecorder(os.path.join(tmp, 'bag'), scen.params).start()
-            except ImportError as e:
-                raise MissingExtra(str(e)) from None
-            observers.append(recorder)
-        try:
-            traj = runner.run(scen.device(), scen.signal, scen.duration, progress=progress,
-                              observers=observers, chunk=max(1000, n // 20))
-        finally:
-            if recorder is not None:
-                recorder.close()
-        traj.write_csv(os.path.join(tmp, 'trajectory.csv'))
-        with open(os.path.join(tmp, 'scenario.yaml'), 'w') as f:
-            yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
-        if args.plot:
-            try:
-                from corexy_sim.offline import figures
-            except ImportError as e:
-                raise MissingExtra(str(e)) from None
-            figures.plot_run(traj, scen.params, os.path.join(tmp, 'trajectory.png'),
-                             title=scen.description or os.path.basename(args.scenario))
+    result = runner.run_to_folder(scen, args.out, bag=args.bag, plot=args.plot,
+                                  force=args.force, progress=progress, log=log)
     if not args.quiet:
-        print(f'wrote {len(traj)} steps to {os.path.join(args.out, "trajectory.csv")}'
+        print(f'wrote {result.steps} steps to {os.path.join(args.out, "trajectory.csv")}'
               + (f' and {os.path.join(args.out, "bag")}' if args.bag else ''), file=sys.stderr)
     return EXIT_OK
 
 
 # -- dead zone --------------------------------------------------------------------------
 
-def load_params_file(path: str) -> dict:
+def load_params_file(path: str, note=None) -> dict:
     """
-    Read parameters from YAML: a flat mapping or the ROS params-file shape.
+    Read physical parameters from YAML: a flat mapping or a ROS params file.
 
-    The ROS shape is ``NODE: {ros__parameters: {...}}`` (e.g. ``corexy_sim``,
-    or ``/**``); a single node entry is accepted.
+    The ROS shape is ``NODE: {ros__parameters: {...}}`` with any node key
+    (``corexy_sim``, ``/corexy_sim``, the wildcard ``/**``, a namespace, nested or
+    not); entries for the wildcard and for a node called ``corexy_sim`` are merged
+    (the node's win), or the only node entry is taken.  The node's own
+    parameters (``solver``, ``timer_period``, ..., ``use_sim_time``) are skipped
+    with a note; anything else unknown is an error (a typo).
 
     :param path: the file
+    :param note: called with a line about what was skipped (default: stderr)
     :raises CliError: if it cannot be read or has another shape
     """
+    from corexy_sim.offline.scenario import read_yaml
+    from corexy_sim.ros.node_params import NODE_PARAMETERS
     try:
-        from corexy_sim.offline.scenario import require_yaml
-        yaml = require_yaml()
-    except ImportError as e:
-        raise MissingExtra(str(e)) from None
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
+        data = read_yaml(path, '--params file')
     except OSError as e:
         raise CliError(f'--params {path}: cannot read: {e.strerror}') from None
-    except yaml.YAMLError as e:
-        raise CliError(f'--params {path}: not valid YAML: {e}') from None
+    except ValueError as e:
+        raise CliError(f'--params {path}: {e}') from None
     if data is None:
         return {}
     if not isinstance(data, dict):
         raise CliError(f'--params {path}: must be a mapping of parameter names to numbers')
-    nodes = [v for v in data.values() if isinstance(v, dict) and 'ros__parameters' in v]
+    nodes = _ros_nodes(data, '')
     if nodes:
-        if len(nodes) != 1 or len(data) != 1:
-            raise CliError(f'--params {path}: expected one node entry with ros__parameters')
-        data = nodes[0]['ros__parameters'] or {}
-        if not isinstance(data, dict):
-            raise CliError(f'--params {path}: ros__parameters must be a mapping')
-    return data
+        ours = [(key, values) for key, values in nodes
+                if key.rstrip('/').split('/')[-1] in ('**', '*', 'corexy_sim')]
+        if not ours and len(nodes) == 1:
+            ours = nodes
+        if not ours:
+            raise CliError(f'--params {path}: none of its node entries '
+                           f'({", ".join(k for k, _ in nodes)}) is corexy_sim or /**')
+        # The wildcard first, so that the node's own entry overrides it (as ROS does).
+        ours.sort(key=lambda item: item[0].rstrip('/').split('/')[-1] != '**')
+        merged = {}
+        for key, values in ours:
+            if values is None:
+                continue
+            if not isinstance(values, dict):
+                raise CliError(f'--params {path}: {key}.ros__parameters must be a mapping')
+            merged.update(values)
+        data = merged
+    skipped = [k for k in data if isinstance(k, str) and k not in PARAMETER_NAMES
+               and (k in NODE_PARAMETERS or k in _ROS_PARAMETERS or k.startswith('qos_'))]
+    if skipped:
+        (note or (lambda msg: print(msg, file=sys.stderr)))(
+            f'note: --params {path}: skipped the node parameters {", ".join(skipped)} '
+            '(not physical)')
+    return {k: v for k, v in data.items() if k not in skipped}
+
+
+#: Parameters every ROS 2 node has (not corexy_sim's own).
+_ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service', 'qos_overrides')
+
+
+def _ros_nodes(data: dict, prefix: str) -> list:
+    # (node key, ros__parameters) of every entry, nested namespaces included.
+    found = []
+    for key, value in data.items():
+        if not isinstance(value, dict):
+            continue
+        name = f'{prefix}/{key}' if prefix else str(key)
+        if 'ros__parameters' in value:
+            found.append((name, value['ros__parameters']))
+        else:
+            found += _ros_nodes(value, name)
+    return found
 
 
 def parse_sets(items: Sequence[str]) -> dict:
@@ -231,6 +220,7 @@ def parse_sets(items: Sequence[str]) -> dict:
     out = {}
     for item in items or ():
         name, sep, value = item.partition('=')
+        value = value.strip()
         if not sep or not name.strip():
             raise CliError(f'--set {item!r}: expected NAME=VALUE, e.g. belt_tension_1=2.0')
         out[name.strip()] = value.strip()
@@ -244,7 +234,8 @@ def params_from_args(args) -> CoreXYParams:
     try:
         return CoreXYParams.from_dict(values)
     except ParameterError as e:
-        raise CliError(str(e)) from None
+        where = f'--params {args.params}: ' if args.params else ''
+        raise CliError(where + str(e)) from None
 
 
 def format_dead_zone_text(p: CoreXYParams, s: dict) -> str:
@@ -272,15 +263,50 @@ def format_dead_zone_text(p: CoreXYParams, s: dict) -> str:
     return '\n'.join(lines)
 
 
+def dead_zone_notes(p: CoreXYParams, s: dict) -> List[str]:
+    """
+    Say in words what the extreme values of a dead-zone summary mean.
+
+    :param p: the parameters
+    :param s: :func:`corexy_sim.model.dead_zone.summary` of them
+    :returns: sentences (empty for an ordinary machine)
+    """
+    notes = []
+    if not any(s['group_capacities'].values()):
+        notes.append('no static friction (every capacity is 0): the dead zone is the single '
+                     'point v = 0, any nonzero voltage moves the collar; the bounds are 0')
+    supply = p.supply_voltage
+    if math.isinf(supply):
+        notes.append('supply_voltage is infinite: the voltages never saturate, so every '
+                     'bound can be reached')
+    else:
+        for key, motor in (('v1', 'motor 1'), ('v2', 'motor 2')):
+            if s['motor_bounds'][key] >= supply:
+                notes.append(f'{motor} alone cannot leave the dead zone: its bound '
+                             f'{s["motor_bounds"][key]:.6g} V is at or above supply_voltage '
+                             f'= {supply:g} V')
+        if s['voltage_bounds']['sum'] >= 2.0 * supply:
+            notes.append("the article's |v1 + v2| bound is at or above 2 supply_voltage: its "
+                         'x axis never breaks away')
+        if s['voltage_bounds']['diff'] >= 2.0 * supply:
+            notes.append("the article's |v1 - v2| bound is at or above 2 supply_voltage: its "
+                         'y axis never breaks away')
+    return notes
+
+
 def cmd_dead_zone(args) -> int:
     """Print the dead zone of a parameter set."""
     from corexy_sim.model.dead_zone import summary
     p = params_from_args(args)
     s = summary(p)
+    s['notes'] = dead_zone_notes(p, s)
     if args.format == 'json':
-        print(json.dumps(s, indent=2))
+        # Strict JSON: a non-finite number is a bug here, never 'Infinity' in the output.
+        print(json.dumps(s, indent=2, allow_nan=False))
     else:
         print(format_dead_zone_text(p, s))
+        for line in s['notes']:
+            print('note: ' + line)
     return EXIT_OK
 
 
@@ -288,12 +314,16 @@ def cmd_dead_zone(args) -> int:
 
 def cmd_figures(args) -> int:
     """Make every figure of the article."""
-    try:
-        from corexy_sim.offline import figures
-    except ImportError as e:
-        raise MissingExtra(str(e)) from None
+    from corexy_sim.errors import require
+    from corexy_sim.offline.output import check_out, StagedFolder
+    low, high = DPI_RANGE
+    if not low <= args.dpi <= high:
+        raise CliError(f'--dpi = {args.dpi} is invalid: must be between {low} and {high}')
+    require('matplotlib', 'figures')
+    real = check_out(args.out, force=args.force)
+    from corexy_sim.offline import figures
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    with staged_output(args.out) as tmp:
+    with StagedFolder(real) as tmp:
         made = figures.make_all(tmp, dpi=args.dpi, log=log)
     if not args.quiet:
         for name in made:
@@ -317,6 +347,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--bag', action='store_true',
                      help='also write a rosbag2 (MCAP) of the node topics to DIR/bag')
     run.add_argument('--plot', action='store_true', help='also write DIR/trajectory.png')
+    run.add_argument('--force', action='store_true',
+                     help='replace an existing non-empty DIR whole (never merged)')
     run.add_argument('--quiet', '-q', action='store_true', help='no progress output')
     run.set_defaults(func=cmd_run)
 
@@ -339,7 +371,10 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Run every experiment the article's Figs. 4-10 describe "
                                      'and write one PNG each into DIR (takes about a minute).')
     fig.add_argument('--out', required=True, metavar='DIR', help='output folder')
-    fig.add_argument('--dpi', type=int, default=100, help='resolution (default 100)')
+    fig.add_argument('--dpi', type=int, default=100,
+                     help=f'resolution, {DPI_RANGE[0]} to {DPI_RANGE[1]} (default 100)')
+    fig.add_argument('--force', action='store_true',
+                     help='replace an existing non-empty DIR whole (never merged)')
     fig.add_argument('--quiet', '-q', action='store_true', help='no progress output')
     fig.set_defaults(func=cmd_figures)
     return parser
@@ -350,21 +385,36 @@ def main(argv: Optional[List[str]] = None) -> int:
     Run ``corexy-sim``.
 
     :param argv: arguments without the program name (default: ``sys.argv[1:]``)
-    :returns: the exit status
+    :returns: the exit status (see :data:`EXIT_STATUS`)
     """
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    name = f'corexy-sim {args.command}'
     try:
+        if threading.current_thread() is threading.main_thread():
+            with terminate_on_signals():
+                return args.func(args)
         return args.func(args)
-    except CliError as e:
-        print(f'corexy-sim {args.command}: error: {e}', file=sys.stderr)
-        return EXIT_USAGE
-    except (MissingExtra, ImportError) as e:
-        print(f'corexy-sim {args.command}: error: {e}\n  {OFFLINE_HINT}', file=sys.stderr)
+    except MissingExtra as e:
+        print(f'{name}: error: {e}', file=sys.stderr)
         return EXIT_MISSING
+    except (CliError, CoreXYError, OutputError, RunError, ScenarioError, SignalError) as e:
+        # Every user error: one line, no traceback (anything else is a bug and shows one).
+        print(f'{name}: error: {_one_line(e)}', file=sys.stderr)
+        return EXIT_USAGE
+    except Terminated as e:
+        print(f'{name}: {e}; nothing was written', file=sys.stderr)
+        return e.exit_status
+    except KeyboardInterrupt:
+        print(f'{name}: interrupted; nothing was written', file=sys.stderr)
+        return 130
+
+
+def _one_line(error: BaseException) -> str:
+    return ' '.join(str(error).split())
 
 
 if __name__ == '__main__':

@@ -32,6 +32,7 @@ import os
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import require
 from corexy_sim.model import dead_zone
 from corexy_sim.model.dynamics import coefficients, input_gain
 from corexy_sim.model.friction import group_capacities
@@ -41,7 +42,6 @@ from corexy_sim.offline import signals
 from corexy_sim.solvers import get_solver
 import numpy as np
 
-OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
 
 #: Frequency of the article's circle input [Hz] (not given in the article).
 CIRCLE_FREQUENCY = 0.5
@@ -61,10 +61,7 @@ _SOLVER_STYLE = {'exact': '-', 'article': '--'}
 
 
 def _plt():
-    try:
-        import matplotlib
-    except ImportError:
-        raise ImportError('figures need matplotlib; ' + OFFLINE_HINT) from None
+    matplotlib = require('matplotlib', 'figures')
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     return plt

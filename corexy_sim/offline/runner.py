@@ -13,19 +13,24 @@
 # limitations under the License.
 
 """
-The offline run loop: step a device through an input signal, collect a trajectory.
+The offline run loop: step a device through an input signal, stream or collect the rows.
 
-The loop is lean: the input is sampled for every step at once, each step reads
-a few floats off the device into a preallocated list, and the columns are built
-with numpy at the end.  Optional observers (the bag writer) see the device after
-every step.
+:func:`stream` is the loop: the input is sampled one chunk of steps at a time,
+each step reads a few floats off the device, and every chunk goes to the sinks
+as named columns, so memory does not grow with the duration.  :func:`run`
+collects the rows into a :class:`Trajectory` (in memory); :func:`run_to_folder`
+writes a scenario's outputs (CSV, scenario.yaml, optional bag and plot) into a
+folder that is either complete or untouched.  Optional observers (the bag
+writer) see the device after every step.
 """
 
 import math
 import operator
-from typing import Callable, Dict, Optional, Sequence
+import os
+from typing import Callable, Dict, List, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import InputError
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
 from corexy_sim.solvers import STUCK_U, STUCK_W, STUCK_X, STUCK_Y
 import numpy as np
@@ -39,6 +44,15 @@ STATE_COLUMNS = ('t', 'x', 'y', 'vx', 'vy', 'v1', 'v2', 'i1', 'i2')
 COLUMNS = STATE_COLUMNS + tuple(f for f in DEAD_ZONE_FIELDS if f not in STATE_COLUMNS)
 #: Columns holding booleans (written as 0 / 1).
 BOOL_COLUMNS = ('stuck_x', 'stuck_y', 'stuck_u', 'stuck_w', 'saturated')
+#: Most steps a run may have: beyond 2**53 the step index k of t = k T is no
+#: longer exact in float arithmetic.
+MAX_STEPS = 2 ** 53
+#: The shortest CSV row (every field one digit) [bytes], for the free-space check.
+MIN_CSV_ROW_BYTES = 2 * len(COLUMNS)
+#: Rows kept for ``--plot`` at most (evenly spaced), whatever the duration.
+PLOT_ROWS = 20000
+#: Memory a collected trajectory takes per step [bytes] (the row tuple, then columns).
+COLLECT_BYTES_PER_STEP = 400
 
 #: Fields read off the device every step (flags decode into the stuck_* columns).
 _PER_STEP = ('t', 'x', 'y', 'dx', 'dy', 'v1', 'v2', 'i1', 'i2', 'flags', 'tau_x', 'tau_y',
@@ -51,6 +65,21 @@ _RENAME = {'dx': 'vx', 'dy': 'vy'}
 Signal = Callable[[float], Sequence[float]]
 Progress = Callable[[int, int], None]
 Observer = Callable[[CoreXYDevice], None]
+#: A sink takes (index of the chunk's first step, {column: array of the chunk}).
+Sink = Callable[[int, Dict[str, np.ndarray]], None]
+
+
+class RunError(ValueError):
+    """
+    A run stopped on bad input part-way; the message names the field and the time.
+
+    :param field: ``'input'`` (the signal) or ``'duration'``
+    :param message: what is wrong
+    """
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        super().__init__(f'field {field!r}: {message}')
 
 
 class Trajectory:
@@ -86,24 +115,85 @@ class Trajectory:
         :param path: the file to write
         :param digits: significant digits of the float columns
         """
-        n = len(self)
-        fmt = f'%.{digits}g'
+        with CsvSink(path, digits) as sink:
+            sink(0, self._cols)
+
+
+class CsvSink:
+    """
+    Write chunks of rows to a CSV file as they come (header line of :data:`COLUMNS`).
+
+    :param path: the file to create
+    :param digits: significant digits of the float columns
+    """
+
+    def __init__(self, path: str, digits: int = 12):
+        self.fmt = f'%.{digits}g'
+        self.rows = 0
+        self._file = open(path, 'w', newline='', encoding='utf-8')
+        self._file.write(','.join(COLUMNS) + '\n')
+
+    def __call__(self, start: int, cols: Dict[str, np.ndarray]) -> None:
+        """Append one chunk of rows (columns of equal length)."""
+        n = len(cols['t'])
+        if not n:
+            return
+        fmt = self.fmt
         cells = []
         for name in COLUMNS:
-            col = self._cols[name]
+            col = cols[name]
             if name in BOOL_COLUMNS:
                 strings = np.where(col, '1', '0').tolist()
-            elif n and np.all(col == col[0]):
+            elif np.all(col == col[0]):
                 strings = [fmt % col[0]] * n
             else:
                 strings = [fmt % v for v in col.tolist()]
             cells.append(strings)
-        with open(path, 'w', newline='') as f:
-            f.write(','.join(COLUMNS))
-            f.write('\n')
-            if n:
-                f.write('\n'.join(map(','.join, zip(*cells))))
-                f.write('\n')
+        self._file.write('\n'.join(map(','.join, zip(*cells))))
+        self._file.write('\n')
+        self.rows += n
+
+    def close(self) -> None:
+        """Flush and close the file."""
+        self._file.close()
+
+    def __enter__(self) -> 'CsvSink':
+        """Return the sink."""
+        return self
+
+    def __exit__(self, *exc) -> None:
+        """Close the file."""
+        self.close()
+
+
+class Collector:
+    """
+    Keep rows in memory: every one, or every ``stride``-th and the last (for a plot).
+
+    :param stride: keep the rows whose step index is a multiple of it (1: all)
+    :param last: index of the final step, always kept (None: not known)
+    """
+
+    def __init__(self, stride: int = 1, last: Optional[int] = None):
+        self.stride, self.last = max(1, int(stride)), last
+        self._chunks: List[Dict[str, np.ndarray]] = []
+
+    def __call__(self, start: int, cols: Dict[str, np.ndarray]) -> None:
+        """Keep the chunk's selected rows."""
+        n = len(cols['t'])
+        if self.stride == 1:
+            keep = slice(None)
+        else:
+            idx = np.arange(start, start + n)
+            keep = (idx % self.stride == 0) | (idx == self.last)
+        self._chunks.append({k: np.asarray(v)[keep] for k, v in cols.items()})
+
+    def trajectory(self) -> Trajectory:
+        """Return the kept rows as a :class:`Trajectory`."""
+        if not self._chunks:
+            return Trajectory(_columns([], None))
+        return Trajectory({name: np.concatenate([c[name] for c in self._chunks])
+                           for name in COLUMNS})
 
 
 def step_count(duration: float, time_step: float) -> int:
@@ -111,58 +201,117 @@ def step_count(duration: float, time_step: float) -> int:
     Return the number of steps that cover ``duration`` [s] with steps of ``time_step`` [s].
 
     A duration that is a whole number of steps up to rounding gives exactly that number.
+
+    :raises InputError: if that number exceeds :data:`MAX_STEPS` (or is not finite)
     """
-    return max(0, int(math.ceil(duration / time_step - 1e-9)))
+    steps = duration / time_step - 1e-9
+    if not steps <= MAX_STEPS:
+        raise InputError('duration', duration, f'gives {steps:.3g} steps of {time_step!r} s: '
+                         f'at most {MAX_STEPS} (2**53) steps can be run')
+    return max(0, int(math.ceil(steps)))
+
+
+def stream(device: CoreXYDevice, signal, duration: float, sinks: Sequence[Sink] = (),
+           progress: Optional[Progress] = None, observers: Sequence[Observer] = (),
+           chunk: int = 5000) -> int:
+    """
+    Step ``device`` through ``signal`` for ``duration`` seconds, handing rows to ``sinks``.
+
+    Step k (k = 0, 1, ...) applies the voltages ``signal`` gives at the start
+    of the step, t = t0 + k T (zero-order hold).  Memory is one chunk of rows.
+
+    :param device: the machine, in its initial state (it is stepped in place)
+    :param signal: ``signal.sample(times)`` -> shape (n, 2) [V], or a callable
+        ``t -> (v1, v2)`` [V]
+    :param duration: simulated time [s]
+    :param sinks: each called as ``sink(first_step, columns)`` after every chunk
+    :param progress: called as ``progress(steps_done, steps_total)`` after every chunk
+    :param observers: each called with the device after every step
+    :param chunk: steps per chunk
+    :returns: the number of steps run
+    :raises RunError: if the signal gives a non-finite voltage, or a step would
+        leave a non-finite state (the sinks have the rows before it)
+    """
+    tau = device.params.time_step
+    n = step_count(duration, tau)
+    t0 = device.t
+    dev = device
+    step = dev.step
+    # One C call reads the whole row in _PER_STEP order.
+    read_row = operator.attrgetter(*_PER_STEP)
+    observers = tuple(observers)
+    chunk = max(1, int(chunk))
+    done = 0
+    while done < n:
+        end = min(n, done + chunk)
+        times = t0 + tau * np.arange(done, end)
+        volts = _sample(signal, times)
+        rows = [None] * (end - done)
+        for j, (v1, v2) in enumerate(volts):
+            try:
+                step(v1, v2)
+            except InputError as e:
+                raise RunError('input', f'at t = {times[j]!r} s: {e}') from None
+            for obs in observers:
+                obs(dev)
+            rows[j] = read_row(dev)
+        cols = _columns(rows, dev)
+        for sink in sinks:
+            sink(done, cols)
+        done = end
+        if progress is not None:
+            progress(done, n)
+    return n
+
+
+def _sample(signal, times: np.ndarray) -> list:
+    if hasattr(signal, 'sample'):
+        with np.errstate(over='ignore', invalid='ignore'):
+            volts = np.asarray(signal.sample(times), dtype=float).reshape(len(times), 2)
+    else:
+        volts = np.array([tuple(signal(t)) for t in times.tolist()], dtype=float)
+        volts = volts.reshape(len(times), 2)
+    bad = ~np.isfinite(volts).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise RunError('input', f'at t = {times[k]!r} s the signal gives (v1, v2) = '
+                       f'{tuple(volts[k].tolist())!r} V: must be finite')
+    return volts.tolist()
 
 
 def run(device: CoreXYDevice, signal, duration: float,
         progress: Optional[Progress] = None,
         observers: Sequence[Observer] = (), chunk: int = 5000) -> Trajectory:
     """
-    Step ``device`` through ``signal`` for ``duration`` seconds.
+    Step ``device`` through ``signal`` for ``duration`` seconds, keep every row in memory.
 
-    Step k (k = 0, 1, ...) applies the voltages ``signal`` gives at the start
-    of the step, t = t0 + k T (zero-order hold).
+    As :func:`stream` (same arguments); for long runs write to a folder with
+    :func:`run_to_folder` instead, whose memory does not grow with the duration.
 
-    :param device: the machine, in its initial state (it is stepped in place)
-    :param signal: ``signal.sample(times)`` -> shape (n, 2) [V], or a callable
-        ``t -> (v1, v2)`` [V]
-    :param duration: simulated time [s]
-    :param progress: called as ``progress(steps_done, steps_total)`` every
-        ``chunk`` steps
-    :param observers: each called with the device after every step
-    :param chunk: steps between progress calls
     :returns: one row per step
+    :raises InputError: naming ``duration`` if the rows would not fit in memory
     """
-    tau = device.params.time_step
-    n = step_count(duration, tau)
-    times = device.t + tau * np.arange(n)
-    if hasattr(signal, 'sample'):
-        volts = np.asarray(signal.sample(times), dtype=float).reshape(n, 2).tolist()
-    else:
-        volts = [tuple(signal(t)) for t in times.tolist()]
-    rows = [None] * n
-    dev = device
-    step = dev.step
-    # One C call reads the whole row in _PER_STEP order.
-    read_row = operator.attrgetter(*_PER_STEP)
-    observers = tuple(observers)
-    done = 0
-    while done < n:
-        end = min(n, done + chunk)
-        for k in range(done, end):
-            v1, v2 = volts[k]
-            step(v1, v2)
-            for obs in observers:
-                obs(dev)
-            rows[k] = read_row(dev)
-        done = end
-        if progress is not None:
-            progress(done, n)
-    return _columns(rows, dev)
+    n = step_count(duration, device.params.time_step)
+    need = n * COLLECT_BYTES_PER_STEP
+    available = _available_memory()
+    if available is not None and need > available:
+        raise InputError('duration', duration, f'gives {n} steps, about {need / 1e9:.3g} GB '
+                         f'in memory, more than the {available / 1e9:.3g} GB available: '
+                         'stream the run to a folder (runner.run_to_folder, corexy-sim run)')
+    collect = Collector()
+    stream(device, signal, duration, sinks=(collect,), progress=progress,
+           observers=observers, chunk=chunk)
+    return collect.trajectory()
 
 
-def _columns(rows, dev) -> Trajectory:
+def _available_memory() -> Optional[int]:
+    try:
+        return os.sysconf('SC_AVPHYS_PAGES') * os.sysconf('SC_PAGE_SIZE')
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _columns(rows, dev) -> Dict[str, np.ndarray]:
     n = len(rows)
     if n:
         table = np.array(rows, dtype=float)
@@ -176,5 +325,92 @@ def _columns(rows, dev) -> Trajectory:
         cols[name] = (flags & bit) != 0
     cols['saturated'] = cols['saturated'] != 0.0
     for name in _PER_RUN:
-        cols[name] = np.full(n, float(getattr(dev, name)))
-    return Trajectory(cols)
+        cols[name] = np.full(n, float(getattr(dev, name)) if dev is not None else 0.0)
+    return cols
+
+
+class RunResult:
+    """
+    What :func:`run_to_folder` wrote.
+
+    :ivar out: the output folder (real path)
+    :ivar steps: rows in ``trajectory.csv``
+    :ivar files: the names written into ``out``
+    """
+
+    def __init__(self, out: str, steps: int, files: Sequence[str]):
+        self.out, self.steps, self.files = out, steps, tuple(files)
+
+
+def run_to_folder(scen, out: str, bag: bool = False, plot: bool = False,
+                  force: bool = False, progress: Optional[Progress] = None,
+                  log: Optional[Callable[[str], None]] = None, chunk: int = 0,
+                  dpi: int = 100) -> RunResult:
+    """
+    Run a scenario and write its outputs into ``out``, complete or not at all.
+
+    Writes ``trajectory.csv`` (streamed as the run goes), ``scenario.yaml`` (every
+    parameter spelled out), with ``bag`` a rosbag2 in ``bag/`` and with ``plot``
+    ``trajectory.png`` (from at most :data:`PLOT_ROWS` evenly spaced rows).  The
+    folder is checked before the run (:func:`corexy_sim.offline.output.check_out`);
+    everything goes into a temporary folder next to it, which replaces ``out``
+    whole only at the end; any error or :class:`~corexy_sim.offline.output.Terminated`
+    signal removes it and leaves ``out`` untouched.
+
+    :param scen: a :class:`corexy_sim.offline.scenario.Scenario`
+    :param out: the output folder; must be missing or empty unless ``force``
+    :param force: replace an existing ``out`` whole (never merge into it)
+    :param progress: called as ``progress(steps_done, steps_total)`` after every chunk
+    :param log: called with a line for each phase after the steps (bag, plot, commit)
+    :param chunk: steps per chunk (0: about a twentieth of the run, 1000 to 50000)
+    :param dpi: resolution of the plot
+    :raises OutputError: if ``out`` cannot be used (before anything runs)
+    :raises RunError: if the input gives a non-finite voltage part-way
+    :raises MissingExtra: if PyYAML, rosbags or matplotlib is needed and missing
+    """
+    from corexy_sim.errors import require
+    from corexy_sim.offline.output import check_out, StagedFolder
+    yaml = require('yaml', 'writing scenario.yaml')
+    if bag:
+        from corexy_sim.offline.bag import BagRecorder, require_rosbags
+        require_rosbags()
+    if plot:
+        require('matplotlib', 'plotting the run')
+    n = step_count(scen.duration, scen.params.time_step)
+    inputs = [p for p in (scen.source, scen.input_spec.get('csv')) if p]
+    real = check_out(out, force=force, inputs=inputs, need_bytes=n * MIN_CSV_ROW_BYTES)
+    log = log or (lambda msg: None)
+    files = ['scenario.yaml', 'trajectory.csv']
+    with StagedFolder(real) as tmp:
+        with open(os.path.join(tmp, 'scenario.yaml'), 'w', encoding='utf-8') as f:
+            yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
+        observers, sinks = [], []
+        recorder = None
+        if bag:
+            recorder = BagRecorder(os.path.join(tmp, 'bag'), scen.params).start()
+            observers.append(recorder)
+            files.append('bag')
+        plot_rows = None
+        if plot:
+            plot_rows = Collector(stride=max(1, n // PLOT_ROWS), last=n - 1)
+            sinks.append(plot_rows)
+        try:
+            with CsvSink(os.path.join(tmp, 'trajectory.csv')) as csv_sink:
+                sinks.insert(0, csv_sink)
+                chunk = chunk or min(50000, max(1000, n // 20))
+                stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
+                       progress=progress, observers=observers, chunk=chunk)
+        finally:
+            if recorder is not None:
+                log('closing the bag')
+                recorder.close()
+        if plot:
+            from corexy_sim.offline import figures
+            log('plotting trajectory.png')
+            figures.plot_run(plot_rows.trajectory(), scen.params,
+                             os.path.join(tmp, 'trajectory.png'),
+                             title=scen.description or os.path.basename(scen.source or ''),
+                             dpi=dpi)
+            files.append('trajectory.png')
+        log(f'moving the outputs into {real}')
+    return RunResult(real, n, files)

@@ -42,7 +42,11 @@ from typing import Any, Dict, Mapping, Optional
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
+from corexy_sim.errors import require
+from corexy_sim.errors import short_repr
+from corexy_sim.model.dynamics import DERIVED_RANGE, input_gain
 from corexy_sim.model.params import CoreXYParams
+from corexy_sim.offline import runner
 from corexy_sim.offline import signals
 from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
 
@@ -57,8 +61,6 @@ SHAPES = {
     'ramp': (('rate',), ('start', 'offset')),
     'circle': (('amplitude', 'frequency'), ('phase',)),
 }
-
-OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
 
 
 class ScenarioError(ValueError):
@@ -121,12 +123,33 @@ class Scenario:
 
 
 def require_yaml():
-    """Return the ``yaml`` module, or raise ImportError saying how to install it."""
+    """Return the ``yaml`` module, or raise :class:`~corexy_sim.errors.MissingExtra`."""
+    return require('yaml', 'reading YAML files')
+
+
+def read_yaml(path: str, what: str):
+    """
+    Read a YAML file as UTF-8 text.
+
+    :param path: the file
+    :param what: what it is, for messages (``'scenario'``)
+    :returns: the parsed data
+    :raises OSError: if it cannot be read
+    :raises ValueError: if it is not UTF-8 text or not valid YAML (the message says where)
+    """
+    yaml = require_yaml()
+    with open(path, 'rb') as f:
+        raw = f.read()
     try:
-        import yaml
-    except ImportError:
-        raise ImportError('reading YAML files needs PyYAML; ' + OFFLINE_HINT) from None
-    return yaml
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as e:
+        line = raw[:e.start].count(b'\n') + 1
+        raise ValueError(f'the {what} is not UTF-8 text (byte {raw[e.start]:#04x} on line '
+                         f'{line})') from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ValueError(f'not valid YAML: {e}') from None
 
 
 def load(path: str) -> Scenario:
@@ -136,14 +159,12 @@ def load(path: str) -> Scenario:
     :param path: a YAML file; a relative ``input.csv`` is resolved against its folder
     :raises ScenarioError: on any problem, naming the field (``file`` if unreadable)
     """
-    yaml = require_yaml()
     try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
+        data = read_yaml(path, 'scenario')
     except OSError as e:
         raise ScenarioError('file', f'cannot read scenario: {e.strerror}', path) from None
-    except yaml.YAMLError as e:
-        raise ScenarioError('file', f'not valid YAML: {e}', path) from None
+    except ValueError as e:
+        raise ScenarioError('file', str(e), path) from None
     return from_dict(data, base_dir=os.path.dirname(os.path.abspath(path)), source=path)
 
 
@@ -157,7 +178,7 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
     :raises ScenarioError: naming the first invalid field
     """
     def fail(field, message):
-        return ScenarioError(field, message, source)
+        return ScenarioError(str(field), message, source)
 
     if not isinstance(data, Mapping):
         raise fail('(top level)', f'must be a mapping with keys {", ".join(KEYS)}, '
@@ -182,28 +203,58 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
     if not isinstance(description, str):
         raise fail('description', f'must be a string, got {_kind(description)}')
     params = _parameters(data.get('parameters', {}), fail)
+    try:
+        runner.step_count(duration, params.time_step)
+    except InputError as e:
+        raise fail('duration', f'= {duration!r} is invalid: {e.rule}') from None
     x0, y0 = _initial(data.get('initial', {}), fail)
     try:
         CoreXYDevice(params, solver=solver, x=x0, y=y0)
+    except ParameterError as e:  # the solver's own rule (its stable time step)
+        raise fail(f'parameters.{e.name}',
+                   f'= {short_repr(e.value)} is invalid: {e.rule}') from None
     except InputError as e:
         field = 'initial.x' if str(e).startswith('initial x') else 'initial.y'
         raise fail(field, str(e)) from None
     signal, spec = _input(data['input'], base_dir, fail)
+    _check_input_range(signal, spec, duration, params, fail)
     return Scenario(duration, solver, params, x0, y0, signal, spec, description, source)
+
+
+def _check_input_range(signal, spec, duration: float, params: CoreXYParams, fail) -> None:
+    # Before the run, not part-way: the input must stay finite over the whole
+    # duration, and unsaturated (supply_voltage = inf) it must not push the
+    # torque B v out of the range every step is safe in.
+    field = 'input.' + next(iter(spec))
+    t_peak, peak = signal.peak(duration)
+    if not math.isfinite(peak):
+        raise fail(field, f'reaches |v| = {peak!r} V at t = {t_peak!r} s: the voltages must '
+                   f'stay finite over the duration ({duration!r} s)')
+    torque = 2.0 * input_gain(params) * min(peak, params.supply_voltage)
+    if not torque <= DERIVED_RANGE[1]:
+        raise fail(field, f'reaches |v| = {peak!r} V at t = {t_peak!r} s: the input torque '
+                   f'2 (Kt/R) |v| = {torque!r} N m must be at most {DERIVED_RANGE[1]:g} so '
+                   'that every step stays finite (parameters.supply_voltage = '
+                   f'{params.supply_voltage!r} does not limit it)')
 
 
 def _kind(value: Any) -> str:
     if value is None:
         return 'nothing (null)'
-    return f'{type(value).__name__} {value!r}'
+    return f'{type(value).__name__} {short_repr(value)}'
 
 
 def _number(value: Any, field: str, fail) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise fail(field, f'must be a number, got {_kind(value)}')
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:
+        raise fail(field, f'= {short_repr(value)} is too large for a float '
+                   '(|value| <= 1.8e308)') from None
+    if not math.isfinite(number):
         raise fail(field, f'= {value!r} must be finite')
-    return float(value)
+    return number
 
 
 def _parameters(values: Any, fail) -> CoreXYParams:
@@ -221,7 +272,8 @@ def _parameters(values: Any, fail) -> CoreXYParams:
     try:
         return CoreXYParams.from_dict(values)
     except ParameterError as e:
-        raise fail(f'parameters.{e.name}', f'= {e.value!r} is invalid: {e.rule}') from None
+        raise fail(f'parameters.{e.name}',
+                   f'= {short_repr(e.value)} is invalid: {e.rule}') from None
 
 
 def _initial(values: Any, fail):

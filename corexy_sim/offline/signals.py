@@ -29,6 +29,7 @@ import math
 import os
 from typing import Iterable, Sequence, Tuple, Union
 
+from corexy_sim.errors import short_repr
 import numpy as np
 
 PathLike = Union[str, os.PathLike]
@@ -57,6 +58,23 @@ class Signal:
         :param t_end: end of the interval [s]
         """
         return ()
+
+    def peak(self, t_end: float) -> Tuple[float, float]:
+        """
+        Return (t, |v|): the largest voltage magnitude over [0, t_end] [s] and when.
+
+        The default samples the interval's ends and every discontinuity; shapes
+        whose extremum lies elsewhere override it.
+
+        :param t_end: end of the interval [s]
+        """
+        times = np.array((0.0, *self.discontinuities(t_end), t_end))
+        with np.errstate(over='ignore', invalid='ignore'):
+            mags = np.abs(np.asarray(self.sample(times), dtype=float)).max(axis=1)
+        # nan counts as the largest (a non-finite voltage is what the caller looks for).
+        mags = np.where(np.isnan(mags), np.inf, mags)
+        k = int(np.argmax(mags))
+        return float(times[k]), float(mags[k])
 
     def sample(self, times: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         """
@@ -124,6 +142,16 @@ class ZeroOrderHold(Signal):
         """Return the row times in (0, t_end) [s] (where a value may change)."""
         return tuple(float(t) for t in self.times if 0.0 < t < t_end)
 
+    def peak(self, t_end: float) -> Tuple[float, float]:
+        """Return (t, |v|) of the largest row held within [0, t_end] [s]."""
+        # Row j of the table holds from starts[j] until ends[j].
+        starts = np.concatenate([[-np.inf], self.times])
+        ends = np.concatenate([self.times, [np.inf]])
+        mags = np.abs(self._table).max(axis=1)
+        mags = np.where((starts <= t_end) & (ends > 0.0), mags, -1.0)
+        j = int(np.argmax(mags))
+        return max(float(starts[j]), 0.0), float(mags[j])
+
     def sample(self, times: np.ndarray) -> np.ndarray:
         """Return shape (n, 2) [V]: the last row at or before each time."""
         idx = np.searchsorted(self.times, np.asarray(times, dtype=float), side='right')
@@ -176,6 +204,10 @@ class Circle(Signal):
         """Return (v1, v2) [V] at time t [s]."""
         a = 2.0 * math.pi * self.frequency * t + self.phase
         return self.amplitude * math.cos(a), self.amplitude * math.sin(a)
+
+    def peak(self, t_end: float) -> Tuple[float, float]:
+        """Return (0, v0): the amplitude, reached (or approached) on every turn."""
+        return 0.0, self.amplitude
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         """Return shape (n, 2) [V]."""
@@ -243,22 +275,35 @@ def from_csv(path: PathLike) -> ZeroOrderHold:
     :raises SignalError: naming the line of a malformed row
     """
     times, values = [], []
-    with open(path, newline='') as f:
-        for lineno, row in enumerate(csv.reader(f), start=1):
-            cells = [c.strip() for c in row]
-            if not cells or not any(cells) or cells[0].startswith('#'):
-                continue
-            if not times and [c.lower() for c in cells] == ['t', 'v1', 'v2']:
-                continue
-            if len(cells) != 3:
-                raise SignalError(f'{path}, line {lineno}: expected 3 columns t,v1,v2, '
-                                  f'got {len(cells)}')
-            try:
-                t, v1, v2 = (float(c) for c in cells)
-            except ValueError:
-                raise SignalError(f'{path}, line {lineno}: not numbers: {row!r}') from None
-            times.append(t)
-            values.append((v1, v2))
+    lineno = 0
+    try:
+        with open(path, newline='', encoding='utf-8') as f:
+            reader = csv.reader(f)
+            for row in reader:
+                lineno = reader.line_num
+                cells = [c.strip() for c in row]
+                if not cells or not any(cells) or cells[0].startswith('#'):
+                    continue
+                if not times and [c.lower() for c in cells] == ['t', 'v1', 'v2']:
+                    continue
+                if len(cells) != 3:
+                    raise SignalError(f'{path}, line {lineno}: expected 3 columns t,v1,v2, '
+                                      f'got {len(cells)}')
+                try:
+                    t, v1, v2 = (float(c) for c in cells)
+                except ValueError:
+                    raise SignalError(f'{path}, line {lineno}: not numbers: '
+                                      f'{short_repr(row)}') from None
+                if not (math.isfinite(t) and math.isfinite(v1) and math.isfinite(v2)):
+                    raise SignalError(f'{path}, line {lineno}: t, v1, v2 = {t!r}, {v1!r}, '
+                                      f'{v2!r} must be finite numbers')
+                times.append(t)
+                values.append((v1, v2))
+    except UnicodeDecodeError:
+        raise SignalError(f'{path}: not UTF-8 text (after line {lineno})') from None
+    except csv.Error as e:
+        # e.g. a field over csv.field_size_limit() or a NUL byte
+        raise SignalError(f'{path}, line {lineno + 1}: not a valid CSV row: {e}') from None
     if not times:
         raise SignalError(f'{path}: no data rows (columns t,v1,v2)')
     try:

@@ -322,7 +322,7 @@ class CoreXYSimNode(Node):
         try:
             self.device.solver = self._value('solver')
             self.device.reset(x, y)
-        except InputError as error:
+        except (InputError, ParameterError) as error:  # e.g. a solver unstable at this T
             response.success, response.message = False, str(error)
             return response
         self.stepper.restart()

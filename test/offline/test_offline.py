@@ -231,14 +231,17 @@ def test_cli_errors_exit_2(argv, capsys):
     assert capsys.readouterr().err
 
 
-def test_run_output_replaces_and_plots(tmp_path):
+def test_run_output_refused_then_replaced_whole_and_plots(tmp_path, capsys):
     path = _write(tmp_path, GOOD.replace('duration: 0.5', 'duration: 0.05'))
     out = tmp_path / 'out'
     out.mkdir()
     (out / 'keep.txt').write_text('x')
-    assert _run_cli(['run', path, '--out', str(out), '--plot', '-q']) == 0
-    assert sorted(os.listdir(out)) == ['keep.txt', 'scenario.yaml', 'trajectory.csv',
-                                       'trajectory.png']
+    assert _run_cli(['run', path, '--out', str(out), '--plot', '-q']) == 2
+    assert '--force' in capsys.readouterr().err
+    assert sorted(os.listdir(out)) == ['keep.txt']
+    assert _run_cli(['run', path, '--out', str(out), '--plot', '-q', '--force']) == 0
+    # Replaced whole: nothing of the old folder is left beside the new outputs.
+    assert sorted(os.listdir(out)) == ['scenario.yaml', 'trajectory.csv', 'trajectory.png']
     assert os.path.getsize(out / 'trajectory.png') > 0
     assert sorted(os.listdir(tmp_path)) == ['out', 's.yaml']
     again = scenario.load(str(out / 'scenario.yaml'))

@@ -1,0 +1,212 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Output folders that are never half-written nor overwritten by surprise.
+
+:func:`check_out` decides, before any work, whether ``DIR`` may be written:
+it must be a folder path (not empty, not a file, not a dangling link) whose
+parent can be created and written, and either missing, empty, or replaced whole
+with ``force=True``; it must not contain the inputs of the run nor the current
+folder (which ``force`` would delete).  :class:`StagedFolder` then writes into a
+temporary folder next to ``DIR`` and swaps it in only when complete; on any
+exception, ``KeyboardInterrupt`` and :class:`Terminated` included, the temporary
+folder is removed and ``DIR`` is untouched.
+
+:func:`terminate_on_signals` turns SIGTERM, SIGHUP and SIGINT into a
+:class:`Terminated` exception so that this cleanup runs (the CLI then exits with
+128 + the signal number, the shell's convention).
+"""
+
+import contextlib
+import os
+import shutil
+import signal
+import tempfile
+from typing import Iterable, Iterator, Optional
+
+#: The signals that end a run cleanly: exit status 128 + number (129, 130, 143).
+TERMINATING_SIGNALS = tuple(s for s in (getattr(signal, 'SIGHUP', None), signal.SIGINT,
+                                        signal.SIGTERM) if s is not None)
+
+
+class OutputError(ValueError):
+    """
+    An output folder cannot be used; nothing was written.
+
+    :param option: the option that named it, e.g. ``'--out'``
+    :param path: the folder as given
+    :param rule: what is wrong
+    """
+
+    def __init__(self, option: str, path: str, rule: str):
+        self.option, self.path, self.rule = option, path, rule
+        super().__init__(f'{option} {path!r}: {rule}')
+
+
+class Terminated(BaseException):
+    """
+    A terminating signal arrived (not an ``Exception``: only cleanup code sees it).
+
+    :param signum: the signal number
+    """
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(f'terminated by {signal.Signals(signum).name}')
+
+    @property
+    def exit_status(self) -> int:
+        """128 + the signal number (143 for SIGTERM, 129 SIGHUP, 130 SIGINT)."""
+        return 128 + self.signum
+
+
+@contextlib.contextmanager
+def terminate_on_signals() -> Iterator[None]:
+    """
+    Raise :class:`Terminated` in the main thread on SIGTERM, SIGHUP or SIGINT while active.
+
+    After the first signal the others are ignored, so the cleanup it starts is
+    not interrupted again.  The previous handlers come back on exit.
+    """
+    def handler(signum, frame):
+        for s in TERMINATING_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+        raise Terminated(signum)
+
+    previous = {s: signal.signal(s, handler) for s in TERMINATING_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _inside(path: str, folder: str) -> bool:
+    # Whether ``path`` is ``folder`` or lies below it (both absolute and real).
+    return path == folder or path.startswith(folder.rstrip(os.sep) + os.sep)
+
+
+def check_out(out: str, force: bool = False, inputs: Iterable[str] = (),
+              option: str = '--out', need_bytes: int = 0) -> str:
+    """
+    Check, before any work, that ``out`` can receive a run's outputs; return its real path.
+
+    :param out: the output folder as given
+    :param force: replace an existing non-empty folder whole
+    :param inputs: files the run reads (scenario, input CSV): must stay outside ``out``
+    :param option: the option's name, for messages
+    :param need_bytes: the least free space the outputs need [bytes] (0: no check)
+    :raises OutputError: naming the option, the path and the rule
+    """
+    if not isinstance(out, str) or not out.strip():
+        raise OutputError(option, str(out), 'must name a folder (it is empty)')
+    path = os.path.abspath(out)
+    if os.path.islink(path):
+        target = os.path.realpath(path)
+        if not os.path.exists(target):
+            raise OutputError(option, out, f'is a dangling symbolic link (to {target}); '
+                              'remove it or give another folder')
+    real = os.path.realpath(path)
+    if os.path.exists(real):
+        if not os.path.isdir(real):
+            raise OutputError(option, out, 'exists and is not a folder')
+        if os.listdir(real) and not force:
+            raise OutputError(option, out, 'is a folder that is not empty; give --force to '
+                              'replace it whole, or another folder')
+    here = os.path.realpath(os.getcwd())
+    if _inside(here, real) or real == os.path.realpath(os.path.expanduser('~')):
+        raise OutputError(option, out, 'contains the current folder (or is your home); '
+                          'give a folder of its own')
+    for name in inputs:
+        src = os.path.realpath(name)
+        if _inside(src, real):
+            raise OutputError(option, out, f'contains an input of the run ({name}); its '
+                              'outputs would replace it: give a folder of its own')
+    parent = os.path.dirname(real)
+    probe = parent
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe):
+        raise OutputError(option, out, f'lies under {probe}, which is a file')
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(option, out, f'cannot be created: {probe} is not writable')
+    if need_bytes > 0:
+        free = shutil.disk_usage(probe).free
+        if need_bytes > free:
+            raise OutputError(option, out, f'the outputs need at least {need_bytes / 1e9:.3g} '
+                              f'GB, only {free / 1e9:.3g} GB are free there')
+    return real
+
+
+class StagedFolder:
+    """
+    Write into a temporary folder next to ``out``; :meth:`commit` swaps it in whole.
+
+    Use as a context manager: leaving the block by any exception (or a
+    :class:`Terminated` signal) removes the temporary folder and leaves ``out``
+    as it was; leaving it normally commits.  An existing ``out`` is replaced
+    whole (check it with :func:`check_out` first).
+
+    :param out: the output folder (its real path, from :func:`check_out`)
+    """
+
+    def __init__(self, out: str):
+        self.out = out
+        self.path: Optional[str] = None
+
+    def __enter__(self) -> str:
+        """Create the temporary folder; return its path."""
+        parent = os.path.dirname(self.out)
+        os.makedirs(parent, exist_ok=True)
+        self.path = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.tmp-',
+                                     dir=parent)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.path, 0o777 & ~umask)
+        return self.path
+
+    def __exit__(self, kind, value, traceback) -> None:
+        """Commit on success, remove the temporary folder otherwise."""
+        if kind is None:
+            self.commit()
+        else:
+            self.discard()
+
+    def discard(self) -> None:
+        """Remove the temporary folder and everything in it."""
+        if self.path is not None:
+            shutil.rmtree(self.path, ignore_errors=True)
+            self.path = None
+
+    def commit(self) -> None:
+        """Replace ``out`` by the temporary folder (signals held off meanwhile)."""
+        blocked = set(TERMINATING_SIGNALS)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+        try:
+            aside = None
+            if os.path.lexists(self.out):
+                aside = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.old-',
+                                         dir=os.path.dirname(self.out))
+                os.rmdir(aside)
+                os.rename(self.out, aside)
+            os.rename(self.path, self.out)
+            self.path = None
+            if aside is not None:
+                shutil.rmtree(aside, ignore_errors=True)
+        except BaseException:
+            self.discard()
+            raise
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
