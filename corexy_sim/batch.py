@@ -26,7 +26,7 @@ No Python loop runs over devices.
 import numbers
 from typing import Any, Optional, Sequence, Union
 
-from corexy_sim.errors import InputError
+from corexy_sim.errors import InputError, short_repr
 from corexy_sim.model.dynamics import batch_coefficients
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
@@ -44,9 +44,23 @@ def _real_array(name: str, value: Any) -> np.ndarray:
         a = np.asarray(value)
     except (TypeError, ValueError) as e:
         raise InputError(name, value, f'must be an array of real numbers ({e})') from None
+    if a.dtype == object:
+        # Python objects one by one, by the device's own rule (an int beyond a float,
+        # a Fraction, a string ...).
+        flat = a.reshape(-1).tolist()
+        for k, item in enumerate(flat):
+            if isinstance(item, bool) or not isinstance(item, numbers.Real):
+                raise InputError(name, value, f'element {k} = {short_repr(item)} is not a '
+                                 'real number (as CoreXYDevice refuses it)')
+            try:
+                flat[k] = float(item)
+            except OverflowError:
+                raise InputError(name, value, f'element {k} = {short_repr(item)} is too '
+                                 'large for a float') from None
+        return np.array(flat, dtype=np.float64).reshape(a.shape)
     if a.dtype.kind not in 'iuf':
         raise InputError(name, value, f'must be real numbers, got dtype {a.dtype} (bool, '
-                         'complex, strings and objects are refused, as by CoreXYDevice)')
+                         'complex and strings are refused, as by CoreXYDevice)')
     return a
 
 

@@ -26,7 +26,7 @@ a solver step needs.
 import math
 from typing import Dict, Optional, Sequence, Tuple
 
-from corexy_sim.errors import ParameterError
+from corexy_sim.errors import InputError, ParameterError
 from corexy_sim.model.friction import article_torque_bounds, group_capacities
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
@@ -86,12 +86,16 @@ def motor_currents(p: CoreXYParams, v1: float, v2: float,
 
 
 def _blame(p: CoreXYParams, names: Sequence[str]) -> str:
-    # The parameter furthest from 1 in magnitude is the likeliest cause of an
-    # out-of-range product of several (ties: the first listed).
-    def distance(name):
+    # Of the parameters a quantity depends on, those changed from Table 1 first, and
+    # among them the one furthest from 1 in magnitude: the likeliest cause of an
+    # out-of-range product (ties: the first listed).
+    default = CoreXYParams.__dataclass_fields__
+
+    def rank(name):
         value = abs(getattr(p, name))
-        return abs(math.log10(value)) if value > 0.0 else -1.0
-    return max(names, key=distance)
+        changed = getattr(p, name) != default[name].default
+        return changed, abs(math.log10(value)) if value > 0.0 else -1.0
+    return max(names, key=rank)
 
 
 _MASS_X = ('collar_mass', 'pulley_inertia', 'rotor_inertia', 'pulley_radius')
@@ -194,8 +198,9 @@ def check_explicit_time_step(p: CoreXYParams, factor: float, solver: str) -> Non
         raise ParameterError('time_step', p.time_step,
                              f'must be < {limit:.6g} s with the {solver!r} solver: its '
                              f'explicit back-EMF damping is unstable beyond {factor:g} M/|C| '
-                             f'(M = min(M_11, M_22) = {min(mass_diagonal(p)):.6g} kg m, '
-                             f'|C| = 2 Kt Ke/(r R) = {-damping_coefficient(p):.6g} N s)')
+                             f'(M = min(M_11, M_22) = {min(mass_diagonal(p)):.6g} kg m from '
+                             f'{", ".join(_MASS_Y)}; |C| = 2 Kt Ke/(r R) = '
+                             f'{-damping_coefficient(p):.6g} N s from {", ".join(_DAMPING)})')
 
 
 class Coefficients:
@@ -282,9 +287,14 @@ def batch_coefficients(params: Sequence[CoreXYParams]) -> BatchCoefficients:
     Each distinct parameter set is computed once, however many devices share it:
     devices holding the same object are grouped by identity (no hashing per
     device), and the distinct objects by value.
+
+    :raises InputError: if an entry is not a CoreXYParams
     """
     ids = np.fromiter(map(id, params), dtype=np.uint64, count=len(params))
     unique_ids, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
+    for k in first.tolist():
+        if not isinstance(params[k], CoreXYParams):
+            raise InputError('params', params[k], f'entry {k} is not a CoreXYParams')
     distinct: Dict[CoreXYParams, int] = {}
     slot = np.fromiter((distinct.setdefault(params[k], len(distinct)) for k in first.tolist()),
                        dtype=np.intp, count=len(first))

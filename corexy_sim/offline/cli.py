@@ -97,14 +97,21 @@ class CliError(Exception):
     """A user error: printed without a traceback, exit status 2."""
 
 
-def _progress_printer(label: str, stream=None):
+def _progress_printer(label: str, stream=None, every: float = 2.0):
+    # Called after every chunk (the CSV rows of it written); prints at most every
+    # ``every`` seconds, on a terminal in place, and always at the end.
     stream = stream or sys.stderr
     start = time.perf_counter()
     tty = stream.isatty()
+    last = [-math.inf]
 
     def report(done: int, total: int) -> None:
+        now = time.perf_counter()
+        if done < total and now - last[0] < every:
+            return
+        last[0] = now
         pct = 100.0 * done / total if total else 100.0
-        msg = f'{label}: {done}/{total} steps ({pct:3.0f}%), {time.perf_counter() - start:.1f} s'
+        msg = f'{label}: {done}/{total} steps ({pct:3.0f}%), {now - start:.1f} s'
         if tty:
             stream.write('\r' + msg + ('\n' if done >= total else ''))
         else:

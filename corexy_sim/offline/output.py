@@ -160,18 +160,26 @@ class StagedFolder:
     whole (check it with :func:`check_out` first).
 
     :param out: the output folder (its real path, from :func:`check_out`)
+    :param option: the option that named it, for messages
+    :raises OutputError: if the temporary folder cannot be created, or writing into it
+        fails (e.g. the disk is full): the temporary folder is removed
     """
 
-    def __init__(self, out: str):
+    def __init__(self, out: str, option: str = '--out'):
         self.out = out
+        self.option = option
         self.path: Optional[str] = None
 
     def __enter__(self) -> str:
         """Create the temporary folder; return its path."""
         parent = os.path.dirname(self.out)
-        os.makedirs(parent, exist_ok=True)
-        self.path = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.tmp-',
-                                     dir=parent)
+        try:
+            os.makedirs(parent, exist_ok=True)
+            self.path = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.tmp-',
+                                         dir=parent)
+        except OSError as e:
+            raise OutputError(self.option, self.out,
+                              f'cannot be created: {e.strerror} ({e.filename})') from None
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(self.path, 0o777 & ~umask)
@@ -181,8 +189,11 @@ class StagedFolder:
         """Commit on success, remove the temporary folder otherwise."""
         if kind is None:
             self.commit()
-        else:
-            self.discard()
+            return
+        self.discard()
+        if isinstance(value, OSError):
+            raise OutputError(self.option, self.out, f'writing failed: {value.strerror} '
+                              f'({value.filename})') from None
 
     def discard(self) -> None:
         """Remove the temporary folder and everything in it."""
@@ -201,12 +212,17 @@ class StagedFolder:
                                          dir=os.path.dirname(self.out))
                 os.rmdir(aside)
                 os.rename(self.out, aside)
-            os.rename(self.path, self.out)
+            try:
+                os.rename(self.path, self.out)
+            except OSError:
+                if aside is not None:
+                    os.rename(aside, self.out)
+                raise
             self.path = None
             if aside is not None:
                 shutil.rmtree(aside, ignore_errors=True)
-        except BaseException:
+        except OSError as e:
             self.discard()
-            raise
+            raise OutputError(self.option, self.out, f'cannot be replaced: {e.strerror}') from None
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)

@@ -51,6 +51,9 @@ MAX_STEPS = 2 ** 53
 MIN_CSV_ROW_BYTES = 2 * len(COLUMNS)
 #: Rows kept for ``--plot`` at most (evenly spaced), whatever the duration.
 PLOT_ROWS = 20000
+#: Steps per chunk of :func:`run_to_folder`: the rows of one chunk (tuples, columns and
+#: CSV strings, about 2 KB per step) are all the memory a run adds.
+CHUNK = 4096
 #: Memory a collected trajectory takes per step [bytes] (the row tuple, then columns).
 COLLECT_BYTES_PER_STEP = 400
 
@@ -362,7 +365,7 @@ def run_to_folder(scen, out: str, bag: bool = False, plot: bool = False,
     :param force: replace an existing ``out`` whole (never merge into it)
     :param progress: called as ``progress(steps_done, steps_total)`` after every chunk
     :param log: called with a line for each phase after the steps (bag, plot, commit)
-    :param chunk: steps per chunk (0: about a twentieth of the run, 1000 to 50000)
+    :param chunk: steps per chunk (0: :data:`CHUNK`)
     :param dpi: resolution of the plot
     :raises OutputError: if ``out`` cannot be used (before anything runs)
     :raises RunError: if the input gives a non-finite voltage part-way
@@ -397,13 +400,16 @@ def run_to_folder(scen, out: str, bag: bool = False, plot: bool = False,
         try:
             with CsvSink(os.path.join(tmp, 'trajectory.csv')) as csv_sink:
                 sinks.insert(0, csv_sink)
-                chunk = chunk or min(50000, max(1000, n // 20))
+                chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
                        progress=progress, observers=observers, chunk=chunk)
-        finally:
+        except BaseException:
             if recorder is not None:
-                log('closing the bag')
                 recorder.close()
+            raise
+        if recorder is not None:
+            log('closing the bag')
+            recorder.close()
         if plot:
             from corexy_sim.offline import figures
             log('plotting trajectory.png')
