@@ -1,0 +1,363 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Bad input never gets past ``corexy-sim`` (issue 12), through the real CLI.
+
+A table of hostile and careless command lines, one or more per family of the
+issue, each run as a ``python -m corexy_sim.offline.cli`` subprocess: the exit
+status, the one-line message naming the field, the output folder untouched or
+complete, and no temporary folder left.  Termination signals are sent to a real
+run mid-way.  A hypothesis property drives random parameter sets and inputs
+through ``corexy-sim run --bag`` and checks that nothing non-finite is written.
+"""
+
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+from corexy_sim.model.params import PARAMETER_NAMES
+from corexy_sim.offline import cli
+from hypothesis import given, HealthCheck, settings
+from hypothesis import strategies as st
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CONFIG = ROOT / 'config' / 'corexy_sim.yaml'
+HUGE = '1' + '0' * 400
+INPUT = 'input:\n  constant: {v1: 3.0, v2: 0.0}\n'
+OK = 'duration: 0.05\n' + INPUT
+
+
+def scenario(duration='0.05', parameters='', extra='', input_=INPUT):
+    """Return scenario text."""
+    text = f'duration: {duration}\n'
+    if parameters:
+        text += f'parameters: {{{parameters}}}\n'
+    return text + extra + input_
+
+
+def corexy_sim(argv, cwd, timeout=120):
+    """Run the CLI of this worktree as a subprocess; return (exit status, stderr)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    res = subprocess.run([sys.executable, '-m', 'corexy_sim.offline.cli', *argv], cwd=cwd,
+                         env=env, capture_output=True, timeout=timeout)
+    return res.returncode, res.stderr.decode('utf-8', 'replace'), res.stdout.decode()
+
+
+def leftovers(folder):
+    """Return every temporary folder of a staged output below ``folder``."""
+    return [str(p) for p in pathlib.Path(folder).rglob('*') if '.tmp-' in p.name
+            or '.old-' in p.name]
+
+
+def tree(folder):
+    """Return {relative path: bytes} of everything below ``folder``."""
+    folder = pathlib.Path(folder)
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob('*'))
+            if p.is_file()}
+
+
+# (case id, files to write, argv, exit status, text the message must contain,
+#  state of 'out' afterwards: 'absent', 'untouched' (the files it had) or 'complete')
+CASES = [
+    # 1. Valid-looking parameter sets that would overflow.
+    ('f1-time-step-exact', {'s.yaml': scenario(parameters='time_step: 0.2')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.time_step'", 'absent'),
+    ('f1-time-step-article',
+     {'s.yaml': scenario(parameters='time_step: 0.08', extra='solver: article\n')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.time_step'", 'absent'),
+    ('f1-huge-mass', {'s.yaml': scenario(parameters='collar_mass: 1.0e+308')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.collar_mass'", 'absent'),
+    ('f1-subnormal-radius', {'s.yaml': scenario(parameters='pulley_radius: 1.0e-320')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.pulley_radius'", 'absent'),
+    ('f1-gain-overflow',
+     {'s.yaml': scenario(parameters='torque_constant: 1.0e+200, motor_resistance: 1.0e-200')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.torque_constant'", 'absent'),
+    ('f1-unsaturated-1e308-volts',
+     {'s.yaml': scenario(parameters='supply_voltage: .inf',
+                         input_='input:\n  constant: {v1: 1.0e+308, v2: 0.0}\n')},
+     ['run', 's.yaml', '--out', 'out', '--bag'], 2, "'input.constant'", 'absent'),
+    ('f1-dead-zone-subnormal', {}, ['dead-zone', '--set', 'pulley_radius=1e-320',
+                                    '--format', 'json'], 2, "'pulley_radius'", 'absent'),
+    # 2. Tracebacks before: now exit 2 with the field named.
+    ('f2-huge-int-duration', {'s.yaml': scenario(duration=HUGE)},
+     ['run', 's.yaml', '--out', 'out'], 2, "'duration'", 'absent'),
+    ('f2-huge-int-parameter', {'s.yaml': scenario(parameters=f'gravity: {HUGE}')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.gravity'", 'absent'),
+    ('f2-huge-int-initial', {'s.yaml': scenario(extra=f'initial: {{x: {HUGE}}}\n')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'initial.x'", 'absent'),
+    ('f2-huge-int-params-file', {'p.yaml': f'belt_tension_2: {HUGE}\n'},
+     ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tension_2'", 'absent'),
+    ('f2-non-string-key', {'s.yaml': scenario(parameters='7: 1.0')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.7'", 'absent'),
+    ('f2-non-string-top-key', {'s.yaml': OK + '3: 4\n'},
+     ['run', 's.yaml', '--out', 'out'], 2, "field '3'", 'absent'),
+    ('f2-non-utf8-scenario', {'s.yaml': b'duration: 0.05\ndescription: "\xff\xfe"\n' +
+                              INPUT.encode()},
+     ['run', 's.yaml', '--out', 'out'], 2, "'file'", 'absent'),
+    ('f2-non-utf8-csv', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                         'in.csv': b't,v1,v2\n0.0,1.0,\xe9\n'},
+     ['run', 's.yaml', '--out', 'out'], 2, "'input.csv'", 'absent'),
+    ('f2-csv-field-limit', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                            'in.csv': 't,v1,v2\n0.0,' + '1' * 200000 + ',0\n'},
+     ['run', 's.yaml', '--out', 'out'], 2, "'input.csv'", 'absent'),
+    ('f2-csv-infinite-value', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                               'in.csv': 't,v1,v2\n0.0,1e400,0\n'},
+     ['run', 's.yaml', '--out', 'out'], 2, 'line 2', 'absent'),
+    ('f2-ramp-overflows-part-way',
+     {'s.yaml': scenario(duration='4.0', input_='input:\n  ramp: {rate: [1.0e+308, 0.0]}\n')},
+     ['run', 's.yaml', '--out', 'out', '--bag'], 2, "'input.ramp'", 'absent'),
+    ('f2-too-many-steps', {'s.yaml': scenario(duration='1.0e+300')},
+     ['run', 's.yaml', '--out', 'out'], 2, "'duration'", 'absent'),
+    ('f2-too-big-for-the-disk', {'s.yaml': scenario(duration='1.0e+12')},
+     ['run', 's.yaml', '--out', 'out'], 2, 'GB', 'absent'),
+    ('f2-figures-dpi-0', {}, ['figures', '--out', 'out', '--dpi', '0'], 2, '--dpi', 'absent'),
+    ('f2-out-under-a-file', {'s.yaml': OK, 'afile': 'x'},
+     ['run', 's.yaml', '--out', 'afile/out'], 2, '--out', 'absent'),
+    ('f2-out-unwritable', {'s.yaml': OK}, ['run', 's.yaml', '--out', '/proc/1/corexy_out'], 2,
+     '--out', 'absent'),
+    ('f2-params-non-utf8', {'p.yaml': b'belt_tension_1: 1.0 # \xff\n'},
+     ['dead-zone', '--params', 'p.yaml'], 2, '--params', 'absent'),
+    ('f2-bad-set', {}, ['dead-zone', '--set', 'belt_tension_1=abc'], 2, "'belt_tension_1'",
+     'absent'),
+    # 3. Nothing half-written, nothing overwritten by surprise.
+    ('f3-out-empty-string', {'s.yaml': OK}, ['run', 's.yaml', '--out', ''], 2, '--out',
+     'absent'),
+    ('f3-out-dangling-link', {'s.yaml': OK, '@out': '/nonexistent/target'},
+     ['run', 's.yaml', '--out', 'out'], 2, 'dangling', 'absent'),
+    ('f3-out-not-empty', {'s.yaml': OK, 'out/keep.txt': 'mine', 'out/bag/old.mcap': 'old'},
+     ['run', 's.yaml', '--out', 'out'], 2, '--force', 'untouched'),
+    ('f3-out-is-the-scenario-folder', {'out/s.yaml': OK, 'out/trajectory.csv': 't,v1,v2\n'},
+     ['run', 'out/s.yaml', '--out', 'out', '--force'], 2, 'input of the run', 'untouched'),
+    ('f3-out-holds-the-input-csv', {'s.yaml': scenario(input_='input:\n  csv: out/in.csv\n'),
+                                    'out/in.csv': 't,v1,v2\n0.0,1.0,0.0\n'},
+     ['run', 's.yaml', '--out', 'out', '--force'], 2, 'input of the run', 'untouched'),
+    ('f3-out-current-folder', {'s.yaml': OK}, ['run', 's.yaml', '--out', '.', '--force'], 2,
+     'current folder', 'absent'),
+    ('f3-force-replaces-whole', {'s.yaml': OK, 'out/keep.txt': 'mine', 'out/bag/x': 'old'},
+     ['run', 's.yaml', '--out', 'out', '--force', '-q'], 0, '', 'complete'),
+    ('f3-figures-not-empty', {'out/keep.txt': 'mine'}, ['figures', '--out', 'out'], 2,
+     '--force', 'untouched'),
+    # 5. The package's own files are accepted.
+    ('f5-shipped-params', {}, ['dead-zone', '--params', str(CONFIG)], 0, 'skipped the node '
+     'parameters solver', 'absent'),
+    ('f5-wildcard-params', {'p.yaml': '/**:\n  ros__parameters:\n    belt_tension_1: 2.0\n'
+                            '    solver: article\n    use_sim_time: true\n'},
+     ['dead-zone', '--params', 'p.yaml'], 0, 'skipped', 'absent'),
+    ('f5-params-with-other-nodes',
+     {'p.yaml': 'controller_manager:\n  ros__parameters:\n    update_rate: 100\n'
+                '/machine_1/corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n'},
+     ['dead-zone', '--params', 'p.yaml'], 0, '', 'absent'),
+    ('f5-params-typo', {'p.yaml': 'corexy_sim:\n  ros__parameters:\n    belt_tensoin_1: 2.0\n'},
+     ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tensoin_1'", 'absent'),
+]
+
+
+def _write_files(folder, files):
+    for name, content in files.items():
+        if name.startswith('@'):
+            os.symlink(content, folder / name[1:])
+            continue
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content, encoding='utf-8')
+
+
+@pytest.mark.parametrize('case, files, argv, status, text, out_state', CASES,
+                         ids=[c[0] for c in CASES])
+def test_cli_table(tmp_path, case, files, argv, status, text, out_state):
+    _write_files(tmp_path, files)
+    out = tmp_path / 'out'
+    before = tree(out) if out.is_dir() else None
+    code, err, stdout = corexy_sim(argv, tmp_path)
+    assert code == status, err
+    assert 'Traceback' not in err, err
+    assert text in err, err
+    errors = [line for line in err.splitlines() if ': error: ' in line]
+    if status == 2:
+        # One line names the field, the value and the rule; nothing else is said.
+        assert len(errors) == 1 and err.strip() == errors[0], err
+    else:
+        assert not errors, err
+    if out_state == 'absent':
+        assert not os.path.lexists(out) or os.path.islink(out)
+    elif out_state == 'untouched':
+        assert tree(out) == before
+    else:
+        assert sorted(os.listdir(out)) == ['scenario.yaml', 'trajectory.csv']
+        data = np.genfromtxt(out / 'trajectory.csv', delimiter=',', names=True)
+        assert len(data) == 50 and np.all(np.isfinite(data.view((float, len(data.dtype)))))
+    assert not leftovers(tmp_path)
+
+
+def test_dead_zone_json_is_strict_and_says_what_extremes_mean(tmp_path):
+    # No friction at all: every bound is 0, which the notes say in words.
+    code, err, out = corexy_sim(['dead-zone', '--format', 'json', '--set', 'belt_tension_1=0',
+                                 '--set', 'belt_tension_2=0', '--set', 'gravity=0',
+                                 '--set', 'supply_voltage=inf'], tmp_path)
+    assert code == 0, err
+    data = json.loads(out, parse_constant=lambda name: pytest.fail(f'non-JSON {name}'))
+    assert data['voltage_bounds'] == {'sum': 0.0, 'diff': 0.0}
+    assert any('no static friction' in n for n in data['notes'])
+    assert any('supply_voltage is infinite' in n for n in data['notes'])
+    # A supply below the single-motor bound can never move the collar alone.
+    code, err, out = corexy_sim(['dead-zone', '--set', 'supply_voltage=1.0'], tmp_path)
+    assert code == 0 and 'motor 1 alone cannot leave the dead zone' in out
+
+
+def test_shipped_params_file_gives_the_table_1_dead_zone(tmp_path):
+    code, err, out = corexy_sim(['dead-zone', '--params', str(CONFIG), '--format', 'json'],
+                                tmp_path)
+    assert code == 0, err
+    code2, _, default = corexy_sim(['dead-zone', '--format', 'json'], tmp_path)
+    assert json.loads(out) == json.loads(default)
+
+
+def test_missing_extra_exits_1_with_the_hint_once(tmp_path):
+    # A folder named yaml on the path hides PyYAML: the import fails as if it were missing.
+    (tmp_path / 'yaml').mkdir()
+    (tmp_path / 'yaml' / '__init__.py').write_text('raise ImportError("hidden")\n')
+    (tmp_path / 's.yaml').write_text(OK)
+    env = dict(os.environ, PYTHONPATH=f'{tmp_path}{os.pathsep}{ROOT}')
+    res = subprocess.run([sys.executable, '-m', 'corexy_sim.offline.cli', 'run', 's.yaml',
+                          '--out', 'out'], cwd=tmp_path, env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 1, res.stderr
+    assert res.stderr.count('pip install "corexy_sim[offline]"') == 1, res.stderr
+    assert 'Traceback' not in res.stderr and not (tmp_path / 'out').exists()
+
+
+LONG = 'duration: 300.0\ninput:\n  circle: {amplitude: 2.0, frequency: 0.5}\n'
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT, signal.SIGHUP],
+                         ids=['SIGTERM', 'SIGINT', 'SIGHUP'])
+@pytest.mark.parametrize('existing', [False, True], ids=['new', 'force'])
+def test_signal_mid_run_cleans_up(tmp_path, signum, existing):
+    (tmp_path / 's.yaml').write_text(LONG)
+    out = tmp_path / 'out'
+    argv = ['run', 's.yaml', '--out', 'out', '--bag']
+    if existing:
+        out.mkdir()
+        (out / 'keep.txt').write_text('mine')
+        argv.append('--force')
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.offline.cli', *argv],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        # Mid-run: the temporary folder exists and the bag is being written.
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:
+            tmp = [p for p in tmp_path.iterdir() if '.tmp-' in p.name]
+            if tmp and (tmp[0] / 'bag').exists() and any((tmp[0] / 'bag').iterdir()):
+                break
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        else:
+            pytest.fail('the run never started writing')
+        time.sleep(0.3)
+        proc.send_signal(signum)
+        stdout, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 128 + signum, err
+    assert 'Traceback' not in err, err
+    assert f'terminated by {signal.Signals(signum).name}' in err
+    assert not leftovers(tmp_path), leftovers(tmp_path)
+    if existing:
+        assert sorted(os.listdir(out)) == ['keep.txt']
+    else:
+        assert not out.exists()
+
+
+# -- property: random parameters and inputs through corexy-sim run --bag ---------------
+
+EXTREMES = (0.0, 1e-320, 1e-300, 1e-61, 1e-30, 1e30, 1e61, 1e200, 1e300, 1.7976931348623157e308)
+
+
+def _extreme():
+    return st.one_of(st.sampled_from(EXTREMES + tuple(-x for x in EXTREMES)),
+                     st.floats(allow_nan=False, allow_infinity=False), st.floats(1e-3, 1e3))
+
+
+def _finite_fields(msg, path='msg'):
+    # Every number in a deserialized message (dataclasses, lists, numpy arrays).
+    if isinstance(msg, float):
+        assert math.isfinite(msg), path
+    elif isinstance(msg, np.ndarray):
+        if msg.dtype.kind == 'f':
+            assert np.all(np.isfinite(msg)), path
+    elif isinstance(msg, (list, tuple)):
+        for k, item in enumerate(msg):
+            _finite_fields(item, f'{path}[{k}]')
+    elif hasattr(msg, '__dataclass_fields__'):
+        for name in msg.__dataclass_fields__:
+            _finite_fields(getattr(msg, name), f'{path}.{name}')
+
+
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(changes=st.dictionaries(st.sampled_from(PARAMETER_NAMES), _extreme(), min_size=1,
+                               max_size=3),
+       shape=st.sampled_from(('constant', 'ramp')), v=st.tuples(_extreme(), _extreme()),
+       solver=st.sampled_from(('exact', 'article')))
+def test_cli_run_property(tmp_path_factory, changes, shape, v, solver):
+    import yaml
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import get_typestore, Stores
+    folder = tmp_path_factory.mktemp('prop')
+    spec = ({'constant': {'v1': v[0], 'v2': v[1]}} if shape == 'constant'
+            else {'ramp': {'rate': list(v)}})
+    (folder / 's.yaml').write_text(yaml.safe_dump(
+        {'duration': 0.02, 'solver': solver, 'parameters': changes, 'input': spec}))
+    out = folder / 'out'
+    code = cli.main(['run', str(folder / 's.yaml'), '--out', str(out), '--bag', '-q'])
+    assert code in (0, 2)
+    assert not leftovers(folder)
+    if code == 2:
+        assert not out.exists()
+        return
+    data = np.genfromtxt(out / 'trajectory.csv', delimiter=',', names=True)
+    assert len(data) == 20
+    assert np.all(np.isfinite(data.view((float, len(data.dtype)))))
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(out / 'bag') as reader:
+        for conn, _, raw in reader.messages():
+            _finite_fields(store.deserialize_cdr(raw, conn.msgtype), conn.topic)
+
+
+def test_cli_run_property_names_the_culprit(tmp_path, capsys):
+    # The property above accepts exit 2; here the message of some of its failures.
+    for params, field in (({'time_step': 0.5}, 'parameters.time_step'),
+                          ({'gantry_mass': 1e300}, 'parameters.gantry_mass'),
+                          ({'x_min': -1e308, 'x_max': 1e308}, 'parameters.x_max')):
+        import yaml
+        (tmp_path / 's.yaml').write_text(yaml.safe_dump(
+            {'duration': 0.02, 'parameters': params, 'input': {'constant': {'v1': 1.0,
+                                                                            'v2': 0.0}}}))
+        assert cli.main(['run', str(tmp_path / 's.yaml'), '--out', str(tmp_path / 'o')]) == 2
+        assert repr(field) in capsys.readouterr().err
