@@ -98,10 +98,9 @@ class BatchDevices:
         if not params:
             raise InputError('params', params, 'is empty: need at least one device')
         self._c = batch_coefficients(params)
-        for p in self._c.distinct:
-            if not isinstance(p, CoreXYParams):
-                raise InputError('params', p, 'every entry must be a CoreXYParams')
-            solver_def.check(p)
+        if solver_def.check is not None:
+            for p in self._c.distinct:
+                solver_def.check(p)
         self._step = solver_def.batch_step
         self.params = params
         self.n = len(params)

@@ -118,9 +118,8 @@ class CoreXYDevice:
         :raises InputError: for an unknown name
         :raises ParameterError: if that solver cannot step the current parameters stably
         """
-        solver = get_solver(name)
-        solver.check(self.params)
-        self._step = solver.step
+        self._check_solver(name, self.params)
+        self._step = get_solver(name).step
         self._solver_name = name
         self._memory = None
 
@@ -133,13 +132,19 @@ class CoreXYDevice:
         """
         if not isinstance(params, CoreXYParams):
             raise InputError('params', params, 'must be a CoreXYParams')
-        get_solver(self._solver_name).check(params)
+        self._check_solver(self._solver_name, params)
         for low, high, value in (('x_min', 'x_max', self.x), ('y_min', 'y_max', self.y)):
             if not getattr(params, low) <= value <= getattr(params, high):
                 name = low if value < getattr(params, low) else high
                 raise ParameterError(name, getattr(params, name),
                                      f'travel limits must contain the collar at '
                                      f'({self.x!r}, {self.y!r}) m')
+
+    @staticmethod
+    def _check_solver(name: str, params: CoreXYParams) -> None:
+        check = get_solver(name).check
+        if check is not None:
+            check(params)
 
     def set_params(self, params: CoreXYParams) -> None:
         """

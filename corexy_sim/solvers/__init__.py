@@ -31,7 +31,7 @@ defines the output tuple and its flag bits.  Adding a solver is one module and
 one line below.
 """
 
-from typing import Any, Callable, Dict, NamedTuple
+from typing import Any, Callable, Dict, NamedTuple, Optional
 
 from corexy_sim.errors import InputError
 from corexy_sim.solvers import article, exact
@@ -40,25 +40,29 @@ from corexy_sim.solvers.common import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, g
 
 
 class Solver(NamedTuple):
-    """A solver: its scalar step, its batch step and what it is for."""
+    """
+    A solver: its scalar step, its batch step, what it is for and its parameter check.
+
+    ``check(params)``, if given, raises :class:`corexy_sim.errors.ParameterError` for a
+    parameter set the solver cannot run (e.g. a time step beyond its stability limit);
+    :class:`corexy_sim.device.CoreXYDevice` and :class:`corexy_sim.batch.BatchDevices`
+    call it whenever the parameters or the solver change.
+    """
 
     name: str
     step: Callable[..., Any]
     batch_step: Callable[..., Any]
     summary: str
-    #: ``check(params)`` raises ParameterError if the solver cannot step that set
-    #: stably (e.g. a time step beyond an explicit scheme's limit).
-    check: Callable[[Any], None]
+    check: Optional[Callable[[Any], None]] = None
 
 
 #: Every solver by name; the first is the default.
 SOLVERS: Dict[str, Solver] = {s.name: s for s in (
     Solver('exact', exact.step, exact.batch_step,
            'velocity-level time stepping (Moreau, maximal dissipation); sticks exactly',
-           exact.check_params),
+           exact.check),
     Solver('article', article.step, article.batch_step,
-           "the article's two-step Adams-Bashforth with its Section 3 mode logic",
-           article.check_params),
+           "the article's two-step Adams-Bashforth with its Section 3 mode logic", article.check),
 )}
 
 #: The solver used when none is named.

@@ -49,7 +49,7 @@ import numpy as np
 History = Optional[Tuple[float, float, float, float, int]]
 
 
-def check_params(p: CoreXYParams) -> None:
+def check(p: CoreXYParams) -> None:
     """
     Check that the article's AB2 steps ``p`` stably.
 

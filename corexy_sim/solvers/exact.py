@@ -44,7 +44,7 @@ SECTORS = ((1, 1, 1, 1), (1, 1, 1, -1), (-1, 1, 1, -1), (-1, 1, -1, -1),
            (-1, -1, -1, -1), (-1, -1, -1, 1), (1, -1, -1, 1), (1, -1, 1, 1))
 
 
-def check_params(p: CoreXYParams) -> None:
+def check(p: CoreXYParams) -> None:
     """
     Check that the exact solver steps ``p`` stably.
 
