@@ -27,7 +27,7 @@ from typing import Optional
 
 from corexy_sim.errors import InputError, ParameterError
 from corexy_sim.model.dead_zone import article_voltage_bounds
-from corexy_sim.model.dynamics import coefficients
+from corexy_sim.model.dynamics import check_derived, coefficients
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
                                 group_flags, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
@@ -98,6 +98,7 @@ class CoreXYDevice:
         if params is not None and not isinstance(params, CoreXYParams):
             raise InputError('params', params, 'must be a CoreXYParams (or None for Table 1)')
         self.params = params if params is not None else CoreXYParams()
+        check_derived(self.params)
         self.solver = solver
         self._coef = coefficients(self.params)
         self._bounds()
@@ -127,11 +128,13 @@ class CoreXYDevice:
         """
         Check that a parameter set can replace the current one now.
 
-        :raises ParameterError: if its travel limits do not contain the collar, or the
-            current solver cannot step it stably (its time step).
+        :raises ParameterError: if what the solvers derive from it is out of range
+            (:func:`corexy_sim.model.dynamics.check_derived`), its travel limits do not
+            contain the collar, or the current solver cannot step it stably (its time step).
         """
         if not isinstance(params, CoreXYParams):
             raise InputError('params', params, 'must be a CoreXYParams')
+        check_derived(params)
         self._check_solver(self._solver_name, params)
         for low, high, value in (('x_min', 'x_max', self.x), ('y_min', 'y_max', self.y)):
             if not getattr(params, low) <= value <= getattr(params, high):

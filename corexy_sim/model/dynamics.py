@@ -191,8 +191,10 @@ def check_explicit_time_step(p: CoreXYParams, factor: float, solver: str) -> Non
 
     :param factor: 2 for forward Euler, 1 for AB2
     :param solver: the solver's name, for the message
-    :raises ParameterError: naming ``time_step``
+    :raises ParameterError: naming ``time_step`` (or, first, what
+        :func:`check_derived` names)
     """
+    check_derived(p)      # the limit is meaningful only for in-range masses and damping
     limit = explicit_time_step_limit(p, factor)
     if not p.time_step < limit:
         raise ParameterError('time_step', p.time_step,
@@ -207,7 +209,8 @@ class Coefficients:
     """
     Every constant a solver step needs, as plain floats (hot-path friendly).
 
-    Computed once per parameter set by :func:`coefficients`.
+    Computed once per parameter set by :func:`coefficients`, after
+    :func:`check_derived` (a ParameterError names the parameter to blame).
     """
 
     __slots__ = ('time_step', 'radius', 'resistance', 'torque_constant', 'back_emf', 'mass_x',
@@ -215,6 +218,7 @@ class Coefficients:
                  'x_min', 'x_max', 'y_min', 'y_max')
 
     def __init__(self, p: CoreXYParams):
+        check_derived(p)
         self.time_step = p.time_step
         self.radius = p.pulley_radius
         self.resistance = p.motor_resistance

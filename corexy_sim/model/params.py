@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Physical parameters of the CoreXY machine (the article's Table 1 plus MODEL.md).
+Physical parameters of the CoreXY machine (the article's Table 1; README, Parameters).
 
 All values are SI.  The field names are the project's vocabulary: the same names
 are used in YAML files, on the command line and as ROS parameters.
@@ -34,7 +34,7 @@ class CoreXYParams:
 
     Defaults are the article's Table 1; belt tensions default to 1 N (the article
     varies them), the friction arm to 1 m (the article's literal reading, see
-    MODEL.md), the supply to 24 V and the travel limits to none (+-inf).
+    the README's model section), the supply to 24 V and the travel limits to none (+-inf).
     """
 
     #: Integration step T [s] (Table 1).
@@ -170,6 +170,10 @@ def validate(p: CoreXYParams) -> None:
     """
     Check every rule on a parameter set.
 
+    What the solvers compute from the parameters (masses, gains, capacities) is
+    checked where it is computed: :func:`corexy_sim.model.dynamics.check_derived`,
+    called by every consumer (the solver coefficients, the device, the dead zone).
+
     :raises ParameterError: naming the first parameter that breaks a rule.
     """
     for name in PARAMETER_NAMES:
@@ -205,7 +209,3 @@ def validate(p: CoreXYParams) -> None:
         if not math.isfinite(hi - lo) and math.isfinite(lo) and math.isfinite(hi):
             raise ParameterError(high, hi, f'the travel span {high} - {low} must be finite '
                                  f'({low} = {lo!r})')
-    # What the solvers compute from the parameters must be in range too; the module
-    # that defines those quantities checks them (imported here: it imports this one).
-    from corexy_sim.model.dynamics import check_derived
-    check_derived(p)

@@ -28,8 +28,8 @@ the rule; 128 + N when signal N ends the run (129 SIGHUP, 130 SIGINT / Ctrl-C,
 143 SIGTERM), after removing the temporary folder.  Outputs are written into a
 temporary folder next to DIR, which replaces DIR whole only when complete; DIR
 must be missing or empty unless ``--force``.  The work itself is done by
-:func:`corexy_sim.offline.runner.run_to_folder` (a Python API); this module only
-parses, prints and maps errors to exit codes.
+:func:`corexy_sim.offline.output.run_to_folder` (a Python API); this module
+only parses, prints and maps errors to exit codes.
 """
 
 import argparse
@@ -43,7 +43,8 @@ from typing import List, Optional, Sequence
 
 from corexy_sim.errors import CoreXYError, MissingExtra, ParameterError
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
-from corexy_sim.offline.output import OutputError, terminate_on_signals, Terminated
+from corexy_sim.offline.output import (OutputError, run_to_folder, terminate_on_signals,
+                                       Terminated)
 from corexy_sim.offline.runner import RunError
 from corexy_sim.offline.scenario import ScenarioError
 from corexy_sim.offline.signals import SignalError
@@ -135,8 +136,8 @@ def cmd_run(args) -> int:
             print(f'run {os.path.basename(args.scenario)}: {msg}', file=sys.stderr, flush=True)
     if not args.quiet and (n >= 20000 or args.bag):
         progress = _progress_printer(f'run {os.path.basename(args.scenario)}')
-    result = runner.run_to_folder(scen, args.out, bag=args.bag, plot=args.plot,
-                                  force=args.force, progress=progress, log=log)
+    result = run_to_folder(scen, args.out, bag=args.bag, plot=args.plot, force=args.force,
+                           progress=progress, log=log)
     if not args.quiet:
         print(f'wrote {result.steps} steps to {os.path.join(args.out, "trajectory.csv")}'
               + (f' and {os.path.join(args.out, "bag")}' if args.bag else ''), file=sys.stderr)
@@ -328,10 +329,10 @@ def cmd_figures(args) -> int:
         raise CliError(f'--dpi = {args.dpi} is invalid: must be between {low} and {high}')
     require('matplotlib', 'figures')
     real = check_out(args.out, force=args.force)
-    from corexy_sim.offline import figures
+    from corexy_sim.offline import plots
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     with StagedFolder(real) as tmp:
-        made = figures.make_all(tmp, dpi=args.dpi, log=log)
+        made = plots.make_all(tmp, dpi=args.dpi, log=log)
     if not args.quiet:
         for name in made:
             print(os.path.join(args.out, name))

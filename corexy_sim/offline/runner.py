@@ -18,10 +18,11 @@ The offline run loop: step a device through an input signal, stream or collect t
 :func:`stream` is the loop: the input is sampled one chunk of steps at a time,
 each step reads a few floats off the device, and every chunk goes to the sinks
 as named columns, so memory does not grow with the duration.  :func:`run`
-collects the rows into a :class:`Trajectory` (in memory); :func:`run_to_folder`
-writes a scenario's outputs (CSV, scenario.yaml, optional bag and plot) into a
-folder that is either complete or untouched.  Optional observers (the bag
-writer) see the device after every step.
+collects the rows into a :class:`Trajectory` (in memory);
+:func:`corexy_sim.offline.output.run_to_folder` streams a scenario's outputs
+(CSV, scenario.yaml, optional bag and plot) into a folder that is either
+complete or untouched.  Optional observers (the bag writer) see the device after
+every step.
 """
 
 import math
@@ -51,7 +52,7 @@ MAX_STEPS = 2 ** 53
 MIN_CSV_ROW_BYTES = 2 * len(COLUMNS)
 #: Rows kept for ``--plot`` at most (evenly spaced), whatever the duration.
 PLOT_ROWS = 20000
-#: Steps per chunk of :func:`run_to_folder`: the rows of one chunk (tuples, columns and
+#: Steps per chunk of a streamed run: the rows of one chunk (tuples, columns and
 #: CSV strings, about 2 KB per step) are all the memory a run adds.
 CHUNK = 4096
 #: Memory a collected trajectory takes per step [bytes] (the row tuple, then columns).
@@ -289,7 +290,8 @@ def run(device: CoreXYDevice, signal, duration: float,
     Step ``device`` through ``signal`` for ``duration`` seconds, keep every row in memory.
 
     As :func:`stream` (same arguments); for long runs write to a folder with
-    :func:`run_to_folder` instead, whose memory does not grow with the duration.
+    :func:`corexy_sim.offline.output.run_to_folder` instead, whose memory does not grow
+    with the duration.
 
     :returns: one row per step
     :raises InputError: naming ``duration`` if the rows would not fit in memory
@@ -300,7 +302,7 @@ def run(device: CoreXYDevice, signal, duration: float,
     if available is not None and need > available:
         raise InputError('duration', duration, f'gives {n} steps, about {need / 1e9:.3g} GB '
                          f'in memory, more than the {available / 1e9:.3g} GB available: '
-                         'stream the run to a folder (runner.run_to_folder, corexy-sim run)')
+                         'stream the run to a folder (output.run_to_folder, corexy-sim run)')
     collect = Collector()
     stream(device, signal, duration, sinks=(collect,), progress=progress,
            observers=observers, chunk=chunk)
@@ -330,93 +332,3 @@ def _columns(rows, dev) -> Dict[str, np.ndarray]:
     for name in _PER_RUN:
         cols[name] = np.full(n, float(getattr(dev, name)) if dev is not None else 0.0)
     return cols
-
-
-class RunResult:
-    """
-    What :func:`run_to_folder` wrote.
-
-    :ivar out: the output folder (real path)
-    :ivar steps: rows in ``trajectory.csv``
-    :ivar files: the names written into ``out``
-    """
-
-    def __init__(self, out: str, steps: int, files: Sequence[str]):
-        self.out, self.steps, self.files = out, steps, tuple(files)
-
-
-def run_to_folder(scen, out: str, bag: bool = False, plot: bool = False,
-                  force: bool = False, progress: Optional[Progress] = None,
-                  log: Optional[Callable[[str], None]] = None, chunk: int = 0,
-                  dpi: int = 100) -> RunResult:
-    """
-    Run a scenario and write its outputs into ``out``, complete or not at all.
-
-    Writes ``trajectory.csv`` (streamed as the run goes), ``scenario.yaml`` (every
-    parameter spelled out), with ``bag`` a rosbag2 in ``bag/`` and with ``plot``
-    ``trajectory.png`` (from at most :data:`PLOT_ROWS` evenly spaced rows).  The
-    folder is checked before the run (:func:`corexy_sim.offline.output.check_out`);
-    everything goes into a temporary folder next to it, which replaces ``out``
-    whole only at the end; any error or :class:`~corexy_sim.offline.output.Terminated`
-    signal removes it and leaves ``out`` untouched.
-
-    :param scen: a :class:`corexy_sim.offline.scenario.Scenario`
-    :param out: the output folder; must be missing or empty unless ``force``
-    :param force: replace an existing ``out`` whole (never merge into it)
-    :param progress: called as ``progress(steps_done, steps_total)`` after every chunk
-    :param log: called with a line for each phase after the steps (bag, plot, commit)
-    :param chunk: steps per chunk (0: :data:`CHUNK`)
-    :param dpi: resolution of the plot
-    :raises OutputError: if ``out`` cannot be used (before anything runs)
-    :raises RunError: if the input gives a non-finite voltage part-way
-    :raises MissingExtra: if PyYAML, rosbags or matplotlib is needed and missing
-    """
-    from corexy_sim.errors import require
-    from corexy_sim.offline.output import check_out, StagedFolder
-    yaml = require('yaml', 'writing scenario.yaml')
-    if bag:
-        from corexy_sim.offline.bag import BagRecorder, require_rosbags
-        require_rosbags()
-    if plot:
-        require('matplotlib', 'plotting the run')
-    n = step_count(scen.duration, scen.params.time_step)
-    inputs = [p for p in (scen.source, scen.input_spec.get('csv')) if p]
-    real = check_out(out, force=force, inputs=inputs, need_bytes=n * MIN_CSV_ROW_BYTES)
-    log = log or (lambda msg: None)
-    files = ['scenario.yaml', 'trajectory.csv']
-    with StagedFolder(real) as tmp:
-        with open(os.path.join(tmp, 'scenario.yaml'), 'w', encoding='utf-8') as f:
-            yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
-        observers, sinks = [], []
-        recorder = None
-        if bag:
-            recorder = BagRecorder(os.path.join(tmp, 'bag'), scen.params).start()
-            observers.append(recorder)
-            files.append('bag')
-        plot_rows = None
-        if plot:
-            plot_rows = Collector(stride=max(1, n // PLOT_ROWS), last=n - 1)
-            sinks.append(plot_rows)
-        try:
-            with CsvSink(os.path.join(tmp, 'trajectory.csv')) as csv_sink:
-                sinks.insert(0, csv_sink)
-                chunk = chunk or CHUNK
-                stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
-                       progress=progress, observers=observers, chunk=chunk)
-        except BaseException:
-            if recorder is not None:
-                recorder.close()
-            raise
-        if recorder is not None:
-            log('closing the bag')
-            recorder.close()
-        if plot:
-            from corexy_sim.offline import figures
-            log('plotting trajectory.png')
-            figures.plot_run(plot_rows.trajectory(), scen.params,
-                             os.path.join(tmp, 'trajectory.png'),
-                             title=scen.description or os.path.basename(scen.source or ''),
-                             dpi=dpi)
-            files.append('trajectory.png')
-        log(f'moving the outputs into {real}')
-    return RunResult(real, n, files)

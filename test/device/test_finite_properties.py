@@ -98,7 +98,7 @@ def test_device_and_batch_finite_or_named_error(changes, solver, commands):
     try:
         dev = CoreXYDevice(params, solver, x0, y0)
     except ParameterError as e:
-        assert e.name == 'time_step', e       # the solver's stability rule
+        # A derived quantity out of range, or the solver's stable time step.
         _names_a_culprit(e, changes)
         with pytest.raises(ParameterError):
             BatchDevices(params, n=2, solver=solver)
@@ -182,6 +182,9 @@ def test_batch_construction_errors_are_input_errors(kwargs, name):
 
 
 def test_huge_ints_are_named_errors():
+    with pytest.raises(ParameterError) as err:
+        CoreXYDevice(CoreXYParams(collar_mass=1e308))
+    assert err.value.name == 'collar_mass'
     with pytest.raises(ParameterError) as err:
         CoreXYParams(gravity=10**400)
     assert err.value.name == 'gravity' and 'digits' in str(err.value)

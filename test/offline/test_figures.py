@@ -18,9 +18,14 @@ import os
 
 from corexy_sim.model import dead_zone
 from corexy_sim.model.friction import group_capacities
-from corexy_sim.offline import figures
 import numpy as np
 import pytest
+
+pytest.importorskip('matplotlib', reason='the figures need matplotlib: pip install ".[offline]"')
+
+from corexy_sim.model.dynamics import input_gain  # noqa: E402, I100 (after the skip)
+from corexy_sim.model.params import CoreXYParams  # noqa: E402
+from corexy_sim.offline import plots as figures  # noqa: E402
 
 
 def _png(data):
@@ -33,7 +38,7 @@ def test_fig4_fig5(tmp_path):
     assert np.abs(d4['exact']['x']).max() > 0.1
     d5 = figures.fig5(str(tmp_path), duration=3.0, dpi=30)
     _png(d5)
-    # Exact: the collar leaves along u = (1, 1) once v1 > 1.4665 V (MODEL.md).
+    # Exact: the collar leaves along u = (1, 1) once v1 > 1.4665 V (README, the model).
     assert d5['start']['exact'] == pytest.approx(1.4665 + 0.001, abs=0.0015)
     tr = d5['exact']
     np.testing.assert_array_equal(tr['x'], tr['y'])
@@ -48,7 +53,7 @@ def test_fig6_fig7(tmp_path):
     d7a = figures.fig7a(str(tmp_path), duration=2.0, dpi=30)
     _png(d7a)
     assert d7a['moved'][(1.0, 'exact')] == (False, False)
-    # Read literally (rho = 1 m) nothing moves under either solver (MODEL.md); with
+    # Read literally (rho = 1 m) nothing moves under either solver (README, Accuracy); with
     # rho = 0.3 m the article solver shows the article's "x stops, y moves slightly",
     # while the exact physics moves both (once y slides the u and w pulls on x cancel).
     assert d7a['moved'][(1.0, 'article')] == (False, False)
@@ -66,7 +71,7 @@ def test_tension_families(tmp_path, func):
     d = func(str(tmp_path), alphas=(1.0, 2.0), dpi=30)
     _png(d)
     for (p1, p2), oc, rect in zip(d['tensions'], d['octagons'], d['rectangles']):
-        p = figures.CoreXYParams(belt_tension_1=p1, belt_tension_2=p2)
+        p = CoreXYParams(belt_tension_1=p1, belt_tension_2=p2)
         caps = group_capacities(p)
         np.testing.assert_array_equal(oc, np.array(dead_zone.holding_octagon(caps)))
         assert rect == dead_zone.article_torque_bounds(caps)
@@ -88,7 +93,7 @@ def test_fig10a_zero_exactly_inside(tmp_path):
     m = d['exact']
     mag = np.hypot(m['ax'], m['ay'])
     caps = group_capacities(d['params'])
-    gain = figures.input_gain(d['params'])
+    gain = input_gain(d['params'])
     # Points not on the boundary: scaled by 1 +- 1e-6 they stay on the same side.
     v1, v2 = np.meshgrid(m['v1'], m['v2'])
     for i2, i1 in np.ndindex(mag.shape):
