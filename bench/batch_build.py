@@ -50,9 +50,11 @@ def main() -> None:
     equal = [CoreXYParams() for _ in range(1000)] * (n // 1000)
     different = [CoreXYParams(belt_tension_1=1.0 + k / 1000) for k in range(1000)] * (n // 1000)
     batch = BatchDevices(p, n=n)
-    volts = np.full((n, 2), 2.0)
+    volts = np.tile([3.0, 0.5], (n, 1))   # both groups sliding: the first-sector path
+    for _ in range(20):   # into motion: the common step, not the breakaway from rest
+        batch.step(volts)
     t_step = best_of(lambda: batch.step(volts))
-    print(f'N = {n}: one exact step {t_step:.3f} s (baseline)')
+    print(f'N = {n}: one exact step of moving devices {t_step:.3f} s (baseline)')
     for label, make in (('one set, n=N', lambda: BatchDevices(p, n=n)),
                         ('N references to one set', lambda: BatchDevices(refs)),
                         ('1000 equal objects, repeated', lambda: BatchDevices(equal)),
