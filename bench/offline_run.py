@@ -80,7 +80,9 @@ def main() -> None:
                 f.write(SCENARIO.format(solver=solver))
 
             def whole():
-                cli.main(['run', path, '--out', os.path.join(tmp, 'out'), '-q'])
+                code = cli.main(['run', path, '--out', os.path.join(tmp, 'out'), '-q',
+                                 '--force'])
+                assert code == 0, f'corexy-sim run failed with exit status {code}'
 
             t_bare, t_run, t_cli = best_of(bare), best_of(run), best_of(whole)
             print(f'{solver:8s} bare loop {t_bare:.3f} s | runner.run {t_run:.3f} s '
