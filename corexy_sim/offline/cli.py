@@ -41,7 +41,7 @@ import threading
 import time
 from typing import List, Optional, Sequence
 
-from corexy_sim.errors import CoreXYError, MissingExtra, ParameterError
+from corexy_sim.errors import CoreXYError, MissingExtra, OFFLINE_EXTRA, ParameterError
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
 from corexy_sim.offline.output import (OutputError, run_to_folder, terminate_on_signals,
                                        Terminated)
@@ -53,7 +53,7 @@ EXIT_OK, EXIT_MISSING, EXIT_USAGE = 0, 1, 2
 #: Every exit status and its meaning (the README's "Exit status" paragraph).
 EXIT_STATUS = {
     0: 'success',
-    1: 'an optional library is missing (the message says pip install "corexy_sim[offline]")',
+    1: f'an optional library is missing (the message says {OFFLINE_EXTRA})',
     2: 'bad input: command line, scenario, parameter, file or output folder; one line '
        'names the field, the value and the rule; nothing is written',
     129: 'ended by SIGHUP (128 + 1); the temporary folder is removed, DIR untouched',

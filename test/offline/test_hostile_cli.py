@@ -248,6 +248,17 @@ def test_missing_extra_exits_1_with_the_hint_once(tmp_path):
     assert 'Traceback' not in res.stderr and not (tmp_path / 'out').exists()
 
 
+def test_readme_exit_status_table_lists_every_code():
+    # The codes the README documents are the codes main() returns (each exercised above).
+    text = (ROOT / 'README.md').read_text(encoding='utf-8')
+    section = text.split('**Exit status**', 1)[1].split('\n\n', 2)[1]
+    codes = set()
+    for line in section.splitlines():
+        cell = line.split('|')[1].strip() if line.startswith('|') else ''
+        codes.update(int(c) for c in cell.replace(',', ' ').split() if c.isdigit())
+    assert codes == set(cli.EXIT_STATUS)
+
+
 LONG = 'duration: 300.0\ninput:\n  circle: {amplitude: 2.0, frequency: 0.5}\n'
 
 
@@ -361,3 +372,20 @@ def test_cli_run_property_names_the_culprit(tmp_path, capsys):
                                                                             'v2': 0.0}}}))
         assert cli.main(['run', str(tmp_path / 's.yaml'), '--out', str(tmp_path / 'o')]) == 2
         assert repr(field) in capsys.readouterr().err
+
+
+def test_run_to_folder_stops_cleanly_on_a_bad_input_part_way(tmp_path):
+    # A Python signal (no analytic peak) that overflows the unsaturated torque at t = 10 ms:
+    # the run stops there with RunError naming the input and the time; nothing is written.
+    from corexy_sim.offline import output, runner, scenario
+    scen = scenario.from_dict({'duration': 0.05, 'parameters': {'supply_voltage': math.inf},
+                               'input': {'constant': {'v1': 1.0, 'v2': 0.0}}})
+    scen.signal = lambda t: (1e308 if t >= 0.01 else 1.0, 1e308 if t >= 0.01 else 0.0)
+    out = tmp_path / 'out'
+    with pytest.raises(runner.RunError) as err:
+        output.run_to_folder(scen, str(out), bag=True)
+    assert err.value.field == 'input' and 't = 0.01' in str(err.value)
+    assert not out.exists() and not leftovers(tmp_path)
+    # The in-memory API gives the same error.
+    with pytest.raises(runner.RunError):
+        runner.run(scen.device(), scen.signal, scen.duration)
