@@ -108,17 +108,16 @@ class CoreXYDevice:
 
     @property
     def solver(self) -> str:
-        """The solver's name; setting it switches solvers (the solver's memory restarts)."""
+        """
+        Get the solver's name; setting a name switches solvers (their memory restarts).
+
+        Setting raises InputError for an unknown name and ParameterError if that solver
+        cannot step the current parameters stably (nothing changes then).
+        """
         return self._solver_name
 
     @solver.setter
     def solver(self, name: str) -> None:
-        """
-        Switch solvers.
-
-        :raises InputError: for an unknown name
-        :raises ParameterError: if that solver cannot step the current parameters stably
-        """
         self._check_solver(name, self.params)
         self._step = get_solver(name).step
         self._solver_name = name
