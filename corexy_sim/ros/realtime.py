@@ -35,6 +35,8 @@ from typing import Any, Callable, Dict, Optional, Sequence
 #: Why a command was rejected (the node logs these, throttled).
 REJECT_LENGTH = 'command must have exactly 2 entries [v1, v2]'
 REJECT_NOT_FINITE = 'command entries must be finite numbers (no NaN or Inf)'
+#: A finite command the device refused mid-step (the state would not stay finite).
+REJECT_BY_DEVICE = 'command refused by the device; 0 V applied instead'
 
 # The due count is floor(elapsed / T); elapsed is a difference of floats, so a
 # tick landing exactly on a step boundary may compute 3.9999999.  The slack (a
@@ -209,7 +211,7 @@ class RealTimeStepper:
         v1, v2 = data[0], data[1]
         try:
             ok = math.isfinite(v1) and math.isfinite(v2)
-        except TypeError:
+        except (TypeError, OverflowError):   # not a number, an int beyond a float
             ok = False
         if not ok or isinstance(v1, bool) or isinstance(v2, bool):
             return self._reject(REJECT_NOT_FINITE + f', got [{v1!r}, {v2!r}]')
@@ -289,7 +291,14 @@ class RealTimeStepper:
             if self.watchdog_tripped:
                 device.step(0.0, 0.0)
             else:
-                device.step(self.v1, self.v2)
+                try:
+                    device.step(self.v1, self.v2)
+                except ValueError as error:
+                    # The device refused a finite command (e.g. an unsaturated huge voltage
+                    # would overflow the state): drop it, as a rejected one, and go on at 0 V.
+                    self._reject(f'{REJECT_BY_DEVICE}: {error}')
+                    self.v1 = self.v2 = 0.0
+                    device.step(0.0, 0.0)
             self.steps += 1
             if on_step is not None:
                 on_step()

@@ -420,3 +420,19 @@ def test_stats_has_the_diagnostics_keys():
     keys = set(s.stats())
     assert {'step_rate', 'dropped_steps', 'rejected_commands', 'watchdog', 'paused',
             'lockstep', 'real_time_factor'} <= keys
+
+
+def test_a_command_the_device_refuses_is_dropped_and_the_loop_goes_on():
+    # Unsaturated (supply inf) 1e308 V passes the finiteness check but would overflow the
+    # state: the device refuses the step, the stepper counts a rejection and steps at 0 V.
+    from corexy_sim.model.params import CoreXYParams
+    from corexy_sim.ros.realtime import REJECT_BY_DEVICE
+    device = CoreXYDevice(CoreXYParams(supply_voltage=math.inf))
+    stepper, clock, _ = make(device=device)
+    assert stepper.command([1e308, 1e308]) is None
+    clock.advance(10 * T)
+    assert stepper.tick() == 10
+    assert device.step_count == 10 and math.isfinite(device.x) and device.v1 == 0.0
+    assert stepper.rejected_commands == 1
+    assert stepper.last_reject_reason.startswith(REJECT_BY_DEVICE)
+    assert stepper.command([10**400, 0]) is not None    # an int beyond a float
