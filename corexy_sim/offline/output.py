@@ -117,6 +117,14 @@ def check_out(out: str, force: bool = False, inputs: Iterable[str] = (),
     """
     if not isinstance(out, str) or not out.strip():
         raise OutputError(option, str(out), 'must name a folder (it is empty)')
+    try:
+        return _check_out(out, force, inputs, option, need_bytes)
+    except OSError as e:   # an unreadable folder on the way, a path too long, ...
+        raise OutputError(option, out, f'cannot be used: {e.strerror}') from None
+
+
+def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
+               need_bytes: int) -> str:
     path = os.path.abspath(out)
     if os.path.islink(path):
         target = os.path.realpath(path)
