@@ -33,6 +33,7 @@ one line below.
 
 from typing import Any, Callable, Dict, NamedTuple, Optional
 
+from corexy_sim.errors import InputError
 from corexy_sim.solvers import article, exact, zoh
 from corexy_sim.solvers.common import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, group_flags,
                                        StepOutput, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
@@ -73,12 +74,12 @@ def get_solver(name: str) -> Solver:
     """
     Return the registered solver called ``name``.
 
-    :raises ValueError: naming the known solvers, if there is none of that name
+    :raises InputError: (a ValueError) naming the known solvers, if there is none of that name
     """
     try:
         return SOLVERS[name]
     except (KeyError, TypeError):
-        raise ValueError(f'solver {name!r} is invalid: must be one of {tuple(SOLVERS)}') from None
+        raise InputError('solver', name, f'must be one of {tuple(SOLVERS)}') from None
 
 
 __all__ = ['AT_X_MAX', 'AT_X_MIN', 'AT_Y_MAX', 'AT_Y_MIN', 'DEFAULT_SOLVER', 'get_solver',

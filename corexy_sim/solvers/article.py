@@ -37,11 +37,11 @@ diagonal motion the u and w elements chatter: that is the article's method.
 
 from typing import Optional, Tuple
 
-from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
+from corexy_sim.model.dynamics import (BatchCoefficients, check_explicit_time_step,
+                                       Coefficients)
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch,
-                                       check_explicit_damping, StepOutput, STUCK_U, STUCK_W,
-                                       STUCK_X, STUCK_Y)
+from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch, StepOutput,
+                                       STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 import numpy as np
 
 #: AB2 history carried between steps: (dx, dy, ax, ay, stuck-axes mode) of the
@@ -51,15 +51,16 @@ History = Optional[Tuple[float, float, float, float, int]]
 
 def check(p: CoreXYParams) -> None:
     """
-    Reject a time step beyond M_11 / |C|, AB2's stability limit on the back-EMF damping.
+    Check that the article's AB2 steps ``p`` stably.
 
-    (AB2 is stable on the negative real axis for h lambda in [-1, 0]; beyond it the
-    article's velocities oscillate and grow, held in check only by its zero-crossing
-    clamp, so the run is meaningless rather than overflowing.)
+    Two-step Adams-Bashforth is stable on the negative real axis only for
+    |lambda| T < 1, so the back-EMF damping needs T < M/|C| (half the forward
+    Euler limit); beyond it the oscillating AB2 mode grows, and the sign clamp
+    turns it into chatter instead of a blow-up.
 
-    :raises ParameterError: naming time_step
+    :raises ParameterError: naming ``time_step`` beyond that limit
     """
-    check_explicit_damping(p, 'article', 1.0)
+    check_explicit_time_step(p, 1.0, 'article')
 
 
 def _sign(value: float) -> int:

@@ -30,11 +30,12 @@ line end the step with a rate of exactly 0.0, so sticking is exact.
 
 from typing import Tuple
 
-from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
+from corexy_sim.model.dynamics import (BatchCoefficients, check_explicit_time_step,
+                                       Coefficients)
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch,
-                                       check_explicit_damping, soft_threshold_batch, StepOutput,
-                                       STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
+                                       soft_threshold_batch, StepOutput, STUCK_U, STUCK_W,
+                                       STUCK_X, STUCK_Y)
 import numpy as np
 
 #: Sign patterns (sigma_x, sigma_y, sigma_u, sigma_w) of the eight sectors between
@@ -45,11 +46,14 @@ SECTORS = ((1, 1, 1, 1), (1, 1, 1, -1), (-1, 1, 1, -1), (-1, 1, -1, -1),
 
 def check(p: CoreXYParams) -> None:
     """
-    Reject a time step beyond 2 M_11 / |C|, where the explicit back-EMF term of v_free diverges.
+    Check that the exact solver steps ``p`` stably.
 
-    :raises ParameterError: naming time_step
+    Friction is implicit (the minimization), the back-EMF damping explicit
+    (forward Euler in v_free): stable for T < 2 M/|C|.
+
+    :raises ParameterError: naming ``time_step`` beyond that limit
     """
-    check_explicit_damping(p, 'exact', 2.0)
+    check_explicit_time_step(p, 2.0, 'exact')
 
 
 def _soft(value: float, threshold: float) -> float:
