@@ -75,7 +75,10 @@ fi
 # A bag written offline by `corexy-sim run --bag` (see .ci/run) must open with ros2 bag.
 if [[ -n "${BAG_TO_CHECK:-}" ]]; then
   info="$(ros2 bag info "$BAG_TO_CHECK" 2>&1)" || { echo "$info"; status=1; }
-  for topic in /collar/pose /collar/twist /joint_states /motor_currents /dead_zone /clock; do
+  # The per-step topics, from the one table (corexy_sim/ros/topics.py).
+  bag_topics="$("$py" -m corexy_sim.ros.topics --bag-topics)" || status=1
+  [[ -n "$bag_topics" ]] || { echo "ros_tests: no topic list from corexy_sim.ros.topics"; status=1; }
+  for topic in $bag_topics; do
     grep -q "Topic: $topic |" <<< "$info" || { echo "ros2 bag info: $topic missing"; status=1; }
   done
   echo "ros_tests: ros2 bag info read $BAG_TO_CHECK"

@@ -21,8 +21,8 @@ every step it fills the messages with the same mapping layer the node uses
 :func:`~corexy_sim.ros.messages.rosbags_backend`),
 serializes them as CDR with the ROS 2 Jazzy typestore and writes them with the
 message stamp (sim time) as the bag time.  Per-step topics, /clock every step,
-/diagnostics about once a second and markers about 30 times a second; offered
-QoS is the node's (reliable, volatile, keep last 10).
+/diagnostics about once a second and markers about 30 times a second; each
+topic's offered QoS is the node's (:data:`corexy_sim.ros.topics.TOPICS`).
 
 Needs the ``rosbags`` library (the ``offline`` extra).
 """
@@ -30,46 +30,39 @@ Needs the ``rosbags`` library (the ``offline`` extra).
 from typing import Any, Dict, Mapping, Optional
 
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.ros.messages import (fill_diagnostics, fill_markers, MachineGeometry, MessageSet,
-                                     rosbags_backend, TOPICS)
+from corexy_sim.ros.diagnostics import fill_diagnostics
+from corexy_sim.ros.markers import fill_markers, MachineGeometry
+from corexy_sim.ros.messages import MessageSet, rosbags_backend
+from corexy_sim.ros.node_params import NODE_PARAMETERS
+from corexy_sim.ros.topics import CLOCK, DIAGNOSTICS, full_name, MARKERS, PUBLISHED, Qos
 
 OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
 #: rosbag2 metadata version (Jazzy writes and reads version 9).
 BAG_VERSION = 9
-#: Queue depth of the node's publishers, written as the offered QoS.
-QOS_DEPTH = 10
-#: Publication periods [s] of the slower topics.
-DIAGNOSTICS_PERIOD = 1.0
-MARKERS_PERIOD = 1.0 / 30.0
+#: Publication periods [s] of the slower topics: the node's defaults.
+DIAGNOSTICS_PERIOD = NODE_PARAMETERS['diagnostics_period'].default
+MARKERS_PERIOD = NODE_PARAMETERS['marker_period'].default
 
 
 def _rosbags():
     try:
-        from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+        from rosbags.interfaces import Qos as RosbagsQos
+        from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness,
                                         QosReliability, QosTime)
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import get_typestore, Stores
     except ImportError:
         raise ImportError('writing bags needs the rosbags library; ' + OFFLINE_HINT) from None
     zero = QosTime(sec=0, nsec=0)
-    qos = Qos(history=QosHistory.KEEP_LAST, depth=QOS_DEPTH,
-              reliability=QosReliability.RELIABLE, durability=QosDurability.VOLATILE,
-              deadline=zero, lifespan=zero, liveliness=QosLiveliness.AUTOMATIC,
-              liveliness_lease_duration=zero, avoid_ros_namespace_conventions=False)
-    return Writer, StoragePlugin, get_typestore(Stores.ROS2_JAZZY), qos
 
-
-def topic_name(name: str, namespace: str = '') -> str:
-    """
-    Return the absolute topic name of a node topic.
-
-    :param name: relative (``collar/pose``) or absolute (``/clock``) name
-    :param namespace: the node's namespace, e.g. ``''`` or ``/machine_1``
-    """
-    if name.startswith('/'):
-        return name
-    ns = namespace.strip('/')
-    return '/' + (ns + '/' if ns else '') + name
+    def offered(qos: Qos) -> Any:
+        return RosbagsQos(
+            history=QosHistory[qos.history.upper()], depth=qos.depth,
+            reliability=QosReliability[qos.reliability.upper()],
+            durability=QosDurability[qos.durability.upper()], deadline=zero, lifespan=zero,
+            liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=zero,
+            avoid_ros_namespace_conventions=False)
+    return Writer, StoragePlugin, get_typestore(Stores.ROS2_JAZZY), offered
 
 
 def every_n_steps(period: float, time_step: float) -> int:
@@ -98,7 +91,7 @@ class BagRecorder:
 
     def __init__(self, path: str, params: CoreXYParams, namespace: str = '',
                  frame_id: str = 'corexy_base', stats: Optional[Mapping[str, Any]] = None):
-        writer_cls, storage, self.typestore, self.qos = _rosbags()
+        writer_cls, storage, self.typestore, self._offered_qos = _rosbags()
         self.path = path
         self.writer = writer_cls(path, version=BAG_VERSION, storage_plugin=storage.MCAP)
         self.backend = rosbags_backend(self.typestore)
@@ -113,19 +106,22 @@ class BagRecorder:
                                       'mode': 'offline'}
         self.stats.update(stats or {})
         self.namespace = namespace
+        #: The full name the node would have (the /diagnostics status name).
+        self.node_name = full_name('corexy_sim', namespace)
         self.connections = {}
         self.counts: Dict[str, int] = {}
         self._open = False
 
     def start(self) -> 'BagRecorder':
-        """Create the bag and register every topic of :data:`corexy_sim.ros.messages.TOPICS`."""
+        """Create the bag and register every topic the node publishes, with its QoS."""
         self.writer.open()
         self._open = True
-        for topic in TOPICS:
-            full = topic_name(topic.name, self.namespace)
+        for topic in PUBLISHED:
+            full = full_name(topic.name, self.namespace)
             self.connections[topic.name] = (
-                self.writer.add_connection(full, topic.msg_type, typestore=self.typestore,
-                                           offered_qos_profiles=[self.qos]),
+                self.writer.add_connection(
+                    full, topic.msg_type, typestore=self.typestore,
+                    offered_qos_profiles=[self._offered_qos(topic.qos)]),
                 topic.msg_type)
             self.counts[full] = 0
         return self
@@ -159,15 +155,17 @@ class BagRecorder:
         ns = self.messages.update(device)
         for name, msg in self.messages.per_step():
             self._write(name, msg, ns)
-        self._write('/clock', self.messages.clock, ns)
+        self._write(CLOCK.name, getattr(self.messages, CLOCK.attribute), ns)
         k = device.step_count - 1
         if k % self.markers_every == 0:
-            self._write('markers', fill_markers(self.backend, device, self.geometry,
-                                                frame_id=self.frame_id), ns)
+            self._write(MARKERS.name, fill_markers(self.backend, device, self.geometry,
+                                                   frame_id=self.frame_id), ns)
         if k % self.diag_every == 0:
-            self._write('/diagnostics', fill_diagnostics(self.backend, device, self.stats), ns)
+            self._write(DIAGNOSTICS.name, fill_diagnostics(self.backend, device, self.stats,
+                                                           name=self.node_name,
+                                                           hardware_id=self.node_name), ns)
 
 
 def message_types() -> Dict[str, str]:
     """Return {relative topic name: message type} of every recorded topic."""
-    return {t.name: t.msg_type for t in TOPICS}
+    return {t.name: t.msg_type for t in PUBLISHED}

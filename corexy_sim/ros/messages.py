@@ -14,7 +14,7 @@
 
 
 """
-Device state -> ROS 2 message contents, without rclpy.
+Device state -> the per-step ROS 2 messages, without rclpy.
 
 The same code fills the node's messages (rclpy message objects) and the offline
 runner's bag messages (``rosbags`` dataclasses): both kinds are plain objects
@@ -22,31 +22,20 @@ with the fields of the ``.msg`` definitions, so :class:`MessageSet` sets their
 attributes in place.  A *backend* supplies empty messages and float arrays:
 :func:`rosbags_backend` here, the node its rclpy one.
 
+The slow outputs have their own modules: :mod:`corexy_sim.ros.diagnostics` and
+:mod:`corexy_sim.ros.markers`; the topic names, types and QoS are
+:mod:`corexy_sim.ros.topics`.
+
 Any object with the attribute names of :class:`corexy_sim.device.DeviceState`
 can be published: a :class:`~corexy_sim.device.CoreXYDevice` itself (no copy per
 step) or a snapshot.
 """
 
-import math
-from typing import Any, Callable, Iterable, Mapping, NamedTuple, Sequence, Tuple
+from typing import Any, Callable, NamedTuple, Sequence, Tuple
 
+from corexy_sim.ros.topics import (ARRAY_TYPE, CLOCK_TYPE, JOINT_STATE_TYPE, PER_STEP, POSE_TYPE,
+                                   TWIST_TYPE)
 
-class Topic(NamedTuple):
-    """A published topic: relative name, message type, rate and contents."""
-
-    name: str
-    msg_type: str
-    rate: str
-    description: str
-
-
-POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
-TWIST_TYPE = 'geometry_msgs/msg/TwistStamped'
-JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
-ARRAY_TYPE = 'std_msgs/msg/Float64MultiArray'
-DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
-MARKERS_TYPE = 'visualization_msgs/msg/MarkerArray'
-CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
 
 #: Joint names of the two motors in JointState and the labeled arrays.
 MOTOR_NAMES = ('motor_1', 'motor_2')
@@ -61,23 +50,6 @@ MOTOR_NAMES = ('motor_1', 'motor_2')
 DEAD_ZONE_FIELDS = ('stuck_x', 'stuck_y', 'stuck_u', 'stuck_w', 'tau_x', 'tau_y',
                     'torque_bound_x', 'torque_bound_y', 'voltage_bound_sum',
                     'voltage_bound_diff', 'friction_x', 'friction_y', 'saturated', 'v1', 'v2')
-
-#: Every topic the node publishes (names relative to its namespace).
-TOPICS = (
-    Topic('collar/pose', POSE_TYPE, 'every step', 'collar position (x, y, 0) [m] in frame_id'),
-    Topic('collar/twist', TWIST_TYPE, 'every step', 'collar velocity (dx, dy, 0) [m/s]'),
-    Topic('joint_states', JOINT_STATE_TYPE, 'every step',
-          'motor_1, motor_2: angle [rad], rate [rad/s], torque Kt i [N m]'),
-    Topic('motor_currents', ARRAY_TYPE, 'every step',
-          'armature currents [i1, i2] [A]; layout.dim[0].label "motor_1,motor_2"'),
-    Topic('dead_zone', ARRAY_TYPE, 'every step',
-          'dead-zone status; layout.dim[0].label lists the entries: '
-          + ','.join(DEAD_ZONE_FIELDS)),
-    Topic('/diagnostics', DIAGNOSTICS_TYPE, '~1 Hz', 'step rate, dropped steps, saturation, '
-          'watchdog, rejected commands, dead-zone state'),
-    Topic('markers', MARKERS_TYPE, '~30 Hz', 'frame, gantry, collar and both belts for RViz'),
-    Topic('/clock', CLOCK_TYPE, 'every step', 'sim time (only with publish_clock)'),
-)
 
 NS_PER_S = 1_000_000_000
 
@@ -232,181 +204,10 @@ class MessageSet:
         return ns
 
     def per_step(self) -> Tuple[Tuple[str, Any], ...]:
-        """Return (topic, message) of every per-step topic except /clock."""
-        return (('collar/pose', self.pose), ('collar/twist', self.twist),
-                ('joint_states', self.joint_states), ('motor_currents', self.motor_currents),
-                ('dead_zone', self.dead_zone))
+        """
+        Return (topic name, message) of every unconditional per-step topic.
 
-
-# -- diagnostics -------------------------------------------------------------------
-
-#: diagnostic_msgs/DiagnosticStatus levels.
-DIAG_OK, DIAG_WARN, DIAG_ERROR = 0, 1, 2
-
-
-def diagnostic_status(state: Any, stats: Mapping[str, Any]) -> Tuple[int, str,
-                                                                     Tuple[Tuple[str, str], ...]]:
-    """
-    Summarize the device and its loop for /diagnostics.
-
-    :param state: a device or snapshot
-    :param stats: loop statistics, e.g. ``step_rate`` [steps/s], ``dropped_steps``,
-        ``rejected_commands``, ``watchdog`` (bool: timed out), ``paused`` (bool)
-    :returns: (level, message, key/value pairs as strings)
-    """
-    level, problems = DIAG_OK, []
-    if state.saturated:
-        level, problems = DIAG_WARN, problems + ['voltage saturated']
-    if stats.get('watchdog'):
-        level, problems = DIAG_WARN, problems + ['command timeout: voltages zeroed']
-    if stats.get('dropped_steps_recent'):
-        level, problems = DIAG_WARN, problems + ['dropped steps']
-    if any(getattr(state, n) for n in ('at_x_min', 'at_x_max', 'at_y_min', 'at_y_max')):
-        problems = problems + ['at travel limit']
-    message = '; '.join(problems) if problems else 'ok'
-    values = [(key, _fmt(value)) for key, value in stats.items()]
-    values += [('sim_time', _fmt(state.t)), ('x', _fmt(state.x)), ('y', _fmt(state.y)),
-               ('v1', _fmt(state.v1)), ('v2', _fmt(state.v2)),
-               ('saturated', _fmt(state.saturated))]
-    values += [(name, _fmt(getattr(state, name))) for name in
-               ('stuck_x', 'stuck_y', 'stuck_u', 'stuck_w', 'at_x_min', 'at_x_max',
-                'at_y_min', 'at_y_max', 'torque_bound_x', 'torque_bound_y')]
-    return level, message, tuple(values)
-
-
-def _fmt(value: Any) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else str(value)
-    return str(value)
-
-
-def fill_diagnostics(backend: Backend, state: Any, stats: Mapping[str, Any],
-                     name: str = 'corexy_sim: device', hardware_id: str = 'corexy_sim') -> Any:
-    """Return a new diagnostic_msgs/DiagnosticArray for the state and loop stats."""
-    level, message, values = diagnostic_status(state, stats)
-    array = backend.new(DIAGNOSTICS_TYPE)
-    set_stamp(array.header.stamp, stamp_ns(state.t))
-    status = backend.new('diagnostic_msgs/msg/DiagnosticStatus')
-    status.level = backend.byte(level)
-    status.name = name
-    status.message = message
-    status.hardware_id = hardware_id
-    pairs = []
-    for key, value in values:
-        kv = backend.new('diagnostic_msgs/msg/KeyValue')
-        kv.key, kv.value = key, value
-        pairs.append(kv)
-    status.values = pairs
-    array.status = [status]
-    return array
-
-
-# -- markers -----------------------------------------------------------------------
-
-#: Marker type and action constants of visualization_msgs/Marker.
-_CUBE, _LINE_STRIP, _SPHERE = 1, 4, 2
-_ADD = 0
-
-
-class MachineGeometry(NamedTuple):
-    """
-    Drawing extents of the machine for RViz [m].
-
-    With infinite travel limits the frame is drawn around the collar's start
-    with ``default_half_size``.
-    """
-
-    x_min: float
-    x_max: float
-    y_min: float
-    y_max: float
-
-    @classmethod
-    def from_limits(cls, x_min: float, x_max: float, y_min: float, y_max: float,
-                    default_half_size: float = 0.25) -> 'MachineGeometry':
-        """Use the travel limits where finite, a square of default_half_size otherwise."""
-        def pick(value, fallback):
-            return value if math.isfinite(value) else fallback
-        return cls(pick(x_min, -default_half_size), pick(x_max, default_half_size),
-                   pick(y_min, -default_half_size), pick(y_max, default_half_size))
-
-
-def belt_paths(geometry: MachineGeometry, x: float, y: float
-               ) -> Tuple[Tuple[Tuple[float, float], ...], Tuple[Tuple[float, float], ...]]:
-    """
-    Return a schematic polyline of each belt [m] for a collar at (x, y).
-
-    Motors sit at the back corners (y_max), idlers at the front corners and on
-    the gantry ends; each belt runs motor -> front idler -> gantry end -> collar
-    -> other gantry end -> back idler, the CoreXY crossing pattern.
-    """
-    g = geometry
-    margin = 0.02
-    left, right = g.x_min - margin, g.x_max + margin
-    front, back = g.y_min - margin, g.y_max + margin
-    belt_1 = ((left, back), (left, front), (left, y), (x, y), (right, y), (right, back))
-    belt_2 = ((right, back), (right, front), (right, y), (x, y), (left, y), (left, back))
-    return belt_1, belt_2
-
-
-def fill_markers(backend: Backend, state: Any, geometry: MachineGeometry,
-                 frame_id: str = 'corexy_base', namespace: str = 'corexy') -> Any:
-    """Return a new visualization_msgs/MarkerArray: frame, gantry, collar and both belts."""
-    array = backend.new(MARKERS_TYPE)
-    ns = stamp_ns(state.t)
-    g = geometry
-    margin = 0.02
-    frame = ((g.x_min - margin, g.y_min - margin), (g.x_max + margin, g.y_min - margin),
-             (g.x_max + margin, g.y_max + margin), (g.x_min - margin, g.y_max + margin),
-             (g.x_min - margin, g.y_min - margin))
-    belt_1, belt_2 = belt_paths(geometry, state.x, state.y)
-    width = g.x_max - g.x_min + 2 * margin
-    markers = [
-        _line(backend, 0, frame, (0.6, 0.6, 0.6), ns, frame_id, namespace),
-        _box(backend, 1, ((g.x_min + g.x_max) / 2, state.y), (width, 0.02, 0.01),
-             (0.3, 0.3, 0.3), ns, frame_id, namespace, 'gantry'),
-        _box(backend, 2, (state.x, state.y), (0.03, 0.03, 0.02), (0.1, 0.6, 0.1), ns, frame_id,
-             namespace, 'collar'),
-        _line(backend, 3, belt_1, (0.9, 0.1, 0.1), ns, frame_id, namespace),
-        _line(backend, 4, belt_2, (0.1, 0.1, 0.9), ns, frame_id, namespace),
-    ]
-    array.markers = markers
-    return array
-
-
-def _marker(backend, marker_id, kind, color, ns, frame_id, namespace):
-    m = backend.new('visualization_msgs/msg/Marker')
-    set_stamp(m.header.stamp, ns)
-    m.header.frame_id = frame_id
-    m.ns = namespace
-    m.id = marker_id
-    m.type = kind
-    m.action = _ADD
-    m.pose.orientation.w = 1.0
-    m.color.r, m.color.g, m.color.b = (float(c) for c in color)
-    m.color.a = 1.0
-    m.frame_locked = True
-    return m
-
-
-def _line(backend, marker_id, points: Iterable[Tuple[float, float]], color, ns, frame_id,
-          namespace):
-    m = _marker(backend, marker_id, _LINE_STRIP, color, ns, frame_id, namespace)
-    m.scale.x = 0.004
-    pts = []
-    for px, py in points:
-        p = backend.new('geometry_msgs/msg/Point')
-        p.x, p.y = float(px), float(py)
-        pts.append(p)
-    m.points = pts
-    return m
-
-
-def _box(backend, marker_id, center, size, color, ns, frame_id, namespace, text):
-    m = _marker(backend, marker_id, _CUBE, color, ns, frame_id, namespace)
-    m.pose.position.x, m.pose.position.y = float(center[0]), float(center[1])
-    m.scale.x, m.scale.y, m.scale.z = (float(s) for s in size)
-    m.text = text
-    return m
+        The list is :data:`corexy_sim.ros.topics.PER_STEP` (so not /clock, which
+        only some runs publish), each paired with its message attribute here.
+        """
+        return tuple((t.name, getattr(self, t.attribute)) for t in PER_STEP)

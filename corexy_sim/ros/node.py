@@ -34,12 +34,12 @@ from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
 from corexy_sim.model.measurement import MeasuredState, MeasurementParams
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
-from corexy_sim.ros.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
-                                     fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
-                                     MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
-                                     TWIST_TYPE)
+from corexy_sim.ros.diagnostics import fill_diagnostics
+from corexy_sim.ros.markers import fill_markers, MachineGeometry
+from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import CORE_RANGES, NODE_PARAMETERS, NodeParameter, READ_ONLY_CORE
 from corexy_sim.ros.realtime import RealTimeStepper
+from corexy_sim.ros.topics import CLOCK, COMMAND, DIAGNOSTICS, MARKERS, PER_STEP, Qos, Topic
 from corexy_sim.solvers import SOLVERS
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -51,24 +51,20 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosidl_runtime_py.utilities import get_message
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 NODE_NAME = 'corexy_sim'
-COMMAND_TOPIC = 'motor_voltages'
+COMMAND_TOPIC = COMMAND.name
 
-#: Per-step topics: reliable and deep enough that `ros2 bag record` and a slow
-#: subscriber get every step of a 4-step tick burst.
-PER_STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                          reliability=ReliabilityPolicy.RELIABLE)
-#: Commands: a best-effort subscription matches reliable and best-effort
-#: publishers alike; a small queue, because only the newest command matters.
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                         reliability=ReliabilityPolicy.BEST_EFFORT)
-SLOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                      reliability=ReliabilityPolicy.RELIABLE)
+
+def qos_profile(qos: Qos) -> QoSProfile:
+    """Return the rclpy profile of a :class:`corexy_sim.ros.topics.Qos`."""
+    return QoSProfile(history=HistoryPolicy[qos.history.upper()], depth=qos.depth,
+                      reliability=ReliabilityPolicy[qos.reliability.upper()],
+                      durability=DurabilityPolicy[qos.durability.upper()])
 
 
 def _descriptor_fields(spec: NodeParameter) -> Dict[str, Any]:
@@ -139,8 +135,8 @@ class CoreXYSimNode(Node):
         self.frame_id = get('frame_id')
         self.messages = MessageSet(self.backend, self.frame_id)
         self._create_publishers()
-        self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command,
-                                 COMMAND_QOS)
+        self.create_subscription(Float64MultiArray, COMMAND.name, self._on_command,
+                                 qos_profile(COMMAND.qos))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
@@ -193,39 +189,33 @@ class CoreXYSimNode(Node):
             return number
         return value
 
-    def _publisher(self, type_name: str, topic: str, qos: QoSProfile) -> Any:
+    def _publisher(self, topic: Topic) -> Any:
         # No QoS event handlers on the publishers: rclpy adds two default ones to
         # each (incompatible QoS, incompatible type), and the executor rebuilds
         # its wait set with every handler on every wake-up, which cost more CPU
         # than the physics and the publishing together.  The offered QoS is the
         # most permissive (reliable, volatile), so only a transient-local
         # subscriber could be incompatible; the command subscription keeps them.
-        return self.create_publisher(_message_class(type_name), topic, qos,
+        return self.create_publisher(_message_class(topic.msg_type), topic.name,
+                                     qos_profile(topic.qos),
                                      event_callbacks=PublisherEventCallbacks(
                                          use_default_callbacks=False))
 
     def _create_publishers(self) -> None:
-        m = self.messages
-        pose = self._publisher(POSE_TYPE, 'collar/pose', PER_STEP_QOS)
-        twist = self._publisher(TWIST_TYPE, 'collar/twist', PER_STEP_QOS)
-        joints = self._publisher(JOINT_STATE_TYPE, 'joint_states', PER_STEP_QOS)
-        currents = self._publisher(ARRAY_TYPE, 'motor_currents', PER_STEP_QOS)
-        dead_zone = self._publisher(ARRAY_TYPE, 'dead_zone', PER_STEP_QOS)
         # Bound methods and messages paired once, so a step only calls them.
-        self._per_step = ((pose.publish, m.pose), (twist.publish, m.twist),
-                          (joints.publish, m.joint_states),
-                          (currents.publish, m.motor_currents),
-                          (dead_zone.publish, m.dead_zone))
-        self._diagnostics_pub = self._publisher(DIAGNOSTICS_TYPE, '/diagnostics', SLOW_QOS)
-        self._markers_pub = self._publisher(MARKERS_TYPE, 'markers', SLOW_QOS)
+        self._per_step = tuple((self._publisher(t).publish, getattr(self.messages, t.attribute))
+                               for t in PER_STEP)
+        self._diagnostics_pub = self._publisher(DIAGNOSTICS)
+        self._markers_pub = self._publisher(MARKERS)
         self._clock_pub = None
         if self._value('publish_clock'):
             self._enable_clock()
 
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
-            self._clock_pub = self._publisher(CLOCK_TYPE, '/clock', PER_STEP_QOS)
+            self._clock_pub = self._publisher(CLOCK)
         self._clock_publish = self._clock_pub.publish
+        self._clock_msg = getattr(self.messages, CLOCK.attribute)
         self._publish_clock = True
 
     # -- the hot path ----------------------------------------------------------------
@@ -275,7 +265,7 @@ class CoreXYSimNode(Node):
         for publish, msg in self._per_step:
             publish(msg)
         if self._publish_clock:
-            self._clock_publish(self.messages.clock)
+            self._clock_publish(self._clock_msg)
 
     _publish_clock = False
 
@@ -301,7 +291,7 @@ class CoreXYSimNode(Node):
     def _publish_diagnostics(self) -> None:
         self._diagnostics_pub.publish(
             fill_diagnostics(self.backend, self.device, self.stats(),
-                             name=f'{self.get_name()}: device',
+                             name=self.get_fully_qualified_name(),
                              hardware_id=self.get_fully_qualified_name()))
 
     def _publish_markers(self) -> None:

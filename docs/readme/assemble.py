@@ -21,8 +21,14 @@ Fragments under docs/readme/ are written by the scripts that measure them
 between ``<!-- BEGIN docs/readme/NAME.md -->`` and ``<!-- END docs/readme/NAME.md -->``.
 Run ``python3 docs/readme/assemble.py`` after regenerating a fragment;
 test/test_readme.py checks that README.md is up to date.
+
+Tables that the code defines (the node's topics, parameters and services) are
+held in a fragment between ``<!-- BEGIN table NAME -->`` and
+``<!-- END table NAME -->``; this script rewrites them from :data:`TABLES`
+first, in the fragment files too, so the README cannot drift from the code.
 """
 
+import importlib
 import pathlib
 import re
 import sys
@@ -30,6 +36,34 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 README = ROOT / 'README.md'
 _BLOCK = re.compile(r'(<!-- BEGIN (docs/readme/[\w.-]+\.md) -->\n)(.*?)(<!-- END \2 -->)', re.S)
+_TABLE = re.compile(r'(<!-- BEGIN table ([\w.-]+) -->\n)(.*?)(<!-- END table \2 -->)', re.S)
+#: Generated tables: name -> (module, function returning Markdown).
+TABLES = {
+    'topics': ('corexy_sim.ros.topics', 'markdown_table'),
+}
+
+
+def table(name: str) -> str:
+    """
+    Return a generated table by its name in :data:`TABLES`.
+
+    :param name: e.g. ``topics``
+    """
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    module, function = TABLES[name]
+    return getattr(importlib.import_module(module), function)()
+
+
+def fill_tables(text: str) -> str:
+    """
+    Return fragment text with every generated table rewritten from the code.
+
+    :param text: a fragment's text
+    """
+    def fill(match):
+        return match.group(1) + table(match.group(2)).strip('\n') + '\n' + match.group(4)
+    return _TABLE.sub(fill, text)
 
 
 def assemble(text: str) -> str:
@@ -39,14 +73,21 @@ def assemble(text: str) -> str:
     :param text: the README's current text
     """
     def fill(match):
-        fragment = (ROOT / match.group(2)).read_text(encoding='utf-8').strip('\n')
-        return match.group(1) + fragment + '\n' + match.group(4)
+        fragment = (ROOT / match.group(2)).read_text(encoding='utf-8')
+        return match.group(1) + fill_tables(fragment).strip('\n') + '\n' + match.group(4)
     return _BLOCK.sub(fill, text)
 
 
 def main() -> int:
-    """Rewrite README.md in place; print the fragments it holds."""
+    """Rewrite the fragments' tables and README.md in place; print the fragments it holds."""
     text = README.read_text(encoding='utf-8')
+    for match in _BLOCK.finditer(text):
+        path = ROOT / match.group(2)
+        fragment = path.read_text(encoding='utf-8')
+        filled = fill_tables(fragment)
+        if filled != fragment:
+            path.write_text(filled, encoding='utf-8')
+            print('tables rewritten in', match.group(2))
     README.write_text(assemble(text), encoding='utf-8')
     for match in _BLOCK.finditer(text):
         print('included', match.group(2))

@@ -38,6 +38,7 @@ from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_helpers import call, spin_for, wait_for  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
@@ -78,17 +79,10 @@ class Harness:
         rclpy.try_shutdown(context=self.context)
 
     def wait_for(self, predicate, timeout=5.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return predicate()
+        return wait_for(self.executor, predicate, timeout)
 
     def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
+        spin_for(self.executor, seconds)
 
     def command(self, data):
         msg = Float64MultiArray()
@@ -96,12 +90,7 @@ class Harness:
         self.command_pub.publish(msg)
 
     def call(self, srv_type, name, request):
-        client = self.tester.create_client(srv_type, name)
-        assert self.wait_for(client.service_is_ready), name
-        future = client.call_async(request)
-        assert self.wait_for(future.done), name
-        self.tester.destroy_client(client)
-        return future.result()
+        return call(self.executor, self.tester, srv_type, name, request, timeout=5.0)
 
     def accepted(self, n):
         return self.wait_for(lambda: self.sim.stepper.accepted_commands >= n)
@@ -319,3 +308,14 @@ def test_encoder_quantizes_the_published_motor_angles_and_pose(harness):
     x = h.poses[-1].pose.position.x
     assert abs(x / (r * step / 2.0) - round(x / (r * step / 2.0))) < 1e-6
     assert abs(x - h.sim.device.x) < 0.5  # and still the device's position, roughly
+
+
+def test_publishers_offer_the_qos_of_the_topic_table(harness):
+    from corexy_sim.ros.topics import full_name, PUBLISHED
+    h = harness(publish_clock=True)
+    offered = {p.topic_name: p.qos_profile for p in h.sim.publishers}
+    for t in PUBLISHED:
+        qos = offered[full_name(t.name)]
+        assert (qos.history.name, qos.depth, qos.reliability.name, qos.durability.name) == (
+            t.qos.history.upper(), t.qos.depth, t.qos.reliability.upper(),
+            t.qos.durability.upper()), t.name

@@ -22,10 +22,14 @@ plugin needs pytest < 9) after the package is built and sourced; see
 
 import math
 import os
+import sys
 import time
 import unittest
 
 import pytest
+
+# launch_test loads this file without its folder on sys.path (for ros_helpers).
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 _WHY = 'needs ROS 2 Jazzy (launch_testing, rclpy) and the built package: .ci/ros_tests.sh'
 rclpy = pytest.importorskip('rclpy', reason=_WHY)
@@ -46,6 +50,7 @@ from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_helpers import call, spin_for, wait_for  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -94,23 +99,13 @@ class TestSimNode(unittest.TestCase):
     # -- helpers -----------------------------------------------------------------------
 
     def wait_for(self, predicate, timeout=10.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return predicate()
+        return wait_for(self.executor, predicate, timeout)
 
     def spin_for(self, seconds):
-        self.wait_for(lambda: False, timeout=seconds)
+        spin_for(self.executor, seconds)
 
     def call(self, srv_type, name, request):
-        client = self.node.create_client(srv_type, name)
-        self.assertTrue(client.wait_for_service(timeout_sec=10.0), name)
-        future = client.call_async(request)
-        self.assertTrue(self.wait_for(future.done), name)
-        self.node.destroy_client(client)
-        return future.result()
+        return call(self.executor, self.node, srv_type, name, request)
 
     def reset(self):
         self.assertTrue(self.call(Trigger, f'/{NAME}/reset', Trigger.Request()).success)
@@ -131,7 +126,7 @@ class TestSimNode(unittest.TestCase):
 
         def take(array):
             for status in array.status:
-                if status.name.startswith(NAME):
+                if status.name == '/' + NAME:
                     found.update({kv.key: kv.value for kv in status.values})
         sub = self.node.create_subscription(DiagnosticArray, '/diagnostics', take, 10)
         self.assertTrue(self.wait_for(lambda: key in found, timeout=5.0))
