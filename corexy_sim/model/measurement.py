@@ -24,9 +24,9 @@ Gaussian noise from a generator the caller seeds is added to position,
 velocity and current.  Every other field is the device's own.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 import math
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -36,33 +36,39 @@ class MeasurementParams:
     """
     Sensor model of the published state; all zero is an ideal sensor.
 
+    Every field is a number >= 0 (ints for counts and the seed); a new sensor
+    parameter is one field here, and the ROS node declares, validates and
+    documents it from its spec in :mod:`corexy_sim.ros.node_params`.
+
     :param encoder_counts: counts per motor revolution (0: no quantization)
     :param position_noise: standard deviation of the collar position noise [m]
     :param velocity_noise: standard deviation of the collar velocity noise [m/s]
     :param current_noise: standard deviation of the motor current noise [A]
+    :param noise_seed: seed of the noise generator (the same seed, the same noise)
     """
 
     encoder_counts: int = 0
     position_noise: float = 0.0
     velocity_noise: float = 0.0
     current_noise: float = 0.0
+    #: Not a property of the sensor: an ideal sensor ignores it.
+    noise_seed: int = field(default=0, metadata={'seed': True})
 
     def __post_init__(self):
-        if isinstance(self.encoder_counts, bool) or not isinstance(self.encoder_counts, int) \
-                or self.encoder_counts < 0:
-            raise ValueError(f'encoder_counts = {self.encoder_counts!r} is invalid: must be an '
-                             'int >= 0 (0 disables)')
-        for name in ('position_noise', 'velocity_noise', 'current_noise'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type in (int, 'int'):
+                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                    raise ValueError(f'{f.name} = {value!r} is invalid: must be an int >= 0'
+                                     + ('' if f.metadata.get('seed') else ' (0 disables)'))
+            elif isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value) or value < 0.0:
-                raise ValueError(f'{name} = {value!r} is invalid: must be a finite number >= 0')
+                raise ValueError(f'{f.name} = {value!r} is invalid: must be a finite number >= 0')
 
     @property
     def ideal(self) -> bool:
-        """Return True when the sensor changes nothing."""
-        return (self.encoder_counts == 0 and self.position_noise == 0.0
-                and self.velocity_noise == 0.0 and self.current_noise == 0.0)
+        """Return True when the sensor changes nothing (every field but the seed is 0)."""
+        return all(getattr(self, f.name) == 0 for f in fields(self) if not f.metadata.get('seed'))
 
 
 def quantize_angle(theta: float, counts: int) -> float:
@@ -81,13 +87,15 @@ class MeasuredState:
 
     :param device: a :class:`~corexy_sim.device.CoreXYDevice`
     :param params: the sensor model
-    :param rng: the random generator for the noise (seed it for reproducible runs)
+    :param rng: the random generator for the noise; default: one seeded with
+        ``params.noise_seed`` (reproducible runs)
     """
 
-    def __init__(self, device: Any, params: MeasurementParams, rng: np.random.Generator):
+    def __init__(self, device: Any, params: MeasurementParams,
+                 rng: Optional[np.random.Generator] = None):
         self._device = device
         self.params = params
-        self._rng = rng
+        self._rng = np.random.default_rng(params.noise_seed) if rng is None else rng
         self.update()
 
     def update(self) -> 'MeasuredState':

@@ -23,8 +23,10 @@ this module wires both to rclpy (parameters, timers, topics, services).
 """
 
 import array
+from dataclasses import fields
 import functools
 import math
+import operator
 import threading
 import time
 from typing import Any, Dict, List, Optional
@@ -33,15 +35,14 @@ from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
 from corexy_sim.model.measurement import MeasuredState, MeasurementParams
-from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import Backend, MessageSet
-from corexy_sim.ros.node_params import CORE_RANGES, NODE_PARAMETERS, NodeParameter, READ_ONLY_CORE
+from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
+                                        NodeParameter, READ_ONLY_CORE, validate)
 from corexy_sim.ros.realtime import RealTimeStepper
 from corexy_sim.ros.topics import CLOCK, COMMAND, DIAGNOSTICS, MARKERS, PER_STEP, Qos, Topic
-from corexy_sim.solvers import SOLVERS
-import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -80,14 +81,6 @@ def _range(low: float, high: float) -> List[FloatingPointRange]:
     return [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
 
 
-def _number(value: Any) -> Optional[float]:
-    # Doubles are declared with dynamic typing so that `ros2 param set ... 2`
-    # (an integer) and YAML `2` work; anything else that is not a number is refused.
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    return float(value)
-
-
 @functools.lru_cache(maxsize=None)
 def _message_class(name: str) -> Any:
     return get_message(name)
@@ -116,21 +109,16 @@ class CoreXYSimNode(Node):
             {name: self.get_parameter(name).value for name in PARAMETER_NAMES})
         get = self._value
         solver = get('solver')
-        if solver not in SOLVERS:
-            raise ParameterError('solver', solver, f'must be one of {tuple(SOLVERS)}')
         self.device = CoreXYDevice(params, solver, get('initial_x'), get('initial_y'))
         self.stepper = RealTimeStepper(
             self.device, params.time_step, clock=time.monotonic,
             real_time_factor=get('real_time_factor'),
             max_catch_up_steps=get('max_catch_up_steps'),
             command_timeout=get('command_timeout'), lockstep=get('lockstep'))
-        sensor = MeasurementParams(
-            encoder_counts=get('encoder_counts'), position_noise=get('position_noise'),
-            velocity_noise=get('velocity_noise'), current_noise=get('current_noise'))
+        sensor = MeasurementParams(**{f.name: get(f.name) for f in fields(MeasurementParams)})
         # What the topics carry: the device itself, or the device seen through the
         # sensor model (quantized encoders, seeded noise); the physics never changes.
-        self.measured = None if sensor.ideal else MeasuredState(
-            self.device, sensor, np.random.default_rng(get('noise_seed')))
+        self.measured = None if sensor.ideal else MeasuredState(self.device, sensor)
         self.backend = rclpy_backend()
         self.frame_id = get('frame_id')
         self.messages = MessageSet(self.backend, self.frame_id)
@@ -167,27 +155,22 @@ class CoreXYSimNode(Node):
         defaults = CoreXYParams()
         for name in PARAMETER_NAMES:
             descriptor = ParameterDescriptor(
-                description=f'{name} [{PARAMETER_UNITS[name]}] (MODEL.md)',
+                description=describe_core(name),
                 read_only=name in READ_ONLY_CORE, dynamic_typing=True,
                 floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)
                                       for lo, hi in CORE_RANGES.get(name, ())])
             self.declare_parameter(name, getattr(defaults, name), descriptor)
         for name, spec in NODE_PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=spec.description,
+            descriptor = ParameterDescriptor(description=spec.describe(),
                                              read_only=spec.read_only,
-                                             dynamic_typing=isinstance(spec.default, float),
+                                             dynamic_typing=is_float(spec),
                                              **_descriptor_fields(spec))
             self.declare_parameter(name, spec.default, descriptor)
 
     def _value(self, name: str) -> Any:
-        value = self.get_parameter(name).value
-        default = NODE_PARAMETERS[name].default
-        if isinstance(default, float):
-            number = _number(value)
-            if number is None:
-                raise ParameterError(name, value, 'must be a number')
-            return number
-        return value
+        # Validated on every read: a start-up value from a params file gets the
+        # same rules as a change at run time (and a clear error naming it).
+        return validate(name, self.get_parameter(name).value)
 
     def _publisher(self, topic: Topic) -> Any:
         # No QoS event handlers on the publishers: rclpy adds two default ones to
@@ -208,8 +191,7 @@ class CoreXYSimNode(Node):
         self._diagnostics_pub = self._publisher(DIAGNOSTICS)
         self._markers_pub = self._publisher(MARKERS)
         self._clock_pub = None
-        if self._value('publish_clock'):
-            self._enable_clock()
+        self.set_publish_clock(self._value('publish_clock'))
 
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
@@ -365,27 +347,13 @@ class CoreXYSimNode(Node):
         core = self._core_changes(parameters)
         for name, value in core.items():
             # Dynamic typing lets any type through rclpy; only numbers are physical.
-            if _number(value) is None:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(name, value, 'must be a number (double or integer)')
         if core:
             self.device.check_params(self.device.params.replace(**core))
         for p in parameters:
-            name, value = p.name, p.value
-            if name not in NODE_PARAMETERS:
-                continue
-            default = NODE_PARAMETERS[name].default
-            if isinstance(default, float):
-                value = _number(value)
-                if value is None or math.isnan(value):
-                    raise ParameterError(name, p.value, 'must be a number')
-            if name == 'solver' and value not in SOLVERS:
-                raise ParameterError(name, value, f'must be one of {tuple(SOLVERS)}')
-            if name == 'real_time_factor':
-                RealTimeStepper.check_real_time_factor(value)
-            if name == 'command_timeout':
-                RealTimeStepper.check_command_timeout(value)
-            if name in ('initial_x', 'initial_y') and not math.isfinite(value):
-                raise ParameterError(name, value, 'must be finite')
+            if p.name in NODE_PARAMETERS:
+                validate(p.name, p.value)
 
     @staticmethod
     def _core_changes(parameters: List[Parameter]) -> Dict[str, Any]:
@@ -401,20 +369,18 @@ class CoreXYSimNode(Node):
             self.device.set_params(self.device.params.replace(**core))
             self.get_logger().info(f'physical parameters changed: {core}')
         for p in parameters:
-            name = p.name
-            if name == 'real_time_factor':
-                self.stepper.set_real_time_factor(float(p.value))
-            elif name == 'command_timeout':
-                self.stepper.set_command_timeout(float(p.value))
-            elif name == 'max_catch_up_steps':
-                self.stepper.set_max_catch_up_steps(p.value)
-            elif name == 'lockstep':
-                self.stepper.set_lockstep(p.value)
-            elif name == 'publish_clock':
-                if p.value:
-                    self._enable_clock()
-                else:
-                    self._publish_clock = False
+            spec = NODE_PARAMETERS.get(p.name)
+            if spec is not None and spec.apply:
+                # The spec names the setter ('stepper.set_lockstep', ...); the others
+                # are read when needed (on ~/reset, per ~/step call, or at start).
+                operator.attrgetter(spec.apply)(self)(validate(p.name, p.value))
+
+    def set_publish_clock(self, enabled: bool) -> None:
+        """Start or stop publishing /clock (the ``publish_clock`` parameter)."""
+        if enabled:
+            self._enable_clock()
+        else:
+            self._publish_clock = False
 
 
 def main(args: Optional[List[str]] = None) -> None:

@@ -14,28 +14,72 @@
 
 
 """
-The node's own ROS parameters, without rclpy (so the YAML and docs are tested anywhere).
+The node's ROS parameters as one spec table, without rclpy.
 
-The physical parameters are :data:`corexy_sim.model.params.PARAMETER_NAMES`; this
-module adds the node's (timer, real-time factor, watchdog, ...) and says which
-parameters are read-only and which have a range.
+The physical parameters are :data:`corexy_sim.model.params.PARAMETER_NAMES`
+(validated together by :class:`~corexy_sim.model.params.CoreXYParams`); this
+module adds the node's own in :data:`NODE_PARAMETERS`.  Each
+:class:`NodeParameter` says everything the node needs: default (and so the
+type), description and units, read-only or when a change takes effect, the
+range, an extra rule, and which setter applies a change at run time.  The node
+declares, validates (:func:`validate`) and applies parameters from this table
+alone; the shipped config/corexy_sim.yaml and the README's table
+(:func:`markdown_table`) are checked against it.
+
+The sensor parameters are the fields of
+:class:`~corexy_sim.model.measurement.MeasurementParams`: adding one is a field
+there, a spec here and a line in the YAML.
 """
 
-from typing import Any, Dict, NamedTuple, Optional, Tuple
+import math
+from typing import Any, Callable, Dict, NamedTuple, Optional, Tuple
 
-from corexy_sim.model.params import PARAMETER_NAMES
+from corexy_sim.errors import ParameterError
+from corexy_sim.model.params import PARAMETER_NAMES, PARAMETER_UNITS
+from corexy_sim.ros.realtime import RealTimeStepper
+from corexy_sim.solvers import SOLVERS
+
+#: Where a user reads about the parameters (``ros2 param describe`` points here).
+README_NODE = 'README, section "The ROS 2 device node"'
+README_CORE = 'README, section "Parameters"'
 
 
 class NodeParameter(NamedTuple):
-    """One node parameter: default (its type is the parameter's), text, rules."""
+    """
+    One node parameter.
+
+    :param default: the default; its type is the parameter's (float parameters
+        take integers too: ``ros2 param set ... 2``)
+    :param description: what it does, for ``ros2 param describe`` and the README
+    :param read_only: fixed at start
+    :param limits: inclusive (low, high) of a FloatingPointRange / IntegerRange, or None
+    :param effect: when a change takes effect: ``now``, ``reset`` (on ``~/reset``)
+        or ``start`` (read-only)
+    :param units: e.g. ``s``; '' for none
+    :param check: an extra rule: called with the value, raises ValueError
+    :param apply: dotted path of the node's setter called with an accepted
+        value while running (e.g. ``stepper.set_real_time_factor``); '' if
+        the node reads the value when it needs it
+    """
 
     default: Any
     description: str
     read_only: bool = False
-    #: Inclusive (low, high) for a FloatingPointRange / IntegerRange, or None.
     limits: Optional[Tuple[float, float]] = None
-    #: When a change takes effect (for the docs): 'now', 'reset' or 'start'.
     effect: str = 'now'
+    units: str = ''
+    check: Optional[Callable[[Any], None]] = None
+    apply: str = ''
+
+    def describe(self) -> str:
+        """Return the ``ros2 param describe`` text: description, units and where to read on."""
+        units = f' [{self.units}]' if self.units else ''
+        return f'{self.description}{units} ({README_NODE})'
+
+
+def describe_core(name: str) -> str:
+    """Return the ``ros2 param describe`` text of a physical parameter."""
+    return f'{name} [{PARAMETER_UNITS[name]}], physical parameter ({README_CORE})'
 
 
 #: Core parameters fixed at start: time_step is the stepping grid of the stepper.
@@ -49,51 +93,138 @@ CORE_RANGES: Dict[str, Tuple[Tuple[float, float], ...]] = {
     name: ((0.0, 10.0),) for name in PARAMETER_NAMES if name.startswith('mu_')}
 CORE_RANGES.update(belt_tension_1=((0.0, 1.0e4),), belt_tension_2=((0.0, 1.0e4),))
 
+
+def _check_solver(value: str) -> None:
+    if value not in SOLVERS:
+        raise ValueError(f'must be one of {tuple(SOLVERS)}')
+
+
+def _check_finite(value: float) -> None:
+    if not math.isfinite(value):
+        raise ValueError('must be finite')
+
+
 NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'solver': NodeParameter(
-        'exact', "solver: 'exact' (velocity-level, MODEL.md) or 'article' (AB2)",
-        effect='reset'),
+        'exact', "'exact' (velocity-level, exact stick) or 'article' (AB2, the article's "
+        'method)', effect='reset', check=_check_solver),
     'timer_period': NodeParameter(
-        0.004, 'period of the stepping loop [s]; each tick advances every due step',
-        read_only=True, limits=(0.0001, 0.1), effect='start'),
+        0.004, 'period of the stepping loop; each tick advances every due step',
+        read_only=True, limits=(0.0001, 0.1), effect='start', units='s'),
     'real_time_factor': NodeParameter(
-        1.0, 'sim seconds per wall second [1]', limits=(0.001, 1000.0)),
+        1.0, 'sim seconds per wall second', limits=(0.001, 1000.0), units='1',
+        check=RealTimeStepper.check_real_time_factor, apply='stepper.set_real_time_factor'),
     'max_catch_up_steps': NodeParameter(
-        1000, 'most steps one tick advances; the excess is dropped and counted [steps]',
-        limits=(1, 100000)),
+        1000, 'most steps one tick advances; the excess is dropped and counted',
+        limits=(1, 100000), units='steps', check=RealTimeStepper.check_max_catch_up_steps,
+        apply='stepper.set_max_catch_up_steps'),
     'lockstep': NodeParameter(
-        False, 'advance only on ~/step requests (deterministic controller tests)'),
+        False, 'advance only on ~/step requests (deterministic controller tests)',
+        apply='stepper.set_lockstep'),
     'lockstep_steps': NodeParameter(
-        1, 'steps one ~/step call advances (one control period) [steps]',
-        limits=(1, 100000)),
+        1, 'steps one ~/step call advances (one control period)', limits=(1, 100000),
+        units='steps'),
     'command_timeout': NodeParameter(
-        0.5, 'command watchdog [s]: no good command for this long gives 0 V; 0 disables; '
-        'counts sim time in lockstep', limits=(0.0, 3600.0)),
-    'publish_clock': NodeParameter(False, 'publish sim time on /clock every step'),
+        0.5, 'command watchdog: no good command for this long gives 0 V; 0 disables; '
+        'counts sim time in lockstep', limits=(0.0, 3600.0), units='s',
+        check=RealTimeStepper.check_command_timeout, apply='stepper.set_command_timeout'),
+    'publish_clock': NodeParameter(False, 'publish sim time on /clock every step',
+                                   apply='set_publish_clock'),
     'frame_id': NodeParameter(
         'corexy_base', 'frame of pose, twist and markers', read_only=True, effect='start'),
-    'initial_x': NodeParameter(0.0, 'collar x at start and after ~/reset [m]', effect='reset'),
-    'initial_y': NodeParameter(0.0, 'collar y at start and after ~/reset [m]', effect='reset'),
+    'initial_x': NodeParameter(0.0, 'collar x at start and after ~/reset', effect='reset',
+                               units='m', check=_check_finite),
+    'initial_y': NodeParameter(0.0, 'collar y at start and after ~/reset', effect='reset',
+                               units='m', check=_check_finite),
     'diagnostics_period': NodeParameter(
-        1.0, 'period of /diagnostics [s]', read_only=True, limits=(0.01, 60.0),
-        effect='start'),
+        1.0, 'period of /diagnostics', read_only=True, limits=(0.01, 60.0), effect='start',
+        units='s'),
     'marker_period': NodeParameter(
-        1.0 / 30.0, 'period of the RViz markers [s]; 0 disables', read_only=True,
-        limits=(0.0, 10.0), effect='start'),
-    # The sensor model of the published state (corexy_sim.model.measurement); all zero is ideal.
+        1.0 / 30.0, 'period of the RViz markers; 0 disables', read_only=True,
+        limits=(0.0, 10.0), effect='start', units='s'),
+    # The sensor model of the published state: the fields of MeasurementParams.
     'encoder_counts': NodeParameter(
-        0, 'motor encoder counts per revolution; the pose comes from the quantized angles; '
-        '0 disables', read_only=True, limits=(0, 10000000), effect='start'),
+        0, 'motor encoder counts per revolution: joint_states angles are quantized and the '
+        'pose is computed from them; 0 disables', read_only=True, limits=(0, 10000000),
+        effect='start', units='counts/rev'),
     'position_noise': NodeParameter(
-        0.0, 'standard deviation of the published collar position noise [m]', read_only=True,
-        limits=(0.0, 1.0), effect='start'),
+        0.0, 'standard deviation of the Gaussian noise on the published collar position',
+        read_only=True, limits=(0.0, 1.0), effect='start', units='m'),
     'velocity_noise': NodeParameter(
-        0.0, 'standard deviation of the published collar velocity noise [m/s]',
-        read_only=True, limits=(0.0, 10.0), effect='start'),
+        0.0, 'standard deviation of the Gaussian noise on the published collar velocity',
+        read_only=True, limits=(0.0, 10.0), effect='start', units='m/s'),
     'current_noise': NodeParameter(
-        0.0, 'standard deviation of the published motor current noise [A]', read_only=True,
-        limits=(0.0, 100.0), effect='start'),
+        0.0, 'standard deviation of the noise on motor_currents (and the efforts)',
+        read_only=True, limits=(0.0, 100.0), effect='start', units='A'),
     'noise_seed': NodeParameter(
-        0, 'seed of the noise generator (the same seed gives the same noise)', read_only=True,
+        0, 'seed of the noise generator: the same seed gives the same noise', read_only=True,
         limits=(0, 2147483647), effect='start'),
 }
+
+
+def is_float(spec: NodeParameter) -> bool:
+    """Return True for a double parameter (declared with dynamic typing to take ints)."""
+    return isinstance(spec.default, float)
+
+
+def validate(name: str, value: Any) -> Any:
+    """
+    Check a node parameter's value against its spec; return it as the node uses it.
+
+    Doubles accept integers (returned as float); NaN, a value outside the spec's
+    limits and a value breaking its rule are refused.
+
+    :param name: a key of :data:`NODE_PARAMETERS`
+    :param value: the value as rclpy gives it
+    :raises ParameterError: with the name, the value and the rule broken
+    """
+    spec = NODE_PARAMETERS[name]
+    if is_float(spec):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(name, value, 'must be a number')
+        value = float(value)
+        if math.isnan(value):
+            raise ParameterError(name, value, 'must be a number, not NaN')
+    elif type(value) is not type(spec.default):
+        raise ParameterError(name, value, f'must be a {type(spec.default).__name__}')
+    if spec.limits is not None:
+        low, high = spec.limits
+        if not low <= value <= high:
+            raise ParameterError(name, value, f'must lie in [{low!r}, {high!r}]')
+    if spec.check is not None:
+        try:
+            spec.check(value)
+        except ValueError as error:
+            if isinstance(error, ParameterError):
+                raise
+            # The realtime checks word their message with the name; keep the rule only.
+            rule = str(error).split(' is invalid: ', 1)[-1]
+            raise ParameterError(name, value, rule) from None
+    return value
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, str):
+        return f'`{value}`'
+    if isinstance(value, float):
+        text = f'{value:.6g}'
+        return text if any(c in text for c in '.einf') else text + '.0'
+    return str(value)
+
+
+_EFFECT = {'now': 'at run time', 'reset': 'on `~/reset`', 'start': 'read-only'}
+_TYPE = {bool: 'bool', int: 'int', float: 'double', str: 'string'}
+
+
+def markdown_table() -> str:
+    """Return the README's node parameter table (Markdown, one row per parameter)."""
+    rows = ['| name | type | default | units | change | what |', '|---|---|---|---|---|---|']
+    for name, spec in NODE_PARAMETERS.items():
+        what = spec.description
+        if spec.limits is not None:
+            what += f'; range [{_cell(spec.limits[0])}, {_cell(spec.limits[1])}]'
+        rows.append(f'| `{name}` | {_TYPE[type(spec.default)]} | {_cell(spec.default)} '
+                    f'| {spec.units} | {_EFFECT[spec.effect]} | {what} |')
+    return '\n'.join(rows) + '\n'

@@ -40,6 +40,7 @@ _TABLE = re.compile(r'(<!-- BEGIN table ([\w.-]+) -->\n)(.*?)(<!-- END table \2 
 #: Generated tables: name -> (module, function returning Markdown).
 TABLES = {
     'topics': ('corexy_sim.ros.topics', 'markdown_table'),
+    'node_parameters': ('corexy_sim.ros.node_params', 'markdown_table'),
 }
 
 

@@ -319,3 +319,13 @@ def test_publishers_offer_the_qos_of_the_topic_table(harness):
         assert (qos.history.name, qos.depth, qos.reliability.name, qos.durability.name) == (
             t.qos.history.upper(), t.qos.depth, t.qos.reliability.upper(),
             t.qos.durability.upper()), t.name
+
+
+def test_every_setter_named_by_a_spec_exists_on_the_node(harness):
+    import operator
+    from corexy_sim.ros.node_params import NODE_PARAMETERS
+    h = harness()
+    for name, spec in NODE_PARAMETERS.items():
+        if spec.apply:
+            assert callable(operator.attrgetter(spec.apply)(h.sim)), name
+        assert h.sim.describe_parameter(name).description == spec.describe(), name
