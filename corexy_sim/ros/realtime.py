@@ -24,13 +24,16 @@ sim time falls behind by exactly the dropped steps and never races to catch
 up a long stall).  Because the due count is computed from the anchor, not
 summed from tick periods, sim time does not drift from wall time.
 
-The stepper also owns the command path: validation of ``[v1, v2]`` commands,
-the last good command, and the command watchdog.
+The stepper also owns the command path: validation of ``[v1, v2]`` commands
+(from ``motor_voltages`` or, by joint name, from a sensor_msgs/JointState
+command), the last good command, and the command watchdog.
 """
 
 import math
 import time
 from typing import Any, Callable, Dict, Optional, Sequence
+
+from corexy_sim.ros.joints import joint_command_voltages
 
 #: Why a command was rejected (the node logs these, throttled).
 REJECT_LENGTH = 'command must have exactly 2 entries [v1, v2]'
@@ -219,6 +222,22 @@ class RealTimeStepper:
         self.watchdog_tripped = False
         self.accepted_commands += 1
         return None
+
+    def joint_command(self, msg: Any) -> Optional[str]:
+        """
+        Take a sensor_msgs/JointState command; return None if accepted, else the reason.
+
+        Entries are matched by name, ``effort`` is the motor voltage [V]; a
+        motor the message leaves out keeps the voltage applied now (0 V after a
+        watchdog trip or before the first command).  The voltages then pass
+        through :meth:`command`, so both command paths share the validation,
+        the counters and the watchdog.  See
+        :func:`corexy_sim.ros.joints.joint_command_voltages` for the rules.
+        """
+        voltages, reason = joint_command_voltages(msg, self.voltages)
+        if reason is not None:
+            return self._reject(reason)
+        return self.command(voltages)
 
     def _reject(self, reason: str) -> str:
         self.rejected_commands += 1
