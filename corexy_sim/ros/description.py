@@ -1,0 +1,106 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The machine's URDF from the node's parameters, without rclpy.
+
+``launch/control.launch.py`` reads the node's section of a parameters file
+(:func:`node_parameters`), turns the parameters the URDF depends on (travel
+limits, pulley radius, supply voltage) into xacro arguments
+(:func:`xacro_arguments`) and expands ``urdf/corexy.urdf.xacro``
+(:func:`robot_description`, which needs the ROS ``xacro`` package).
+"""
+
+import math
+import re
+from typing import Any, Dict, Mapping, Optional
+
+from corexy_sim.model.params import CoreXYParams
+
+#: Parameters of the node that the URDF depends on.
+URDF_PARAMETERS = ('x_min', 'x_max', 'y_min', 'y_max', 'pulley_radius', 'supply_voltage')
+
+
+def node_parameters(document: Mapping[str, Any], node_name: str, namespace: str = ''
+                    ) -> Dict[str, Any]:
+    """
+    Return the ``ros__parameters`` a node gets from a loaded parameters file.
+
+    Keys match as in rcl: the node's full name (``/ns/name``; a key without a
+    leading slash counts from the root, so ``corexy_sim`` matches only the
+    node in the root namespace), or a pattern with ``*`` / ``**`` wildcards such as ``/**`` or
+    ``/**/corexy_sim``.  Sections are merged in file order (a later key wins).
+
+    :param document: the YAML file as loaded by ``yaml.safe_load``
+    :param node_name: e.g. ``'corexy_sim'``
+    :param namespace: e.g. ``'xy'`` or ``'/xy'``; empty for the root
+    """
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    full = f'{ns}/{node_name}'
+    merged: Dict[str, Any] = {}
+    for key, section in (document or {}).items():
+        if not isinstance(section, Mapping) or 'ros__parameters' not in section:
+            continue
+        pattern = str(key)
+        if not pattern.startswith('/'):
+            # rcl reads a key without a leading slash from the root: 'corexy_sim'
+            # is '/corexy_sim' and does not match '/xy/corexy_sim'.
+            pattern = '/' + pattern
+        if _key_regex(pattern).fullmatch(full):
+            merged.update(section['ros__parameters'] or {})
+    return merged
+
+
+def _key_regex(pattern: str) -> 're.Pattern[str]':
+    # rcl's wildcards: '/**' any number of namespace levels (also none), '*' one name.
+    parts = [re.escape(part).replace(r'\*', '[^/]*') for part in pattern.split('/**')]
+    return re.compile('(?:/[^/]+)*'.join(parts))
+
+
+def xacro_arguments(parameters: Mapping[str, Any],
+                    joint_commands_topic: Optional[str] = None,
+                    joint_states_topic: Optional[str] = None) -> Dict[str, str]:
+    """
+    Return the xacro arguments of ``urdf/corexy.urdf.xacro`` for node parameters.
+
+    Parameters the file does not set take the node's defaults (the article's
+    Table 1, infinite travel limits).  Infinite limits are passed as ``inf``;
+    the xacro file makes them finite for the URDF.
+
+    :param parameters: the node's parameters (e.g. from :func:`node_parameters`)
+    :param joint_commands_topic: the node's JointState command topic, for
+        JointStateTopicSystem (None: the xacro default)
+    :param joint_states_topic: the node's JointState output topic
+    """
+    defaults = CoreXYParams()
+    args = {}
+    for name in URDF_PARAMETERS:
+        value = float(parameters.get(name, getattr(defaults, name)))
+        args[name] = repr(value) if math.isfinite(value) else ('inf' if value > 0 else '-inf')
+    if joint_commands_topic is not None:
+        args['joint_commands_topic'] = joint_commands_topic
+    if joint_states_topic is not None:
+        args['joint_states_topic'] = joint_states_topic
+    return args
+
+
+def robot_description(xacro_file: str, arguments: Mapping[str, str]) -> str:
+    """
+    Expand the URDF xacro file with arguments; return the URDF text.
+
+    :raises ImportError: if the ROS ``xacro`` package is not installed
+    """
+    import xacro  # the ROS package (exec_depend); only the control launch needs it
+    return xacro.process_file(xacro_file, mappings=dict(arguments)).toxml()
