@@ -2,7 +2,9 @@
 # Physical parameters first (SI units, the article's Table 1, MODEL.md), then the
 # node's own.  Travel limits: .inf / -.inf disable a limit (YAML infinities).
 # Write doubles with a decimal point (1.0, not 1); integers are accepted too.
-corexy_sim:
+# The key /** matches the node under any namespace and name (sim.launch.py
+# namespace:=xy, or a renamed node); use /xy/corexy_sim to address one node.
+/**:
   ros__parameters:
     time_step: 0.001  # [s]
     collar_mass: 0.5  # [kg]
@@ -36,7 +38,10 @@ corexy_sim:
     real_time_factor: 1.0  # sim seconds per wall second
     max_catch_up_steps: 1000  # [steps] per tick; the excess is dropped and counted
     lockstep: false  # advance only on ~/step
-    lockstep_steps: 1  # [steps] per ~/step call
+    lockstep_steps: 1  # [steps] one control period: per ~/step call (and command, below)
+    step_on_command: false  # in lockstep, each accepted command advances lockstep_steps
+    as_fast_as_possible: false  # step as fast as the loop can (no clock, nothing dropped)
+    reset_time: false  # ~/reset also sets sim time back to 0 (/clock jumps back)
     command_timeout: 0.5  # [s] watchdog; 0 disables
     publish_clock: false  # sim time on /clock
     frame_id: corexy_base  # (read-only)

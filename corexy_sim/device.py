@@ -178,6 +178,21 @@ class CoreXYDevice:
         self._memory = None
         self._limit_flags()
 
+    def set_time(self, t: float = 0.0) -> None:
+        """
+        Set the sim time [s], leaving the state as it is.
+
+        Later steps count from ``t`` (a rebase: ``t + k T`` after k steps, no
+        accumulated rounding).  The node uses it for resets whose scope is only
+        the state (time runs on) or only the time.
+
+        :raises InputError: if t is not a finite number
+        """
+        if not _finite(t):
+            raise InputError('t', t, 'must be a finite number')
+        self.t = self._t_base = float(t)
+        self._steps_since_base = 0
+
     def _limit_flags(self):
         c = self._coef
         self.flags = (self.flags & (STUCK_X | STUCK_Y | STUCK_U | STUCK_W)

@@ -19,7 +19,10 @@ The ROS 2 device node ``corexy_sim``: the virtual CoreXY machine at 1 kHz.
 The node is thin: :class:`corexy_sim.ros.realtime.RealTimeStepper` decides how many
 fixed steps each timer tick advances and guards the command,
 :class:`corexy_sim.ros.messages.MessageSet` fills the preallocated messages, and
-this module wires both to rclpy (parameters, timers, topics, services).
+this module wires both to rclpy (parameters, the stepping thread, topics,
+services).  The simulation_interfaces services (:mod:`corexy_sim.ros.sim_control`)
+are offered when that package is installed; without it the node starts all the
+same and logs what is off.
 """
 
 import array
@@ -42,6 +45,8 @@ from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, validate)
 from corexy_sim.ros.realtime import RealTimeStepper
+from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, Outcome, RESULT_OK,
+                                        SERVICE_NAMES, SimulationControl, STATE_NAMES)
 from corexy_sim.ros.topics import CLOCK, COMMAND, DIAGNOSTICS, MARKERS, PER_STEP, Qos, Topic
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
@@ -110,11 +115,18 @@ class CoreXYSimNode(Node):
         get = self._value
         solver = get('solver')
         self.device = CoreXYDevice(params, solver, get('initial_x'), get('initial_y'))
+        self.timer_period = get('timer_period')
         self.stepper = RealTimeStepper(
             self.device, params.time_step, clock=time.monotonic,
             real_time_factor=get('real_time_factor'),
             max_catch_up_steps=get('max_catch_up_steps'),
-            command_timeout=get('command_timeout'), lockstep=get('lockstep'))
+            command_timeout=get('command_timeout'), lockstep=get('lockstep'),
+            lockstep_steps=get('lockstep_steps'), step_on_command=get('step_on_command'),
+            as_fast_as_possible=get('as_fast_as_possible'),
+            # The fast mode advances one timer period's worth of steps per loop
+            # pass, then lets the executor in (commands, services).
+            fast_chunk=max(1, int(round(self.timer_period / params.time_step))))
+        self.control = SimulationControl(self.stepper, self._reset_device)
         sensor = MeasurementParams(**{f.name: get(f.name) for f in fields(MeasurementParams)})
         # What the topics carry: the device itself, or the device seen through the
         # sensor model (quantized encoders, seeded noise); the physics never changes.
@@ -128,6 +140,7 @@ class CoreXYSimNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
+        self.simulation_interfaces = self._offer_simulation_interfaces()
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         # The stepping loop runs in its own thread on the steady clock rather than
@@ -135,7 +148,6 @@ class CoreXYSimNode(Node):
         # entity in Python, which at 250 Hz cost more CPU than stepping and
         # publishing together.  The executor then wakes only for commands,
         # services and parameters; the lock keeps those off a tick in progress.
-        self.timer_period = get('timer_period')
         self._diagnostics_period = get('diagnostics_period')
         self._marker_period = get('marker_period')
         self._lock = threading.Lock()
@@ -145,7 +157,7 @@ class CoreXYSimNode(Node):
         self.get_logger().info(
             f'stepping T = {params.time_step} s every {self.timer_period} s, '
             f"solver {solver}, real_time_factor {get('real_time_factor')}, "
-            f"lockstep {get('lockstep')}")
+            f"lockstep {get('lockstep')}, as_fast_as_possible {get('as_fast_as_possible')}")
         self.stepper.resync()
         self._thread.start()
 
@@ -208,9 +220,14 @@ class CoreXYSimNode(Node):
         next_diagnostics = wake + self._diagnostics_period
         next_markers = wake + self._marker_period if self._marker_period > 0.0 else math.inf
         stop = self._stop
+        stepper = self.stepper
         while not stop.is_set():
             now = time.monotonic()
-            if now < wake:
+            fast = stepper.as_fast_as_possible and not stepper.on_request
+            if fast:
+                # Between chunks, give the GIL (and so the lock) to the executor.
+                time.sleep(0)
+            elif now < wake:
                 stop.wait(wake - now)
                 continue
             # The next wake-up keeps its phase; after a stall it restarts from now
@@ -254,11 +271,21 @@ class CoreXYSimNode(Node):
     def _on_command(self, msg: Float64MultiArray) -> None:
         with self._lock:
             reason = self.stepper.command(msg.data)
+            self._step_pending()
         if reason is not None:
             self.get_logger().warning(
                 f'rejected command on {COMMAND_TOPIC} '
                 f'({self.stepper.rejected_commands} so far): {reason}',
                 throttle_duration_sec=1.0)
+
+    def _step_pending(self) -> None:
+        # With step_on_command an accepted command asked for one control period:
+        # step it now, so its states are out before the next command is read.
+        # (Requests the loop thread would otherwise take on its next tick.)
+        stepper = self.stepper
+        if stepper.step_on_command and stepper.lockstep:
+            while stepper.pending_steps > 0 and stepper.on_request:
+                stepper.tick(self._publish_step)
 
     # -- slow outputs ---------------------------------------------------------------
 
@@ -287,26 +314,50 @@ class CoreXYSimNode(Node):
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
         with self._lock:
-            return self._reset(response)
+            reset_time = self._value('reset_time')
+            reason = self._reset_device(True, reset_time)
+        response.success = reason is None
+        response.message = reason or (
+            f'reset to ({self.device.x}, {self.device.y}) m, solver {self.device.solver}, '
+            f"sim time {self.device.t!r} s ({'set back to 0' if reset_time else 'runs on'})")
+        return response
 
-    def _reset(self, response: Trigger.Response) -> Trigger.Response:
-        x, y = self._value('initial_x'), self._value('initial_y')
-        try:
-            self.device.solver = self._value('solver')
-            self.device.reset(x, y)
-        except InputError as error:
-            response.success, response.message = False, str(error)
-            return response
+    def _reset_device(self, state: bool, time_too: bool) -> Optional[str]:
+        """
+        Reset the state (collar at rest at initial_x, initial_y, solver applied) and/or time.
+
+        Called with the lock held.  Resetting the state alone keeps sim time
+        (and ``/clock``) running on; resetting time sets it back to 0.  Either
+        forgets the command (the watchdog starts afresh).
+
+        :returns: None, or why the reset was refused (nothing changed then)
+        """
+        t = self.device.t
+        if state:
+            try:
+                solver = self._value('solver')
+                x, y = self._value('initial_x'), self._value('initial_y')
+            except ParameterError as error:
+                return str(error)
+            previous = self.device.solver
+            try:
+                self.device.solver = solver
+                self.device.reset(x, y)
+            except InputError as error:
+                self.device.solver = previous
+                return str(error)
+            if not time_too:
+                self.device.set_time(t)
+        elif time_too:
+            self.device.set_time(0.0)
         self.stepper.restart()
         self.messages.update(self.device)
-        response.success = True
-        response.message = f'reset to ({x}, {y}) m, solver {self.device.solver}'
-        return response
+        return None
 
     def _on_set_paused(self, request: SetBool.Request, response: SetBool.Response
                        ) -> SetBool.Response:
         with self._lock:
-            self.stepper.set_paused(request.data)
+            self.control.set_paused(request.data)
         response.success = True
         response.message = 'paused' if request.data else 'running'
         return response
@@ -325,7 +376,7 @@ class CoreXYSimNode(Node):
             response.success = False
             response.message = 'paused (call ~/set_paused false)'
             return response
-        self.stepper.request_steps(self._value('lockstep_steps'))
+        self.stepper.request_steps(self.stepper.lockstep_steps)
         # Step now, so the response follows the published state; a request beyond
         # max_catch_up_steps finishes on the next timer ticks.
         done = self.stepper.tick(self._publish_step)
@@ -333,6 +384,121 @@ class CoreXYSimNode(Node):
         response.message = (f'advanced {done} steps to t = {self.device.t!r} s; '
                             f'{self.stepper.pending_steps} pending')
         return response
+
+    # -- simulation_interfaces ----------------------------------------------------------
+
+    def _offer_simulation_interfaces(self) -> bool:
+        """Create the simulation_interfaces services and action, if the package is installed."""
+        try:
+            from simulation_interfaces import action as sim_action
+            from simulation_interfaces import msg as sim_msg
+            from simulation_interfaces import srv as sim_srv
+        except ImportError:
+            self.get_logger().info(
+                'simulation_interfaces is not installed: ' + ', '.join(
+                    [n[2:] for n in SERVICE_NAMES.values()] + [ACTION_NAME[2:]])
+                + ' are off (~/reset, ~/set_paused and ~/step work; install '
+                'ros-jazzy-simulation-interfaces or build it to have them)')
+            return False
+        self._sim_msg, self._sim_action = sim_msg, sim_action
+        for type_name, name in SERVICE_NAMES.items():
+            handler = getattr(self, '_on_' + name[2:])
+            self.create_service(getattr(sim_srv, type_name), name, handler)
+        from rclpy.action import ActionServer, CancelResponse
+        self._simulate_steps = ActionServer(
+            self, sim_action.SimulateSteps, ACTION_NAME, self._execute_simulate_steps,
+            cancel_callback=lambda goal: CancelResponse.ACCEPT)
+        return True
+
+    @staticmethod
+    def _result(result: Any, outcome: Outcome) -> None:
+        result.result = outcome.result
+        result.error_message = '' if outcome.ok else outcome.message
+
+    def _on_get_simulator_features(self, request: Any, response: Any) -> Any:
+        response.features.features = list(FEATURES)
+        response.features.spawn_formats = []
+        response.features.custom_info = (
+            'corexy_sim: one virtual CoreXY machine stepped at 1/time_step; the play state, '
+            'reset scopes and stepping map onto lockstep, ~/set_paused and ~/reset '
+            '(README, section "simulation_interfaces")')
+        return response
+
+    def _on_get_simulation_state(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            response.state.state = self.control.state
+        self._result(response.result, Outcome(RESULT_OK))
+        return response
+
+    def _on_set_simulation_state(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            outcome = self.control.set_state(request.state.state)
+        self._result(response.result, outcome)
+        self.get_logger().info(f'set_simulation_state {STATE_NAMES.get(request.state.state)}: '
+                               f'{outcome.message}')
+        return response
+
+    def _on_reset_simulation(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            outcome = self.control.reset(request.scope)
+        self._result(response.result, outcome)
+        return response
+
+    def _on_step_simulation(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            outcome = self.control.check_steps(request.steps)
+        if outcome.ok:
+            self._advance(request.steps)
+        self._result(response.result, outcome)
+        return response
+
+    def _advance(self, steps: int, chunk: Optional[int] = None) -> int:
+        """Step ``steps`` steps now (paused or lockstep), publishing each; return how many."""
+        done = 0
+        while done < steps:
+            with self._lock:
+                if not self.stepper.on_request:
+                    break  # resumed or lockstep left meanwhile: the clock has it
+                n = min(steps - done, chunk or self.stepper.max_catch_up_steps)
+                self.stepper.request_steps(n)
+                while self.stepper.pending_steps > 0:
+                    done += self.stepper.tick(self._publish_step)
+        return done
+
+    async def _execute_simulate_steps(self, goal: Any) -> Any:
+        # A coroutine, so that between chunks the executor serves cancel requests,
+        # commands and services: each chunk hands control back with a wake-up.
+        action = self._sim_action.SimulateSteps
+        result = action.Result()
+        steps = goal.request.steps
+        with self._lock:
+            outcome = self.control.check_steps(steps)
+        if not outcome.ok:
+            self._result(result.result, outcome)
+            goal.abort()
+            return result
+        feedback = action.Feedback()
+        done = 0
+        chunk = max(1, min(self.stepper.max_catch_up_steps, 100))
+        while done < steps:
+            if goal.is_cancel_requested:
+                self._result(result.result, Outcome(RESULT_OK, f'canceled after {done} steps'))
+                goal.canceled()
+                return result
+            advanced = self._advance(min(chunk, steps - done), chunk)
+            if advanced == 0:
+                self._result(result.result, Outcome(
+                    self._sim_msg.Result.RESULT_INCORRECT_STATE,
+                    f'stepping stopped after {done} steps: the simulation is no longer paused'))
+                goal.abort()
+                return result
+            done += advanced
+            feedback.completed_steps, feedback.remaining_steps = done, steps - done
+            goal.publish_feedback(feedback)
+            await _YieldToExecutor(self.executor)
+        self._result(result.result, Outcome(RESULT_OK))
+        goal.succeed()
+        return result
 
     # -- parameters -------------------------------------------------------------------
 
@@ -381,6 +547,28 @@ class CoreXYSimNode(Node):
             self._enable_clock()
         else:
             self._publish_clock = False
+
+
+class _YieldToExecutor:
+    """
+    Await this in a coroutine callback to let the executor run other work first.
+
+    rclpy resumes an unfinished task each time its executor wakes; creating a
+    no-op task wakes it, so the coroutine goes on right after whatever was
+    ready (a cancel request, a command) has been served.
+    """
+
+    def __init__(self, executor: Any):
+        self._executor = executor
+
+    def __await__(self):
+        if self._executor is not None:
+            self._executor.create_task(_noop)
+        yield
+
+
+def _noop() -> None:
+    pass
 
 
 def main(args: Optional[List[str]] = None) -> None:

@@ -122,11 +122,24 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
         False, 'advance only on ~/step requests (deterministic controller tests)',
         apply='stepper.set_lockstep'),
     'lockstep_steps': NodeParameter(
-        1, 'steps one ~/step call advances (one control period)', limits=(1, 100000),
-        units='steps'),
+        1, 'steps of one control period: what a ~/step call (and, with step_on_command, '
+        'each command) advances', limits=(1, 100000), units='steps',
+        apply='stepper.set_lockstep_steps'),
+    'step_on_command': NodeParameter(
+        False, 'in lockstep, every accepted command advances lockstep_steps steps before the '
+        'next command is read: a controller that answers each state gets bit-identical runs',
+        apply='stepper.set_step_on_command'),
+    'as_fast_as_possible': NodeParameter(
+        False, 'step as fast as the loop can, ignoring the clock and real_time_factor: '
+        'nothing is dropped, sim time (and /clock with publish_clock) runs ahead of wall time',
+        apply='stepper.set_as_fast_as_possible'),
+    'reset_time': NodeParameter(
+        False, '~/reset also sets sim time back to 0 (/clock jumps back); false: the state is '
+        'reset and sim time runs on'),
     'command_timeout': NodeParameter(
         0.5, 'command watchdog: no good command for this long gives 0 V; 0 disables; '
-        'counts sim time in lockstep', limits=(0.0, 3600.0), units='s',
+        'counts sim time where the clock does not drive the steps (lockstep, paused '
+        'stepping, as_fast_as_possible)', limits=(0.0, 3600.0), units='s',
         check=RealTimeStepper.check_command_timeout, apply='stepper.set_command_timeout'),
     'publish_clock': NodeParameter(False, 'publish sim time on /clock every step',
                                    apply='set_publish_clock'),

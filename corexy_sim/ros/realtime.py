@@ -24,6 +24,13 @@ sim time falls behind by exactly the dropped steps and never races to catch
 up a long stall).  Because the due count is computed from the anchor, not
 summed from tick periods, sim time does not drift from wall time.
 
+Three other ways to advance: *lockstep* (only the steps asked for with
+:meth:`RealTimeStepper.request_steps`, optionally a control period per
+accepted command: ``step_on_command``), stepping while *paused* on request
+(simulation_interfaces' StepSimulation), and *as fast as possible* (a fixed
+chunk every tick, no clock, nothing dropped).  Wherever the clock does not
+drive the steps, the watchdog counts sim time.
+
 The stepper also owns the command path: validation of ``[v1, v2]`` commands
 (from ``motor_voltages`` or, by joint name, from a sensor_msgs/JointState
 command), the last good command, and the command watchdog.
@@ -57,6 +64,13 @@ class RealTimeStepper:
     :param max_catch_up_steps: most steps one tick may advance (>= 1)
     :param command_timeout: watchdog timeout [s]; 0 disables the watchdog
     :param lockstep: advance only on :meth:`request_steps`, never by the clock
+    :param lockstep_steps: steps one control period has: what a ``~/step`` call
+        or, with ``step_on_command``, an accepted command asks for (>= 1)
+    :param step_on_command: in lockstep, every accepted command requests
+        ``lockstep_steps`` steps (deterministic closed loops)
+    :param as_fast_as_possible: outside lockstep, advance ``fast_chunk`` steps
+        every tick regardless of the clock (no drops, sim time runs ahead)
+    :param fast_chunk: steps per tick in the as-fast-as-possible mode (>= 1)
     :param stats_window: width [s] of the window the step rate is measured over
     """
 
@@ -64,7 +78,9 @@ class RealTimeStepper:
                  clock: Callable[[], float] = time.monotonic,
                  real_time_factor: float = 1.0, max_catch_up_steps: int = 1000,
                  command_timeout: float = 0.5, lockstep: bool = False,
-                 stats_window: float = 1.0):
+                 stats_window: float = 1.0, lockstep_steps: int = 1,
+                 step_on_command: bool = False, as_fast_as_possible: bool = False,
+                 fast_chunk: int = 1):
         if not (math.isfinite(time_step) and time_step > 0.0):
             raise ValueError(f'time_step = {time_step!r} is invalid: must be > 0')
         self.device = device
@@ -73,10 +89,16 @@ class RealTimeStepper:
         self.check_real_time_factor(real_time_factor)
         self.check_max_catch_up_steps(max_catch_up_steps)
         self.check_command_timeout(command_timeout)
+        self.check_step_count(lockstep_steps)
+        self.check_step_count(fast_chunk)
         self.real_time_factor = float(real_time_factor)
         self.max_catch_up_steps = int(max_catch_up_steps)
         self.command_timeout = float(command_timeout)
         self.lockstep = bool(lockstep)
+        self.lockstep_steps = int(lockstep_steps)
+        self.step_on_command = bool(step_on_command)
+        self.as_fast_as_possible = bool(as_fast_as_possible)
+        self.fast_chunk = int(fast_chunk)
         self.paused = False
         self.stats_window = float(stats_window)
         # Counters since construction; a reset of the device does not clear them.
@@ -115,6 +137,12 @@ class RealTimeStepper:
             raise ValueError(f'max_catch_up_steps = {value!r} is invalid: must be an int >= 1')
 
     @staticmethod
+    def check_step_count(value: int) -> None:
+        """Raise ValueError unless ``value`` is an int >= 1 (steps)."""
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f'step count {value!r} is invalid: must be an int >= 1')
+
+    @staticmethod
     def check_command_timeout(value: float) -> None:
         """Raise ValueError unless ``value`` is a finite number >= 0 [s] (0 disables)."""
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
@@ -151,10 +179,13 @@ class RealTimeStepper:
         """
         Pause or resume the clock-driven stepping.
 
-        On resume the anchor moves to now, so the paused wall time is not caught up.
+        On resume the anchor moves to now, so the paused wall time is not caught
+        up, and steps still pending from requests while paused are forgotten.
         """
         if self.paused and not paused:
             self._anchor(self.clock())
+            if not self.lockstep:
+                self.pending_steps = 0
         self.paused = bool(paused)
 
     def set_lockstep(self, lockstep: bool) -> None:
@@ -164,16 +195,40 @@ class RealTimeStepper:
         self.lockstep = bool(lockstep)
         self.pending_steps = 0
 
+    def set_lockstep_steps(self, n: int) -> None:
+        """Change the steps of one control period (``~/step``, ``step_on_command``)."""
+        self.check_step_count(n)
+        self.lockstep_steps = int(n)
+
+    def set_step_on_command(self, enabled: bool) -> None:
+        """In lockstep, advance one control period per accepted command (or stop doing so)."""
+        self.step_on_command = bool(enabled)
+
+    def set_as_fast_as_possible(self, enabled: bool) -> None:
+        """Step as fast as the loop can, or back to the clock (re-anchored: no burst)."""
+        if self.as_fast_as_possible and not enabled:
+            self._anchor(self.clock())
+        self.as_fast_as_possible = bool(enabled)
+
+    @property
+    def on_request(self) -> bool:
+        """Return True when only requested steps run (lockstep or paused)."""
+        return self.lockstep or self.paused
+
+    @property
+    def sim_time_watchdog(self) -> bool:
+        """Return True when the watchdog counts sim time (no clock drives the steps)."""
+        return self.lockstep or self.paused or self.as_fast_as_possible
+
     def request_steps(self, n: int) -> None:
         """
-        Ask for n more steps in lockstep mode; :meth:`tick` advances them.
+        Ask for n more steps in lockstep mode or while paused; :meth:`tick` advances them.
 
-        :raises ValueError: if n is not a positive int or lockstep is off
+        :raises ValueError: if n is not a positive int, or neither lockstep nor paused
         """
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ValueError(f'step count {n!r} is invalid: must be an int >= 1')
-        if not self.lockstep:
-            raise ValueError('steps can only be requested in lockstep mode')
+        self.check_step_count(n)
+        if not self.on_request:
+            raise ValueError('steps can only be requested in lockstep mode or while paused')
         self.pending_steps += n
 
     def resync(self) -> None:
@@ -221,6 +276,10 @@ class RealTimeStepper:
         self._command_sim = self.device.t
         self.watchdog_tripped = False
         self.accepted_commands += 1
+        if self.step_on_command and self.lockstep and not self.paused:
+            # One control period per command: the sequence of states then depends
+            # on the sequence of commands only, not on when they arrive.
+            self.pending_steps += self.lockstep_steps
         return None
 
     def joint_command(self, msg: Any) -> Optional[str]:
@@ -245,12 +304,13 @@ class RealTimeStepper:
         return reason
 
     def _watchdog(self, now: float) -> None:
-        # Runs once per tick in real time, once per step in lockstep.
+        # Runs once per tick in real time, once per step otherwise.
         if self._command_wall is None or self.command_timeout <= 0.0 or self.watchdog_tripped:
             return
-        if self.lockstep:
-            # Lockstep is for deterministic tests: wall time between step requests
-            # is meaningless there, so the timeout counts sim time since the command.
+        if self.sim_time_watchdog:
+            # Lockstep is for deterministic tests and the fast mode outruns the
+            # wall clock: wall time between steps is meaningless there, so the
+            # timeout counts sim time since the command.
             age = self.device.t - self._command_sim
         else:
             age = now - self._command_wall
@@ -269,10 +329,10 @@ class RealTimeStepper:
 
     def due_steps(self, now: float) -> int:
         """Return how many steps are due at steady time ``now`` [s] (before the cap)."""
-        if self.paused:
-            return 0
-        if self.lockstep:
+        if self.on_request:
             return self.pending_steps
+        if self.as_fast_as_possible:
+            return self.fast_chunk
         elapsed = (now - self._anchor_wall) * self.real_time_factor / self.time_step
         target = self._anchor_steps + int(math.floor(elapsed + _TIE_SLACK))
         return max(0, target - self.steps - self.dropped_steps)
@@ -282,7 +342,8 @@ class RealTimeStepper:
         Advance every due step (at most the cap); call ``on_step()`` after each.
 
         In real time, due steps beyond the cap are dropped and counted; in
-        lockstep they stay pending for the next tick.
+        lockstep (or paused) they stay pending for the next tick; the fast mode
+        never has more than ``fast_chunk`` due and drops nothing.
 
         :returns: the number of steps advanced
         """
@@ -290,20 +351,22 @@ class RealTimeStepper:
         self.ticks += 1
         due = self.due_steps(now)
         cap = self.max_catch_up_steps
+        requested = self.on_request
         if due > cap:
-            if self.lockstep:
+            if requested:
                 self.pending_steps -= cap
-            else:
+            elif not self.as_fast_as_possible:
                 self.dropped_steps += due - cap
                 self._window_dropped += due - cap
             due = cap
-        elif self.lockstep:
+        elif requested:
             self.pending_steps -= due
         device = self.device
-        if not self.lockstep:
+        per_step_watchdog = self.sim_time_watchdog
+        if not per_step_watchdog:
             self._watchdog(now)
         for _ in range(due):
-            if self.lockstep:
+            if per_step_watchdog:
                 self._watchdog(now)
             if self.watchdog_tripped:
                 device.step(0.0, 0.0)
@@ -356,5 +419,7 @@ class RealTimeStepper:
             'real_time_factor': self.real_time_factor,
             'paused': self.paused,
             'lockstep': self.lockstep,
+            'step_on_command': self.step_on_command,
+            'as_fast_as_possible': self.as_fast_as_possible,
             'pending_steps': self.pending_steps,
         }

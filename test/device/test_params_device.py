@@ -126,3 +126,27 @@ def test_new_travel_limits_must_contain_the_collar():
     assert device.params is before
     device.set_params(before.replace(x_max=device.x * 2.0))
     assert device.params.x_max == device.x * 2.0
+
+
+@pytest.mark.parametrize('solver', ['exact', 'article'])
+def test_set_time_rebases_time_and_leaves_the_physics_alone(solver):
+    # The model is autonomous: a reset that keeps time running (set_time after
+    # reset) gives bit-for-bit the trajectory of a fresh device, shifted in time.
+    used = CoreXYDevice(CoreXYParams(), solver)
+    for _ in range(500):
+        used.step(3.0, 1.0)
+    t_before = used.t
+    used.reset(0.0, 0.0)
+    used.set_time(t_before)
+    fresh = CoreXYDevice(CoreXYParams(), solver)
+    for k in range(300):
+        v = (3.0, -2.0) if k < 150 else (0.5, 0.2)
+        used.step(*v)
+        fresh.step(*v)
+        assert (used.x, used.y, used.dx, used.dy) == (fresh.x, fresh.y, fresh.dx, fresh.dy)
+    assert used.t == t_before + 300 * used.params.time_step
+    x = used.x
+    used.set_time(0.0)
+    assert (used.x, used.t) == (x, 0.0)
+    with pytest.raises(InputError):
+        used.set_time(math.nan)

@@ -27,7 +27,7 @@ CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'corexy_sim.ya
 
 
 def load():
-    return yaml.safe_load(CONFIG.read_text())['corexy_sim']['ros__parameters']
+    return yaml.safe_load(CONFIG.read_text())['/**']['ros__parameters']
 
 
 def test_config_has_every_parameter_and_nothing_else():

@@ -420,3 +420,97 @@ def test_stats_has_the_diagnostics_keys():
     keys = set(s.stats())
     assert {'step_rate', 'dropped_steps', 'rejected_commands', 'watchdog', 'paused',
             'lockstep', 'real_time_factor'} <= keys
+
+
+# -- stepping while paused, step on command, as fast as possible -----------------------
+
+def test_steps_requested_while_paused_run_and_resume_forgets_the_rest():
+    s, clock, dev = make(max_catch_up_steps=3)
+    s.set_paused(True)
+    clock.advance(1.0)
+    assert s.tick() == 0
+    s.request_steps(5)
+    assert [s.tick(), s.tick(), s.tick()] == [3, 2, 0]
+    s.request_steps(5)
+    s.set_paused(False)  # resume: back to the clock, no burst of the leftover request
+    assert s.pending_steps == 0 and s.tick() == 0
+    clock.advance(2 * T)
+    assert s.tick() == 2 and dev.n == 7 and s.dropped_steps == 0
+
+
+def test_step_on_command_advances_one_period_per_accepted_command():
+    s, clock, dev = make(lockstep=True, lockstep_steps=4, step_on_command=True)
+    assert s.command([1.0, 2.0]) is None
+    assert s.command([math.nan, 0.0]) is not None  # a rejected command asks for nothing
+    assert s.tick() == 4 and s.tick() == 0
+    s.command([2.0, 1.0])
+    s.command([3.0, 0.0])
+    # Two commands before a tick: eight steps, all with the newest command (as the
+    # device would see them with no tick between), never lost.
+    assert s.tick() == 8
+    assert dev.applied == [(1.0, 2.0)] * 4 + [(3.0, 0.0)] * 8
+    s.set_step_on_command(False)
+    s.command([1.0, 1.0])
+    assert s.tick() == 0
+
+
+def test_step_on_command_needs_lockstep():
+    s, clock, dev = make(lockstep_steps=4, step_on_command=True)
+    s.command([1.0, 2.0])
+    assert s.pending_steps == 0 and s.tick() == 0
+
+
+def test_step_on_command_makes_a_state_driven_loop_independent_of_timing():
+    # A P loop that answers each state with a command: the poses depend only on
+    # the commands, whatever the wall clock does between them.
+    runs = []
+    for jitter in (0.0, 0.37):
+        dev = CoreXYDevice()
+        s, clock, _ = make(device=dev, lockstep=True, lockstep_steps=4, step_on_command=True)
+        poses = []
+        for k in range(200):
+            clock.advance(jitter * (k % 3))
+            ux = 40.0 * (0.05 - dev.x) + math.copysign(2.9, 0.05 - dev.x)
+            s.command([ux / 2.0, ux / 2.0])
+            s.tick(lambda: poses.append((dev.x, dev.y)))
+        runs.append(poses)
+    assert len(runs[0]) == 800 and runs[0] == runs[1]
+    assert abs(runs[0][-1][0] - 0.05) < 0.01
+
+
+def test_as_fast_as_possible_steps_a_chunk_per_tick_without_the_clock():
+    s, clock, dev = make(as_fast_as_possible=True, fast_chunk=4, max_catch_up_steps=3)
+    assert [s.tick(), s.tick()] == [3, 3]  # the cap still bounds a tick
+    s = make(clock=clock, as_fast_as_possible=True, fast_chunk=4)[0]
+    clock.advance(5.0)  # a stall: nothing is due by the clock, nothing dropped
+    assert [s.tick(), s.tick()] == [4, 4] and s.dropped_steps == 0
+    s.set_as_fast_as_possible(False)  # back to the clock from now: no burst
+    assert s.tick() == 0
+    clock.advance(T)
+    assert s.tick() == 1
+
+
+def test_watchdog_in_fast_mode_counts_sim_time():
+    dev = CountingDevice()
+    s, clock, _ = make(device=dev, command_timeout=0.01, as_fast_as_possible=True,
+                       fast_chunk=5)
+    s.command([1.0, 1.0])
+    clock.advance(100.0)  # wall time alone never trips it
+    s.tick()
+    assert not s.watchdog_tripped
+    s.tick()
+    s.tick()
+    assert s.watchdog_tripped
+    # The step at sim age 10 ms is the first with 0 V (command at t = 0).
+    assert dev.applied[:10] == [(1.0, 1.0)] * 10 and dev.applied[10] == (0.0, 0.0)
+
+
+def test_step_counts_are_checked():
+    for bad in (0, -1, 2.5, True):
+        with pytest.raises(ValueError):
+            make(lockstep_steps=bad)
+        with pytest.raises(ValueError):
+            make(fast_chunk=bad)
+    s = make()[0]
+    with pytest.raises(ValueError):
+        s.set_lockstep_steps(0)
