@@ -52,6 +52,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sim_node = corexy_sim.ros.node:main',
+            'p_controller = corexy_sim.ros.p_controller:main',
             'corexy-sim = corexy_sim.offline.cli:main',
         ],
     },

@@ -111,10 +111,11 @@ def test_core_rooms_need_only_numpy_and_the_standard_library():
     assert not wrong, wrong
 
 
-def test_only_the_node_imports_rclpy():
+def test_only_the_nodes_import_rclpy():
+    # The two executables (sim_node, p_controller); their logic lives in rclpy-free modules.
     users = sorted(name for name, path in MODULES.items()
                    if any(m.split('.')[0] == 'rclpy' for m in _imports(path)))
-    assert users == ['corexy_sim.ros.node'], users
+    assert users == ['corexy_sim.ros.node', 'corexy_sim.ros.p_controller'], users
 
 
 _BLOCKED = """

@@ -52,18 +52,19 @@ INSIDE = [1.0, 0.5]
 class Harness:
     """A context, an executor, the sim node and a tester node with its endpoints."""
 
-    def __init__(self, **overrides):
+    def __init__(self, namespace='', **overrides):
         self.context = Context()
         rclpy.init(context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         params = [Parameter(name, value=value) for name, value in overrides.items()]
-        self.sim = CoreXYSimNode(context=self.context, parameter_overrides=params)
-        self.tester = rclpy.create_node('tester', context=self.context)
+        self.sim = CoreXYSimNode(context=self.context, parameter_overrides=params,
+                                 namespace=namespace)
+        self.tester = rclpy.create_node('tester', context=self.context, namespace=namespace)
         self.executor.add_node(self.sim)
         self.executor.add_node(self.tester)
         self.poses = []
         self.dead_zone = []
-        self.tester.create_subscription(PoseStamped, 'collar/pose', self.poses.append, 100)
+        self.tester.create_subscription(PoseStamped, 'collar/pose', self.poses.append, 1000)
         self.tester.create_subscription(Float64MultiArray, 'dead_zone',
                                         self.dead_zone.append, 100)
         # A reliable publisher: the sim's best-effort subscription must still match.
@@ -241,13 +242,24 @@ def test_pause_and_reset(harness):
     count = h.sim.device.step_count
     h.spin_for(0.1)
     assert h.sim.device.step_count == count
+    t = h.sim.device.t
     response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
     assert response.success, response.message
-    assert (h.sim.device.x, h.sim.device.t) == (0.01, 0.0)
+    # The state is reset; sim time (and /clock) runs on by default (reset_time false).
+    assert (h.sim.device.x, h.sim.device.t) == (0.01, t)
     assert h.sim.stepper.voltages == (0.0, 0.0)
     assert h.call(SetBool, 'corexy_sim/set_paused', SetBool.Request(data=False)).success
     assert h.wait_for(lambda: h.sim.device.step_count > 10)
     assert h.sim.device.x == 0.01
+    assert h.poses[-1].header.stamp.sec * 1e9 + h.poses[-1].header.stamp.nanosec > t * 1e9
+
+
+def test_reset_time_sets_sim_time_back_to_zero(harness):
+    h = harness(reset_time=True)
+    assert h.wait_for(lambda: h.sim.device.t > 0.05)
+    response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
+    assert response.success and 'set back to 0' in response.message
+    assert h.sim.device.t < 0.05
 
 
 def test_publish_clock(harness):
@@ -329,3 +341,210 @@ def test_every_setter_named_by_a_spec_exists_on_the_node(harness):
         if spec.apply:
             assert callable(operator.attrgetter(spec.apply)(h.sim)), name
         assert h.sim.describe_parameter(name).description == spec.describe(), name
+
+# -- simulation_interfaces, deterministic closed loop, fast mode, naming ------------------
+
+
+def _sim_interfaces():
+    return pytest.importorskip('simulation_interfaces.srv',
+                               reason='simulation_interfaces is not built/installed')
+
+
+def test_simulation_interfaces_constants_are_the_standards():
+    _sim_interfaces()
+    from corexy_sim.ros import sim_control as sc
+    from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures
+    from simulation_interfaces.srv import ResetSimulation, SetSimulationState
+    for cls in (Result, SimulationState, SimulatorFeatures, ResetSimulation.Request,
+                SetSimulationState.Response):
+        for name in dir(cls):
+            if name.isupper() and hasattr(sc, name):
+                assert getattr(sc, name) == getattr(cls, name), name
+    assert sc.STATE_PAUSED == SimulationState.STATE_PAUSED
+    assert sc.SCOPE_STATE == ResetSimulation.Request.SCOPE_STATE
+
+
+def test_simulation_interfaces_state_reset_and_steps(harness):
+    srv = _sim_interfaces()
+    from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures
+    h = harness(publish_clock=True)
+    from rosgraph_msgs.msg import Clock
+    clocks = []
+    h.tester.create_subscription(Clock, '/clock', clocks.append, 1000)
+    features = h.call(srv.GetSimulatorFeatures, 'corexy_sim/get_simulator_features',
+                      srv.GetSimulatorFeatures.Request()).features.features
+    assert SimulatorFeatures.STEP_SIMULATION_MULTIPLE in features
+    assert SimulatorFeatures.SIMULATION_RESET_SPAWNED not in features
+
+    def state():
+        return h.call(srv.GetSimulationState, 'corexy_sim/get_simulation_state',
+                      srv.GetSimulationState.Request()).state.state
+
+    def set_state(target):
+        request = srv.SetSimulationState.Request()
+        request.state.state = target
+        return h.call(srv.SetSimulationState, 'corexy_sim/set_simulation_state',
+                      request).result
+
+    assert state() == SimulationState.STATE_PLAYING
+    step = srv.StepSimulation.Request(steps=5)
+    result = h.call(srv.StepSimulation, 'corexy_sim/step_simulation', step).result
+    assert result.result == Result.RESULT_INCORRECT_STATE and result.error_message
+    h.command(OUTSIDE)
+    assert h.accepted(1)
+    assert h.wait_for(lambda: h.sim.device.x > 1e-3)
+    assert set_state(SimulationState.STATE_PAUSED).result == Result.RESULT_OK
+    assert state() == SimulationState.STATE_PAUSED
+    h.spin_for(0.05)
+    count, received = h.sim.device.step_count, len(h.poses)
+    h.spin_for(0.1)
+    assert h.sim.device.step_count == count  # paused: nothing steps
+    result = h.call(srv.StepSimulation, 'corexy_sim/step_simulation',
+                    srv.StepSimulation.Request(steps=25)).result
+    assert result.result == Result.RESULT_OK, result.error_message
+    assert h.sim.device.step_count == count + 25
+    assert h.wait_for(lambda: len(h.poses) == received + 25)
+    # Reset the state only: the collar at rest at the start, sim time and /clock run on.
+    t = h.sim.device.t
+    request = srv.ResetSimulation.Request(scope=srv.ResetSimulation.Request.SCOPE_STATE)
+    result = h.call(srv.ResetSimulation, 'corexy_sim/reset_simulation', request).result
+    assert result.result == Result.RESULT_OK
+    assert (h.sim.device.x, h.sim.device.t) == (0.0, t)
+    # Time: back to 0, and /clock with it.
+    request = srv.ResetSimulation.Request(scope=srv.ResetSimulation.Request.SCOPE_TIME)
+    assert h.call(srv.ResetSimulation, 'corexy_sim/reset_simulation',
+                  request).result.result == Result.RESULT_OK
+    assert h.sim.device.t == 0.0
+    h.call(srv.StepSimulation, 'corexy_sim/step_simulation', srv.StepSimulation.Request(steps=3))
+    assert h.wait_for(lambda: clocks and clocks[-1].clock.sec == 0
+                      and clocks[-1].clock.nanosec == 3_000_000)
+    request = srv.ResetSimulation.Request(scope=srv.ResetSimulation.Request.SCOPE_SPAWNED)
+    assert h.call(srv.ResetSimulation, 'corexy_sim/reset_simulation',
+                  request).result.result == Result.RESULT_FEATURE_UNSUPPORTED
+    assert set_state(SimulationState.STATE_STOPPED).result == Result.RESULT_OK
+    assert state() == SimulationState.STATE_STOPPED
+    assert set_state(SimulationState.STATE_STOPPED).result == \
+        srv.SetSimulationState.Response.ALREADY_IN_TARGET_STATE
+    assert set_state(SimulationState.STATE_PLAYING).result == Result.RESULT_OK
+    assert h.wait_for(lambda: h.sim.device.step_count > 10)
+    # The node's own services still work alongside.
+    assert h.call(SetBool, 'corexy_sim/set_paused', SetBool.Request(data=True)).success
+    assert state() == SimulationState.STATE_PAUSED
+
+
+def test_simulate_steps_action_with_feedback_and_cancel(harness):
+    _sim_interfaces()
+    from rclpy.action import ActionClient
+    from simulation_interfaces.action import SimulateSteps
+    from simulation_interfaces.msg import Result
+    h = harness(lockstep=True)
+    client = ActionClient(h.tester, SimulateSteps, 'corexy_sim/simulate_steps')
+    assert h.wait_for(client.server_is_ready)
+    feedback = []
+    goal = h.executor.create_task(
+        client.send_goal_async(SimulateSteps.Goal(steps=450),
+                               feedback_callback=lambda f: feedback.append(f.feedback)))
+    assert h.wait_for(goal.done)
+    handle = goal.result()
+    assert handle.accepted
+    result = handle.get_result_async()
+    assert h.wait_for(result.done, timeout=10.0)
+    assert result.result().result.result.result == Result.RESULT_OK
+    assert h.sim.device.step_count == 450
+    assert h.wait_for(lambda: feedback and feedback[-1].remaining_steps == 0)
+    assert feedback[-1].completed_steps == 450 and len(feedback) >= 4
+    # A long goal canceled on the way stops early.
+    goal = client.send_goal_async(SimulateSteps.Goal(steps=10_000_000))
+    assert h.wait_for(goal.done)
+    handle = goal.result()
+    assert h.wait_for(lambda: h.sim.device.step_count > 1000)
+    cancel = handle.cancel_goal_async()
+    assert h.wait_for(cancel.done)
+    result = handle.get_result_async()
+    assert h.wait_for(result.done, timeout=10.0)
+    assert 1000 < h.sim.device.step_count < 10_000_000
+    client.destroy()
+
+
+def test_step_on_command_closed_loop_is_bit_identical(harness):
+    from corexy_sim.ros.p_controller import PController
+    h = harness(lockstep=True, lockstep_steps=4, step_on_command=True, command_timeout=0.0)
+    runs = []
+    for run in range(2):
+        controller = PController(context=h.context, parameter_overrides=[
+            Parameter('lockstep', value=True), Parameter('control_period', value=0.004),
+            Parameter('goal_x', value=0.05), Parameter('goal_y', value=-0.03)])
+        h.executor.add_node(controller)
+        start = len(h.poses)
+        assert h.wait_for(lambda: len(h.poses) - start >= 1200, timeout=30.0)
+        h.executor.remove_node(controller)
+        controller.destroy_node()
+        h.spin_for(0.1)  # the last period's states
+        runs.append([(p.pose.position.x, p.pose.position.y) for p in h.poses[start:]][:1200])
+        assert controller.resends == 0
+        response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
+        assert response.success
+    assert runs[0] == runs[1]
+    assert abs(runs[0][-1][0] - 0.05) < 0.01 and abs(runs[0][-1][1] + 0.03) < 0.01
+
+
+def test_as_fast_as_possible_runs_ahead_of_the_clock_and_drops_nothing(harness):
+    from rosgraph_msgs.msg import Clock
+    h = harness(as_fast_as_possible=True, publish_clock=True, command_timeout=0.0)
+    clocks = []
+    h.tester.create_subscription(Clock, '/clock', clocks.append, 1000)
+    h.command(OUTSIDE)
+    start_steps, start = h.sim.stepper.steps, time.monotonic()
+    h.spin_for(1.0)
+    steps = h.sim.stepper.steps - start_steps
+    elapsed = time.monotonic() - start
+    assert steps * 0.001 > 1.5 * elapsed  # faster than real time on any machine we run on
+    assert h.sim.stepper.dropped_steps == 0
+    assert clocks and clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 > 1.5 * elapsed
+    assert h.accepted(1)  # commands still get in between chunks
+
+
+def test_diagnostics_status_is_named_by_the_full_node_name(harness):
+    from diagnostic_msgs.msg import DiagnosticArray
+    h = harness(namespace='machine_1', diagnostics_period=0.1)
+    names = []
+    h.tester.create_subscription(
+        DiagnosticArray, '/diagnostics',
+        lambda a: names.extend(s.name for s in a.status), 10)
+    assert h.wait_for(lambda: names)
+    assert set(names) == {'/machine_1/corexy_sim'}
+
+
+_BLOCK_SIM_INTERFACES = """
+import importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] == 'simulation_interfaces':
+            raise ImportError('blocked: ' + name)
+sys.meta_path.insert(0, Block())
+from corexy_sim.ros.node import main
+main(sys.argv[1:])
+"""
+
+
+def test_node_starts_without_simulation_interfaces_and_says_what_is_off(harness):
+    # The package blocked from import, as where it is not installed.
+    import os
+    import signal
+    proc = subprocess.Popen([sys.executable, '-c', _BLOCK_SIM_INTERFACES, '--ros-args', '-r',
+                             '__ns:=/no_sim_interfaces'], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+    try:
+        h = harness(namespace='no_sim_interfaces_tester')
+        client = h.tester.create_client(Trigger, '/no_sim_interfaces/corexy_sim/reset')
+        assert h.wait_for(client.service_is_ready, timeout=20.0)
+        future = client.call_async(Trigger.Request())
+        assert h.wait_for(future.done) and future.result().success
+        names = [n for n, _ in h.tester.get_service_names_and_types()
+                 if n.startswith('/no_sim_interfaces/')]
+        assert not any('simulation' in n for n in names), names
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    assert 'simulation_interfaces is not installed' in out and 'step_simulation' in out, out
+    assert proc.returncode == 0, out
