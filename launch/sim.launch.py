@@ -15,16 +15,39 @@
 """
 Launch the corexy_sim device node with a parameter file.
 
-``ros2 launch corexy_sim sim.launch.py params_file:=my.yaml namespace:=xy``
+``ros2 launch corexy_sim sim.launch.py params_file:=my.yaml namespace:=xy name:=machine_1``
+
+The shipped params file is keyed ``/**`` and so reaches the node under any
+namespace and name.  A file with no section for the node (e.g. keyed
+``corexy_sim:`` while the node is ``/xy/corexy_sim``) would be ignored by ROS
+without a word; this launch file warns about it.
 """
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+
+def _check_params_file(context, *args, **kwargs):
+    """Warn when the params file has no section that reaches the node."""
+    import yaml
+    from corexy_sim.ros.description import node_parameters
+    path = LaunchConfiguration('params_file').perform(context)
+    namespace = LaunchConfiguration('namespace').perform(context)
+    name = LaunchConfiguration('name').perform(context)
+    with open(path, encoding='utf-8') as stream:
+        document = yaml.safe_load(stream) or {}
+    if node_parameters(document, name, namespace):
+        return []
+    full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
+    keys = ', '.join(str(k) for k in document) or 'none'
+    return [LogInfo(msg=f'WARNING: {path} has no section for {full} (its keys: {keys}), so '
+                        'none of its parameters apply; key the section /** (any node) or '
+                        f'{full}')]
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -33,12 +56,16 @@ def generate_launch_description() -> LaunchDescription:
                                   'corexy_sim.yaml')
     return LaunchDescription([
         DeclareLaunchArgument('params_file', default_value=default_params,
-                              description='YAML file with corexy_sim: ros__parameters:'),
+                              description='YAML file keyed /** (any node) or /NS/NAME, '
+                                          'with ros__parameters:'),
         DeclareLaunchArgument('namespace', default_value='',
                               description='namespace of the node and its topics'),
+        DeclareLaunchArgument('name', default_value='corexy_sim',
+                              description='name of the node (its services are ~/...)'),
         DeclareLaunchArgument('log_level', default_value='info',
                               description='ROS log level of the node'),
-        Node(package='corexy_sim', executable='sim_node', name='corexy_sim',
+        OpaqueFunction(function=_check_params_file),
+        Node(package='corexy_sim', executable='sim_node', name=LaunchConfiguration('name'),
              namespace=LaunchConfiguration('namespace'), output='screen', emulate_tty=True,
              parameters=[LaunchConfiguration('params_file')],
              arguments=['--ros-args', '--log-level', LaunchConfiguration('log_level')]),

@@ -63,3 +63,24 @@ def test_ranges_and_read_only_name_real_parameters():
         if spec.limits is not None:
             low, high = spec.limits
             assert low <= spec.default <= high
+
+
+def test_every_shipped_params_file_is_keyed_for_any_namespace_and_name():
+    # `ros2 launch ... namespace:=xy` (or a renamed node) must not silently drop a
+    # shipped file: each section is keyed with rcl's /** wildcard.
+    files = sorted(CONFIG.parent.glob('*.yaml'))
+    sections = 0
+    for path in files:
+        document = yaml.safe_load(path.read_text())
+        for key, section in document.items():
+            if isinstance(section, dict) and 'ros__parameters' in section:
+                assert str(key).startswith('/**'), f'{path.name}: {key}'
+                sections += 1
+    assert sections >= 1
+
+
+def test_the_node_section_reaches_the_node_under_a_namespace_and_a_new_name():
+    from corexy_sim.ros.description import node_parameters
+    document = yaml.safe_load(CONFIG.read_text())
+    for namespace, name in (('', 'corexy_sim'), ('xy', 'corexy_sim'), ('/a/b', 'machine_1')):
+        assert node_parameters(document, name, namespace) == load(), (namespace, name)
