@@ -40,6 +40,8 @@ corexy_sim:
     command_timeout: 0.5  # [s] watchdog; 0 disables
     publish_clock: false  # sim time on /clock
     frame_id: corexy_base  # (read-only)
+    joint_commands_topic: joint_commands  # JointState commands (read-only)
+    joint_states_topic: joint_states  # JointState output, 4 joints (read-only)
     initial_x: 0.0  # [m] on start and ~/reset
     initial_y: 0.0  # [m]
     diagnostics_period: 1.0  # [s] (read-only)

@@ -31,14 +31,16 @@ can be published: a :class:`~corexy_sim.device.CoreXYDevice` itself (no copy per
 step) or a snapshot.
 """
 
+import math
 from typing import Any, Callable, NamedTuple, Sequence, Tuple
 
+from corexy_sim.ros.joints import JOINT_NAMES, MOTOR_JOINTS
 from corexy_sim.ros.topics import (ARRAY_TYPE, CLOCK_TYPE, JOINT_STATE_TYPE, PER_STEP, POSE_TYPE,
                                    TWIST_TYPE)
 
 
 #: Joint names of the two motors in JointState and the labeled arrays.
-MOTOR_NAMES = ('motor_1', 'motor_2')
+MOTOR_NAMES = MOTOR_JOINTS
 
 #: Entries of the dead-zone status array, in order (also CSV columns).  Booleans
 #: are 1.0 / 0.0.  stuck_x and stuck_y are the axes (groups x and y: dx, dy == 0);
@@ -165,10 +167,15 @@ class MessageSet:
         self.twist = new(TWIST_TYPE)
         self.twist.header.frame_id = frame_id
         self.joint_states = new(JOINT_STATE_TYPE)
-        self.joint_states.name = list(MOTOR_NAMES)
-        self.joint_states.position = backend.float_array(2)
-        self.joint_states.velocity = backend.float_array(2)
-        self.joint_states.effort = backend.float_array(2)
+        # Motors and the prismatic axes (corexy_sim.ros.joints): robot_state_publisher
+        # builds TF from them, JointStateTopicSystem reads them by name.
+        self.joint_states.name = list(JOINT_NAMES)
+        self.joint_states.position = backend.float_array(len(JOINT_NAMES))
+        self.joint_states.velocity = backend.float_array(len(JOINT_NAMES))
+        self.joint_states.effort = backend.float_array(len(JOINT_NAMES))
+        # No force sensor on the axes: their effort stays NaN (JointStateTopicSystem
+        # skips non-finite values; the axes have no effort state interface).
+        self.joint_states.effort[2] = self.joint_states.effort[3] = math.nan
         self.motor_currents = _label_array(backend, MOTOR_NAMES)
         self.dead_zone = _label_array(backend, DEAD_ZONE_FIELDS)
         self.clock = new(CLOCK_TYPE)
@@ -188,12 +195,21 @@ class MessageSet:
         twist.twist.linear.x = state.dx
         twist.twist.linear.y = state.dy
         set_stamp(joints.header.stamp, ns)
-        joints.position[0] = state.theta_1
-        joints.position[1] = state.theta_2
-        joints.velocity[0] = state.omega_1
-        joints.velocity[1] = state.omega_2
-        joints.effort[0] = state.motor_torque_1
-        joints.effort[1] = state.motor_torque_2
+        # The order of corexy_sim.ros.joints.joint_state_values (a test checks it).
+        position, velocity, effort = joints.position, joints.velocity, joints.effort
+        position[0] = state.theta_1
+        position[1] = state.theta_2
+        position[2] = state.y
+        position[3] = state.x
+        velocity[0] = state.omega_1
+        velocity[1] = state.omega_2
+        velocity[2] = state.dy
+        velocity[3] = state.dx
+        # The applied (saturated) voltage: the effort state of the effort command
+        # interface must mean what the command means; the torque Kt i follows from
+        # motor_currents.
+        effort[0] = state.v1
+        effort[1] = state.v2
         currents = self.motor_currents.data
         currents[0] = state.i1
         currents[1] = state.i2

@@ -39,7 +39,8 @@ from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import CORE_RANGES, NODE_PARAMETERS, NodeParameter, READ_ONLY_CORE
 from corexy_sim.ros.realtime import RealTimeStepper
-from corexy_sim.ros.topics import CLOCK, COMMAND, DIAGNOSTICS, MARKERS, PER_STEP, Qos, Topic
+from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, JOINT_COMMAND, MARKERS,
+                                   PER_STEP, Qos, Topic)
 from corexy_sim.solvers import SOLVERS
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -53,6 +54,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosidl_runtime_py.utilities import get_message
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
@@ -137,6 +139,10 @@ class CoreXYSimNode(Node):
         self._create_publishers()
         self.create_subscription(Float64MultiArray, COMMAND.name, self._on_command,
                                  qos_profile(COMMAND.qos))
+        # ros2_control's JointStateTopicSystem: the same validation and watchdog.
+        self.joint_commands_topic = self._topic_name(JOINT_COMMAND)
+        self.create_subscription(JointState, self.joint_commands_topic,
+                                 self._on_joint_command, qos_profile(JOINT_COMMAND.qos))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
@@ -189,6 +195,10 @@ class CoreXYSimNode(Node):
             return number
         return value
 
+    def _topic_name(self, topic: Topic) -> str:
+        # A topic with a name parameter (joint_states_topic, ...) takes its name from it.
+        return self._value(topic.name_parameter) if topic.name_parameter else topic.name
+
     def _publisher(self, topic: Topic) -> Any:
         # No QoS event handlers on the publishers: rclpy adds two default ones to
         # each (incompatible QoS, incompatible type), and the executor rebuilds
@@ -196,7 +206,7 @@ class CoreXYSimNode(Node):
         # than the physics and the publishing together.  The offered QoS is the
         # most permissive (reliable, volatile), so only a transient-local
         # subscriber could be incompatible; the command subscription keeps them.
-        return self.create_publisher(_message_class(topic.msg_type), topic.name,
+        return self.create_publisher(_message_class(topic.msg_type), self._topic_name(topic),
                                      qos_profile(topic.qos),
                                      event_callbacks=PublisherEventCallbacks(
                                          use_default_callbacks=False))
@@ -268,6 +278,15 @@ class CoreXYSimNode(Node):
             self._clock_publish(self._clock_msg)
 
     _publish_clock = False
+
+    def _on_joint_command(self, msg: JointState) -> None:
+        with self._lock:
+            reason = self.stepper.joint_command(msg)
+        if reason is not None:
+            self.get_logger().warning(
+                f'rejected command on {self.joint_commands_topic} '
+                f'({self.stepper.rejected_commands} so far): {reason}',
+                throttle_duration_sec=1.0)
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         with self._lock:

@@ -72,6 +72,13 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'publish_clock': NodeParameter(False, 'publish sim time on /clock every step'),
     'frame_id': NodeParameter(
         'corexy_base', 'frame of pose, twist and markers', read_only=True, effect='start'),
+    'joint_commands_topic': NodeParameter(
+        'joint_commands', 'topic of the sensor_msgs/JointState commands (effort = motor '
+        'voltage [V] by joint name; the joint_commands_topic of JointStateTopicSystem)',
+        read_only=True, effect='start'),
+    'joint_states_topic': NodeParameter(
+        'joint_states', 'topic of the sensor_msgs/JointState output (motors and axes; '
+        'the joint_states_topic of JointStateTopicSystem)', read_only=True, effect='start'),
     'initial_x': NodeParameter(0.0, 'collar x at start and after ~/reset [m]', effect='reset'),
     'initial_y': NodeParameter(0.0, 'collar y at start and after ~/reset [m]', effect='reset'),
     'diagnostics_period': NodeParameter(

@@ -86,6 +86,8 @@ class Topic(NamedTuple):
     :param attribute: the :class:`~corexy_sim.ros.messages.MessageSet` attribute
         holding the message of a per-step topic; None for the others
     :param condition: the bool node parameter that switches the topic on, or ''
+    :param name_parameter: the read-only node parameter that renames the topic
+        (its default is ``name``), or ''
     """
 
     name: str
@@ -96,6 +98,7 @@ class Topic(NamedTuple):
     description: str
     attribute: Optional[str] = None
     condition: str = ''
+    name_parameter: str = ''
 
     @property
     def per_step(self) -> bool:
@@ -111,9 +114,16 @@ TOPICS: Tuple[Topic, ...] = (
           'collar (x, y, 0) [m] in `frame_id`', attribute='pose'),
     Topic('collar/twist', TWIST_TYPE, 'out', PER_STEP_QOS, 'every step',
           '(dx, dy, 0) [m/s]', attribute='twist'),
+    Topic('joint_commands', JOINT_STATE_TYPE, 'in', COMMAND_QOS, 'any',
+          'JointStateTopicSystem commands: `effort` = motor voltage [V] of `motor_1` / '
+          '`motor_2`, matched by `name`; a motor left out keeps its voltage; position and '
+          'velocity empty (name: parameter `joint_commands_topic`)',
+          name_parameter='joint_commands_topic'),
     Topic('joint_states', JOINT_STATE_TYPE, 'out', PER_STEP_QOS, 'every step',
-          '`motor_1`, `motor_2`: angle [rad], rate [rad/s], effort Kt i [N m]',
-          attribute='joint_states'),
+          '`motor_1`, `motor_2`: angle [rad], rate [rad/s], effort = applied voltage [V]; '
+          '`gantry_y`, `collar_x`: y, x [m], [m/s], effort NaN (name: parameter '
+          '`joint_states_topic`)',
+          attribute='joint_states', name_parameter='joint_states_topic'),
     Topic('motor_currents', ARRAY_TYPE, 'out', PER_STEP_QOS, 'every step',
           '[i1, i2] [A]; `layout.dim[0].label` "motor_1,motor_2"',
           attribute='motor_currents'),
@@ -142,6 +152,8 @@ PUBLISHED: Tuple[Topic, ...] = tuple(t for t in TOPICS if t.direction == 'out')
 PER_STEP: Tuple[Topic, ...] = tuple(t for t in PUBLISHED if t.per_step and not t.condition)
 #: The topic the voltage commands arrive on.
 COMMAND = BY_NAME['motor_voltages']
+#: The topic the JointState (ros2_control) commands arrive on.
+JOINT_COMMAND = BY_NAME['joint_commands']
 #: The slow and the conditional outputs, for the code that publishes them.
 DIAGNOSTICS = BY_NAME['/diagnostics']
 MARKERS = BY_NAME['markers']

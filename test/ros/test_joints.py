@@ -160,3 +160,20 @@ def test_joint_state_values_follow_the_kinematics():
     assert effort[:2] == (5.0, 2.0) == (dev.v1, dev.v2)
     assert math.isnan(effort[2]) and math.isnan(effort[3])
     assert JOINT_NAMES[:2] == MOTOR_JOINTS and JOINT_NAMES[2:] == AXIS_JOINTS
+
+
+def test_the_published_joint_state_is_joint_state_values_and_serializes():
+    from corexy_sim.ros.messages import MessageSet, rosbags_backend
+    dev = CoreXYDevice()
+    for _ in range(200):
+        dev.step(3.0, 1.0)
+    messages = MessageSet(rosbags_backend(STORE), 'base_link')
+    messages.update(dev)
+    raw = STORE.serialize_cdr(messages.joint_states, JointState.__msgtype__)
+    msg = STORE.deserialize_cdr(raw, JointState.__msgtype__)
+    assert list(msg.name) == list(JOINT_NAMES)
+    position, velocity, effort = joint_state_values(dev)
+    np.testing.assert_array_equal(msg.position, position)
+    np.testing.assert_array_equal(msg.velocity, velocity)
+    np.testing.assert_array_equal(msg.effort, effort)  # NaN == NaN for assert_array_equal
+    assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == round(dev.t * 1e9)

@@ -302,7 +302,7 @@ def test_encoder_quantizes_the_published_motor_angles_and_pose(harness):
     step = 2.0 * math.pi / counts
     r = h.sim.device.params.pulley_radius
     for msg in joints[-20:]:
-        for theta in msg.position:
+        for theta in msg.position[:2]:  # the motors (the axes follow from them)
             assert abs(theta / step - round(theta / step)) < 1e-6
     # The pose is computed from the quantized angles (Eqs. 11-12): a multiple of r step / 2.
     x = h.poses[-1].pose.position.x
@@ -319,3 +319,88 @@ def test_publishers_offer_the_qos_of_the_topic_table(harness):
         assert (qos.history.name, qos.depth, qos.reliability.name, qos.durability.name) == (
             t.qos.history.upper(), t.qos.depth, t.qos.reliability.upper(),
             t.qos.durability.upper()), t.name
+
+
+# -- the JointState (ros2_control JointStateTopicSystem) protocol -------------------------
+
+def joint_command(names, effort, position=()):
+    from sensor_msgs.msg import JointState
+    msg = JointState()
+    msg.name = list(names)
+    msg.effort = [float(v) for v in effort]
+    msg.position = [float(v) for v in position]
+    return msg
+
+
+def joint_command_publisher(h, topic='joint_commands'):
+    from sensor_msgs.msg import JointState
+    # As JointStateTopicSystem publishes: rclcpp::QoS(1), reliable, volatile.
+    pub = h.tester.create_publisher(JointState, topic, 1)
+    assert h.wait_for(lambda: pub.get_subscription_count() > 0)
+    return pub
+
+
+def test_joint_state_commands_drive_the_motors_by_name(harness):
+    h = harness()
+    pub = joint_command_publisher(h)
+    pub.publish(joint_command(['motor_2', 'motor_1'], [2.0, 3.0]))
+    assert h.accepted(1)
+    assert h.wait_for(lambda: (h.sim.device.v1, h.sim.device.v2) == (3.0, 2.0))
+    # |v1 + v2| = 5 V > 2.80 V: the collar leaves the dead zone along +x.
+    assert h.wait_for(lambda: h.poses and h.poses[-1].pose.position.x > 1e-3)
+    pub.publish(joint_command(['motor_2'], [3.0]))  # motor_1 keeps its 3 V
+    assert h.accepted(2)
+    assert h.wait_for(lambda: (h.sim.device.v1, h.sim.device.v2) == (3.0, 3.0))
+
+
+def test_bad_joint_state_commands_are_rejected_with_the_array_ones(harness):
+    h = harness(command_timeout=0.0)
+    pub = joint_command_publisher(h)
+    pub.publish(joint_command(['motor_1', 'motor_2'], INSIDE))
+    assert h.accepted(1)
+    bad = (joint_command(['motor_1', 'motor_2'], [math.nan, 1.0]),
+           joint_command(['motor_1', 'motor_2'], [1.0]),
+           joint_command(['motor_1', 'motor_2', 'gantry_y', 'collar_x'], [1.0, 1.0]),
+           joint_command(['motor_1', 'motor_2'], [1.0, 1.0], position=[0.0, 0.0]))
+    for msg in bad:
+        pub.publish(msg)
+        h.spin_for(0.02)
+    h.command([math.inf, 0.0])
+    assert h.wait_for(lambda: h.sim.stepper.rejected_commands == 5)
+    h.spin_for(0.05)
+    assert (h.sim.device.v1, h.sim.device.v2) == tuple(INSIDE)
+    assert h.sim.stats()['accepted_commands'] == 1
+
+
+def test_joint_states_carry_motors_and_axes_aligned(harness):
+    from sensor_msgs.msg import JointState
+    h = harness()
+    joints = []
+    h.tester.create_subscription(JointState, 'joint_states', joints.append, 100)
+    h.command([3.0, 1.0])
+    assert h.wait_for(lambda: joints and joints[-1].position[3] > 1e-3 and h.poses)
+    msg = joints[-1]
+    assert list(msg.name) == ['motor_1', 'motor_2', 'gantry_y', 'collar_x']
+    assert len(msg.position) == len(msg.velocity) == len(msg.effort) == 4
+    r = h.sim.device.params.pulley_radius
+    theta_1, theta_2, y, x = msg.position
+    assert x == pytest.approx(r * (theta_1 + theta_2) / 2.0, rel=1e-9)
+    assert y == pytest.approx(r * (theta_1 - theta_2) / 2.0, rel=1e-9)
+    assert list(msg.effort[:2]) == [3.0, 1.0]
+    assert math.isnan(msg.effort[2]) and math.isnan(msg.effort[3])
+    pose = next(p for p in reversed(h.poses) if p.header.stamp == msg.header.stamp)
+    assert (pose.pose.position.x, pose.pose.position.y) == (x, y)
+
+
+def test_joint_topic_names_are_parameters(harness):
+    from sensor_msgs.msg import JointState
+    h = harness(joint_commands_topic='sim/joint_commands', joint_states_topic='sim/joint_states')
+    joints = []
+    h.tester.create_subscription(JointState, 'sim/joint_states', joints.append, 100)
+    pub = joint_command_publisher(h, 'sim/joint_commands')
+    pub.publish(joint_command(['motor_1', 'motor_2'], [3.0, 3.0]))
+    assert h.accepted(1)
+    assert h.wait_for(lambda: joints and joints[-1].effort[0] == 3.0)
+    topics = {name for name, _ in h.sim.get_publisher_names_and_types_by_node(
+        'corexy_sim', '/')}
+    assert '/sim/joint_states' in topics and '/joint_states' not in topics
