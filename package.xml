@@ -36,6 +36,9 @@
   <exec_depend>joint_state_topic_hardware_interface</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>xacro</exec_depend>
+  <!-- Optional at run time: without it the node starts and logs that the
+       simulation_interfaces services are off. -->
+  <exec_depend>simulation_interfaces</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
@@ -43,6 +46,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>launch_testing</test_depend>
   <test_depend>launch_testing_ros</test_depend>
+  <test_depend>sros2</test_depend>
   <test_depend>control_msgs</test_depend>
   <test_depend>controller_manager_msgs</test_depend>
   <test_depend>tf2_ros_py</test_depend>

@@ -63,12 +63,15 @@ set -u
 # (with its config, launch file and console script) is the one under test.
 cd "$ws"
 status=0
-"$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node.py" || status=1
-if command -v launch_test > /dev/null; then
-  launch_test "$repo/test/ros/test_sim_node_launch.py" || status=1
-else
-  "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node_launch.py" || status=1
-fi
+"$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_sim_node.py" \
+  "$repo/test/ros/test_launch_files.py" "$repo/test/ros/test_security.py" || status=1
+for launch_file in test_sim_node_launch.py test_namespace_launch.py; do
+  if command -v launch_test > /dev/null; then
+    launch_test "$repo/test/ros/$launch_file" || status=1
+  else
+    "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/$launch_file" || status=1
+  fi
+done
 # The ament linters, as `colcon test` runs them (from the package's source folder).
 (cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \
    test/test_copyright.py) || status=1

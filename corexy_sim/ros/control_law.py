@@ -32,6 +32,9 @@ makes two runs bit-identical.
 import math
 from typing import Optional, Tuple
 
+#: What the controller subscribes to (relative to its namespace): the state it answers.
+STATE_TOPICS = ('collar/pose', 'collar/twist', 'dead_zone')
+
 #: Table 1 at P1 = P2 = 1 N: the static voltage bounds on |v1 + v2|, |v1 - v2| [V],
 #: used until the first dead_zone message arrives (timer mode only).
 DEFAULT_BOUND_SUM, DEFAULT_BOUND_DIFF = 2.801, 1.871

@@ -36,7 +36,7 @@ Two ways to run:
 from typing import List, Optional
 
 from corexy_sim.ros.control_law import (axis_voltage, DEFAULT_BOUND_DIFF, DEFAULT_BOUND_SUM,
-                                        motor_voltages, PeriodTrigger)
+                                        motor_voltages, PeriodTrigger, STATE_TOPICS)
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
 from corexy_sim.ros.topics import COMMAND
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -81,9 +81,10 @@ class PController(Node):
         self.lockstep = bool(self._p('lockstep'))
         # Reliable and deep enough for a period's states: lockstep needs each of them.
         state_qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.create_subscription(PoseStamped, 'collar/pose', self._on_pose, state_qos)
-        self.create_subscription(TwistStamped, 'collar/twist', self._on_twist, state_qos)
-        self.create_subscription(Float64MultiArray, 'dead_zone', self._on_dead_zone, state_qos)
+        pose, twist, dead_zone = STATE_TOPICS
+        self.create_subscription(PoseStamped, pose, self._on_pose, state_qos)
+        self.create_subscription(TwistStamped, twist, self._on_twist, state_qos)
+        self.create_subscription(Float64MultiArray, dead_zone, self._on_dead_zone, state_qos)
         self.pub = self.create_publisher(
             Float64MultiArray, COMMAND.name,
             QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
