@@ -21,6 +21,10 @@ then for ``--seconds`` reads the node's CPU time from /proc/PID/stat and its
 Needs a sourced ROS 2 environment with the package built::
 
     python3 bench/measure_node.py --timer-period 0.004 --seconds 60
+    python3 bench/measure_node.py --fast --publish-clock --seconds 20   # as fast as possible
+
+With ``--fast`` the node runs with ``as_fast_as_possible:=true``; the real-time
+factor it reaches is sim seconds over wall seconds.
 """
 
 import argparse
@@ -55,17 +59,21 @@ def main() -> None:
     parser.add_argument('--timer-period', type=float, default=0.004)
     parser.add_argument('--seconds', type=float, default=60.0)
     parser.add_argument('--warmup', type=float, default=5.0)
+    parser.add_argument('--fast', action='store_true', help='as_fast_as_possible:=true')
+    parser.add_argument('--publish-clock', action='store_true', help='publish_clock:=true')
     args = parser.parse_args()
     sim = subprocess.Popen(['ros2', 'run', 'corexy_sim', 'sim_node', '--ros-args',
                             '-p', f'timer_period:={args.timer_period}',
-                            '-p', 'command_timeout:=0.0'])
+                            '-p', 'command_timeout:=0.0',
+                            '-p', f'as_fast_as_possible:={str(args.fast).lower()}',
+                            '-p', f'publish_clock:={str(args.publish_clock).lower()}'])
     rclpy.init()
     node = rclpy.create_node('corexy_sim_bench')
     diag = {}
 
     def on_diag(array):
         for status in array.status:
-            if status.name.startswith('corexy_sim'):
+            if status.name == '/corexy_sim':  # the node's full name
                 diag.update({kv.key: kv.value for kv in status.values})
 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
@@ -92,10 +100,14 @@ def main() -> None:
             rclpy.spin_once(node, timeout_sec=0.05)
         steps = int(diag['steps']) - steps0
         sim_span = float(diag['sim_time']) - sim0
-        print(f'timer_period {args.timer_period} s over {wall1 - wall0:.1f} s wall:')
+        mode = 'as fast as possible' if args.fast else 'real time'
+        print(f'timer_period {args.timer_period} s, {mode}, publish_clock '
+              f'{args.publish_clock}, over {wall1 - wall0:.1f} s wall:')
         print(f'  steps {steps}, sim time {sim_span:.3f} s -> '
               f'{steps / sim_span:.1f} steps per sim second; '
               f"step_rate {diag['step_rate']} steps per wall second (last window)")
+        print(f'  real-time factor reached {sim_span / (wall1 - wall0):.2f} '
+              '(sim seconds per wall second)')
         print(f"  dropped steps {int(diag['dropped_steps']) - dropped0}, "
               f"max steps per tick {diag['max_steps_per_tick']}")
         print(f'  CPU {100.0 * (cpu1 - cpu0) / (wall1 - wall0):.1f} % of one core '
