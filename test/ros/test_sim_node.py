@@ -441,9 +441,8 @@ def test_simulate_steps_action_with_feedback_and_cancel(harness):
     client = ActionClient(h.tester, SimulateSteps, 'corexy_sim/simulate_steps')
     assert h.wait_for(client.server_is_ready)
     feedback = []
-    goal = h.executor.create_task(
-        client.send_goal_async(SimulateSteps.Goal(steps=450),
-                               feedback_callback=lambda f: feedback.append(f.feedback)))
+    goal = client.send_goal_async(SimulateSteps.Goal(steps=450),
+                                  feedback_callback=lambda f: feedback.append(f.feedback))
     assert h.wait_for(goal.done)
     handle = goal.result()
     assert handle.accepted
