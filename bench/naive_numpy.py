@@ -71,7 +71,7 @@ class NaiveAB2:
         hold = (dq == 0.0) & (np.abs(bv) <= np.abs(bs))
         ddq = np.where(hold, 0.0, ddq)
         mode = int(hold[0]) | 2 * int(hold[1])
-        T = self.T
+        T = self.T  # noqa: N806 - the article's symbol for the time step
         if self.prev is None or self.prev[2] != mode:
             dq_new = dq + T * ddq
             step = T * dq

@@ -105,7 +105,7 @@ class CoreXYDevice:
 
     @property
     def solver(self) -> str:
-        """The solver's name; setting it switches solvers (the solver's memory restarts)."""
+        """Return the solver's name; setting it switches solvers (its memory restarts)."""
         return self._solver_name
 
     @solver.setter
