@@ -66,7 +66,7 @@ class Harness:
         self.dead_zone = []
         self.tester.create_subscription(PoseStamped, 'collar/pose', self.poses.append, 1000)
         self.tester.create_subscription(Float64MultiArray, 'dead_zone',
-                                        self.dead_zone.append, 100)
+                                        self.dead_zone.append, 1000)
         # A reliable publisher: the sim's best-effort subscription must still match.
         self.command_pub = self.tester.create_publisher(
             Float64MultiArray, 'motor_voltages',
@@ -150,9 +150,14 @@ def test_watchdog_zeroes_the_voltages(harness):
     assert h.accepted(1)
     assert h.wait_for(lambda: h.sim.device.v1 == OUTSIDE[0])
     assert h.wait_for(lambda: h.sim.stepper.watchdog_tripped, timeout=2.0)
-    h.spin_for(0.05)
     v1, v2 = DEAD_ZONE_FIELDS.index('v1'), DEAD_ZONE_FIELDS.index('v2')
-    assert (h.dead_zone[-1].data[v1], h.dead_zone[-1].data[v2]) == (0.0, 0.0)
+    # The states published before the trip may still be on their way on a busy
+    # machine: wait for the subscriber to catch up, then every later one is 0 V.
+    assert h.wait_for(lambda: (h.dead_zone[-1].data[v1], h.dead_zone[-1].data[v2])
+                      == (0.0, 0.0), timeout=5.0)
+    seen = len(h.dead_zone)
+    h.spin_for(0.05)
+    assert all((m.data[v1], m.data[v2]) == (0.0, 0.0) for m in h.dead_zone[seen:])
     assert h.sim.stats()['watchdog'] is True
 
 
@@ -497,12 +502,13 @@ def test_as_fast_as_possible_runs_ahead_of_the_clock_and_drops_nothing(harness):
     h.spin_for(1.0)
     steps = h.sim.stepper.steps - start_steps
     elapsed = time.monotonic() - start
-    # Faster than real time even here, where the test's own subscriptions share the
-    # process (and the GIL) with the stepping; bench/measure_node.py --fast measures it.
-    assert steps * 0.001 > 1.1 * elapsed
+    # Ahead of the wall clock, which real-time stepping never is.  By how much depends
+    # on the machine and its load, and here the test's own subscriptions share the
+    # process (and the GIL) with the stepping: bench/measure_node.py --fast measures it.
+    assert steps * 0.001 > 1.02 * elapsed
     assert h.sim.stepper.dropped_steps == 0
     stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
-    assert stamps and stamps[-1] > 1.1 * elapsed
+    assert stamps and stamps[-1] > 1.02 * elapsed
     assert all(b > a for a, b in zip(stamps, stamps[1:]))  # /clock advances, step by step
     assert h.accepted(1)  # commands still get in between chunks
 
@@ -633,6 +639,10 @@ def test_joint_topic_names_are_parameters(harness):
     pub.publish(joint_command(['motor_1', 'motor_2'], [3.0, 3.0]))
     assert h.accepted(1)
     assert h.wait_for(lambda: joints and joints[-1].effort[0] == 3.0)
-    topics = {name for name, _ in h.sim.get_publisher_names_and_types_by_node(
-        'corexy_sim', '/')}
-    assert '/sim/joint_states' in topics and '/joint_states' not in topics
+
+    def topics():
+        return {name for name, _ in h.sim.get_publisher_names_and_types_by_node(
+            'corexy_sim', '/')}
+    # The graph may still hold the entry of an earlier test's /corexy_sim for a moment.
+    assert h.wait_for(lambda: '/sim/joint_states' in topics())
+    assert '/joint_states' not in topics()
