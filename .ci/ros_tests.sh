@@ -14,7 +14,8 @@
 # limitations under the License.
 
 # The ROS 2 tests of corexy_sim: build the package with colcon into a temporary
-# workspace, source it, run the rclpy node tests and the launch_testing test.
+# workspace, source it, run the rclpy node tests and the launch_testing tests (the
+# node alone, and the whole ros2_control stack where its packages are installed).
 # Exits non-zero on any failure.  Works on a fresh clone.
 #
 # Environment:
@@ -68,6 +69,30 @@ if command -v launch_test > /dev/null; then
   launch_test "$repo/test/ros/test_sim_node_launch.py" || status=1
 else
   "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node_launch.py" || status=1
+fi
+# The URDF (expanded with the ROS xacro) and the JointState protocol against it.
+"$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_description.py" || status=1
+# The whole ros2_control stack of control.launch.py, where its packages are installed.
+missing="$("$py" - <<'PY'
+from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+needed = ('controller_manager', 'joint_state_broadcaster', 'effort_controllers',
+          'joint_trajectory_controller', 'joint_state_topic_hardware_interface',
+          'robot_state_publisher', 'xacro', 'tf2_ros_py', 'control_msgs')
+missing = []
+for name in needed:
+    try:
+        get_package_share_directory(name)
+    except PackageNotFoundError:
+        missing.append(name)
+print(' '.join(missing))
+PY
+)" || missing="(ament_index_python failed)"
+if [[ -n "$missing" ]]; then
+  echo "ros_tests: SKIPPED test/ros/test_control_launch.py: not installed: $missing"
+elif command -v launch_test > /dev/null; then
+  launch_test "$repo/test/ros/test_control_launch.py" || status=1
+else
+  "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_control_launch.py" || status=1
 fi
 # The ament linters, as `colcon test` runs them (from the package's source folder).
 (cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \

@@ -260,14 +260,22 @@ def _cpu_model() -> str:
 
 def track(args) -> None:
     """Run trajectory goals through the stack and write the controller state to a CSV."""
-    stack = Stack('active_controller:=joint_trajectory_controller')
+    extra = [f'controllers_file:={args.controllers_file}'] if args.controllers_file else []
+    stack = Stack('active_controller:=joint_trajectory_controller', *extra)
     bench = Client()
     rows: List[list] = []
     dead_zone: Dict[str, float] = {}
+    # The goal in force: target motor angles [rad] and the end of its trajectory (stamp
+    # [s]).  After a goal succeeds JTC holds where the joints are, so its own error is 0
+    # from then on; the plot measures the residual against the target instead.
+    active = {'goal': [float('nan')] * 2, 'end': float('nan')}
 
     def on_state(msg) -> None:
+        # output is empty on the cycles where the controller writes no command.
+        output = list(msg.output.effort) or [float('nan')] * 2
         rows.append([stamp_s(msg.header.stamp), *msg.reference.positions,
-                     *msg.feedback.positions, *msg.error.positions, *msg.output.effort])
+                     *msg.feedback.positions, *msg.error.positions, *output, *active['goal'],
+                     active['end']])
 
     def on_dead_zone(msg) -> None:
         labels = msg.layout.dim[0].label.split(',')
@@ -296,9 +304,11 @@ def track(args) -> None:
             now = [joints.position[names.index(n)] for n in ('motor_1', 'motor_2')]
             goal = FollowJointTrajectory.Goal()
             goal.trajectory.joint_names = ['motor_1', 'motor_2']
+            target = [now[0] + (dx + dy) / r, now[1] + (dx - dy) / r]
             goal.trajectory.points = [JointTrajectoryPoint(
-                positions=[now[0] + (dx + dy) / r, now[1] + (dx - dy) / r],
-                velocities=[0.0, 0.0], time_from_start=Duration(seconds=duration).to_msg())]
+                positions=target, velocities=[0.0, 0.0],
+                time_from_start=Duration(seconds=duration).to_msg())]
+            active.update(goal=target, end=time.time() + duration)
             sent = client.send_goal_async(goal)
             bench.spin_until(sent.done, 10.0)
             result = sent.result().get_result_async()
@@ -315,7 +325,7 @@ def track(args) -> None:
                 f"voltage_bound_diff {dead_zone['voltage_bound_diff']!r} V\n")
         writer = csv.writer(f)
         writer.writerow(['t', 'ref_1', 'ref_2', 'pos_1', 'pos_2', 'err_1', 'err_2', 'u_1',
-                         'u_2'])
+                         'u_2', 'goal_1', 'goal_2', 'goal_end'])
         writer.writerows(rows)
     print(f'{len(rows)} controller states -> {args.out}; goals {results}')
 
@@ -331,6 +341,7 @@ def main() -> int:
     t = sub.add_parser('track', help='record trajectory goals to a CSV')
     t.add_argument('--out', default='docs/figures/control_tracking.csv')
     t.add_argument('--pulley-radius', type=float, default=0.05)
+    t.add_argument('--controllers-file', help='instead of the installed config/controllers.yaml')
     args = parser.parse_args()
     if args.mode == 'measure':
         numbers = measure(args)

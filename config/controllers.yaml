@@ -30,18 +30,19 @@
     state_interfaces:
       - position
       - velocity
-    # PID on the motor angle error e [rad] and rate error [rad/s] to a voltage [V]: tuned on
-    # the virtual machine at 250 Hz (docs/readme/control.md, bench/jtc_tracking.py).  The
-    # rate gain d is small because the drive is stiff: the motor's torque per volt
-    # Kt / R = 2.2 N m/V acts on a reflected inertia of about 0.004 kg m^2, so d above about
-    # 0.5 V s/rad with the loop's 4-8 ms delay oscillates.  The integral works the
-    # last millimetres out of the dead zone; i_clamp bounds it to 3 V (about twice the
-    # breakaway voltage of one motor).
+    # PID on the motor angle error e [rad] and rate error [rad/s] to a voltage [V], tuned
+    # through the stack on this 2-CPU machine (bench/control_stack.py track; README,
+    # ros2_control).  The drive is very stiff and fast (Kt / R = 2.2 N m/V on about
+    # 0.004 kg m^2, almost no back-EMF damping), so the loop's 4-8 ms delay limits the
+    # gains: d above about 0.3 V s/rad or p above about 30 V/rad oscillated.  The integral
+    # works the last millimetres out of the dead zone; i_clamp bounds it to 3 V (about
+    # twice one motor's breakaway voltage).  u_clamp +-6 V (not the 24 V supply) keeps a
+    # stall of the controller manager from kicking the collar at full voltage.
     gains:
-      motor_1: {p: 20.0, i: 10.0, d: 0.3, i_clamp_max: 3.0, i_clamp_min: -3.0,
-                u_clamp_max: 24.0, u_clamp_min: -24.0}
-      motor_2: {p: 20.0, i: 10.0, d: 0.3, i_clamp_max: 3.0, i_clamp_min: -3.0,
-                u_clamp_max: 24.0, u_clamp_min: -24.0}
+      motor_1: {p: 20.0, i: 20.0, d: 0.2, i_clamp_max: 3.0, i_clamp_min: -3.0,
+                u_clamp_max: 6.0, u_clamp_min: -6.0}
+      motor_2: {p: 20.0, i: 20.0, d: 0.2, i_clamp_max: 3.0, i_clamp_min: -3.0,
+                u_clamp_max: 6.0, u_clamp_min: -6.0}
     allow_partial_joints_goal: false
     constraints:
       stopped_velocity_tolerance: 0.05  # [rad/s]

@@ -71,6 +71,7 @@ def _setup(context, *args, **kwargs):
              parameters=[params_file, {'frame_id': 'base_link',
                                        'joint_commands_topic': JOINT_COMMANDS_TOPIC,
                                        'joint_states_topic': JOINT_STATES_TOPIC,
+                                       'command_timeout': float(get('command_timeout')),
                                        'publish_clock': use_sim_time}],
              arguments=['--ros-args', '--log-level', get('log_level')]),
         Node(package='robot_state_publisher', executable='robot_state_publisher',
@@ -121,6 +122,10 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument('use_sim_time', default_value='false',
                               description='true: the node publishes /clock (publish_clock) '
                               'and the other nodes run on it'),
+        DeclareLaunchArgument('command_timeout', default_value='0.05',
+                              description="the node's watchdog [s] under the stack: 0 V after "
+                              'this long without a command (12 control periods; a stalled '
+                              'controller manager must not leave a voltage on)'),
         DeclareLaunchArgument('active_controller', default_value='effort_controller',
                               description='effort_controller or joint_trajectory_controller; '
                               'the other one is loaded inactive'),

@@ -31,6 +31,9 @@
   Arguments (control.launch.py passes them from the node's parameters file):
     x_min x_max y_min y_max  travel limits [m]; -inf / inf (the node's default) are allowed:
                              the URDF then gets +-unlimited (1000 m) and the drawing +-0.25 m
+    initial_x initial_y      the collar's start [m]: the initial values of the position states,
+                             so that a controller activated before the node's first
+                             JointState arrives holds the true position, not NaN
     pulley_radius            r [m]
     supply_voltage           the motors' effort (voltage) command limit [V]
     joint_commands_topic     where JointStateTopicSystem publishes its commands (the node's
@@ -44,6 +47,8 @@
   <xacro:arg name="x_max" default="inf"/>
   <xacro:arg name="y_min" default="-inf"/>
   <xacro:arg name="y_max" default="inf"/>
+  <xacro:arg name="initial_x" default="0.0"/>
+  <xacro:arg name="initial_y" default="0.0"/>
   <xacro:arg name="pulley_radius" default="0.05"/>
   <xacro:arg name="supply_voltage" default="24.0"/>
   <xacro:arg name="joint_commands_topic" default="sim/joint_commands"/>
@@ -67,6 +72,8 @@
   <xacro:property name="dy_hi" value="${y_hi if unlimited > y_hi else draw_half}"/>
   <xacro:property name="r" value="${float('$(arg pulley_radius)')}"/>
   <xacro:property name="v_max" value="${float('$(arg supply_voltage)')}"/>
+  <xacro:property name="x0" value="${float('$(arg initial_x)')}"/>
+  <xacro:property name="y0" value="${float('$(arg initial_y)')}"/>
   <!-- The drawing: frame around the travel, rails at its sides, motors at the back. -->
   <xacro:property name="margin" value="0.04"/>
   <xacro:property name="left" value="${dx_lo - margin}"/>
@@ -180,7 +187,7 @@
              applied voltage): the node's watchdog zeroes the voltages without fresh commands. -->
         <param name="trigger_joint_command_threshold">-1</param>
       </hardware>
-      <xacro:macro name="motor_interfaces" params="name">
+      <xacro:macro name="motor_interfaces" params="name theta0">
         <joint name="${name}">
           <command_interface name="effort">
             <param name="min">${-v_max}</param>
@@ -189,13 +196,13 @@
                  rejects as a bad command). -->
             <param name="initial_value">0.0</param>
           </command_interface>
-          <state_interface name="position"/>
+          <state_interface name="position"><param name="initial_value">${theta0}</param></state_interface>
           <state_interface name="velocity"><param name="initial_value">0.0</param></state_interface>
           <state_interface name="effort"><param name="initial_value">0.0</param></state_interface>
         </joint>
       </xacro:macro>
-      <xacro:motor_interfaces name="motor_1"/>
-      <xacro:motor_interfaces name="motor_2"/>
+      <xacro:motor_interfaces name="motor_1" theta0="${(x0 + y0) / r}"/>
+      <xacro:motor_interfaces name="motor_2" theta0="${(x0 - y0) / r}"/>
     </ros2_control>
 
     <ros2_control name="corexy_axes" type="system">
@@ -205,11 +212,11 @@
         <param name="joint_states_topic">$(arg joint_states_topic)</param>
       </hardware>
       <joint name="gantry_y">
-        <state_interface name="position"/>
+        <state_interface name="position"><param name="initial_value">${y0}</param></state_interface>
         <state_interface name="velocity"><param name="initial_value">0.0</param></state_interface>
       </joint>
       <joint name="collar_x">
-        <state_interface name="position"/>
+        <state_interface name="position"><param name="initial_value">${x0}</param></state_interface>
         <state_interface name="velocity"><param name="initial_value">0.0</param></state_interface>
       </joint>
     </ros2_control>

@@ -31,6 +31,8 @@ from corexy_sim.model.params import CoreXYParams
 
 #: Parameters of the node that the URDF depends on.
 URDF_PARAMETERS = ('x_min', 'x_max', 'y_min', 'y_max', 'pulley_radius', 'supply_voltage')
+#: Node parameters (not physical) the URDF depends on, with the node's defaults.
+URDF_NODE_PARAMETERS = {'initial_x': 0.0, 'initial_y': 0.0}
 
 
 def node_parameters(document: Mapping[str, Any], node_name: str, namespace: str = ''
@@ -76,8 +78,8 @@ def xacro_arguments(parameters: Mapping[str, Any],
     Return the xacro arguments of ``urdf/corexy.urdf.xacro`` for node parameters.
 
     Parameters the file does not set take the node's defaults (the article's
-    Table 1, infinite travel limits).  Infinite limits are passed as ``inf``;
-    the xacro file makes them finite for the URDF.
+    Table 1, infinite travel limits, the collar starting at (0, 0)).  Infinite
+    limits are passed as ``inf``; the xacro file makes them finite for the URDF.
 
     :param parameters: the node's parameters (e.g. from :func:`node_parameters`)
     :param joint_commands_topic: the node's JointState command topic, for
@@ -89,6 +91,8 @@ def xacro_arguments(parameters: Mapping[str, Any],
     for name in URDF_PARAMETERS:
         value = float(parameters.get(name, getattr(defaults, name)))
         args[name] = repr(value) if math.isfinite(value) else ('inf' if value > 0 else '-inf')
+    for name, default in URDF_NODE_PARAMETERS.items():
+        args[name] = repr(float(parameters.get(name, default)))
     if joint_commands_topic is not None:
         args['joint_commands_topic'] = joint_commands_topic
     if joint_states_topic is not None:

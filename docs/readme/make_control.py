@@ -145,16 +145,21 @@ def _header(path):
 def tracking(csv_path, path):
     """Plot the collar-space tracking error of the recorded goals against the P-only band."""
     goals, bounds = _header(csv_path)
-    data = np.genfromtxt(csv_path, delimiter=',', names=True, comments='#')
+    data = np.genfromtxt(csv_path, delimiter=',', names=True, skip_header=1)
     with open(os.path.join(ROOT, 'config', 'controllers.yaml')) as f:
         jtc = yaml.safe_load(f)['/**/joint_trajectory_controller']['ros__parameters']
     kp = jtc['gains']['motor_1']['p']
     tolerance = jtc['constraints']['motor_1']['goal']
     r = 0.05
     t = data['t'] - data['t'][0]
+    # The error against the trajectory while it runs, against the goal after its end
+    # (JTC then holds wherever the joints are and reports 0).
+    after = data['t'] > data['goal_end']
+    err_1 = np.where(after, data['goal_1'] - data['pos_1'], data['err_1'])
+    err_2 = np.where(after, data['goal_2'] - data['pos_2'], data['err_2'])
     # theta = (x +- y) / r inverted: the error in collar coordinates [mm].
-    e_x = 1e3 * r * (data['err_1'] + data['err_2']) / 2.0
-    e_y = 1e3 * r * (data['err_1'] - data['err_2']) / 2.0
+    e_x = 1e3 * r * (err_1 + err_2) / 2.0
+    e_y = 1e3 * r * (err_1 - err_2) / 2.0
     # At rest with the output kp e only, the collar stays stuck while |v1 + v2| and
     # |v1 - v2| are inside the article's dead-zone box (Eq. 58): |e_x| < r Vs / (2 kp).
     band_x = 1e3 * r * bounds['voltage_bound_sum'] / (2.0 * kp)
@@ -163,7 +168,8 @@ def tracking(csv_path, path):
     for ax, e, band, name in ((axes[0], e_x, band_x, 'x'), (axes[1], e_y, band_y, 'y')):
         ax.axhspan(-band, band, color='#f4c7c3', alpha=0.6,
                    label=f'P-only dead-zone band +-{band:.2f} mm (kp = {kp:g} V/rad)')
-        ax.plot(t, e, lw=1.0, color='#124', label=f'error {name}: reference - collar')
+        ax.plot(t, e, lw=1.0, color='#124',
+                label=f'error {name}: reference (goal after its end) - collar')
         ax.axhline(1e3 * r * tolerance, color='#888', ls=':', lw=1.0,
                    label=f'goal tolerance (one motor at {tolerance} rad)')
         ax.axhline(-1e3 * r * tolerance, color='#888', ls=':', lw=1.0)

@@ -62,7 +62,9 @@ def test_later_sections_win_and_other_entries_are_ignored():
 def test_xacro_arguments_default_and_infinite():
     args = xacro_arguments({'x_max': 0.2, 'y_min': -math.inf, 'supply_voltage': 12})
     assert args == {'x_min': '-inf', 'x_max': '0.2', 'y_min': '-inf', 'y_max': 'inf',
-                    'pulley_radius': '0.05', 'supply_voltage': '12.0'}
+                    'pulley_radius': '0.05', 'supply_voltage': '12.0', 'initial_x': '0.0',
+                    'initial_y': '0.0'}
+    assert xacro_arguments({'initial_x': 0.1, 'initial_y': -2})['initial_y'] == '-2.0'
     args = xacro_arguments({}, 'sim/joint_commands', 'sim/joint_states')
     assert args['joint_commands_topic'] == 'sim/joint_commands'
     assert args['joint_states_topic'] == 'sim/joint_states'
@@ -157,6 +159,7 @@ def test_ros2_control_blocks_use_the_topic_system_and_the_node_topics():
     assert params['trigger_joint_command_threshold'] == '-1'
     for joint in motors.findall('joint'):
         (command,) = joint.findall('command_interface')
+        assert joint.find('state_interface').find('param').text == '0.0'  # theta at (0, 0)
         assert command.get('name') == 'effort'
         limits = {p.get('name'): float(p.text) for p in command.findall('param')}
         assert limits == {'min': -20.0, 'max': 20.0, 'initial_value': 0.0}
@@ -194,3 +197,16 @@ def test_the_plugins_commands_from_the_motor_block_are_accepted_by_the_node():
     voltages, reason = joint_command_voltages(
         _Command(merged, {'motor_1': 3.0, 'motor_2': -1.0}), (0.0, 0.0))
     assert voltages is None and reason is not None
+
+
+def test_position_states_start_where_the_node_starts_the_collar():
+    robot = urdf(initial_x='0.03', initial_y='-0.01', pulley_radius='0.05')
+    initial = {}
+    for block in _blocks(robot).values():
+        for joint in block.findall('joint'):
+            state = joint.find('state_interface')
+            assert state.get('name') == 'position'
+            initial[joint.get('name')] = float(state.find('param').text)
+    # theta = (x +- y) / r (the device's reset), and the axes themselves.
+    assert initial == pytest.approx({'motor_1': 0.4, 'motor_2': 0.8, 'gantry_y': -0.01,
+                                     'collar_x': 0.03})
