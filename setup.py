@@ -31,6 +31,7 @@ setup(
         (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
         (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
         (os.path.join('share', package_name, 'scenarios'), glob('scenarios/*')),
+        (os.path.join('share', package_name, 'security'), glob('security/*.xml')),
         (os.path.join('share', package_name, 'urdf'), glob('urdf/*.xacro')),
         (os.path.join('share', package_name, 'rviz'), glob('rviz/*.rviz')),
     ],
@@ -54,6 +55,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sim_node = corexy_sim.ros.node:main',
+            'p_controller = corexy_sim.ros.p_controller:main',
             'corexy-sim = corexy_sim.offline.cli:main',
         ],
     },

@@ -64,15 +64,18 @@ set -u
 # (with its config, launch file and console script) is the one under test.
 cd "$ws"
 status=0
-"$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node.py" || status=1
-if command -v launch_test > /dev/null; then
-  launch_test "$repo/test/ros/test_sim_node_launch.py" || status=1
-else
-  "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node_launch.py" || status=1
-fi
-# The URDF (expanded with the ROS xacro) and the JointState protocol against it.
-"$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_description.py" || status=1
-# The whole ros2_control stack of control.launch.py, where its packages are installed.
+"$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_sim_node.py" \
+  "$repo/test/ros/test_launch_files.py" "$repo/test/ros/test_security.py" \
+  "$repo/test/ros/test_description.py" || status=1
+for launch_file in test_sim_node_launch.py test_namespace_launch.py; do
+  if command -v launch_test > /dev/null; then
+    launch_test "$repo/test/ros/$launch_file" || status=1
+  else
+    "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/$launch_file" || status=1
+  fi
+done
+# test_description.py (above): the URDF expanded with the ROS xacro, and the JointState
+# protocol against it.  The whole ros2_control stack of control.launch.py, where its packages are installed.
 missing="$("$py" - <<'PY'
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 needed = ('controller_manager', 'joint_state_broadcaster', 'effort_controllers',

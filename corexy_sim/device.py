@@ -105,7 +105,7 @@ class CoreXYDevice:
 
     @property
     def solver(self) -> str:
-        """The solver's name; setting it switches solvers (the solver's memory restarts)."""
+        """Return the solver's name; setting it switches solvers (its memory restarts)."""
         return self._solver_name
 
     @solver.setter
@@ -177,6 +177,21 @@ class CoreXYDevice:
         self.flags = group_flags(0.0, 0.0)
         self._memory = None
         self._limit_flags()
+
+    def set_time(self, t: float = 0.0) -> None:
+        """
+        Set the sim time [s], leaving the state as it is.
+
+        Later steps count from ``t`` (a rebase: ``t + k T`` after k steps, no
+        accumulated rounding).  The node uses it for resets whose scope is only
+        the state (time runs on) or only the time.
+
+        :raises InputError: if t is not a finite number
+        """
+        if not _finite(t):
+            raise InputError('t', t, 'must be a finite number')
+        self.t = self._t_base = float(t)
+        self._steps_since_base = 0
 
     def _limit_flags(self):
         c = self._coef
