@@ -44,7 +44,7 @@ from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, validate)
-from corexy_sim.ros.realtime import RealTimeStepper
+from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
 from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, Outcome, RESULT_OK,
                                         SERVICE_NAMES, SimulationControl, STATE_NAMES)
 from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, JOINT_COMMAND, MARKERS,
@@ -118,6 +118,8 @@ class CoreXYSimNode(Node):
         solver = get('solver')
         self.device = CoreXYDevice(params, solver, get('initial_x'), get('initial_y'))
         self.timer_period = get('timer_period')
+        # Stamp of a JointState command -> the first tick stepping with it (/diagnostics).
+        self.latency = CommandLatency()
         self.stepper = RealTimeStepper(
             self.device, params.time_step, clock=time.monotonic,
             real_time_factor=get('real_time_factor'),
@@ -259,7 +261,8 @@ class CoreXYSimNode(Node):
                                         throttle_duration_sec=1.0)
 
     def _on_tick(self) -> None:
-        self.stepper.tick(self._publish_step)
+        if self.stepper.tick(self._publish_step) and self.latency.pending:
+            self.latency.applied(time.time_ns())
 
     def destroy_node(self) -> None:
         """Stop the stepping thread, then destroy the node."""
@@ -281,6 +284,9 @@ class CoreXYSimNode(Node):
     def _on_joint_command(self, msg: JointState) -> None:
         with self._lock:
             reason = self.stepper.joint_command(msg)
+            if reason is None:
+                stamp = msg.header.stamp
+                self.latency.stamped(stamp.sec * 1_000_000_000 + stamp.nanosec)
             self._step_pending()
         if reason is not None:
             self.get_logger().warning(
@@ -305,7 +311,7 @@ class CoreXYSimNode(Node):
         stepper = self.stepper
         if stepper.step_on_command and stepper.lockstep:
             while stepper.pending_steps > 0 and stepper.on_request:
-                stepper.tick(self._publish_step)
+                self._on_tick()
 
     # -- slow outputs ---------------------------------------------------------------
 
@@ -315,6 +321,7 @@ class CoreXYSimNode(Node):
         stats['timer_period'] = self.timer_period
         stats['time_step'] = self.stepper.time_step
         stats['solver'] = self.device.solver
+        stats.update(self.latency.stats())
         return stats
 
     def _publish_diagnostics(self) -> None:
@@ -322,6 +329,7 @@ class CoreXYSimNode(Node):
             fill_diagnostics(self.backend, self.device, self.stats(),
                              name=self.get_fully_qualified_name(),
                              hardware_id=self.get_fully_qualified_name()))
+        self.latency.reset_window()
 
     def _publish_markers(self) -> None:
         p = self.device.params

@@ -423,3 +423,55 @@ class RealTimeStepper:
             'as_fast_as_possible': self.as_fast_as_possible,
             'pending_steps': self.pending_steps,
         }
+
+
+class CommandLatency:
+    """
+    Time from a stamped command to the first tick that steps with it, per window.
+
+    The node calls :meth:`stamped` when it accepts a command that carries a
+    header stamp (a JointState from JointStateTopicSystem, stamped in its
+    ``write()``) and :meth:`applied` after a tick that advanced steps.  Both
+    times are nanoseconds of the same clock (the system clock: ROS time when
+    the controller does not use sim time); a latency outside [0, 1 s) means the
+    clocks differ (e.g. a controller on ``use_sim_time``) and is not counted.
+    """
+
+    #: Latencies at or beyond this are clock mismatches, not latencies [ns].
+    LIMIT_NS = 1_000_000_000
+
+    def __init__(self):
+        self._pending_ns = 0
+        self.reset_window()
+
+    def reset_window(self) -> None:
+        """Start a new window (the node does this after each /diagnostics)."""
+        self.count = 0
+        self.total_ns = 0
+        self.max_ns = 0
+
+    def stamped(self, stamp_ns: int) -> None:
+        """Note an accepted command stamped at ``stamp_ns``; 0 (no stamp) is ignored."""
+        if stamp_ns > 0:
+            self._pending_ns = stamp_ns
+
+    @property
+    def pending(self) -> bool:
+        """Return True while a stamped command waits for its first step."""
+        return self._pending_ns > 0
+
+    def applied(self, now_ns: int) -> None:
+        """Record the latency of the pending command, now that a tick stepped with it."""
+        latency = now_ns - self._pending_ns
+        self._pending_ns = 0
+        if 0 <= latency < self.LIMIT_NS:
+            self.count += 1
+            self.total_ns += latency
+            self.max_ns = max(self.max_ns, latency)
+
+    def stats(self) -> Dict[str, Any]:
+        """Return the window's ``command_latency_mean`` / ``_max`` [s] and their count."""
+        mean = self.total_ns / self.count / 1e9 if self.count else math.nan
+        return {'command_latency_mean': mean,
+                'command_latency_max': self.max_ns / 1e9 if self.count else math.nan,
+                'command_latency_count': self.count}

@@ -514,3 +514,32 @@ def test_step_counts_are_checked():
     s = make()[0]
     with pytest.raises(ValueError):
         s.set_lockstep_steps(0)
+
+
+# -- command latency ---------------------------------------------------------------------
+
+def test_command_latency_from_stamp_to_first_applying_tick():
+    from corexy_sim.ros.realtime import CommandLatency
+    latency = CommandLatency()
+    assert not latency.pending and latency.stats()['command_latency_count'] == 0
+    assert math.isnan(latency.stats()['command_latency_mean'])
+    latency.stamped(0)  # an unstamped command: nothing to measure
+    assert not latency.pending
+    latency.stamped(10_000_000)
+    latency.stamped(11_000_000)  # a newer command before any tick: measured from it
+    latency.applied(13_000_000)
+    assert not latency.pending
+    latency.stamped(20_000_000)
+    latency.applied(26_000_000)
+    stats = latency.stats()
+    assert stats['command_latency_count'] == 2
+    assert stats['command_latency_mean'] == pytest.approx(0.004)
+    assert stats['command_latency_max'] == pytest.approx(0.006)
+    # Another clock (a controller on sim time): not a latency, not counted.
+    latency.stamped(5_000_000_000)
+    latency.applied(1_800_000_000_000_000_000)
+    latency.stamped(30_000_000)
+    latency.applied(29_000_000)
+    assert latency.stats()['command_latency_count'] == 2
+    latency.reset_window()
+    assert latency.stats()['command_latency_count'] == 0

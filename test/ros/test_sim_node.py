@@ -636,3 +636,18 @@ def test_joint_topic_names_are_parameters(harness):
     topics = {name for name, _ in h.sim.get_publisher_names_and_types_by_node(
         'corexy_sim', '/')}
     assert '/sim/joint_states' in topics and '/joint_states' not in topics
+
+
+def test_stamped_joint_commands_report_their_latency(harness):
+    h = harness()
+    pub = joint_command_publisher(h)
+    for _ in range(5):
+        msg = joint_command(['motor_1', 'motor_2'], [0.5, 0.5])
+        msg.header.stamp = h.tester.get_clock().now().to_msg()  # the system clock
+        pub.publish(msg)
+        h.spin_for(0.02)
+    assert h.wait_for(lambda: h.sim.stats()['command_latency_count'] >= 3)
+    stats = h.sim.stats()
+    # From the stamp to the first tick stepping with it: at most a timer period plus
+    # the delivery, here well under 0.1 s even on a loaded machine.
+    assert 0.0 <= stats['command_latency_mean'] <= stats['command_latency_max'] < 0.1
