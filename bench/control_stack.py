@@ -22,11 +22,10 @@ controller manager at 250 Hz), waits for the controllers and then:
     drives ``effort_controller/commands`` with a new voltage every 0.1 s (outside
     the dead zone, alternating in sign) for ``--seconds`` and reports the CPU
     share of the sim_node process (/proc/PID/stat, all threads), its dropped
-    steps (/diagnostics) and the command-to-motion latency: from the stamp
-    JointStateTopicSystem puts on the JointState command that first carries a
-    new voltage, to (a) the step that first applies it (the node's JointState
-    output, effort = applied voltage, by its sim stamp mapped to wall time) and
-    (b) that output's arrival here (an upper bound, with the delivery).
+    steps and the command-to-motion latency, all from the node's /diagnostics:
+    ``command_latency_*`` is the time from the stamp JointStateTopicSystem puts
+    on each JointState command (in its ``write()``, every control cycle) to the
+    first tick of the node that steps with it.
 ``track``
     switches to joint_trajectory_controller, sends FollowJointTrajectory goals
     and records its ``controller_state`` (reference, feedback, error, output) and
@@ -178,14 +177,11 @@ def measure(args) -> dict:
     """Run the stack with the effort controller; return CPU, drops and latency."""
     stack = Stack('active_controller:=effort_controller')
     bench = Client()
-    commands: List[tuple] = []   # (stamp [s], recv [s], v1) of sim/joint_commands
-    outputs: List[tuple] = []    # (sim stamp [s], recv [s], v1) of sim/joint_states
+    windows: List[Dict[str, str]] = []   # one /diagnostics status per second
     bench.node.create_subscription(
-        JointState, 'sim/joint_commands',
-        lambda m: commands.append((stamp_s(m.header.stamp), time.time(), m.effort[0])), 10)
-    bench.node.create_subscription(
-        JointState, 'sim/joint_states',
-        lambda m: outputs.append((stamp_s(m.header.stamp), time.time(), m.effort[0])), 1000)
+        DiagnosticArray, '/diagnostics',
+        lambda a: windows.extend({kv.key: kv.value for kv in s.values} for s in a.status
+                                 if s.name.endswith('corexy_sim')), 10)
     pub = bench.node.create_publisher(Float64MultiArray, 'effort_controller/commands', 10)
     try:
         bench.wait_for_controllers({'joint_state_broadcaster': 'active',
@@ -193,47 +189,26 @@ def measure(args) -> dict:
         bench.spin_for(args.warmup)
         pid = child_pid(stack.process.pid, 'sim_node')
         d0 = bench.fresh_diagnostics()
-        commands.clear()
-        outputs.clear()
+        windows.clear()
         cpu0, wall0 = cpu_seconds(pid), time.monotonic()
-        sent, k = [], 0
-        next_change = wall0
+        k = 0
         while time.monotonic() < wall0 + args.seconds:
-            if time.monotonic() >= next_change:
-                # A new value every 0.1 s, each one distinct, alternating in sign, all
-                # outside the dead zone (|v1 + v2| > 2.80 V): the physics keeps sliding.
-                k += 1
-                v = (3.0 + 0.001 * (k % 500)) * (1 if (k // 5) % 2 else -1)
-                sent.append(v)
-                next_change += 0.1
+            # A new voltage every 0.1 s, alternating in sign, outside the dead zone
+            # (|v1 + v2| > 2.80 V): the physics keeps sliding both ways.
+            k += 1
+            v = 3.0 * (1 if (k // 5) % 2 else -1)
             pub.publish(Float64MultiArray(data=[v, v]))
-            rclpy.spin_once(bench.node, timeout_sec=0.005)
+            bench.spin_for(0.1)
         cpu1, wall1 = cpu_seconds(pid), time.monotonic()
         d1 = bench.fresh_diagnostics()
     finally:
         bench.close()
         stack.stop()
-    # Sim stamp -> wall time: the smallest (arrival - sim stamp) is the step's due time
-    # plus the shortest delivery seen; a step is never applied before it is due.
-    offset = min(recv - sim for sim, recv, _ in outputs)
-    first_cmd = {}
-    for stamp, _, v in commands:
-        first_cmd.setdefault(v, stamp)
-    first_out = {}
-    for sim, recv, v in outputs:
-        first_out.setdefault(v, (sim + offset, recv))
-    to_step, to_arrival = [], []
-    for v in sent[1:]:
-        if v in first_cmd and v in first_out:
-            to_step.append(first_out[v][0] - first_cmd[v])
-            to_arrival.append(first_out[v][1] - first_cmd[v])
-
-    def summary(values):
-        values = sorted(values)
-        return {'n': len(values), 'median_ms': 1e3 * statistics.median(values),
-                'p95_ms': 1e3 * values[int(0.95 * (len(values) - 1))],
-                'max_ms': 1e3 * values[-1]}
-
+    counted = [w for w in windows if int(w.get('command_latency_count', '0')) > 0]
+    count = sum(int(w['command_latency_count']) for w in counted)
+    mean = sum(float(w['command_latency_mean']) * int(w['command_latency_count'])
+               for w in counted) / count
+    maxima = sorted(float(w['command_latency_max']) for w in counted)
     span = wall1 - wall0
     return {
         'wall_s': span,
@@ -244,9 +219,12 @@ def measure(args) -> dict:
         'max_steps_per_tick': int(d1['max_steps_per_tick']),
         'rejected_commands': int(d1['rejected_commands']) - int(d0['rejected_commands']),
         'accepted_commands': int(d1['accepted_commands']) - int(d0['accepted_commands']),
-        'latency_to_step': summary(to_step),
-        'latency_to_arrival': summary(to_arrival),
-        'machine': f'{os.cpu_count()} CPUs, {_cpu_model()}',
+        # The node's own measurement: JointState stamp -> first tick stepping with it.
+        'command_latency': {'commands': count, 'mean_ms': 1e3 * mean,
+                            'median_of_1s_maxima_ms': 1e3 * statistics.median(maxima),
+                            'max_ms': 1e3 * maxima[-1]},
+        'machine': f'{os.cpu_count()} CPUs, {_cpu_model()}, load average at the end '
+                   f'{os.getloadavg()[0]:.1f}',
     }
 
 
