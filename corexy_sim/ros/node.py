@@ -616,6 +616,12 @@ def main(args: Optional[List[str]] = None) -> None:
     except (ParameterError, ParameterException, InputError) as error:
         get_logger(NODE_NAME).fatal(f'cannot start: {error}')
         raise SystemExit(1)
+    except RuntimeError:
+        # On Ctrl-C rclpy shuts the context down while the executor may still be
+        # taking a message (a busy command topic): taking it then fails.  That is
+        # the shutdown, not an error; anything while the context is up is one.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

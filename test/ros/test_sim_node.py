@@ -502,13 +502,16 @@ def test_as_fast_as_possible_runs_ahead_of_the_clock_and_drops_nothing(harness):
     h.spin_for(1.0)
     steps = h.sim.stepper.steps - start_steps
     elapsed = time.monotonic() - start
+    t_end = h.sim.device.t
     # Ahead of the wall clock, which real-time stepping never is.  By how much depends
     # on the machine and its load, and here the test's own subscriptions share the
     # process (and the GIL) with the stepping: bench/measure_node.py --fast measures it.
     assert steps * 0.001 > 1.02 * elapsed
     assert h.sim.stepper.dropped_steps == 0
+    # /clock follows the steps (the subscriber here may lag behind, not the sim).
+    assert h.wait_for(lambda: clocks and clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9
+                      >= t_end, timeout=10.0)
     stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
-    assert stamps and stamps[-1] > 1.02 * elapsed
     assert all(b > a for a, b in zip(stamps, stamps[1:]))  # /clock advances, step by step
     assert h.accepted(1)  # commands still get in between chunks
 
