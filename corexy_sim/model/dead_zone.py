@@ -33,7 +33,7 @@ Capacities are tuples (c_x, c_y, c_u, c_w) [N m] (see
 import math
 from typing import List, Sequence, Tuple
 
-from corexy_sim.model.dynamics import input_gain
+from corexy_sim.model.dynamics import check_derived, input_gain
 from corexy_sim.model.friction import article_torque_bounds, group_capacities, GROUP_DIRECTIONS
 from corexy_sim.model.params import CoreXYParams
 
@@ -145,7 +145,11 @@ def summary(p: CoreXYParams) -> dict:
     [N m], ``torque_bounds`` (x: b_s1, y: b_s2) [N m], ``voltage_bounds`` (sum:
     on |v1 + v2|, diff: on |v1 - v2|) [V], ``motor_bounds`` (v1, v2) [V] and
     ``octagon`` (vertices [v_x, v_y] [N m], counter-clockwise).
+
+    :raises ParameterError: if a derived quantity is out of range
+        (:func:`corexy_sim.model.dynamics.check_derived`)
     """
+    check_derived(p)
     caps = group_capacities(p)
     gain = input_gain(p)
     b1, b2 = article_torque_bounds(caps)

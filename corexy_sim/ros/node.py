@@ -371,7 +371,7 @@ class CoreXYSimNode(Node):
             try:
                 self.device.solver = solver
                 self.device.reset(x, y)
-            except InputError as error:
+            except (InputError, ParameterError) as error:  # e.g. a solver unstable at this T
                 self.device.solver = previous
                 return str(error)
             if not time_too:
