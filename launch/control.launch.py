@@ -15,7 +15,7 @@
 """
 The virtual CoreXY machine under the standard ros2_control stack.
 
-``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy]
+``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy] [name:=m1]
 [use_sim_time:=true] [active_controller:=joint_trajectory_controller] [rviz:=true]``
 
 Starts sim_node (its JointState output on ``sim/joint_states``, commands on
@@ -59,14 +59,22 @@ def _setup(context, *args, **kwargs):
     if active not in CONTROLLERS:
         raise RuntimeError(f'active_controller:={active} is invalid: must be one of '
                            f'{", ".join(CONTROLLERS)}')
+    name = get('name')
     with open(params_file, encoding='utf-8') as f:
-        parameters = node_parameters(yaml.safe_load(f), NODE_NAME, namespace)
+        document = yaml.safe_load(f) or {}
+    parameters = node_parameters(document, name, namespace)
+    warnings = []
+    if not parameters:
+        full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
+        warnings.append(LogInfo(msg=f'WARNING: {params_file} has no section for {full} (its '
+                                f'keys: {", ".join(map(str, document)) or "none"}), so none '
+                                'of its parameters apply; key the section /** or ' + full))
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),
         xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, JOINT_STATES_TOPIC))
     sim_time = {'use_sim_time': use_sim_time}
-    actions = [
-        Node(package='corexy_sim', executable='sim_node', name=NODE_NAME, namespace=namespace,
+    actions = warnings + [
+        Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
              output='screen', emulate_tty=True,
              parameters=[params_file, {'frame_id': 'base_link',
                                        'joint_commands_topic': JOINT_COMMANDS_TOPIC,
@@ -119,6 +127,9 @@ def generate_launch_description() -> LaunchDescription:
                               description='controller_manager and controller parameters'),
         DeclareLaunchArgument('namespace', default_value='',
                               description='namespace of every node and topic of the stack'),
+        DeclareLaunchArgument('name', default_value=NODE_NAME,
+                              description='name of the sim_node (the stack finds it by its '
+                              'topics, which follow the namespace, not the name)'),
         DeclareLaunchArgument('use_sim_time', default_value='false',
                               description='true: the node publishes /clock (publish_clock) '
                               'and the other nodes run on it'),

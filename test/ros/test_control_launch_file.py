@@ -1,0 +1,130 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+control.launch.py's actions for its arguments, without starting them (needs ROS launch).
+
+The launch file's setup function runs in a real launch context; the test reads
+the actions it returns: the node's parameters, the URDF handed to
+robot_state_publisher (travel limits from the params file), the spawners and
+the warnings.  The whole stack running is test_control_launch.py.
+"""
+
+import importlib.util
+import pathlib
+
+import pytest
+
+yaml = pytest.importorskip('yaml', reason='pyyaml')
+launch = pytest.importorskip('launch', reason='needs ROS 2 Jazzy launch: .ci/ros_tests.sh')
+pytest.importorskip('launch_ros', reason='needs ROS 2 Jazzy launch_ros: .ci/ros_tests.sh')
+pytest.importorskip('xacro', reason='needs the ROS xacro package: .ci/ros_tests.sh')
+
+from launch_ros.actions import Node  # noqa: E402, I100 (after the skip)
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location('control_launch',
+                                                  ROOT / 'launch' / 'control.launch.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def setup(**arguments):
+    """Return the actions of control.launch.py for launch arguments (defaults for the rest)."""
+    module = _module()
+    context = launch.LaunchContext()
+    description = module.generate_launch_description()
+    for entity in description.entities:
+        if isinstance(entity, launch.actions.DeclareLaunchArgument):
+            context.launch_configurations[entity.name] = arguments.get(
+                entity.name, ''.join(s.perform(context) for s in entity.default_value))
+    return module._setup(context)
+
+
+def nodes(actions):
+    return {(a.node_package, a.node_executable): a for a in actions if isinstance(a, Node)}
+
+
+def parameters(node):
+    """Return the dict parameters of a launch_ros Node (params files are paths, skipped)."""
+    merged = {}
+    for entry in node._Node__parameters:
+        if isinstance(entry, dict):
+            merged.update({''.join(s.perform(launch.LaunchContext()) for s in key)
+                           if isinstance(key, tuple) else key: value
+                           for key, value in entry.items()})
+    return merged
+
+
+def _plain(value):
+    return ''.join(v.perform(launch.LaunchContext()) if hasattr(v, 'perform') else str(v)
+                   for v in value)
+
+
+def _text(value):
+    # launch_ros keeps a parameter value as substitutions yielding its YAML text.
+    if isinstance(value, (list, tuple)):
+        text = ''.join(v.perform(launch.LaunchContext()) if hasattr(v, 'perform') else str(v)
+                       for v in value)
+        return yaml.safe_load(text)
+    return value
+
+
+def test_the_stack_of_the_defaults():
+    found = nodes(setup())
+    sim = parameters(found[('corexy_sim', 'sim_node')])
+    assert {k: _text(v) for k, v in sim.items()} == {
+        'frame_id': 'base_link', 'joint_commands_topic': 'sim/joint_commands',
+        'joint_states_topic': 'sim/joint_states', 'command_timeout': 0.05,
+        'publish_clock': False}
+    urdf = _text(parameters(found[('robot_state_publisher', 'robot_state_publisher')])[
+        'robot_description'])
+    assert '<ros2_control name="corexy_motors"' in urdf and 'sim/joint_states' in urdf
+    assert ('controller_manager', 'ros2_control_node') in found
+
+
+def test_travel_limits_of_the_params_file_reach_the_urdf(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    x_min: -0.2\n    x_max: 0.3\n')
+    found = nodes(setup(params_file=str(path), namespace='xy', use_sim_time='true'))
+    rsp = parameters(found[('robot_state_publisher', 'robot_state_publisher')])
+    assert 'lower="-0.2" upper="0.3"' in _text(rsp['robot_description'])
+    assert _text(rsp['use_sim_time']) is True
+    assert _text(parameters(found[('corexy_sim', 'sim_node')])['publish_clock']) is True
+
+
+def test_a_params_file_that_misses_the_node_is_warned_about(tmp_path):
+    path = tmp_path / 'old.yaml'
+    path.write_text('corexy_sim:\n  ros__parameters:\n    x_max: 0.3\n')
+    actions = setup(params_file=str(path), namespace='xy')
+    logs = [a for a in actions if isinstance(a, launch.actions.LogInfo)]
+    assert len(logs) == 1
+    assert '/xy/corexy_sim' in _plain(logs[0].msg)
+    assert not [a for a in setup(params_file=str(path)) if isinstance(a, launch.actions.LogInfo)]
+
+
+def test_the_spawners_and_a_bad_active_controller():
+    spawners = [a for a in setup(active_controller='joint_trajectory_controller')
+                if isinstance(a, Node) and a.node_executable == 'spawner']
+    arguments = [[_plain(x) for x in a.cmd[1:]] for a in spawners]
+    flat = [' '.join(a) for a in arguments]
+    assert any('joint_state_broadcaster joint_trajectory_controller' in f
+               and '--inactive' not in f for f in flat), flat
+    assert any('effort_controller --inactive' in f for f in flat), flat
+    with pytest.raises(RuntimeError, match='active_controller'):
+        setup(active_controller='pid')
