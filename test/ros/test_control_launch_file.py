@@ -128,3 +128,20 @@ def test_the_spawners_and_a_bad_active_controller():
     assert any('effort_controller --inactive' in f for f in flat), flat
     with pytest.raises(RuntimeError, match='active_controller'):
         setup(active_controller='pid')
+
+
+def test_rviz_starts_with_the_shipped_config_or_says_why_not():
+    from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+    config = yaml.safe_load((ROOT / 'rviz' / 'corexy.rviz').read_text())
+    displays = {d['Class'] for d in config['Visualization Manager']['Displays']}
+    assert {'rviz_default_plugins/RobotModel', 'rviz_default_plugins/TF',
+            'rviz_default_plugins/MarkerArray'} <= displays
+    assert config['Visualization Manager']['Global Options']['Fixed Frame'] == 'base_link'
+    actions = setup(rviz='true')
+    try:
+        get_package_share_directory('rviz2')
+    except PackageNotFoundError:
+        logs = [_plain(a.msg) for a in actions if isinstance(a, launch.actions.LogInfo)]
+        assert any('rviz2 is not installed' in text for text in logs), logs
+    else:
+        assert ('rviz2', 'rviz2') in nodes(actions)
