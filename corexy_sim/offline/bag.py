@@ -29,6 +29,7 @@ Needs the ``rosbags`` library (the ``offline`` extra).
 
 from typing import Any, Dict, Mapping, Optional
 
+from corexy_sim.errors import require
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
@@ -36,7 +37,6 @@ from corexy_sim.ros.messages import MessageSet, rosbags_backend
 from corexy_sim.ros.node_params import NODE_PARAMETERS
 from corexy_sim.ros.topics import CLOCK, DIAGNOSTICS, full_name, MARKERS, PUBLISHED, Qos
 
-OFFLINE_HINT = 'install the offline extra: pip install "corexy_sim[offline]"'
 #: rosbag2 metadata version (Jazzy writes and reads version 9).
 BAG_VERSION = 9
 #: Publication periods [s] of the slower topics: the node's defaults.
@@ -44,15 +44,22 @@ DIAGNOSTICS_PERIOD = NODE_PARAMETERS['diagnostics_period'].default
 MARKERS_PERIOD = NODE_PARAMETERS['marker_period'].default
 
 
+def require_rosbags() -> None:
+    """
+    Check that the rosbags library is there.
+
+    :raises corexy_sim.errors.MissingExtra: with the install hint, if it is not
+    """
+    require('rosbags.rosbag2', 'writing bags')
+
+
 def _rosbags():
-    try:
-        from rosbags.interfaces import Qos as RosbagsQos
-        from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness,
-                                        QosReliability, QosTime)
-        from rosbags.rosbag2 import StoragePlugin, Writer
-        from rosbags.typesys import get_typestore, Stores
-    except ImportError:
-        raise ImportError('writing bags needs the rosbags library; ' + OFFLINE_HINT) from None
+    require_rosbags()
+    from rosbags.interfaces import Qos as RosbagsQos
+    from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import get_typestore, Stores
     zero = QosTime(sec=0, nsec=0)
 
     def offered(qos: Qos) -> Any:

@@ -1,0 +1,330 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Output folders that are never half-written nor overwritten by surprise.
+
+:func:`check_out` decides, before any work, whether ``DIR`` may be written:
+it must be a folder path (not empty, not a file, not a dangling link) whose
+parent can be created and written, and either missing, empty, or replaced whole
+with ``force=True``; it must not contain the inputs of the run nor the current
+folder (which ``force`` would delete).  :class:`StagedFolder` then writes into a
+temporary folder next to ``DIR`` and swaps it in only when complete; on any
+exception, ``KeyboardInterrupt`` and :class:`Terminated` included, the temporary
+folder is removed and ``DIR`` is untouched.
+
+:func:`terminate_on_signals` turns SIGTERM, SIGHUP and SIGINT into a
+:class:`Terminated` exception so that this cleanup runs (the CLI then exits with
+128 + the signal number, the shell's convention).  :func:`run_to_folder` puts
+the three together: a scenario's outputs, streamed into a staged folder.
+"""
+
+import contextlib
+import os
+import shutil
+import signal
+import tempfile
+from typing import Callable, Iterable, Iterator, Optional, Sequence
+
+from corexy_sim.errors import require
+from corexy_sim.offline.runner import (CHUNK, Collector, CsvSink, MIN_CSV_ROW_BYTES, PLOT_ROWS,
+                                       Progress, step_count, stream)
+
+#: The signals that end a run cleanly: exit status 128 + number (129, 130, 143).
+TERMINATING_SIGNALS = tuple(s for s in (getattr(signal, 'SIGHUP', None), signal.SIGINT,
+                                        signal.SIGTERM) if s is not None)
+
+
+class OutputError(ValueError):
+    """
+    An output folder cannot be used; nothing was written.
+
+    :param option: the option that named it, e.g. ``'--out'``
+    :param path: the folder as given
+    :param rule: what is wrong
+    """
+
+    def __init__(self, option: str, path: str, rule: str):
+        self.option, self.path, self.rule = option, path, rule
+        super().__init__(f'{option} {path!r}: {rule}')
+
+
+class Terminated(BaseException):
+    """
+    A terminating signal arrived (not an ``Exception``: only cleanup code sees it).
+
+    :param signum: the signal number
+    """
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(f'terminated by {signal.Signals(signum).name}')
+
+    @property
+    def exit_status(self) -> int:
+        """128 + the signal number (143 for SIGTERM, 129 SIGHUP, 130 SIGINT)."""
+        return 128 + self.signum
+
+
+@contextlib.contextmanager
+def terminate_on_signals() -> Iterator[None]:
+    """
+    Raise :class:`Terminated` in the main thread on SIGTERM, SIGHUP or SIGINT while active.
+
+    After the first signal the others are ignored, so the cleanup it starts is
+    not interrupted again.  The previous handlers come back on exit.
+    """
+    def handler(signum, frame):
+        for s in TERMINATING_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+        raise Terminated(signum)
+
+    previous = {s: signal.signal(s, handler) for s in TERMINATING_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _inside(path: str, folder: str) -> bool:
+    # Whether ``path`` is ``folder`` or lies below it (both absolute and real).
+    return path == folder or path.startswith(folder.rstrip(os.sep) + os.sep)
+
+
+def check_out(out: str, force: bool = False, inputs: Iterable[str] = (),
+              option: str = '--out', need_bytes: int = 0) -> str:
+    """
+    Check, before any work, that ``out`` can receive a run's outputs; return its real path.
+
+    :param out: the output folder as given
+    :param force: replace an existing non-empty folder whole
+    :param inputs: files the run reads (scenario, input CSV): must stay outside ``out``
+    :param option: the option's name, for messages
+    :param need_bytes: the least free space the outputs need [bytes] (0: no check)
+    :raises OutputError: naming the option, the path and the rule
+    """
+    if not isinstance(out, str) or not out.strip():
+        raise OutputError(option, str(out), 'must name a folder (it is empty)')
+    try:
+        return _check_out(out, force, inputs, option, need_bytes)
+    except OSError as e:   # an unreadable folder on the way, a path too long, ...
+        raise OutputError(option, out, f'cannot be used: {e.strerror}') from None
+
+
+def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
+               need_bytes: int) -> str:
+    path = os.path.abspath(out)
+    if os.path.islink(path):
+        target = os.path.realpath(path)
+        if not os.path.exists(target):
+            raise OutputError(option, out, f'is a dangling symbolic link (to {target}); '
+                              'remove it or give another folder')
+    real = os.path.realpath(path)
+    if os.path.exists(real):
+        if not os.path.isdir(real):
+            raise OutputError(option, out, 'exists and is not a folder')
+        if os.listdir(real) and not force:
+            raise OutputError(option, out, 'is a folder that is not empty; give --force to '
+                              'replace it whole, or another folder')
+    here = os.path.realpath(os.getcwd())
+    if _inside(here, real) or real == os.path.realpath(os.path.expanduser('~')):
+        raise OutputError(option, out, 'contains the current folder (or is your home); '
+                          'give a folder of its own')
+    for name in inputs:
+        src = os.path.realpath(name)
+        if _inside(src, real):
+            raise OutputError(option, out, f'contains an input of the run ({name}); its '
+                              'outputs would replace it: give a folder of its own')
+    parent = os.path.dirname(real)
+    probe = parent
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe):
+        raise OutputError(option, out, f'lies under {probe}, which is a file')
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(option, out, f'cannot be created: {probe} is not writable')
+    if need_bytes > 0:
+        free = shutil.disk_usage(probe).free
+        if need_bytes > free:
+            raise OutputError(option, out, f'the outputs need at least {need_bytes / 1e9:.3g} '
+                              f'GB, only {free / 1e9:.3g} GB are free there')
+    return real
+
+
+class StagedFolder:
+    """
+    Write into a temporary folder next to ``out``; :meth:`commit` swaps it in whole.
+
+    Use as a context manager: leaving the block by any exception (or a
+    :class:`Terminated` signal) removes the temporary folder and leaves ``out``
+    as it was; leaving it normally commits.  An existing ``out`` is replaced
+    whole (check it with :func:`check_out` first).
+
+    :param out: the output folder (its real path, from :func:`check_out`)
+    :param option: the option that named it, for messages
+    :raises OutputError: if the temporary folder cannot be created, or writing into it
+        fails (e.g. the disk is full): the temporary folder is removed
+    """
+
+    def __init__(self, out: str, option: str = '--out'):
+        self.out = out
+        self.option = option
+        self.path: Optional[str] = None
+
+    def __enter__(self) -> str:
+        """Create the temporary folder; return its path."""
+        parent = os.path.dirname(self.out)
+        try:
+            os.makedirs(parent, exist_ok=True)
+            self.path = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.tmp-',
+                                         dir=parent)
+        except OSError as e:
+            raise OutputError(self.option, self.out,
+                              f'cannot be created: {e.strerror} ({e.filename})') from None
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.path, 0o777 & ~umask)
+        return self.path
+
+    def __exit__(self, kind, value, traceback) -> None:
+        """Commit on success, remove the temporary folder otherwise."""
+        if kind is None:
+            self.commit()
+            return
+        self.discard()
+        if isinstance(value, OSError):
+            raise OutputError(self.option, self.out, f'writing failed: {value.strerror} '
+                              f'({value.filename})') from None
+
+    def discard(self) -> None:
+        """Remove the temporary folder and everything in it."""
+        if self.path is not None:
+            shutil.rmtree(self.path, ignore_errors=True)
+            self.path = None
+
+    def commit(self) -> None:
+        """Replace ``out`` by the temporary folder (signals held off meanwhile)."""
+        blocked = set(TERMINATING_SIGNALS)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+        try:
+            aside = None
+            if os.path.lexists(self.out):
+                aside = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.old-',
+                                         dir=os.path.dirname(self.out))
+                os.rmdir(aside)
+                os.rename(self.out, aside)
+            try:
+                os.rename(self.path, self.out)
+            except OSError:
+                if aside is not None:
+                    os.rename(aside, self.out)
+                raise
+            self.path = None
+            if aside is not None:
+                shutil.rmtree(aside, ignore_errors=True)
+        except OSError as e:
+            self.discard()
+            raise OutputError(self.option, self.out, f'cannot be replaced: {e.strerror}') from None
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+class RunResult:
+    """
+    What :func:`run_to_folder` wrote.
+
+    :ivar out: the output folder (real path)
+    :ivar steps: rows in ``trajectory.csv``
+    :ivar files: the names written into ``out``
+    """
+
+    def __init__(self, out: str, steps: int, files: Sequence[str]):
+        self.out, self.steps, self.files = out, steps, tuple(files)
+
+
+def run_to_folder(scen, out: str, bag: bool = False, plot: bool = False,
+                  force: bool = False, progress: Optional[Progress] = None,
+                  log: Optional[Callable[[str], None]] = None, chunk: int = 0,
+                  dpi: int = 100) -> RunResult:
+    """
+    Run a scenario and write its outputs into ``out``, complete or not at all.
+
+    Writes ``trajectory.csv`` (streamed as the run goes), ``scenario.yaml`` (every
+    parameter spelled out), with ``bag`` a rosbag2 in ``bag/`` and with ``plot``
+    ``trajectory.png`` (from at most :data:`~corexy_sim.offline.runner.PLOT_ROWS`
+    evenly spaced rows).  The folder is checked before the run (:func:`check_out`);
+    everything goes into a temporary folder next to it, which replaces ``out``
+    whole only at the end; any error or :class:`~corexy_sim.offline.output.Terminated`
+    signal removes it and leaves ``out`` untouched.  Memory does not grow with
+    the duration (:func:`corexy_sim.offline.runner.stream`).
+
+    :param scen: a :class:`corexy_sim.offline.scenario.Scenario`
+    :param out: the output folder; must be missing or empty unless ``force``
+    :param force: replace an existing ``out`` whole (never merge into it)
+    :param progress: called as ``progress(steps_done, steps_total)`` after every chunk
+    :param log: called with a line for each phase after the steps (bag, plot, commit)
+    :param chunk: steps per chunk (0: :data:`corexy_sim.offline.runner.CHUNK`)
+    :param dpi: resolution of the plot
+    :raises OutputError: if ``out`` cannot be used (before anything runs)
+    :raises corexy_sim.offline.runner.RunError: if the input gives a non-finite voltage part-way
+    :raises MissingExtra: if PyYAML, rosbags or matplotlib is needed and missing
+    """
+    yaml = require('yaml', 'writing scenario.yaml')
+    if bag:
+        from corexy_sim.offline.bag import BagRecorder, require_rosbags
+        require_rosbags()
+    if plot:
+        require('matplotlib', 'plotting the run')
+    n = step_count(scen.duration, scen.params.time_step)
+    inputs = [p for p in (scen.source, scen.input_spec.get('csv')) if p]
+    real = check_out(out, force=force, inputs=inputs, need_bytes=n * MIN_CSV_ROW_BYTES)
+    log = log or (lambda msg: None)
+    files = ['scenario.yaml', 'trajectory.csv']
+    with StagedFolder(real) as tmp:
+        with open(os.path.join(tmp, 'scenario.yaml'), 'w', encoding='utf-8') as f:
+            yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
+        observers, sinks = [], []
+        recorder = None
+        if bag:
+            recorder = BagRecorder(os.path.join(tmp, 'bag'), scen.params).start()
+            observers.append(recorder)
+            files.append('bag')
+        plot_rows = None
+        if plot:
+            plot_rows = Collector(stride=max(1, n // PLOT_ROWS), last=n - 1)
+            sinks.append(plot_rows)
+        try:
+            with CsvSink(os.path.join(tmp, 'trajectory.csv')) as csv_sink:
+                sinks.insert(0, csv_sink)
+                chunk = chunk or CHUNK
+                stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
+                       progress=progress, observers=observers, chunk=chunk)
+        except BaseException:
+            if recorder is not None:
+                recorder.close()
+            raise
+        if recorder is not None:
+            log('closing the bag')
+            recorder.close()
+        if plot:
+            from corexy_sim.offline import plots
+            log('plotting trajectory.png')
+            plots.plot_run(plot_rows.trajectory(), scen.params,
+                           os.path.join(tmp, 'trajectory.png'),
+                           title=scen.description or os.path.basename(scen.source or ''),
+                           dpi=dpi)
+            files.append('trajectory.png')
+        log(f'moving the outputs into {real}')
+    return RunResult(real, n, files)
