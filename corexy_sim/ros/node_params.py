@@ -174,7 +174,7 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
         0.0, 'standard deviation of the Gaussian noise on the published collar velocity',
         read_only=True, limits=(0.0, 10.0), effect='start', units='m/s'),
     'current_noise': NodeParameter(
-        0.0, 'standard deviation of the noise on motor_currents (and the efforts)',
+        0.0, 'standard deviation of the noise on motor_currents',
         read_only=True, limits=(0.0, 100.0), effect='start', units='A'),
     'noise_seed': NodeParameter(
         0, 'seed of the noise generator: the same seed gives the same noise', read_only=True,
