@@ -304,7 +304,8 @@ def track(args) -> None:
         writer = csv.writer(f)
         writer.writerow(['t', 'ref_1', 'ref_2', 'pos_1', 'pos_2', 'err_1', 'err_2', 'u_1',
                          'u_2', 'goal_1', 'goal_2', 'goal_end'])
-        writer.writerows(rows)
+        # Stamps to the microsecond, the rest to 7 significant digits (far below the noise).
+        writer.writerows([f'{row[0]:.6f}'] + [f'{v:.7g}' for v in row[1:]] for row in rows)
     print(f'{len(rows)} controller states -> {args.out}; goals {results}')
 
 
