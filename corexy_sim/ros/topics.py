@@ -136,8 +136,9 @@ TOPICS: Tuple[Topic, ...] = (
           "status named by the node's full name: step_rate [steps/s], steps, dropped_steps, "
           'dropped_steps_recent, max_steps_per_tick, accepted/rejected_commands, '
           'last_reject_reason, watchdog, watchdog_trips, paused, lockstep, sim_time, x, y, '
-          'v1, v2, saturated, stuck_*, at_*; level WARN on saturation, watchdog or '
-          'recent drops'),
+          'v1, v2, saturated, stuck_*, at_*, command_latency_mean/max [s] and _count (stamped '
+          'JointState commands of the period: stamp to the first tick stepping with it); '
+          'level WARN on saturation, watchdog or recent drops'),
     Topic('markers', MARKERS_TYPE, 'out', SLOW_QOS, '30 Hz (`marker_period`)',
           'frame, gantry, collar, both belts (RViz)'),
     Topic('/clock', CLOCK_TYPE, 'out', PER_STEP_QOS, 'every step, only with `publish_clock`',
