@@ -33,10 +33,10 @@
     # PID on the motor angle error e [rad] and rate error [rad/s] to a voltage [V], tuned
     # through the stack on this 2-CPU machine (bench/control_stack.py track; README,
     # ros2_control).  The drive is very stiff and fast (Kt / R = 2.2 N m/V on about
-    # 0.004 kg m^2, almost no back-EMF damping), so the loop's 4-8 ms delay limits the
-    # gains: d above about 0.3 V s/rad or p above about 30 V/rad oscillated.  The integral
-    # works the last millimetres out of the dead zone; i_clamp bounds it to 3 V (about
-    # twice one motor's breakaway voltage).  u_clamp +-6 V (not the 24 V supply) keeps a
+    # 0.004 kg m^2, almost no back-EMF damping) and the loop has 4-8 ms of delay; p 10 /
+    # i 10 / d 0.15 and these tracked cleanly in two runs each, these with the narrower
+    # dead-zone band.  The integral works the last millimetres out of the dead zone;
+    # i_clamp bounds it to 3 V (about twice one motor's breakaway voltage).  u_clamp +-6 V (not the 24 V supply) keeps a
     # stall of the controller manager from kicking the collar at full voltage.
     gains:
       motor_1: {p: 20.0, i: 20.0, d: 0.2, i_clamp_max: 3.0, i_clamp_min: -3.0,
