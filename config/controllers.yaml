@@ -36,8 +36,9 @@
     # 0.004 kg m^2, almost no back-EMF damping) and the loop has 4-8 ms of delay; p 10 /
     # i 10 / d 0.15 and these tracked cleanly in two runs each, these with the narrower
     # dead-zone band.  The integral works the last millimetres out of the dead zone;
-    # i_clamp bounds it to 3 V (about twice one motor's breakaway voltage).  u_clamp +-6 V (not the 24 V supply) keeps a
-    # stall of the controller manager from kicking the collar at full voltage.
+    # i_clamp bounds it to 3 V (about twice one motor's breakaway voltage).  u_clamp +-6 V
+    # (not the 24 V supply) keeps a stall of the controller manager from kicking the collar
+    # at full voltage.
     gains:
       motor_1: {p: 20.0, i: 20.0, d: 0.2, i_clamp_max: 3.0, i_clamp_min: -3.0,
                 u_clamp_max: 6.0, u_clamp_min: -6.0}
