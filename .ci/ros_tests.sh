@@ -14,7 +14,8 @@
 # limitations under the License.
 
 # The ROS 2 tests of corexy_sim: build the package with colcon into a temporary
-# workspace, source it, run the rclpy node tests and the launch_testing test.
+# workspace, source it, run the rclpy node tests and the launch_testing tests (the
+# node alone, and the whole ros2_control stack where its packages are installed).
 # Exits non-zero on any failure.  Works on a fresh clone.
 #
 # Environment:
@@ -66,11 +67,38 @@ set -u
 # (with its config, launch file and console script) is the one under test.
 cd "$ws"
 status=0
-"$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node.py" || status=1
-if command -v launch_test > /dev/null; then
-  launch_test "$repo/test/ros/test_sim_node_launch.py" || status=1
+"$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_sim_node.py" \
+  "$repo/test/ros/test_launch_files.py" "$repo/test/ros/test_security.py" \
+  "$repo/test/ros/test_description.py" "$repo/test/ros/test_control_launch_file.py" || status=1
+for launch_file in test_sim_node_launch.py test_namespace_launch.py; do
+  if command -v launch_test > /dev/null; then
+    launch_test "$repo/test/ros/$launch_file" || status=1
+  else
+    "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/$launch_file" || status=1
+  fi
+done
+# test_description.py (above): the URDF expanded with the ROS xacro, and the JointState
+# protocol against it.  The whole ros2_control stack of control.launch.py, where its packages are installed.
+missing="$("$py" - <<'PY'
+from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+needed = ('controller_manager', 'joint_state_broadcaster', 'effort_controllers',
+          'joint_trajectory_controller', 'joint_state_topic_hardware_interface',
+          'robot_state_publisher', 'xacro', 'tf2_ros_py', 'control_msgs')
+missing = []
+for name in needed:
+    try:
+        get_package_share_directory(name)
+    except PackageNotFoundError:
+        missing.append(name)
+print(' '.join(missing))
+PY
+)" || missing="(ament_index_python failed)"
+if [[ -n "$missing" ]]; then
+  echo "ros_tests: SKIPPED test/ros/test_control_launch.py: not installed: $missing"
+elif command -v launch_test > /dev/null; then
+  launch_test "$repo/test/ros/test_control_launch.py" || status=1
 else
-  "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_sim_node_launch.py" || status=1
+  "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_control_launch.py" || status=1
 fi
 # The ament linters, as `colcon test` runs them (from the package's source folder).
 (cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \
@@ -78,7 +106,10 @@ fi
 # A bag written offline by `corexy-sim run --bag` (see .ci/run) must open with ros2 bag.
 if [[ -n "${BAG_TO_CHECK:-}" ]]; then
   info="$(ros2 bag info "$BAG_TO_CHECK" 2>&1)" || { echo "$info"; status=1; }
-  for topic in /collar/pose /collar/twist /joint_states /motor_currents /dead_zone /clock; do
+  # The per-step topics, from the one table (corexy_sim/ros/topics.py).
+  bag_topics="$("$py" -m corexy_sim.ros.topics --bag-topics)" || status=1
+  [[ -n "$bag_topics" ]] || { echo "ros_tests: no topic list from corexy_sim.ros.topics"; status=1; }
+  for topic in $bag_topics; do
     grep -q "Topic: $topic |" <<< "$info" || { echo "ros2 bag info: $topic missing"; status=1; }
   done
   echo "ros_tests: ros2 bag info read $BAG_TO_CHECK"

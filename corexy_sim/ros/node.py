@@ -19,12 +19,17 @@ The ROS 2 device node ``corexy_sim``: the virtual CoreXY machine at 1 kHz.
 The node is thin: :class:`corexy_sim.ros.realtime.RealTimeStepper` decides how many
 fixed steps each timer tick advances and guards the command,
 :class:`corexy_sim.ros.messages.MessageSet` fills the preallocated messages, and
-this module wires both to rclpy (parameters, timers, topics, services).
+this module wires both to rclpy (parameters, the stepping thread, topics,
+services).  The simulation_interfaces services (:mod:`corexy_sim.ros.sim_control`)
+are offered when that package is installed; without it the node starts all the
+same and logs what is off.
 """
 
 import array
+from dataclasses import fields
 import functools
 import math
+import operator
 import threading
 import time
 from typing import Any, Dict, List, Optional
@@ -33,15 +38,17 @@ from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
 from corexy_sim.model.measurement import MeasuredState, MeasurementParams
-from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
-from corexy_sim.ros.messages import (ARRAY_TYPE, Backend, CLOCK_TYPE, DIAGNOSTICS_TYPE,
-                                     fill_diagnostics, fill_markers, JOINT_STATE_TYPE,
-                                     MachineGeometry, MARKERS_TYPE, MessageSet, POSE_TYPE,
-                                     TWIST_TYPE)
-from corexy_sim.ros.node_params import CORE_RANGES, NODE_PARAMETERS, NodeParameter, READ_ONLY_CORE
-from corexy_sim.ros.realtime import RealTimeStepper
-from corexy_sim.solvers import SOLVERS
-import numpy as np
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.ros.diagnostics import fill_diagnostics
+from corexy_sim.ros.markers import fill_markers, MachineGeometry
+from corexy_sim.ros.messages import Backend, MessageSet
+from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
+                                        NodeParameter, READ_ONLY_CORE, validate)
+from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
+from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, Outcome, RESULT_OK,
+                                        SERVICE_NAMES, SimulationControl, STATE_NAMES)
+from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, JOINT_COMMAND, MARKERS,
+                                   PER_STEP, Qos, Topic)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -51,24 +58,21 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosidl_runtime_py.utilities import get_message
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 NODE_NAME = 'corexy_sim'
-COMMAND_TOPIC = 'motor_voltages'
+COMMAND_TOPIC = COMMAND.name
 
-#: Per-step topics: reliable and deep enough that `ros2 bag record` and a slow
-#: subscriber get every step of a 4-step tick burst.
-PER_STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                          reliability=ReliabilityPolicy.RELIABLE)
-#: Commands: a best-effort subscription matches reliable and best-effort
-#: publishers alike; a small queue, because only the newest command matters.
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                         reliability=ReliabilityPolicy.BEST_EFFORT)
-SLOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                      reliability=ReliabilityPolicy.RELIABLE)
+
+def qos_profile(qos: Qos) -> QoSProfile:
+    """Return the rclpy profile of a :class:`corexy_sim.ros.topics.Qos`."""
+    return QoSProfile(history=HistoryPolicy[qos.history.upper()], depth=qos.depth,
+                      reliability=ReliabilityPolicy[qos.reliability.upper()],
+                      durability=DurabilityPolicy[qos.durability.upper()])
 
 
 def _descriptor_fields(spec: NodeParameter) -> Dict[str, Any]:
@@ -82,14 +86,6 @@ def _descriptor_fields(spec: NodeParameter) -> Dict[str, Any]:
 
 def _range(low: float, high: float) -> List[FloatingPointRange]:
     return [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
-
-
-def _number(value: Any) -> Optional[float]:
-    # Doubles are declared with dynamic typing so that `ros2 param set ... 2`
-    # (an integer) and YAML `2` work; anything else that is not a number is refused.
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    return float(value)
 
 
 @functools.lru_cache(maxsize=None)
@@ -120,30 +116,39 @@ class CoreXYSimNode(Node):
             {name: self.get_parameter(name).value for name in PARAMETER_NAMES})
         get = self._value
         solver = get('solver')
-        if solver not in SOLVERS:
-            raise ParameterError('solver', solver, f'must be one of {tuple(SOLVERS)}')
         self.device = CoreXYDevice(params, solver, get('initial_x'), get('initial_y'))
+        self.timer_period = get('timer_period')
+        # Stamp of a JointState command -> the first tick stepping with it (/diagnostics).
+        self.latency = CommandLatency()
         self.stepper = RealTimeStepper(
             self.device, params.time_step, clock=time.monotonic,
             real_time_factor=get('real_time_factor'),
             max_catch_up_steps=get('max_catch_up_steps'),
-            command_timeout=get('command_timeout'), lockstep=get('lockstep'))
-        sensor = MeasurementParams(
-            encoder_counts=get('encoder_counts'), position_noise=get('position_noise'),
-            velocity_noise=get('velocity_noise'), current_noise=get('current_noise'))
+            command_timeout=get('command_timeout'), lockstep=get('lockstep'),
+            lockstep_steps=get('lockstep_steps'), step_on_command=get('step_on_command'),
+            as_fast_as_possible=get('as_fast_as_possible'),
+            # The fast mode advances one timer period's worth of steps per loop
+            # pass, then lets the executor in (commands, services).
+            fast_chunk=max(1, int(round(self.timer_period / params.time_step))))
+        self.control = SimulationControl(self.stepper, self._reset_device)
+        sensor = MeasurementParams(**{f.name: get(f.name) for f in fields(MeasurementParams)})
         # What the topics carry: the device itself, or the device seen through the
         # sensor model (quantized encoders, seeded noise); the physics never changes.
-        self.measured = None if sensor.ideal else MeasuredState(
-            self.device, sensor, np.random.default_rng(get('noise_seed')))
+        self.measured = None if sensor.ideal else MeasuredState(self.device, sensor)
         self.backend = rclpy_backend()
         self.frame_id = get('frame_id')
         self.messages = MessageSet(self.backend, self.frame_id)
         self._create_publishers()
-        self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command,
-                                 COMMAND_QOS)
+        self.create_subscription(Float64MultiArray, COMMAND.name, self._on_command,
+                                 qos_profile(COMMAND.qos))
+        # ros2_control's JointStateTopicSystem: the same validation and watchdog.
+        self.joint_commands_topic = self._topic_name(JOINT_COMMAND)
+        self.create_subscription(JointState, self.joint_commands_topic,
+                                 self._on_joint_command, qos_profile(JOINT_COMMAND.qos))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
+        self.simulation_interfaces = self._offer_simulation_interfaces()
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         # The stepping loop runs in its own thread on the steady clock rather than
@@ -151,7 +156,6 @@ class CoreXYSimNode(Node):
         # entity in Python, which at 250 Hz cost more CPU than stepping and
         # publishing together.  The executor then wakes only for commands,
         # services and parameters; the lock keeps those off a tick in progress.
-        self.timer_period = get('timer_period')
         self._diagnostics_period = get('diagnostics_period')
         self._marker_period = get('marker_period')
         self._lock = threading.Lock()
@@ -161,7 +165,7 @@ class CoreXYSimNode(Node):
         self.get_logger().info(
             f'stepping T = {params.time_step} s every {self.timer_period} s, '
             f"solver {solver}, real_time_factor {get('real_time_factor')}, "
-            f"lockstep {get('lockstep')}")
+            f"lockstep {get('lockstep')}, as_fast_as_possible {get('as_fast_as_possible')}")
         self.stepper.resync()
         self._thread.start()
 
@@ -171,61 +175,53 @@ class CoreXYSimNode(Node):
         defaults = CoreXYParams()
         for name in PARAMETER_NAMES:
             descriptor = ParameterDescriptor(
-                description=f'{name} [{PARAMETER_UNITS[name]}] (MODEL.md)',
+                description=describe_core(name),
                 read_only=name in READ_ONLY_CORE, dynamic_typing=True,
                 floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)
                                       for lo, hi in CORE_RANGES.get(name, ())])
             self.declare_parameter(name, getattr(defaults, name), descriptor)
         for name, spec in NODE_PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=spec.description,
+            descriptor = ParameterDescriptor(description=spec.describe(),
                                              read_only=spec.read_only,
-                                             dynamic_typing=isinstance(spec.default, float),
+                                             dynamic_typing=is_float(spec),
                                              **_descriptor_fields(spec))
             self.declare_parameter(name, spec.default, descriptor)
 
     def _value(self, name: str) -> Any:
-        value = self.get_parameter(name).value
-        default = NODE_PARAMETERS[name].default
-        if isinstance(default, float):
-            number = _number(value)
-            if number is None:
-                raise ParameterError(name, value, 'must be a number')
-            return number
-        return value
+        # Validated on every read: a start-up value from a params file gets the
+        # same rules as a change at run time (and a clear error naming it).
+        return validate(name, self.get_parameter(name).value)
 
-    def _publisher(self, type_name: str, topic: str, qos: QoSProfile) -> Any:
+    def _topic_name(self, topic: Topic) -> str:
+        # A topic with a name parameter (joint_states_topic, ...) takes its name from it.
+        return self._value(topic.name_parameter) if topic.name_parameter else topic.name
+
+    def _publisher(self, topic: Topic) -> Any:
         # No QoS event handlers on the publishers: rclpy adds two default ones to
         # each (incompatible QoS, incompatible type), and the executor rebuilds
         # its wait set with every handler on every wake-up, which cost more CPU
         # than the physics and the publishing together.  The offered QoS is the
         # most permissive (reliable, volatile), so only a transient-local
         # subscriber could be incompatible; the command subscription keeps them.
-        return self.create_publisher(_message_class(type_name), topic, qos,
+        return self.create_publisher(_message_class(topic.msg_type), self._topic_name(topic),
+                                     qos_profile(topic.qos),
                                      event_callbacks=PublisherEventCallbacks(
                                          use_default_callbacks=False))
 
     def _create_publishers(self) -> None:
-        m = self.messages
-        pose = self._publisher(POSE_TYPE, 'collar/pose', PER_STEP_QOS)
-        twist = self._publisher(TWIST_TYPE, 'collar/twist', PER_STEP_QOS)
-        joints = self._publisher(JOINT_STATE_TYPE, 'joint_states', PER_STEP_QOS)
-        currents = self._publisher(ARRAY_TYPE, 'motor_currents', PER_STEP_QOS)
-        dead_zone = self._publisher(ARRAY_TYPE, 'dead_zone', PER_STEP_QOS)
         # Bound methods and messages paired once, so a step only calls them.
-        self._per_step = ((pose.publish, m.pose), (twist.publish, m.twist),
-                          (joints.publish, m.joint_states),
-                          (currents.publish, m.motor_currents),
-                          (dead_zone.publish, m.dead_zone))
-        self._diagnostics_pub = self._publisher(DIAGNOSTICS_TYPE, '/diagnostics', SLOW_QOS)
-        self._markers_pub = self._publisher(MARKERS_TYPE, 'markers', SLOW_QOS)
+        self._per_step = tuple((self._publisher(t).publish, getattr(self.messages, t.attribute))
+                               for t in PER_STEP)
+        self._diagnostics_pub = self._publisher(DIAGNOSTICS)
+        self._markers_pub = self._publisher(MARKERS)
         self._clock_pub = None
-        if self._value('publish_clock'):
-            self._enable_clock()
+        self.set_publish_clock(self._value('publish_clock'))
 
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
-            self._clock_pub = self._publisher(CLOCK_TYPE, '/clock', PER_STEP_QOS)
+            self._clock_pub = self._publisher(CLOCK)
         self._clock_publish = self._clock_pub.publish
+        self._clock_msg = getattr(self.messages, CLOCK.attribute)
         self._publish_clock = True
 
     # -- the hot path ----------------------------------------------------------------
@@ -236,9 +232,14 @@ class CoreXYSimNode(Node):
         next_diagnostics = wake + self._diagnostics_period
         next_markers = wake + self._marker_period if self._marker_period > 0.0 else math.inf
         stop = self._stop
+        stepper = self.stepper
         while not stop.is_set():
             now = time.monotonic()
-            if now < wake:
+            fast = stepper.as_fast_as_possible and not stepper.on_request
+            if fast:
+                # Between chunks, give the GIL (and so the lock) to the executor.
+                time.sleep(0)
+            elif now < wake:
                 stop.wait(wake - now)
                 continue
             # The next wake-up keeps its phase; after a stall it restarts from now
@@ -260,7 +261,8 @@ class CoreXYSimNode(Node):
                                         throttle_duration_sec=1.0)
 
     def _on_tick(self) -> None:
-        self.stepper.tick(self._publish_step)
+        if self.stepper.tick(self._publish_step) and self.latency.pending:
+            self.latency.applied(time.time_ns())
 
     def destroy_node(self) -> None:
         """Stop the stepping thread, then destroy the node."""
@@ -275,18 +277,41 @@ class CoreXYSimNode(Node):
         for publish, msg in self._per_step:
             publish(msg)
         if self._publish_clock:
-            self._clock_publish(self.messages.clock)
+            self._clock_publish(self._clock_msg)
 
     _publish_clock = False
+
+    def _on_joint_command(self, msg: JointState) -> None:
+        with self._lock:
+            reason = self.stepper.joint_command(msg)
+            if reason is None:
+                stamp = msg.header.stamp
+                self.latency.stamped(stamp.sec * 1_000_000_000 + stamp.nanosec)
+            self._step_pending()
+        if reason is not None:
+            self.get_logger().warning(
+                f'rejected command on {self.joint_commands_topic} '
+                f'({self.stepper.rejected_commands} so far): {reason}',
+                throttle_duration_sec=1.0)
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         with self._lock:
             reason = self.stepper.command(msg.data)
+            self._step_pending()
         if reason is not None:
             self.get_logger().warning(
                 f'rejected command on {COMMAND_TOPIC} '
                 f'({self.stepper.rejected_commands} so far): {reason}',
                 throttle_duration_sec=1.0)
+
+    def _step_pending(self) -> None:
+        # With step_on_command an accepted command asked for one control period:
+        # step it now, so its states are out before the next command is read.
+        # (Requests the loop thread would otherwise take on its next tick.)
+        stepper = self.stepper
+        if stepper.step_on_command and stepper.lockstep:
+            while stepper.pending_steps > 0 and stepper.on_request:
+                self._on_tick()
 
     # -- slow outputs ---------------------------------------------------------------
 
@@ -296,13 +321,15 @@ class CoreXYSimNode(Node):
         stats['timer_period'] = self.timer_period
         stats['time_step'] = self.stepper.time_step
         stats['solver'] = self.device.solver
+        stats.update(self.latency.stats())
         return stats
 
     def _publish_diagnostics(self) -> None:
         self._diagnostics_pub.publish(
             fill_diagnostics(self.backend, self.device, self.stats(),
-                             name=f'{self.get_name()}: device',
+                             name=self.get_fully_qualified_name(),
                              hardware_id=self.get_fully_qualified_name()))
+        self.latency.reset_window()
 
     def _publish_markers(self) -> None:
         p = self.device.params
@@ -315,26 +342,50 @@ class CoreXYSimNode(Node):
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
         with self._lock:
-            return self._reset(response)
+            reset_time = self._value('reset_time')
+            reason = self._reset_device(True, reset_time)
+        response.success = reason is None
+        response.message = reason or (
+            f'reset to ({self.device.x}, {self.device.y}) m, solver {self.device.solver}, '
+            f"sim time {self.device.t!r} s ({'set back to 0' if reset_time else 'runs on'})")
+        return response
 
-    def _reset(self, response: Trigger.Response) -> Trigger.Response:
-        x, y = self._value('initial_x'), self._value('initial_y')
-        try:
-            self.device.solver = self._value('solver')
-            self.device.reset(x, y)
-        except (InputError, ParameterError) as error:  # e.g. a solver unstable at this T
-            response.success, response.message = False, str(error)
-            return response
+    def _reset_device(self, state: bool, time_too: bool) -> Optional[str]:
+        """
+        Reset the state (collar at rest at initial_x, initial_y, solver applied) and/or time.
+
+        Called with the lock held.  Resetting the state alone keeps sim time
+        (and ``/clock``) running on; resetting time sets it back to 0.  Either
+        forgets the command (the watchdog starts afresh).
+
+        :returns: None, or why the reset was refused (nothing changed then)
+        """
+        t = self.device.t
+        if state:
+            try:
+                solver = self._value('solver')
+                x, y = self._value('initial_x'), self._value('initial_y')
+            except ParameterError as error:
+                return str(error)
+            previous = self.device.solver
+            try:
+                self.device.solver = solver
+                self.device.reset(x, y)
+            except (InputError, ParameterError) as error:  # e.g. a solver unstable at this T
+                self.device.solver = previous
+                return str(error)
+            if not time_too:
+                self.device.set_time(t)
+        elif time_too:
+            self.device.set_time(0.0)
         self.stepper.restart()
         self.messages.update(self.device)
-        response.success = True
-        response.message = f'reset to ({x}, {y}) m, solver {self.device.solver}'
-        return response
+        return None
 
     def _on_set_paused(self, request: SetBool.Request, response: SetBool.Response
                        ) -> SetBool.Response:
         with self._lock:
-            self.stepper.set_paused(request.data)
+            self.control.set_paused(request.data)
         response.success = True
         response.message = 'paused' if request.data else 'running'
         return response
@@ -353,7 +404,7 @@ class CoreXYSimNode(Node):
             response.success = False
             response.message = 'paused (call ~/set_paused false)'
             return response
-        self.stepper.request_steps(self._value('lockstep_steps'))
+        self.stepper.request_steps(self.stepper.lockstep_steps)
         # Step now, so the response follows the published state; a request beyond
         # max_catch_up_steps finishes on the next timer ticks.
         done = self.stepper.tick(self._publish_step)
@@ -361,6 +412,121 @@ class CoreXYSimNode(Node):
         response.message = (f'advanced {done} steps to t = {self.device.t!r} s; '
                             f'{self.stepper.pending_steps} pending')
         return response
+
+    # -- simulation_interfaces ----------------------------------------------------------
+
+    def _offer_simulation_interfaces(self) -> bool:
+        """Create the simulation_interfaces services and action, if the package is installed."""
+        try:
+            from simulation_interfaces import action as sim_action
+            from simulation_interfaces import msg as sim_msg
+            from simulation_interfaces import srv as sim_srv
+        except ImportError:
+            self.get_logger().info(
+                'simulation_interfaces is not installed: ' + ', '.join(
+                    [n[2:] for n in SERVICE_NAMES.values()] + [ACTION_NAME[2:]])
+                + ' are off (~/reset, ~/set_paused and ~/step work; install '
+                'ros-jazzy-simulation-interfaces or build it to have them)')
+            return False
+        self._sim_msg, self._sim_action = sim_msg, sim_action
+        for type_name, name in SERVICE_NAMES.items():
+            handler = getattr(self, '_on_' + name[2:])
+            self.create_service(getattr(sim_srv, type_name), name, handler)
+        from rclpy.action import ActionServer, CancelResponse
+        self._simulate_steps = ActionServer(
+            self, sim_action.SimulateSteps, ACTION_NAME, self._execute_simulate_steps,
+            cancel_callback=lambda goal: CancelResponse.ACCEPT)
+        return True
+
+    @staticmethod
+    def _result(result: Any, outcome: Outcome) -> None:
+        result.result = outcome.result
+        result.error_message = '' if outcome.ok else outcome.message
+
+    def _on_get_simulator_features(self, request: Any, response: Any) -> Any:
+        response.features.features = list(FEATURES)
+        response.features.spawn_formats = []
+        response.features.custom_info = (
+            'corexy_sim: one virtual CoreXY machine stepped at 1/time_step; the play state, '
+            'reset scopes and stepping map onto lockstep, ~/set_paused and ~/reset '
+            '(README, section "simulation_interfaces")')
+        return response
+
+    def _on_get_simulation_state(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            response.state.state = self.control.state
+        self._result(response.result, Outcome(RESULT_OK))
+        return response
+
+    def _on_set_simulation_state(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            outcome = self.control.set_state(request.state.state)
+        self._result(response.result, outcome)
+        self.get_logger().info(f'set_simulation_state {STATE_NAMES.get(request.state.state)}: '
+                               f'{outcome.message}')
+        return response
+
+    def _on_reset_simulation(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            outcome = self.control.reset(request.scope)
+        self._result(response.result, outcome)
+        return response
+
+    def _on_step_simulation(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            outcome = self.control.check_steps(request.steps)
+        if outcome.ok:
+            self._advance(request.steps)
+        self._result(response.result, outcome)
+        return response
+
+    def _advance(self, steps: int, chunk: Optional[int] = None) -> int:
+        """Step ``steps`` steps now (paused or lockstep), publishing each; return how many."""
+        done = 0
+        while done < steps:
+            with self._lock:
+                if not self.stepper.on_request:
+                    break  # resumed or lockstep left meanwhile: the clock has it
+                n = min(steps - done, chunk or self.stepper.max_catch_up_steps)
+                self.stepper.request_steps(n)
+                while self.stepper.pending_steps > 0:
+                    done += self.stepper.tick(self._publish_step)
+        return done
+
+    async def _execute_simulate_steps(self, goal: Any) -> Any:
+        # A coroutine, so that between chunks the executor serves cancel requests,
+        # commands and services: each chunk hands control back with a wake-up.
+        action = self._sim_action.SimulateSteps
+        result = action.Result()
+        steps = goal.request.steps
+        with self._lock:
+            outcome = self.control.check_steps(steps)
+        if not outcome.ok:
+            self._result(result.result, outcome)
+            goal.abort()
+            return result
+        feedback = action.Feedback()
+        done = 0
+        chunk = max(1, min(self.stepper.max_catch_up_steps, 100))
+        while done < steps:
+            if goal.is_cancel_requested:
+                self._result(result.result, Outcome(RESULT_OK, f'canceled after {done} steps'))
+                goal.canceled()
+                return result
+            advanced = self._advance(min(chunk, steps - done), chunk)
+            if advanced == 0:
+                self._result(result.result, Outcome(
+                    self._sim_msg.Result.RESULT_INCORRECT_STATE,
+                    f'stepping stopped after {done} steps: the simulation is no longer paused'))
+                goal.abort()
+                return result
+            done += advanced
+            feedback.completed_steps, feedback.remaining_steps = done, steps - done
+            goal.publish_feedback(feedback)
+            await _YieldToExecutor(self.executor)
+        self._result(result.result, Outcome(RESULT_OK))
+        goal.succeed()
+        return result
 
     # -- parameters -------------------------------------------------------------------
 
@@ -375,27 +541,13 @@ class CoreXYSimNode(Node):
         core = self._core_changes(parameters)
         for name, value in core.items():
             # Dynamic typing lets any type through rclpy; only numbers are physical.
-            if _number(value) is None:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(name, value, 'must be a number (double or integer)')
         if core:
             self.device.check_params(self.device.params.replace(**core))
         for p in parameters:
-            name, value = p.name, p.value
-            if name not in NODE_PARAMETERS:
-                continue
-            default = NODE_PARAMETERS[name].default
-            if isinstance(default, float):
-                value = _number(value)
-                if value is None or math.isnan(value):
-                    raise ParameterError(name, p.value, 'must be a number')
-            if name == 'solver' and value not in SOLVERS:
-                raise ParameterError(name, value, f'must be one of {tuple(SOLVERS)}')
-            if name == 'real_time_factor':
-                RealTimeStepper.check_real_time_factor(value)
-            if name == 'command_timeout':
-                RealTimeStepper.check_command_timeout(value)
-            if name in ('initial_x', 'initial_y') and not math.isfinite(value):
-                raise ParameterError(name, value, 'must be finite')
+            if p.name in NODE_PARAMETERS:
+                validate(p.name, p.value)
 
     @staticmethod
     def _core_changes(parameters: List[Parameter]) -> Dict[str, Any]:
@@ -411,20 +563,40 @@ class CoreXYSimNode(Node):
             self.device.set_params(self.device.params.replace(**core))
             self.get_logger().info(f'physical parameters changed: {core}')
         for p in parameters:
-            name = p.name
-            if name == 'real_time_factor':
-                self.stepper.set_real_time_factor(float(p.value))
-            elif name == 'command_timeout':
-                self.stepper.set_command_timeout(float(p.value))
-            elif name == 'max_catch_up_steps':
-                self.stepper.set_max_catch_up_steps(p.value)
-            elif name == 'lockstep':
-                self.stepper.set_lockstep(p.value)
-            elif name == 'publish_clock':
-                if p.value:
-                    self._enable_clock()
-                else:
-                    self._publish_clock = False
+            spec = NODE_PARAMETERS.get(p.name)
+            if spec is not None and spec.apply:
+                # The spec names the setter ('stepper.set_lockstep', ...); the others
+                # are read when needed (on ~/reset, per ~/step call, or at start).
+                operator.attrgetter(spec.apply)(self)(validate(p.name, p.value))
+
+    def set_publish_clock(self, enabled: bool) -> None:
+        """Start or stop publishing /clock (the ``publish_clock`` parameter)."""
+        if enabled:
+            self._enable_clock()
+        else:
+            self._publish_clock = False
+
+
+class _YieldToExecutor:
+    """
+    Await this in a coroutine callback to let the executor run other work first.
+
+    rclpy resumes an unfinished task each time its executor wakes; creating a
+    no-op task wakes it, so the coroutine goes on right after whatever was
+    ready (a cancel request, a command) has been served.
+    """
+
+    def __init__(self, executor: Any):
+        self._executor = executor
+
+    def __await__(self):
+        if self._executor is not None:
+            self._executor.create_task(_noop)
+        yield
+
+
+def _noop() -> None:
+    pass
 
 
 def main(args: Optional[List[str]] = None) -> None:
@@ -444,6 +616,12 @@ def main(args: Optional[List[str]] = None) -> None:
     except (ParameterError, ParameterException, InputError) as error:
         get_logger(NODE_NAME).fatal(f'cannot start: {error}')
         raise SystemExit(1)
+    except RuntimeError:
+        # On Ctrl-C rclpy shuts the context down while the executor may still be
+        # taking a message (a busy command topic): taking it then fails.  That is
+        # the shutdown, not an error; anything while the context is up is one.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

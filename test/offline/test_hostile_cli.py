@@ -316,12 +316,22 @@ def _extreme():
                      st.floats(allow_nan=False, allow_infinity=False), st.floats(1e-3, 1e3))
 
 
+#: The only NaN by design: the prismatic axes' effort in joint_states (no force sensor on
+#: the axes; JointStateTopicSystem skips non-finite values, and the axes have no effort
+#: state interface it could write a number to).  Entries [2:] of the joint order.
+NAN_BY_DESIGN = {'/joint_states.effort': slice(2, None)}
+
+
 def _finite_fields(msg, path='msg'):
     # Every number in a deserialized message (dataclasses, lists, numpy arrays).
     if isinstance(msg, float):
         assert math.isfinite(msg), path
     elif isinstance(msg, np.ndarray):
         if msg.dtype.kind == 'f':
+            unknown = NAN_BY_DESIGN.get(path)
+            if unknown is not None:
+                assert np.all(np.isnan(msg[unknown])), path
+                msg = np.delete(msg, np.arange(len(msg))[unknown])
             assert np.all(np.isfinite(msg)), path
     elif isinstance(msg, (list, tuple)):
         for k, item in enumerate(msg):
@@ -357,9 +367,20 @@ def test_cli_run_property(tmp_path_factory, changes, shape, v, solver):
     assert len(data) == 20
     assert np.all(np.isfinite(data.view((float, len(data.dtype)))))
     store = get_typestore(Stores.ROS2_JAZZY)
+    from corexy_sim.ros.joints import MOTOR_JOINTS
     with Reader(out / 'bag') as reader:
         for conn, _, raw in reader.messages():
-            _finite_fields(store.deserialize_cdr(raw, conn.msgtype), conn.topic)
+            msg = store.deserialize_cdr(raw, conn.msgtype)
+            if conn.msgtype == 'sensor_msgs/msg/JointState':
+                # The prismatic axes have no effort state: NaN by design (the topics
+                # table); everything else must be finite.
+                axes = [k for k, name in enumerate(msg.name) if name not in MOTOR_JOINTS]
+                assert axes and np.all(np.isnan(msg.effort[axes])), conn.topic
+                motors = [k for k in range(len(msg.name)) if k not in axes]
+                _finite_fields(msg.effort[motors], conn.topic + '.effort')
+                _finite_fields([msg.position, msg.velocity, msg.header], conn.topic)
+                continue
+            _finite_fields(msg, conn.topic)
 
 
 def test_cli_run_property_names_the_culprit(tmp_path, capsys):

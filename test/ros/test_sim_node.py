@@ -38,6 +38,7 @@ from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_helpers import call, spin_for, wait_for  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
@@ -51,20 +52,21 @@ INSIDE = [1.0, 0.5]
 class Harness:
     """A context, an executor, the sim node and a tester node with its endpoints."""
 
-    def __init__(self, **overrides):
+    def __init__(self, namespace='', **overrides):
         self.context = Context()
         rclpy.init(context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         params = [Parameter(name, value=value) for name, value in overrides.items()]
-        self.sim = CoreXYSimNode(context=self.context, parameter_overrides=params)
-        self.tester = rclpy.create_node('tester', context=self.context)
+        self.sim = CoreXYSimNode(context=self.context, parameter_overrides=params,
+                                 namespace=namespace)
+        self.tester = rclpy.create_node('tester', context=self.context, namespace=namespace)
         self.executor.add_node(self.sim)
         self.executor.add_node(self.tester)
         self.poses = []
         self.dead_zone = []
-        self.tester.create_subscription(PoseStamped, 'collar/pose', self.poses.append, 100)
+        self.tester.create_subscription(PoseStamped, 'collar/pose', self.poses.append, 1000)
         self.tester.create_subscription(Float64MultiArray, 'dead_zone',
-                                        self.dead_zone.append, 100)
+                                        self.dead_zone.append, 1000)
         # A reliable publisher: the sim's best-effort subscription must still match.
         self.command_pub = self.tester.create_publisher(
             Float64MultiArray, 'motor_voltages',
@@ -78,17 +80,10 @@ class Harness:
         rclpy.try_shutdown(context=self.context)
 
     def wait_for(self, predicate, timeout=5.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return predicate()
+        return wait_for(self.executor, predicate, timeout)
 
     def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
+        spin_for(self.executor, seconds)
 
     def command(self, data):
         msg = Float64MultiArray()
@@ -96,12 +91,7 @@ class Harness:
         self.command_pub.publish(msg)
 
     def call(self, srv_type, name, request):
-        client = self.tester.create_client(srv_type, name)
-        assert self.wait_for(client.service_is_ready), name
-        future = client.call_async(request)
-        assert self.wait_for(future.done), name
-        self.tester.destroy_client(client)
-        return future.result()
+        return call(self.executor, self.tester, srv_type, name, request, timeout=5.0)
 
     def accepted(self, n):
         return self.wait_for(lambda: self.sim.stepper.accepted_commands >= n)
@@ -160,9 +150,14 @@ def test_watchdog_zeroes_the_voltages(harness):
     assert h.accepted(1)
     assert h.wait_for(lambda: h.sim.device.v1 == OUTSIDE[0])
     assert h.wait_for(lambda: h.sim.stepper.watchdog_tripped, timeout=2.0)
-    h.spin_for(0.05)
     v1, v2 = DEAD_ZONE_FIELDS.index('v1'), DEAD_ZONE_FIELDS.index('v2')
-    assert (h.dead_zone[-1].data[v1], h.dead_zone[-1].data[v2]) == (0.0, 0.0)
+    # The states published before the trip may still be on their way on a busy
+    # machine: wait for the subscriber to catch up, then every later one is 0 V.
+    assert h.wait_for(lambda: (h.dead_zone[-1].data[v1], h.dead_zone[-1].data[v2])
+                      == (0.0, 0.0), timeout=5.0)
+    seen = len(h.dead_zone)
+    h.spin_for(0.05)
+    assert all((m.data[v1], m.data[v2]) == (0.0, 0.0) for m in h.dead_zone[seen:])
     assert h.sim.stats()['watchdog'] is True
 
 
@@ -252,13 +247,24 @@ def test_pause_and_reset(harness):
     count = h.sim.device.step_count
     h.spin_for(0.1)
     assert h.sim.device.step_count == count
+    t = h.sim.device.t
     response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
     assert response.success, response.message
-    assert (h.sim.device.x, h.sim.device.t) == (0.01, 0.0)
+    # The state is reset; sim time (and /clock) runs on by default (reset_time false).
+    assert (h.sim.device.x, h.sim.device.t) == (0.01, t)
     assert h.sim.stepper.voltages == (0.0, 0.0)
     assert h.call(SetBool, 'corexy_sim/set_paused', SetBool.Request(data=False)).success
     assert h.wait_for(lambda: h.sim.device.step_count > 10)
     assert h.sim.device.x == 0.01
+    assert h.poses[-1].header.stamp.sec * 1e9 + h.poses[-1].header.stamp.nanosec > t * 1e9
+
+
+def test_reset_time_sets_sim_time_back_to_zero(harness):
+    h = harness(reset_time=True)
+    assert h.wait_for(lambda: h.sim.device.t > 0.05)
+    response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
+    assert response.success and 'set back to 0' in response.message
+    assert h.sim.device.t < 0.05
 
 
 def test_publish_clock(harness):
@@ -313,9 +319,348 @@ def test_encoder_quantizes_the_published_motor_angles_and_pose(harness):
     step = 2.0 * math.pi / counts
     r = h.sim.device.params.pulley_radius
     for msg in joints[-20:]:
-        for theta in msg.position:
+        for theta in msg.position[:2]:  # the motors (the axes follow from them)
             assert abs(theta / step - round(theta / step)) < 1e-6
     # The pose is computed from the quantized angles (Eqs. 11-12): a multiple of r step / 2.
     x = h.poses[-1].pose.position.x
     assert abs(x / (r * step / 2.0) - round(x / (r * step / 2.0))) < 1e-6
     assert abs(x - h.sim.device.x) < 0.5  # and still the device's position, roughly
+
+
+def test_publishers_offer_the_qos_of_the_topic_table(harness):
+    from corexy_sim.ros.topics import full_name, PUBLISHED
+    h = harness(publish_clock=True)
+    offered = {p.topic_name: p.qos_profile for p in h.sim.publishers}
+    for t in PUBLISHED:
+        qos = offered[full_name(t.name)]
+        assert (qos.history.name, qos.depth, qos.reliability.name, qos.durability.name) == (
+            t.qos.history.upper(), t.qos.depth, t.qos.reliability.upper(),
+            t.qos.durability.upper()), t.name
+
+
+def test_every_setter_named_by_a_spec_exists_on_the_node(harness):
+    import operator
+    from corexy_sim.ros.node_params import NODE_PARAMETERS
+    h = harness()
+    for name, spec in NODE_PARAMETERS.items():
+        if spec.apply:
+            assert callable(operator.attrgetter(spec.apply)(h.sim)), name
+        assert h.sim.describe_parameter(name).description == spec.describe(), name
+
+# -- simulation_interfaces, deterministic closed loop, fast mode, naming ------------------
+
+
+def _sim_interfaces():
+    return pytest.importorskip('simulation_interfaces.srv',
+                               reason='simulation_interfaces is not built/installed')
+
+
+def test_simulation_interfaces_constants_are_the_standards():
+    _sim_interfaces()
+    from corexy_sim.ros import sim_control as sc
+    from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures
+    from simulation_interfaces.srv import ResetSimulation, SetSimulationState
+    for cls in (Result, SimulationState, SimulatorFeatures, ResetSimulation.Request,
+                SetSimulationState.Response):
+        for name in dir(cls):
+            if name.isupper() and hasattr(sc, name):
+                assert getattr(sc, name) == getattr(cls, name), name
+    assert sc.STATE_PAUSED == SimulationState.STATE_PAUSED
+    assert sc.SCOPE_STATE == ResetSimulation.Request.SCOPE_STATE
+
+
+def test_simulation_interfaces_state_reset_and_steps(harness):
+    srv = _sim_interfaces()
+    from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures
+    h = harness(publish_clock=True)
+    from rosgraph_msgs.msg import Clock
+    clocks = []
+    h.tester.create_subscription(Clock, '/clock', clocks.append, 1000)
+    features = h.call(srv.GetSimulatorFeatures, 'corexy_sim/get_simulator_features',
+                      srv.GetSimulatorFeatures.Request()).features.features
+    assert SimulatorFeatures.STEP_SIMULATION_MULTIPLE in features
+    assert SimulatorFeatures.SIMULATION_RESET_SPAWNED not in features
+
+    def state():
+        return h.call(srv.GetSimulationState, 'corexy_sim/get_simulation_state',
+                      srv.GetSimulationState.Request()).state.state
+
+    def set_state(target):
+        request = srv.SetSimulationState.Request()
+        request.state.state = target
+        return h.call(srv.SetSimulationState, 'corexy_sim/set_simulation_state',
+                      request).result
+
+    assert state() == SimulationState.STATE_PLAYING
+    step = srv.StepSimulation.Request(steps=5)
+    result = h.call(srv.StepSimulation, 'corexy_sim/step_simulation', step).result
+    assert result.result == Result.RESULT_INCORRECT_STATE and result.error_message
+    h.command(OUTSIDE)
+    assert h.accepted(1)
+    assert h.wait_for(lambda: h.sim.device.x > 1e-3)
+    assert set_state(SimulationState.STATE_PAUSED).result == Result.RESULT_OK
+    assert state() == SimulationState.STATE_PAUSED
+    h.spin_for(0.05)
+    count, received = h.sim.device.step_count, len(h.poses)
+    h.spin_for(0.1)
+    assert h.sim.device.step_count == count  # paused: nothing steps
+    result = h.call(srv.StepSimulation, 'corexy_sim/step_simulation',
+                    srv.StepSimulation.Request(steps=25)).result
+    assert result.result == Result.RESULT_OK, result.error_message
+    assert h.sim.device.step_count == count + 25
+    assert h.wait_for(lambda: len(h.poses) == received + 25)
+    # Reset the state only: the collar at rest at the start, sim time and /clock run on.
+    t = h.sim.device.t
+    request = srv.ResetSimulation.Request(scope=srv.ResetSimulation.Request.SCOPE_STATE)
+    result = h.call(srv.ResetSimulation, 'corexy_sim/reset_simulation', request).result
+    assert result.result == Result.RESULT_OK
+    assert (h.sim.device.x, h.sim.device.t) == (0.0, t)
+    # Time: back to 0, and /clock with it.
+    request = srv.ResetSimulation.Request(scope=srv.ResetSimulation.Request.SCOPE_TIME)
+    assert h.call(srv.ResetSimulation, 'corexy_sim/reset_simulation',
+                  request).result.result == Result.RESULT_OK
+    assert h.sim.device.t == 0.0
+    h.call(srv.StepSimulation, 'corexy_sim/step_simulation', srv.StepSimulation.Request(steps=3))
+    assert h.wait_for(lambda: clocks and clocks[-1].clock.sec == 0
+                      and clocks[-1].clock.nanosec == 3_000_000)
+    request = srv.ResetSimulation.Request(scope=srv.ResetSimulation.Request.SCOPE_SPAWNED)
+    assert h.call(srv.ResetSimulation, 'corexy_sim/reset_simulation',
+                  request).result.result == Result.RESULT_FEATURE_UNSUPPORTED
+    assert set_state(SimulationState.STATE_STOPPED).result == Result.RESULT_OK
+    assert state() == SimulationState.STATE_STOPPED
+    assert set_state(SimulationState.STATE_STOPPED).result == \
+        srv.SetSimulationState.Response.ALREADY_IN_TARGET_STATE
+    assert set_state(SimulationState.STATE_PLAYING).result == Result.RESULT_OK
+    assert h.wait_for(lambda: h.sim.device.step_count > 10)
+    # The node's own services still work alongside.
+    assert h.call(SetBool, 'corexy_sim/set_paused', SetBool.Request(data=True)).success
+    assert state() == SimulationState.STATE_PAUSED
+
+
+def test_simulate_steps_action_with_feedback_and_cancel(harness):
+    _sim_interfaces()
+    from rclpy.action import ActionClient
+    from simulation_interfaces.action import SimulateSteps
+    from simulation_interfaces.msg import Result
+    h = harness(lockstep=True)
+    client = ActionClient(h.tester, SimulateSteps, 'corexy_sim/simulate_steps')
+    assert h.wait_for(client.server_is_ready)
+    feedback = []
+    goal = client.send_goal_async(SimulateSteps.Goal(steps=450),
+                                  feedback_callback=lambda f: feedback.append(f.feedback))
+    assert h.wait_for(goal.done)
+    handle = goal.result()
+    assert handle.accepted
+    result = handle.get_result_async()
+    assert h.wait_for(result.done, timeout=10.0)
+    assert result.result().result.result.result == Result.RESULT_OK
+    assert h.sim.device.step_count == 450
+    assert h.wait_for(lambda: feedback and feedback[-1].remaining_steps == 0)
+    assert feedback[-1].completed_steps == 450 and len(feedback) >= 4
+    # A long goal canceled on the way stops early.
+    goal = client.send_goal_async(SimulateSteps.Goal(steps=10_000_000))
+    assert h.wait_for(goal.done)
+    handle = goal.result()
+    assert h.wait_for(lambda: h.sim.device.step_count > 1000)
+    cancel = handle.cancel_goal_async()
+    assert h.wait_for(cancel.done)
+    result = handle.get_result_async()
+    assert h.wait_for(result.done, timeout=10.0)
+    assert 1000 < h.sim.device.step_count < 10_000_000
+    client.destroy()
+
+
+def test_step_on_command_closed_loop_is_bit_identical(harness):
+    from corexy_sim.ros.p_controller import PController
+    h = harness(lockstep=True, lockstep_steps=4, step_on_command=True, command_timeout=0.0)
+    runs = []
+    for run in range(2):
+        controller = PController(context=h.context, parameter_overrides=[
+            Parameter('lockstep', value=True), Parameter('control_period', value=0.004),
+            Parameter('goal_x', value=0.05), Parameter('goal_y', value=-0.03)])
+        h.executor.add_node(controller)
+        start = len(h.poses)
+        assert h.wait_for(lambda: len(h.poses) - start >= 1200, timeout=30.0)
+        h.executor.remove_node(controller)
+        controller.destroy_node()
+        h.spin_for(0.1)  # the last period's states
+        runs.append([(p.pose.position.x, p.pose.position.y) for p in h.poses[start:]][:1200])
+        assert controller.resends == 0
+        response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
+        assert response.success
+    assert runs[0] == runs[1]
+    assert abs(runs[0][-1][0] - 0.05) < 0.01 and abs(runs[0][-1][1] + 0.03) < 0.01
+
+
+def test_as_fast_as_possible_runs_ahead_of_the_clock_and_drops_nothing(harness):
+    from rosgraph_msgs.msg import Clock
+    h = harness(as_fast_as_possible=True, publish_clock=True, command_timeout=0.0)
+    clocks = []
+    h.tester.create_subscription(Clock, '/clock', clocks.append, 1000)
+    h.command(OUTSIDE)
+    start_steps, start = h.sim.stepper.steps, time.monotonic()
+    h.spin_for(1.0)
+    steps = h.sim.stepper.steps - start_steps
+    elapsed = time.monotonic() - start
+    t_end = h.sim.device.t
+    # Ahead of the wall clock, which real-time stepping never is.  By how much depends
+    # on the machine and its load, and here the test's own subscriptions share the
+    # process (and the GIL) with the stepping: bench/measure_node.py --fast measures it.
+    assert steps * 0.001 > 1.02 * elapsed
+    assert h.sim.stepper.dropped_steps == 0
+    # /clock follows the steps (the subscriber here may lag behind, not the sim).
+    assert h.wait_for(lambda: clocks and clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9
+                      >= t_end, timeout=10.0)
+    stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))  # /clock advances, step by step
+    assert h.accepted(1)  # commands still get in between chunks
+
+
+def test_diagnostics_status_is_named_by_the_full_node_name(harness):
+    from diagnostic_msgs.msg import DiagnosticArray
+    h = harness(namespace='machine_1', diagnostics_period=0.1)
+    names = []
+    h.tester.create_subscription(
+        DiagnosticArray, '/diagnostics',
+        lambda a: names.extend(s.name for s in a.status), 10)
+    assert h.wait_for(lambda: names)
+    assert set(names) == {'/machine_1/corexy_sim'}
+
+
+_BLOCK_SIM_INTERFACES = """
+import importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] == 'simulation_interfaces':
+            raise ImportError('blocked: ' + name)
+sys.meta_path.insert(0, Block())
+from corexy_sim.ros.node import main
+main(sys.argv[1:])
+"""
+
+
+def test_node_starts_without_simulation_interfaces_and_says_what_is_off(harness):
+    # The package blocked from import, as where it is not installed.
+    import os
+    import signal
+    proc = subprocess.Popen([sys.executable, '-c', _BLOCK_SIM_INTERFACES, '--ros-args', '-r',
+                             '__ns:=/no_sim_interfaces'], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+    try:
+        h = harness(namespace='no_sim_interfaces_tester')
+        client = h.tester.create_client(Trigger, '/no_sim_interfaces/corexy_sim/reset')
+        assert h.wait_for(client.service_is_ready, timeout=20.0)
+        future = client.call_async(Trigger.Request())
+        assert h.wait_for(future.done) and future.result().success
+        names = [n for n, _ in h.tester.get_service_names_and_types()
+                 if n.startswith('/no_sim_interfaces/')]
+        assert not any('simulation' in n for n in names), names
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    assert 'simulation_interfaces is not installed' in out and 'step_simulation' in out, out
+    assert proc.returncode == 0, out
+
+
+# -- the JointState (ros2_control JointStateTopicSystem) protocol -------------------------
+
+def joint_command(names, effort, position=()):
+    from sensor_msgs.msg import JointState
+    msg = JointState()
+    msg.name = list(names)
+    msg.effort = [float(v) for v in effort]
+    msg.position = [float(v) for v in position]
+    return msg
+
+
+def joint_command_publisher(h, topic='joint_commands'):
+    from sensor_msgs.msg import JointState
+    # As JointStateTopicSystem publishes: rclcpp::QoS(1), reliable, volatile.
+    pub = h.tester.create_publisher(JointState, topic, 1)
+    assert h.wait_for(lambda: pub.get_subscription_count() > 0)
+    return pub
+
+
+def test_joint_state_commands_drive_the_motors_by_name(harness):
+    h = harness()
+    pub = joint_command_publisher(h)
+    pub.publish(joint_command(['motor_2', 'motor_1'], [2.0, 3.0]))
+    assert h.accepted(1)
+    assert h.wait_for(lambda: (h.sim.device.v1, h.sim.device.v2) == (3.0, 2.0))
+    # |v1 + v2| = 5 V > 2.80 V: the collar leaves the dead zone along +x.
+    assert h.wait_for(lambda: h.poses and h.poses[-1].pose.position.x > 1e-3)
+    pub.publish(joint_command(['motor_2'], [3.0]))  # motor_1 keeps its 3 V
+    assert h.accepted(2)
+    assert h.wait_for(lambda: (h.sim.device.v1, h.sim.device.v2) == (3.0, 3.0))
+
+
+def test_bad_joint_state_commands_are_rejected_with_the_array_ones(harness):
+    h = harness(command_timeout=0.0)
+    pub = joint_command_publisher(h)
+    pub.publish(joint_command(['motor_1', 'motor_2'], INSIDE))
+    assert h.accepted(1)
+    bad = (joint_command(['motor_1', 'motor_2'], [math.nan, 1.0]),
+           joint_command(['motor_1', 'motor_2'], [1.0]),
+           joint_command(['motor_1', 'motor_2', 'gantry_y', 'collar_x'], [1.0, 1.0]),
+           joint_command(['motor_1', 'motor_2'], [1.0, 1.0], position=[0.0, 0.0]))
+    for msg in bad:
+        pub.publish(msg)
+        h.spin_for(0.02)
+    h.command([math.inf, 0.0])
+    assert h.wait_for(lambda: h.sim.stepper.rejected_commands == 5)
+    h.spin_for(0.05)
+    assert (h.sim.device.v1, h.sim.device.v2) == tuple(INSIDE)
+    assert h.sim.stats()['accepted_commands'] == 1
+
+
+def test_joint_states_carry_motors_and_axes_aligned(harness):
+    from sensor_msgs.msg import JointState
+    h = harness()
+    joints = []
+    h.tester.create_subscription(JointState, 'joint_states', joints.append, 100)
+    h.command([3.0, 1.0])
+    assert h.wait_for(lambda: joints and joints[-1].position[3] > 1e-3 and h.poses)
+    msg = joints[-1]
+    assert list(msg.name) == ['motor_1', 'motor_2', 'gantry_y', 'collar_x']
+    assert len(msg.position) == len(msg.velocity) == len(msg.effort) == 4
+    r = h.sim.device.params.pulley_radius
+    theta_1, theta_2, y, x = msg.position
+    assert x == pytest.approx(r * (theta_1 + theta_2) / 2.0, rel=1e-9)
+    assert y == pytest.approx(r * (theta_1 - theta_2) / 2.0, rel=1e-9)
+    assert list(msg.effort[:2]) == [3.0, 1.0]
+    assert math.isnan(msg.effort[2]) and math.isnan(msg.effort[3])
+    pose = next(p for p in reversed(h.poses) if p.header.stamp == msg.header.stamp)
+    assert (pose.pose.position.x, pose.pose.position.y) == (x, y)
+
+
+def test_joint_topic_names_are_parameters(harness):
+    from sensor_msgs.msg import JointState
+    h = harness(joint_commands_topic='sim/joint_commands', joint_states_topic='sim/joint_states')
+    joints = []
+    h.tester.create_subscription(JointState, 'sim/joint_states', joints.append, 100)
+    pub = joint_command_publisher(h, 'sim/joint_commands')
+    pub.publish(joint_command(['motor_1', 'motor_2'], [3.0, 3.0]))
+    assert h.accepted(1)
+    assert h.wait_for(lambda: joints and joints[-1].effort[0] == 3.0)
+
+    def topics():
+        return {name for name, _ in h.sim.get_publisher_names_and_types_by_node(
+            'corexy_sim', '/')}
+    # The graph may still hold the entry of an earlier test's /corexy_sim for a moment.
+    assert h.wait_for(lambda: '/sim/joint_states' in topics())
+    assert '/joint_states' not in topics()
+
+
+def test_stamped_joint_commands_report_their_latency(harness):
+    h = harness()
+    pub = joint_command_publisher(h)
+    for _ in range(5):
+        msg = joint_command(['motor_1', 'motor_2'], [0.5, 0.5])
+        msg.header.stamp = h.tester.get_clock().now().to_msg()  # the system clock
+        pub.publish(msg)
+        h.spin_for(0.02)
+    assert h.wait_for(lambda: h.sim.stats()['command_latency_count'] >= 3)
+    stats = h.sim.stats()
+    # From the stamp to the first tick stepping with it: at most a timer period plus
+    # the delivery, here well under 0.1 s even on a loaded machine.
+    assert 0.0 <= stats['command_latency_mean'] <= stats['command_latency_max'] < 0.1
