@@ -128,11 +128,18 @@ class BatchDevices:
                 raise InputError(f'initial {name} of devices {_first(bad)}', a[bad][:10].tolist(),
                                  'must be finite and within the travel limits')
             pos[name] = a
+        with np.errstate(over='ignore'):
+            theta_1 = (pos['x'] + pos['y']) / c.radius
+            theta_2 = (pos['x'] - pos['y']) / c.radius
+        bad = ~(np.isfinite(theta_1) & np.isfinite(theta_2))
+        if bad.any():
+            raise InputError(f'initial (x, y) of devices {_first(bad)}',
+                             np.stack([pos['x'], pos['y']], axis=1)[bad][:10].tolist(),
+                             'gives motor angles (x +- y)/r beyond the float range')
         self.x, self.y = pos['x'], pos['y']
         self.dx = np.zeros(n)
         self.dy = np.zeros(n)
-        self.theta_1 = (self.x + self.y) / c.radius
-        self.theta_2 = (self.x - self.y) / c.radius
+        self.theta_1, self.theta_2 = theta_1, theta_2
         self.v1 = np.zeros(n)
         self.v2 = np.zeros(n)
         self.friction_x = np.zeros(n)

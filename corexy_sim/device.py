@@ -175,7 +175,8 @@ class CoreXYDevice:
         """
         Put the collar at rest at (x, y) [m], time zero, voltages zero.
 
-        :raises InputError: if x or y is not finite or lies outside the travel limits.
+        :raises InputError: if x or y is not finite, lies outside the travel limits or
+            gives motor angles beyond the float range (nothing changes then).
         """
         p = self.params
         for name, value, low, high in (('x', x, p.x_min, p.x_max), ('y', y, p.y_min, p.y_max)):
@@ -184,12 +185,16 @@ class CoreXYDevice:
             if not low <= value <= high:
                 raise InputError(f'initial {name}', value,
                                  f'must lie in [{low!r}, {high!r}] (the travel limits)')
+        r = p.pulley_radius
+        theta_1, theta_2 = (float(x) + float(y)) / r, (float(x) - float(y)) / r
+        if theta_1 - theta_1 != 0.0 or theta_2 - theta_2 != 0.0:
+            raise InputError('initial (x, y)', (x, y), 'gives motor angles (x +- y)/r beyond '
+                             'the float range')
         self.t = self._t_base = 0.0
         self.step_count = self._steps_since_base = 0
         self.x, self.y = float(x), float(y)
         self.dx = self.dy = self.ax = self.ay = 0.0
-        r = p.pulley_radius
-        self.theta_1, self.theta_2 = (self.x + self.y) / r, (self.x - self.y) / r
+        self.theta_1, self.theta_2 = theta_1, theta_2
         self.v1_command = self.v2_command = self.v1 = self.v2 = 0.0
         self.i1 = self.i2 = 0.0
         self.tau_x = self.tau_y = 0.0

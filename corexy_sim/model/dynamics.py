@@ -112,6 +112,12 @@ _FRICTION = {
 }
 
 
+def _quotient(num: float, den: float) -> float:
+    if den == 0.0:
+        return 0.0 if num == 0.0 else math.inf
+    return num / den
+
+
 def derived_quantities(p: CoreXYParams):
     """
     Return the coefficients a step computes from ``p``, with the parameters they come from.
@@ -122,16 +128,25 @@ def derived_quantities(p: CoreXYParams):
     caps = group_capacities(p)
     cx, cy, cu, cw = caps
     every = tuple(n for names in _FRICTION.values() for n in names)
+    # r R can underflow to 0.0 for tiny positive r and R: judge the quotient, not a crash.
+    r_times_r = p.pulley_radius * p.motor_resistance
     out = [('time step T', p.time_step, 's', ('time_step',), False),
            ("M_11 = m r + 8 J'/r + 2 J/r", mx, 'kg m', _MASS_X, False),
            ("M_22 = (M + m) r + 4 J'/r + 2 J/r", my, 'kg m', _MASS_Y, False),
            ('input gain Kt/R', input_gain(p), 'N m/V', _GAIN, False),
            ('1/R', 1.0 / p.motor_resistance, '1/ohm', ('motor_resistance',), False),
            ('1/r', 1.0 / p.pulley_radius, '1/m', ('pulley_radius',), False),
-           ('damping |C| = 2 Kt Ke/(r R)', -damping_coefficient(p), 'N s', _DAMPING, True),
-           ('back-EMF current gain Ke/(r R)',
-            p.back_emf_constant / (p.pulley_radius * p.motor_resistance), 'A s/m', _EMF,
-            True)]
+           ('damping |C| = 2 Kt Ke/(r R)',
+            _quotient(2.0 * p.torque_constant * p.back_emf_constant, r_times_r), 'N s',
+            _DAMPING, True),
+           ('back-EMF current gain Ke/(r R)', _quotient(p.back_emf_constant, r_times_r),
+            'A s/m', _EMF, True)]
+    # The motor angles (x +- y)/r of a collar anywhere within finite travel limits.
+    for name in ('x_min', 'x_max', 'y_min', 'y_max'):
+        limit = getattr(p, name)
+        if math.isfinite(limit):
+            out.append((f'motor angle at the travel limit, |{name}|/r',
+                        abs(limit) / p.pulley_radius, 'rad', (name, 'pulley_radius'), True))
     for g, c in zip('xyuw', caps):
         out.append((f'static capacity c_{g}', c, 'N m', _FRICTION[g], True))
     # The sums the solvers and the dead zone form (torque bounds, octagon facets).

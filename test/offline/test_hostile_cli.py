@@ -32,8 +32,8 @@ import subprocess
 import sys
 import time
 
-from corexy_sim.model.params import PARAMETER_NAMES
-from corexy_sim.offline import cli
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.offline import cli, runner
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -363,8 +363,10 @@ def test_cli_run_property(tmp_path_factory, changes, shape, v, solver):
     if code == 2:
         assert not out.exists()
         return
-    data = np.genfromtxt(out / 'trajectory.csv', delimiter=',', names=True)
-    assert len(data) == 20
+    data = np.atleast_1d(np.genfromtxt(out / 'trajectory.csv', delimiter=',', names=True))
+    # 0.02 s of steps: 20 at the default T = 1 ms, fewer where the example changes T.
+    time_step = float(changes.get('time_step', CoreXYParams().time_step))
+    assert len(data) == runner.step_count(0.02, time_step)
     assert np.all(np.isfinite(data.view((float, len(data.dtype)))))
     store = get_typestore(Stores.ROS2_JAZZY)
     from corexy_sim.ros.joints import MOTOR_JOINTS
