@@ -315,22 +315,12 @@ def _extreme():
                      st.floats(allow_nan=False, allow_infinity=False), st.floats(1e-3, 1e3))
 
 
-#: The only NaN by design: the prismatic axes' effort in joint_states (no force sensor on
-#: the axes; JointStateTopicSystem skips non-finite values, and the axes have no effort
-#: state interface it could write a number to).  Entries [2:] of the joint order.
-NAN_BY_DESIGN = {'/joint_states.effort': slice(2, None)}
-
-
 def _finite_fields(msg, path='msg'):
     # Every number in a deserialized message (dataclasses, lists, numpy arrays).
     if isinstance(msg, float):
         assert math.isfinite(msg), path
     elif isinstance(msg, np.ndarray):
         if msg.dtype.kind == 'f':
-            unknown = NAN_BY_DESIGN.get(path)
-            if unknown is not None:
-                assert np.all(np.isnan(msg[unknown])), path
-                msg = np.delete(msg, np.arange(len(msg))[unknown])
             assert np.all(np.isfinite(msg)), path
     elif isinstance(msg, (list, tuple)):
         for k, item in enumerate(msg):
