@@ -39,7 +39,9 @@ class DeviceState:
     A snapshot of the device after a step, SI units.
 
     Angles [rad] and rates [rad/s] are the motors' (theta_1, theta_2); torques
-    tau_x, tau_y are the generalized input B v [N m] (Eq. 50); friction_x,
+    tau_x, tau_y are the generalized input B v [N m] (Eq. 50) and force_x,
+    force_y the same as the belt force the motors apply along x and y,
+    (B v) / r [N] (the article multiplies every force by r); friction_x,
     friction_y the generalized friction (and end-stop) force [N m] of the last
     step; motor_torque_k = Kt i_k [N m].
     """
@@ -66,6 +68,8 @@ class DeviceState:
     motor_torque_2: float
     tau_x: float
     tau_y: float
+    force_x: float
+    force_y: float
     friction_x: float
     friction_y: float
     saturated: bool
@@ -305,6 +309,16 @@ class CoreXYDevice:
     def omega_2(self) -> float:
         """Motor 2 rate [rad/s]."""
         return (self.dx - self.dy) / self._coef.radius
+
+    @property
+    def force_x(self) -> float:
+        """Belt force the motors apply along x, tau_x / r [N] (the axis' effort)."""
+        return self.tau_x / self._coef.radius
+
+    @property
+    def force_y(self) -> float:
+        """Belt force the motors apply along y, tau_y / r [N] (the axis' effort)."""
+        return self.tau_y / self._coef.radius
 
     @property
     def motor_torque_1(self) -> float:

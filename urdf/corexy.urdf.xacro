@@ -214,10 +214,14 @@
       <joint name="gantry_y">
         <state_interface name="position"><param name="initial_value">${y0}</param></state_interface>
         <state_interface name="velocity"><param name="initial_value">0.0</param></state_interface>
+        <!-- effort: the belt force the motors apply along the axis [N] -->
+        <state_interface name="effort"><param name="initial_value">0.0</param></state_interface>
       </joint>
       <joint name="collar_x">
         <state_interface name="position"><param name="initial_value">${x0}</param></state_interface>
         <state_interface name="velocity"><param name="initial_value">0.0</param></state_interface>
+        <!-- effort: the belt force the motors apply along the axis [N] -->
+        <state_interface name="effort"><param name="initial_value">0.0</param></state_interface>
       </joint>
     </ros2_control>
   </xacro:if>

@@ -109,11 +109,12 @@ def joint_state_values(state: Any) -> Tuple[Tuple[float, ...], Tuple[float, ...]
     Motors: angle theta_k [rad], rate omega_k [rad/s], effort the applied
     voltage v_k [V] (after saturation: what the hardware interface's effort
     state must mean for its command of the same name).  Axes: the gantry's y and
-    the collar's x [m], [m/s]; their effort is NaN (no force sensor on the axes).
+    the collar's x [m], [m/s], and as effort the belt force the motors apply
+    along the axis, (B v) / r [N] (``force_y``, ``force_x``).
 
     :param state: a device or :class:`~corexy_sim.device.DeviceState` (or a
         measured state)
     """
     return ((state.theta_1, state.theta_2, state.y, state.x),
             (state.omega_1, state.omega_2, state.dy, state.dx),
-            (state.v1, state.v2, math.nan, math.nan))
+            (state.v1, state.v2, state.force_y, state.force_x))

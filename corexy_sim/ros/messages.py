@@ -31,7 +31,6 @@ can be published: a :class:`~corexy_sim.device.CoreXYDevice` itself (no copy per
 step) or a snapshot.
 """
 
-import math
 from typing import Any, Callable, NamedTuple, Sequence, Tuple
 
 from corexy_sim.ros.joints import JOINT_NAMES, MOTOR_JOINTS
@@ -173,9 +172,6 @@ class MessageSet:
         self.joint_states.position = backend.float_array(len(JOINT_NAMES))
         self.joint_states.velocity = backend.float_array(len(JOINT_NAMES))
         self.joint_states.effort = backend.float_array(len(JOINT_NAMES))
-        # No force sensor on the axes: their effort stays NaN (JointStateTopicSystem
-        # skips non-finite values; the axes have no effort state interface).
-        self.joint_states.effort[2] = self.joint_states.effort[3] = math.nan
         self.motor_currents = _label_array(backend, MOTOR_NAMES)
         self.dead_zone = _label_array(backend, DEAD_ZONE_FIELDS)
         self.clock = new(CLOCK_TYPE)
@@ -210,6 +206,9 @@ class MessageSet:
         # motor_currents.
         effort[0] = state.v1
         effort[1] = state.v2
+        # The axes: the motors' belt force along them [N] (a state interface only).
+        effort[2] = state.force_y
+        effort[3] = state.force_x
         currents = self.motor_currents.data
         currents[0] = state.i1
         currents[1] = state.i2

@@ -121,8 +121,8 @@ TOPICS: Tuple[Topic, ...] = (
           name_parameter='joint_commands_topic'),
     Topic('joint_states', JOINT_STATE_TYPE, 'out', PER_STEP_QOS, 'every step',
           '`motor_1`, `motor_2`: angle [rad], rate [rad/s], effort = applied voltage [V]; '
-          '`gantry_y`, `collar_x`: y, x [m], [m/s], effort NaN (name: parameter '
-          '`joint_states_topic`)',
+          '`gantry_y`, `collar_x`: y, x [m], [m/s], effort = the belt force the motors '
+          'apply along the axis, (B v)/r [N] (name: parameter `joint_states_topic`)',
           attribute='joint_states', name_parameter='joint_states_topic'),
     Topic('motor_currents', ARRAY_TYPE, 'out', PER_STEP_QOS, 'every step',
           '[i1, i2] [A]; `layout.dim[0].label` "motor_1,motor_2"',

@@ -359,19 +359,9 @@ def test_cli_run_property(tmp_path_factory, changes, shape, v, solver):
     assert len(data) == runner.step_count(0.02, time_step)
     assert np.all(np.isfinite(data.view((float, len(data.dtype)))))
     store = get_typestore(Stores.ROS2_JAZZY)
-    from corexy_sim.ros.joints import MOTOR_JOINTS
     with Reader(out / 'bag') as reader:
         for conn, _, raw in reader.messages():
             msg = store.deserialize_cdr(raw, conn.msgtype)
-            if conn.msgtype == 'sensor_msgs/msg/JointState':
-                # The prismatic axes have no effort state: NaN by design (the topics
-                # table); everything else must be finite.
-                axes = [k for k, name in enumerate(msg.name) if name not in MOTOR_JOINTS]
-                assert axes and np.all(np.isnan(msg.effort[axes])), conn.topic
-                motors = [k for k in range(len(msg.name)) if k not in axes]
-                _finite_fields(msg.effort[motors], conn.topic + '.effort')
-                _finite_fields([msg.position, msg.velocity, msg.header], conn.topic)
-                continue
             _finite_fields(msg, conn.topic)
 
 

@@ -168,8 +168,9 @@ def test_ros2_control_blocks_use_the_topic_system_and_the_node_topics():
             'position', 'velocity', 'effort']
     for joint in blocks['corexy_axes'].findall('joint'):
         assert joint.findall('command_interface') == []
+        # effort: the motors' belt force along the axis [N], finite like every state.
         assert [s.get('name') for s in joint.findall('state_interface')] == [
-            'position', 'velocity']
+            'position', 'velocity', 'effort']
     assert [j.get('name') for j in motors.findall('joint')] == list(MOTOR_JOINTS)
     assert [j.get('name') for j in blocks['corexy_axes'].findall('joint')] == list(AXIS_JOINTS)
 

@@ -156,9 +156,12 @@ def test_joint_state_values_follow_the_kinematics():
     omega_1, omega_2, dy, dx = velocity
     assert (dx, dy) == (dev.dx, dev.dy)
     assert r * (omega_1 + omega_2) / 2.0 == pytest.approx(dx, rel=1e-12, abs=1e-15)
-    # The motors' effort is the applied (saturated) voltage, the axes' unknown.
+    # The motors' effort is the applied (saturated) voltage; the axes' the belt force
+    # the motors apply along them, (B v) / r with B = (Kt/R) [[1, 1], [1, -1]] (Eq. 38).
     assert effort[:2] == (5.0, 2.0) == (dev.v1, dev.v2)
-    assert math.isnan(effort[2]) and math.isnan(effort[3])
+    gain = dev.params.torque_constant / dev.params.motor_resistance
+    assert effort[2] == pytest.approx(gain * (5.0 - 2.0) / r, rel=1e-12)
+    assert effort[3] == pytest.approx(gain * (5.0 + 2.0) / r, rel=1e-12)
     assert JOINT_NAMES[:2] == MOTOR_JOINTS and JOINT_NAMES[2:] == AXIS_JOINTS
 
 
@@ -175,5 +178,6 @@ def test_the_published_joint_state_is_joint_state_values_and_serializes():
     position, velocity, effort = joint_state_values(dev)
     np.testing.assert_array_equal(msg.position, position)
     np.testing.assert_array_equal(msg.velocity, velocity)
-    np.testing.assert_array_equal(msg.effort, effort)  # NaN == NaN for assert_array_equal
+    np.testing.assert_array_equal(msg.effort, effort)
+    assert np.all(np.isfinite(msg.effort))
     assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == round(dev.t * 1e9)

@@ -628,7 +628,10 @@ def test_joint_states_carry_motors_and_axes_aligned(harness):
     assert x == pytest.approx(r * (theta_1 + theta_2) / 2.0, rel=1e-9)
     assert y == pytest.approx(r * (theta_1 - theta_2) / 2.0, rel=1e-9)
     assert list(msg.effort[:2]) == [3.0, 1.0]
-    assert math.isnan(msg.effort[2]) and math.isnan(msg.effort[3])
+    p = h.sim.device.params
+    gain = p.torque_constant / p.motor_resistance
+    assert msg.effort[2] == pytest.approx(gain * (3.0 - 1.0) / r, rel=1e-12)   # gantry_y [N]
+    assert msg.effort[3] == pytest.approx(gain * (3.0 + 1.0) / r, rel=1e-12)   # collar_x [N]
     pose = next(p for p in reversed(h.poses) if p.header.stamp == msg.header.stamp)
     assert (pose.pose.position.x, pose.pose.position.y) == (x, y)
 
