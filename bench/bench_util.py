@@ -29,7 +29,7 @@ import platform
 import statistics
 import sys
 import time
-from typing import Callable, Dict, List, Sequence, Tuple
+from typing import Callable, Dict, List, Tuple
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -169,11 +169,6 @@ def ratio(a: float, b: float) -> float:
     if a is None or b is None or b == 0.0:
         return math.nan
     return a / b
-
-
-def as_list(x: Sequence[float]) -> List[float]:
-    """Return a plain list of floats (for JSON)."""
-    return [float(v) for v in x]
 
 
 def standalone_main(doc: str, key: str, run: Callable[[bool], Dict]) -> None:

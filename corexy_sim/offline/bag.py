@@ -171,8 +171,3 @@ class BagRecorder:
             self._write(DIAGNOSTICS.name, fill_diagnostics(self.backend, device, self.stats,
                                                            name=self.node_name,
                                                            hardware_id=self.node_name), ns)
-
-
-def message_types() -> Dict[str, str]:
-    """Return {relative topic name: message type} of every recorded topic."""
-    return {t.name: t.msg_type for t in PUBLISHED}

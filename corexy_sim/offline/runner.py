@@ -112,16 +112,6 @@ class Trajectory:
         """All columns as floats, shape (n, len(COLUMNS))."""
         return np.column_stack([self._cols[c].astype(float) for c in COLUMNS])
 
-    def write_csv(self, path: str, digits: int = 12) -> None:
-        """
-        Write the rows as CSV with a header line of :data:`COLUMNS`.
-
-        :param path: the file to write
-        :param digits: significant digits of the float columns
-        """
-        with CsvSink(path, digits) as sink:
-            sink(0, self._cols)
-
 
 class CsvSink:
     """

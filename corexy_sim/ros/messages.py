@@ -67,11 +67,6 @@ def set_stamp(stamp: Any, ns: int) -> None:
     stamp.nanosec = nsec
 
 
-def dead_zone_values(state: Any) -> Tuple[float, ...]:
-    """Return the :data:`DEAD_ZONE_FIELDS` of a state as floats (booleans as 1.0 / 0.0)."""
-    return tuple(float(getattr(state, name)) for name in DEAD_ZONE_FIELDS)
-
-
 class Backend(NamedTuple):
     """
     How to make messages for one ROS client.
