@@ -276,7 +276,7 @@ def markdown(results, figure=None, heading='##'):
             'that changes direction every 10 ms gains less than one that rarely does.', '']
     out += time_step_table(results['time_step'])
     out += ['', f'{heading}# Real-time loop', '',
-            "The node's stepping logic (`RealTimeStepper` from `corexy_sim/realtime.py`) "
+            "The node's stepping logic (`RealTimeStepper` from `corexy_sim/ros/realtime.py`) "
             "driving the zoh solver (the node's default) from a steady timer without ROS; a "
             'command every 10 ms.',
             '']

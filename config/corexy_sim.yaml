@@ -1,5 +1,5 @@
 # Every parameter of the corexy_sim node with its default (docs/readme/node.md).
-# Physical parameters first (SI units, the article's Table 1, MODEL.md), then the
+# Physical parameters first (SI units, the article's Table 1, README: Parameters), then the
 # node's own.  Travel limits: .inf / -.inf disable a limit (YAML infinities).
 # Write doubles with a decimal point (1.0, not 1); integers are accepted too.
 # The key /** matches the node under any namespace and name (sim.launch.py

@@ -26,7 +26,9 @@ fields.  A missing optional library is a :class:`MissingExtra` (an
 from typing import Any
 
 #: How to get the optional libraries of the offline side (scenario files, bags, plots).
-OFFLINE_EXTRA = 'pip install "corexy_sim[offline]"'
+#: corexy_sim is installed from its source folder (it is on no package index), so the
+#: hint names the command that works there.
+OFFLINE_EXTRA = 'pip install ".[offline]" in the corexy_sim source folder'
 
 
 def short_repr(value: Any, limit: int = 60) -> str:

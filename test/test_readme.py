@@ -78,3 +78,34 @@ def test_module_table_matches_the_tree():
     present = {str(p.relative_to(package)) for p in package.rglob('*.py')}
     assert listed == present, (f'missing from the README: {sorted(present - listed)}; '
                                f'not in the tree: {sorted(listed - present)}')
+
+
+def _slug(heading):
+    # GitHub's anchor of a heading: lower case, punctuation dropped, spaces to '-'.
+    return re.sub(r'[^\w\- ]', '', heading.strip().lower()).replace(' ', '-')
+
+
+def test_links_and_anchors_resolve():
+    text = README.read_text(encoding='utf-8')
+    anchors = {_slug(h) for h in re.findall(r'^#+ (.*)$', text, flags=re.M)}
+    dead = [a for a in re.findall(r'\]\(#([^)]+)\)', text) if a not in anchors]
+    dead += [f for f in re.findall(r'\]\((?!#|https?:)([^)]+)\)', text)
+             if not (README.parent / f).exists()]
+    assert not dead, dead
+
+
+def test_every_path_named_exists():
+    # A module, test, script or config named in backquotes is one a reader can open.
+    text = README.read_text(encoding='utf-8')
+    named = set(re.findall(
+        r'`((?:corexy_sim|test|bench|docs|config|scenarios|launch|urdf|security)/[\w./-]+)`',
+        text))
+    missing = sorted(n for n in named if not (README.parent / n).exists())
+    assert not missing, missing
+
+
+def test_missing_extra_hint_is_the_one_the_code_prints():
+    from corexy_sim.errors import OFFLINE_EXTRA
+    text = README.read_text(encoding='utf-8')
+    row = next(line for line in text.splitlines() if line.startswith('| 1 |'))
+    assert f'`{OFFLINE_EXTRA}`' in row, row

@@ -17,11 +17,12 @@
 
 import os
 
+from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.offline.experiments import ACCURACY_EXPERIMENTS, FIGURE_EXPERIMENTS
 import numpy as np
 import pytest
 
-pytest.importorskip('yaml', reason='scenario files need PyYAML: pip install ".[offline]"')
+pytest.importorskip('yaml', reason=f'scenario files need PyYAML: {OFFLINE_EXTRA}')
 
 from corexy_sim.offline import scenario  # noqa: E402, I100 (after the skip)
 

@@ -16,12 +16,13 @@
 
 import os
 
+from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.model import dead_zone
 from corexy_sim.model.friction import group_capacities
 import numpy as np
 import pytest
 
-pytest.importorskip('matplotlib', reason='the figures need matplotlib: pip install ".[offline]"')
+pytest.importorskip('matplotlib', reason=f'the figures need matplotlib: {OFFLINE_EXTRA}')
 
 from corexy_sim.model.dynamics import input_gain  # noqa: E402, I100 (after the skip)
 from corexy_sim.model.params import CoreXYParams  # noqa: E402

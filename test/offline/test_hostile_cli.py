@@ -13,10 +13,10 @@
 # limitations under the License.
 
 """
-Bad input never gets past ``corexy-sim`` (issue 12), through the real CLI.
+Bad input never gets past ``corexy-sim``, through the real CLI (README: Exit status).
 
-A table of hostile and careless command lines, one or more per family of the
-issue, each run as a ``python -m corexy_sim.offline.cli`` subprocess: the exit
+A table of hostile and careless command lines, one or more per family of
+mistakes, each run as a ``python -m corexy_sim.offline.cli`` subprocess: the exit
 status, the one-line message naming the field, the output folder untouched or
 complete, and no temporary folder left.  Termination signals are sent to a real
 run mid-way.  A hypothesis property drives random parameter sets and inputs
@@ -32,6 +32,7 @@ import subprocess
 import sys
 import time
 
+from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
 from corexy_sim.offline import cli, runner
 from hypothesis import given, HealthCheck, settings
@@ -245,7 +246,7 @@ def test_missing_extra_exits_1_with_the_hint_once(tmp_path):
                           '--out', 'out'], cwd=tmp_path, env=env, capture_output=True,
                          text=True, timeout=60)
     assert res.returncode == 1, res.stderr
-    assert res.stderr.count('pip install "corexy_sim[offline]"') == 1, res.stderr
+    assert res.stderr.count(OFFLINE_EXTRA) == 1, res.stderr
     assert 'Traceback' not in res.stderr and not (tmp_path / 'out').exists()
 
 
