@@ -18,7 +18,10 @@ Benchmark: a 60 s offline run without bag or plots, against the bare device loop
 Run ``python3 bench/offline_run.py``.  Prints the wall time of the bare loop
 (``device.step`` for every step, nothing recorded), of ``runner.run`` and of
 the whole ``corexy-sim run`` (scenario, run, CSV), their ratios and the
-machine.  Not a test: the numbers depend on the machine and its load.
+machine, for every registered solver.  The input is the shipped Fig. 6 scenario
+(``scenarios/fig6_circle.yaml``, the experiment of
+:data:`corexy_sim.offline.experiments.FIGURE_EXPERIMENTS`) run for 60 s.  Not a
+test: the numbers depend on the machine and its load.
 """
 
 import os
@@ -32,17 +35,15 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from corexy_sim.device import CoreXYDevice  # noqa: E402, I100 (after the path insert)
 from corexy_sim.offline import cli  # noqa: E402
 from corexy_sim.offline import runner  # noqa: E402
-from corexy_sim.offline import signals  # noqa: E402
+from corexy_sim.offline.experiments import FIGURE_EXPERIMENTS  # noqa: E402
+from corexy_sim.solvers import SOLVERS  # noqa: E402
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 DURATION = 60.0
-SCENARIO = """\
-duration: 60.0
-solver: {solver}
-parameters: {{belt_tension_1: 1.0, belt_tension_2: 1.0}}
-input:
-  circle: {{amplitude: 2.0, frequency: 0.5}}
-"""
+EXPERIMENT = FIGURE_EXPERIMENTS['fig6_circle']
+SCENARIO = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        'scenarios', 'fig6_circle.yaml')
 
 
 def best_of(func, repeat: int = 3) -> float:
@@ -56,28 +57,32 @@ def best_of(func, repeat: int = 3) -> float:
 
 
 def main() -> None:
-    """Time the three variants for both solvers and print a table."""
-    signal = signals.circle(2.0, 0.5)
+    """Time the three variants for every solver and print a table."""
+    signal = EXPERIMENT.signal
+    with open(SCENARIO, encoding='utf-8') as f:
+        base = yaml.safe_load(f)
     n = runner.step_count(DURATION, 0.001)
     volts = signal.sample(0.001 * np.arange(n)).tolist()
     print(f'machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, '
           f'Python {platform.python_version()}, {platform.platform()}')
     print(f'load average: {os.getloadavg()}')
-    print(f'{DURATION:g} s at T = 1 ms ({n} steps), circle input v0 = 2 V')
+    print(f'{DURATION:g} s at T = 1 ms ({n} steps), {EXPERIMENT.description}')
     with tempfile.TemporaryDirectory() as tmp:
-        for solver in ('exact', 'article'):
+        for solver in SOLVERS:
+            params = EXPERIMENT.params()
+
             def bare():
-                dev = CoreXYDevice(solver=solver)
+                dev = CoreXYDevice(params, solver=solver)
                 step = dev.step
                 for v1, v2 in volts:
                     step(v1, v2)
 
             def run():
-                runner.run(CoreXYDevice(solver=solver), signal, DURATION)
+                runner.run(CoreXYDevice(params, solver=solver), signal, DURATION)
 
             path = os.path.join(tmp, f'{solver}.yaml')
-            with open(path, 'w') as f:
-                f.write(SCENARIO.format(solver=solver))
+            with open(path, 'w', encoding='utf-8') as f:
+                yaml.safe_dump(dict(base, duration=DURATION, solver=solver), f)
 
             def whole():
                 code = cli.main(['run', path, '--out', os.path.join(tmp, 'out'), '-q',
