@@ -16,8 +16,9 @@
 Benchmark: peak memory of ``corexy-sim run`` against the simulated duration.
 
 Run ``python3 bench/peak_rss.py`` (1 min, 10 min, 1 h and 10 h of simulated
-time, circle input, T = 1 ms; the 10 h run takes several minutes and writes a
-CSV of about 9 GB into a temporary folder, removed afterwards) or pass
+time, the Fig. 6 circle input of ``scenarios/fig6_circle.yaml``, T = 1 ms; the
+10 h run takes several minutes and writes a CSV of about 9 GB into a temporary
+folder, removed afterwards) or pass
 durations in seconds: ``python3 bench/peak_rss.py 60 600 --bag``.  Each run is
 a separate ``python -m corexy_sim.offline.cli run`` process of this working
 tree; its peak resident set size comes from ``wait4`` (the kernel's
@@ -37,15 +38,11 @@ import time
 
 from bench_util import machine, machine_line, ROOT
 import numpy as np
+import yaml
 
 DURATIONS = (60.0, 600.0, 3600.0, 36000.0)
-SCENARIO = """\
-description: peak RSS benchmark, circle input v0 = 2 V
-duration: {duration!r}
-solver: {solver}
-input:
-  circle: {{amplitude: 2.0, frequency: 0.5}}
-"""
+#: The shipped Fig. 6 scenario (checked against the experiments table by a test), run longer.
+SCENARIO = ROOT / 'scenarios' / 'fig6_circle.yaml'
 
 
 def measure(duration: float, solver: str, bag: bool, work: str) -> dict:
@@ -58,8 +55,9 @@ def measure(duration: float, solver: str, bag: bool, work: str) -> dict:
     :param work: a scratch folder (the outputs are removed after the run)
     """
     path = os.path.join(work, f'{duration:g}.yaml')
+    scenario = yaml.safe_load(SCENARIO.read_text(encoding='utf-8'))
     with open(path, 'w', encoding='utf-8') as f:
-        f.write(SCENARIO.format(duration=duration, solver=solver))
+        yaml.safe_dump(dict(scenario, duration=duration, solver=solver), f)
     out = os.path.join(work, 'out')
     argv = [sys.executable, '-m', 'corexy_sim.offline.cli', 'run', path, '--out', out, '-q']
     if bag:
