@@ -24,22 +24,11 @@ set, so construction costs about as much as a few steps.  Not a test.
 """
 
 import sys
-import time
 
-from bench_util import machine, machine_line
+from bench_util import best_of, machine, machine_line
 from corexy_sim.batch import BatchDevices
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
-
-
-def best_of(func, repeat: int = 3) -> float:
-    """Return the shortest wall time [s] of ``repeat`` calls."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:

@@ -78,6 +78,16 @@ def machine_line(m: Dict[str, object]) -> str:
             '(1, 5, 15 min) at the start of the run')
 
 
+def best_of(func, repeat: int = 3) -> float:
+    """Return the shortest wall time [s] of ``repeat`` calls."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
 def interleaved_timings(runs: Dict[str, Callable[[], int]], repeats: int) -> Dict[str, dict]:
     """
     Time several runs round-robin and keep the fastest of each.

@@ -28,11 +28,11 @@ import os
 import platform
 import sys
 import tempfile
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from corexy_sim.device import CoreXYDevice  # noqa: E402, I100 (after the path insert)
+from bench_util import best_of  # noqa: E402, I100 (after the path insert)
+from corexy_sim.device import CoreXYDevice  # noqa: E402
 from corexy_sim.offline import cli  # noqa: E402
 from corexy_sim.offline import runner  # noqa: E402
 from corexy_sim.offline.experiments import FIGURE_EXPERIMENTS  # noqa: E402
@@ -44,16 +44,6 @@ DURATION = 60.0
 EXPERIMENT = FIGURE_EXPERIMENTS['fig6_circle']
 SCENARIO = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                         'scenarios', 'fig6_circle.yaml')
-
-
-def best_of(func, repeat: int = 3) -> float:
-    """Return the shortest wall time [s] of ``repeat`` calls."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
