@@ -23,6 +23,7 @@ fields.  A missing optional library is a :class:`MissingExtra` (an
 ``ImportError``) whose message ends with the install command.
 """
 
+import types
 from typing import Any
 
 #: How to get the optional libraries of the offline side (scenario files, bags, plots).
@@ -88,7 +89,7 @@ class MissingExtra(ImportError):
         super().__init__(f'{purpose} needs the {library!r} library: {extra}', name=library)
 
 
-def require(module: str, purpose: str):
+def require(module: str, purpose: str) -> types.ModuleType:
     """
     Import an optional library or raise :class:`MissingExtra`.
 

@@ -24,7 +24,7 @@ a solver step needs.
 """
 
 import math
-from typing import Dict, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from corexy_sim.errors import InputError, ParameterError
 from corexy_sim.model.friction import article_torque_bounds, group_capacities
@@ -118,7 +118,7 @@ def _quotient(num: float, den: float) -> float:
     return num / den
 
 
-def derived_quantities(p: CoreXYParams):
+def derived_quantities(p: CoreXYParams) -> List[Tuple[str, float, str, Tuple[str, ...], bool]]:
     """
     Return the coefficients a step computes from ``p``, with the parameters they come from.
 

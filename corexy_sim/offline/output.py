@@ -40,6 +40,7 @@ from typing import Callable, Iterable, Iterator, Optional, Sequence
 from corexy_sim.errors import require
 from corexy_sim.offline.runner import (CHUNK, Collector, CsvSink, MIN_CSV_ROW_BYTES, PLOT_ROWS,
                                        Progress, step_count, stream)
+from corexy_sim.offline.scenario import Scenario
 
 #: The signals that end a run cleanly: exit status 128 + number (129, 130, 143).
 TERMINATING_SIGNALS = tuple(s for s in (getattr(signal, 'SIGHUP', None), signal.SIGINT,
@@ -254,7 +255,7 @@ class RunResult:
         self.out, self.steps, self.files = out, steps, tuple(files)
 
 
-def run_to_folder(scen, out: str, bag: bool = False, plot: bool = False,
+def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = False,
                   force: bool = False, progress: Optional[Progress] = None,
                   log: Optional[Callable[[str], None]] = None, chunk: int = 0,
                   dpi: int = 100) -> RunResult:

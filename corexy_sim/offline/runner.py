@@ -205,7 +205,7 @@ def step_count(duration: float, time_step: float) -> int:
     return max(0, int(math.ceil(steps)))
 
 
-def stream(device: CoreXYDevice, signal, duration: float, sinks: Sequence[Sink] = (),
+def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequence[Sink] = (),
            progress: Optional[Progress] = None, observers: Sequence[Observer] = (),
            chunk: int = 5000) -> int:
     """
@@ -273,7 +273,7 @@ def _sample(signal, times: np.ndarray) -> list:
     return volts.tolist()
 
 
-def run(device: CoreXYDevice, signal, duration: float,
+def run(device: CoreXYDevice, signal: Signal, duration: float,
         progress: Optional[Progress] = None,
         observers: Sequence[Observer] = (), chunk: int = 5000) -> Trajectory:
     """

@@ -37,6 +37,7 @@ PyYAML is needed only to read files (:func:`load`); :func:`from_dict` takes plai
 
 import math
 import os
+import types
 from typing import Any, Dict, Mapping, Optional
 
 from corexy_sim.device import CoreXYDevice
@@ -123,12 +124,12 @@ class Scenario:
         }
 
 
-def require_yaml():
+def require_yaml() -> types.ModuleType:
     """Return the ``yaml`` module, or raise :class:`~corexy_sim.errors.MissingExtra`."""
     return require('yaml', 'reading YAML files')
 
 
-def read_yaml(path: str, what: str):
+def read_yaml(path: str, what: str) -> Any:
     """
     Read a YAML file as UTF-8 text.
 

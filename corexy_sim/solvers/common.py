@@ -26,7 +26,7 @@ the bits below.  A batch step does the same on arrays of shape (N,) with a
 :class:`corexy_sim.model.dynamics.BatchCoefficients`.
 """
 
-from typing import Tuple, TYPE_CHECKING
+from typing import Tuple, TYPE_CHECKING, Union
 
 import numpy as np
 
@@ -47,7 +47,8 @@ AT_Y_MAX = 128
 StepOutput = Tuple[float, float, float, float, float, float, float, float, int]
 
 
-def group_flags(dx, dy):
+def group_flags(dx: Union[float, np.ndarray], dy: Union[float, np.ndarray]
+                ) -> Union[int, np.ndarray]:
     """
     Return the STUCK_* bits of the groups whose rate d . (dx, dy) is exactly zero.
 

@@ -222,7 +222,9 @@ def _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy):
                      + cw * np.abs(zx - zy)))
 
 
-def solve_velocity_batch(mx, my, tau, vx, vy, cx, cy, cu, cw):
+def solve_velocity_batch(mx: np.ndarray, my: np.ndarray, tau: np.ndarray, vx: np.ndarray,
+                         vy: np.ndarray, cx: np.ndarray, cy: np.ndarray, cu: np.ndarray,
+                         cw: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """
     Vectorized :func:`solve_velocity`; every argument shape (N,).
 
