@@ -27,6 +27,7 @@ from corexy_sim.batch import BatchDevices
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError, ParameterError
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.solvers import SOLVERS
 from hypothesis import example, given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -78,9 +79,9 @@ def _names_a_culprit(error, changes):
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(changes=parameter_changes(), solver=st.sampled_from(('exact', 'article')),
+@given(changes=parameter_changes(), solver=st.sampled_from(tuple(SOLVERS)),
        commands=st.lists(st.tuples(voltages(), voltages()), min_size=1, max_size=30))
-# The cases: unsaturated 1e308 V overflows in one step; T = 0.2 s is unstable.
+# Cases that once got through: unsaturated 1e308 V overflows in one step; T = 0.2 s is unstable.
 @example(changes={'supply_voltage': math.inf}, solver='exact', commands=[(1e308, 1e308)])
 @example(changes={'supply_voltage': math.inf}, solver='article', commands=[(1e200, 0.0)] * 3)
 @example(changes={'time_step': 0.2}, solver='exact', commands=[(3.0, 0.0)])

@@ -35,6 +35,7 @@ import time
 from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
 from corexy_sim.offline import cli, runner
+from corexy_sim.solvers import SOLVERS
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -337,7 +338,7 @@ def _finite_fields(msg, path='msg'):
 @given(changes=st.dictionaries(st.sampled_from(PARAMETER_NAMES), _extreme(), min_size=1,
                                max_size=3),
        shape=st.sampled_from(('constant', 'ramp')), v=st.tuples(_extreme(), _extreme()),
-       solver=st.sampled_from(('exact', 'article')))
+       solver=st.sampled_from(tuple(SOLVERS)))
 def test_cli_run_property(tmp_path_factory, changes, shape, v, solver):
     import yaml
     from rosbags.rosbag2 import Reader

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Issue 3, exactness: the exact solver sticks exactly, never chatters, and friction dissipates.
+Exactness: the exact solver sticks exactly, never chatters, and friction dissipates.
 
 Also the steady states of both solvers against the analytic steady velocity.
 """

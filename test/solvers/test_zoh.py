@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Issue 11: the zoh solver is exact in time, not only at rest.
+The zoh solver is exact in time, not only at rest.
 
 Checked against the event-driven reference (test/reference.py: solve_ivp with
 events, rtol 1e-12, the input held over the same steps), the energy balance of
