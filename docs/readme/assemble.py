@@ -22,7 +22,7 @@ between ``<!-- BEGIN docs/readme/NAME.md -->`` and ``<!-- END docs/readme/NAME.m
 Run ``python3 docs/readme/assemble.py`` after regenerating a fragment;
 test/test_readme.py checks that README.md is up to date.
 
-Tables that the code defines (the node's topics, parameters and services) are
+Tables that the code defines (the node's topics and its own parameters) are
 held in a fragment between ``<!-- BEGIN table NAME -->`` and
 ``<!-- END table NAME -->``; this script rewrites them from :data:`TABLES`
 first, in the fragment files too, so the README cannot drift from the code.
