@@ -393,6 +393,8 @@ def _root(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
     event a rounding after the start of a piece, a collar at 1e-200 m/s, is
     located as precisely as one at its end) or f is zero to the rounding of its terms.
     """
+    if not flo > 0.0:
+        return lo  # a zero at lo itself (f(lo) = f(hi) = 0 would divide 0 by 0)
     t = lo + (hi - lo) * (flo / (flo - fhi))
     for _ in range(MAX_ITERATIONS):
         f, df, size = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
@@ -421,6 +423,12 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
     """
     bx, by = mux * (ax * vx0 + gx), muy * (ay * vy0 + gy)
     f0 = mux * vx0 + muy * vy0
+    # A rate exactly 0.0 at the start was just released in this sign by the mode
+    # choice, whose rule makes it rise (f'(0) >= 0); f'(0) < 0 is then a rounding at a
+    # tangency (kinetic = static capacity, the force just at it), and its zero at t = 0
+    # is no event: an event there would stick and slip it again at no time until
+    # MAX_EVENTS runs out.  If it is not positive by the step's end, it ends on zero.
+    released = not f0 > 0.0
     if ax != ay and bx != 0.0 and by != 0.0:
         d0, d1 = bx + by, bx * ex + by * ey
         if (d0 < 0.0 < d1) or (d1 < 0.0 < d0):
@@ -428,6 +436,8 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
             if 0.0 < ts < left:
                 fs, _, _ = _rate(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
                 if d0 < 0.0:
+                    if released:
+                        return -1.0 if f_end > 0.0 else left
                     # Falling, then rising: zero only if the minimum reaches it.
                     if fs <= 0.0:
                         return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, f0, ts, fs)
@@ -436,6 +446,8 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
                     return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, ts, fs, left, f_end)
                 return -1.0
     if f_end <= 0.0:
+        if released:
+            return left
         return _root(mux, muy, vx0, gx, ax, vy0, gy, ay, 0.0, f0, left, f_end)
     return -1.0
 
@@ -997,9 +1009,13 @@ def _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, t):
 
 
 def _root_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, lo, flo, hi, fhi):
-    t = lo + (hi - lo) * (flo / (flo - fhi))
-    out = hi.copy()
-    active = np.ones(t.shape, dtype=bool)
+    at_lo = ~(flo > 0.0)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = np.where(at_lo, lo, lo + (hi - lo) * (flo / (flo - fhi)))
+    out = np.where(at_lo, lo, hi)
+    active = ~at_lo
+    if not active.any():
+        return out
     for _ in range(MAX_ITERATIONS):
         f, df, size = _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, t)
         pos = f > 0.0
@@ -1033,9 +1049,11 @@ def _first_zero_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
     fs, _, _ = _rate_batch(mux, muy, vx0, gx, ax, vy0, gy, ay, ts)
     f0 = mux * vx0 + muy * vy0
     fall = d0 < 0.0
-    need = ((ext & fall & (fs <= 0.0)) | (ext & ~fall & (f_end <= 0.0))
-            | (~ext & (f_end <= 0.0)))
-    out = np.full(left.shape, -1.0)
+    released = ~(f0 > 0.0)
+    skip = released & ((ext & fall) | ~ext)
+    need = ~skip & ((ext & fall & (fs <= 0.0)) | (ext & ~fall & (f_end <= 0.0))
+                    | (~ext & (f_end <= 0.0)))
+    out = np.where(skip & ~(f_end > 0.0), left, -1.0)
     if need.any():
         i = np.flatnonzero(need)
         lo = np.where(ext & ~fall, ts, 0.0)[i]

@@ -417,3 +417,44 @@ def test_one_motor_moves_exactly_along_its_belt_diagonal(motor, volts, time_step
         else:
             assert dev.theta_1 == 0.0 and dev.x == -dev.y and dev.dx == -dev.dy
     assert abs(dev.x) > 0.1
+
+
+# -- a group released exactly at its capacity, kinetic = static (review of issue 11) ---
+
+_TANGENT = CoreXYParams(mu_belt_1_static=0.0, mu_belt_1_kinetic=0.0, mu_belt_2_kinetic=0.4,
+                        mu_rail_x_kinetic=0.4, mu_rail_y_static=0.0, mu_rail_y_kinetic=0.0,
+                        time_step=0.1)
+
+
+@pytest.mark.parametrize('force', [(0.25, 2.9), (1.29, 3.96), (1.15, 3.84), (0.86, 3.53)])
+def test_release_at_capacity_with_equal_kinetic_friction(force):
+    # From rest the collar moves along u with the w group (kinetic = static capacity)
+    # stuck until its holding force reaches the capacity; there w slips with zero net
+    # force at first order, its rate starting at 0.0 and growing at second order.  The
+    # step used to divide 0 by 0 in the root search (ValueError from the device step),
+    # or re-stick and slip w at no time until MAX_EVENTS ran out and finish the step
+    # stuck on the wrong line (2e-6 m and 2e-4 m/s off the reference at (0.25, 2.9)).
+    from corexy_sim.batch import BatchDevices
+    from corexy_sim.model.dynamics import batch_coefficients
+    p = _TANGENT
+    c = coefficients(p)
+    fx, fy = force
+    out, _ = zoh.step(c, 0.0, 0.0, 0.0, 0.0, fx, fy, None)
+    assert len(zoh.step_pieces(c, 0.0, 0.0, 0.0, 0.0, fx, fy)) < 5
+    volts = voltages_for(p, fx, fy)
+    ref = Reference(p, max_step=1e-3).simulate_zoh(lambda t: volts, p.time_step, 1)
+    for k, name in enumerate(('x', 'y', 'dx', 'dy')):
+        assert abs(out[k] - ref[name][-1]) <= 1e-9, (name, out[k], ref[name][-1])
+    assert out[2] != out[3]  # w slides: off the line vx = vy
+    bc = batch_coefficients([p, CoreXYParams(), p])
+    z = np.zeros(3)
+    batch, _ = zoh.batch_step(bc, z, z, z, z, np.full(3, fx), np.full(3, fy), None)
+    for k in range(8):
+        assert batch[k][0] == out[k] and batch[k][2] == out[k]
+    # Devices, several steps (the node's path), single and batch alike.
+    dev = CoreXYDevice(p, solver='zoh')
+    fleet = BatchDevices([p, p], solver='zoh')
+    for _ in range(5):
+        dev.step(*volts)
+        fleet.step(np.array([volts, volts]))
+    assert fleet.x[0] == dev.x and fleet.y[1] == dev.y and fleet.dx[0] == dev.dx
