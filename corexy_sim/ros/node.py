@@ -45,8 +45,9 @@ from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, validate)
 from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
-from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, Outcome, RESULT_OK,
-                                        SERVICE_NAMES, SimulationControl, STATE_NAMES)
+from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
+                                        RESULT_OK, SERVICE_NAMES, SimulationControl,
+                                        STATE_NAMES)
 from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, JOINT_COMMAND, MARKERS,
                                    PER_STEP, Qos, Topic)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -474,9 +475,11 @@ class CoreXYSimNode(Node):
 
     def _on_step_simulation(self, request: Any, response: Any) -> Any:
         with self._lock:
-            outcome = self.control.check_steps(request.steps)
+            outcome = self.control.check_steps(request.steps, MAX_SERVICE_STEPS)
         if outcome.ok:
             self._advance(request.steps)
+        else:
+            self.get_logger().warning(f'step_simulation refused: {outcome.message}')
         self._result(response.result, outcome)
         return response
 

@@ -34,7 +34,10 @@ The mapping:
   when asked).  **STOPPED**: paused after a full reset (state and time).
 - **StepSimulation** / **SimulateSteps** need PAUSED (the standard's rule):
   they advance the requested steps with the current command, publishing
-  every step, and return when done.
+  every step, and return when done.  A StepSimulation call holds the node's
+  executor until it returns, so it takes at most :data:`MAX_SERVICE_STEPS`
+  steps (a request for more is refused, nothing stepped); SimulateSteps hands
+  the executor back between chunks and can be canceled, so it takes any number.
 - **ResetSimulation** scopes: ``SCOPE_STATE`` puts the collar at rest at
   ``initial_x``, ``initial_y`` and forgets the command, and sim time (so
   ``/clock``) runs on; ``SCOPE_TIME`` sets sim time back to 0 (``/clock``
@@ -58,6 +61,11 @@ SCOPE_DEFAULT, SCOPE_TIME, SCOPE_STATE, SCOPE_SPAWNED, SCOPE_ALL = 0, 1, 2, 4, 2
 SIMULATION_RESET, SIMULATION_RESET_TIME, SIMULATION_RESET_STATE = 20, 21, 22
 SIMULATION_STATE_GETTING, SIMULATION_STATE_SETTING, SIMULATION_STATE_PAUSE = 24, 25, 26
 STEP_SIMULATION_SINGLE, STEP_SIMULATION_MULTIPLE, STEP_SIMULATION_ACTION = 31, 32, 33
+
+#: Most steps one StepSimulation call advances [steps]: 100 s of sim time at 1 ms,
+#: a few seconds of wall time on this machine.  The call blocks the node (commands,
+#: services, parameters) until it returns; longer runs go through SimulateSteps.
+MAX_SERVICE_STEPS = 100_000
 
 #: What the node supports (GetSimulatorFeatures).
 FEATURES = (SIMULATION_RESET, SIMULATION_RESET_TIME, SIMULATION_RESET_STATE,
@@ -181,11 +189,13 @@ class SimulationControl:
         what = ' and '.join(w for w, on in (('state', state), ('time', time)) if on)
         return Outcome(RESULT_OK, f'reset {what}')
 
-    def check_steps(self, steps: int) -> Outcome:
+    def check_steps(self, steps: int, limit: Optional[int] = None) -> Outcome:
         """
         Say whether ``steps`` steps may be stepped now (StepSimulation, SimulateSteps).
 
         :param steps: the requested number of steps
+        :param limit: most steps allowed in one request (StepSimulation:
+            :data:`MAX_SERVICE_STEPS`); None: no limit (SimulateSteps)
         """
         if self.state != STATE_PAUSED:
             return Outcome(RESULT_INCORRECT_STATE,
@@ -193,4 +203,9 @@ class SimulationControl:
                            'paused (SetSimulationState PAUSED, ~/set_paused or lockstep)')
         if steps < 1:
             return Outcome(RESULT_OPERATION_FAILED, 'steps must be >= 1')
+        if limit is not None and steps > limit:
+            return Outcome(RESULT_OPERATION_FAILED,
+                           f'steps {steps} > {limit}, the most one StepSimulation call '
+                           'advances (it blocks the node until done): use the '
+                           'SimulateSteps action, which can be canceled')
         return Outcome(RESULT_OK)

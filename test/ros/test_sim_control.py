@@ -94,6 +94,11 @@ def test_stepping_needs_the_paused_state():
     control.set_state(sc.STATE_PAUSED)
     assert control.check_steps(3).ok
     assert control.check_steps(0).result == sc.RESULT_OPERATION_FAILED
+    # A blocking StepSimulation has a ceiling; the cancelable action has none.
+    assert control.check_steps(sc.MAX_SERVICE_STEPS, sc.MAX_SERVICE_STEPS).ok
+    refused = control.check_steps(2 ** 64 - 1, sc.MAX_SERVICE_STEPS)
+    assert refused.result == sc.RESULT_OPERATION_FAILED and 'SimulateSteps' in refused.message
+    assert control.check_steps(2 ** 64 - 1).ok
     stepper.request_steps(3)
     assert stepper.tick() == 3
 

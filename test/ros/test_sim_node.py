@@ -409,6 +409,13 @@ def test_simulation_interfaces_state_reset_and_steps(harness):
     assert result.result == Result.RESULT_OK, result.error_message
     assert h.sim.device.step_count == count + 25
     assert h.wait_for(lambda: len(h.poses) == received + 25)
+    # uint64's largest request would hold the executor for ever: refused, nothing
+    # stepped, and the node keeps answering.
+    result = h.call(srv.StepSimulation, 'corexy_sim/step_simulation',
+                    srv.StepSimulation.Request(steps=2 ** 64 - 1)).result
+    assert result.result == Result.RESULT_OPERATION_FAILED and 'SimulateSteps' in \
+        result.error_message
+    assert h.sim.device.step_count == count + 25 and state() == SimulationState.STATE_PAUSED
     # Reset the state only: the collar at rest at the start, sim time and /clock run on.
     t = h.sim.device.t
     request = srv.ResetSimulation.Request(scope=srv.ResetSimulation.Request.SCOPE_STATE)
