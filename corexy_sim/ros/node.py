@@ -537,8 +537,20 @@ class CoreXYSimNode(Node):
         try:
             self._check(parameters)
         except (ParameterError, ValueError) as error:
+            self._restore_types(parameters)
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
+
+    def _restore_types(self, parameters: List[Parameter]) -> None:
+        # rclpy sets a dynamically typed parameter's stored descriptor type to the
+        # type of the value before this callback can refuse it, so that after a
+        # refused `ros2 param set belt_tension_1 abc` the parameter would be
+        # described as a string; give it back the type of the value it kept.
+        for parameter in parameters:
+            if self.has_parameter(parameter.name):
+                descriptor = self.describe_parameter(parameter.name)
+                if descriptor.dynamic_typing:
+                    descriptor.type = self.get_parameter(parameter.name).type_.value
 
     def _check(self, parameters: List[Parameter]) -> None:
         core = self._core_changes(parameters)

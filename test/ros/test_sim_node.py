@@ -192,6 +192,9 @@ def test_bad_parameter_is_rejected_good_one_applied(harness):
         assert not result.successful, name
         assert result.reason, name
     assert h.sim.device.params == before
+    # A refused value leaves the type as it was (`ros2 param describe` after a bad set).
+    for name in ('belt_tension_1', 'belt_tension_2', 'supply_voltage'):
+        assert h.sim.describe_parameter(name).type == Parameter.Type.DOUBLE.value, name
     result, = h.sim.set_parameters([Parameter('belt_tension_1', value=2.5)])
     assert result.successful, result.reason
     assert h.sim.device.params.belt_tension_1 == 2.5
