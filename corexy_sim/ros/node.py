@@ -43,7 +43,8 @@ from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
-                                        NodeParameter, READ_ONLY_CORE, validate)
+                                        NodeParameter, README_NODE, READ_ONLY_CORE,
+                                        validate)
 from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
 from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
                                         RESULT_OK, SERVICE_NAMES, SimulationControl,
@@ -450,7 +451,7 @@ class CoreXYSimNode(Node):
         response.features.custom_info = (
             'corexy_sim: one virtual CoreXY machine stepped at 1/time_step; the play state, '
             'reset scopes and stepping map onto lockstep, ~/set_paused and ~/reset '
-            '(README, section "simulation_interfaces")')
+            f'({README_NODE}, Services)')
         return response
 
     def _on_get_simulation_state(self, request: Any, response: Any) -> Any:

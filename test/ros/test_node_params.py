@@ -100,3 +100,13 @@ def test_readme_node_parameter_table_is_the_generated_one():
     assert block.group(1) == node_params.markdown_table(), 'run python3 docs/readme/assemble.py'
     names = re.findall(r'^\| `([a-z_0-9]+)` \|', block.group(1), re.M)
     assert names == list(NODE_PARAMETERS)
+
+
+def test_readme_sections_named_to_ros_users_exist():
+    # Parameter descriptions and GetSimulatorFeatures' custom_info send users to them.
+    headings = re.findall(r'^#+ (.+)$', (ROOT / 'README.md').read_text(), re.MULTILINE)
+    for pointer in (node_params.README_NODE, node_params.README_CORE):
+        section = re.fullmatch(r'README, section "(.+)"', pointer).group(1)
+        assert section in headings, pointer
+    node = (ROOT / 'corexy_sim' / 'ros' / 'node.py').read_text()
+    assert 'README, section' not in node  # named through README_NODE, not by hand
