@@ -43,7 +43,7 @@ from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
-                                        NodeParameter, README_NODE, READ_ONLY_CORE,
+                                        NodeParameter, READ_ONLY_CORE, README_NODE,
                                         validate)
 from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
 from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
