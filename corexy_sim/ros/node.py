@@ -43,10 +43,12 @@ from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import Backend, MessageSet
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
-                                        NodeParameter, READ_ONLY_CORE, validate)
+                                        NodeParameter, READ_ONLY_CORE, README_NODE,
+                                        validate)
 from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
-from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, Outcome, RESULT_OK,
-                                        SERVICE_NAMES, SimulationControl, STATE_NAMES)
+from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
+                                        RESULT_OK, SERVICE_NAMES, SimulationControl,
+                                        STATE_NAMES)
 from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, JOINT_COMMAND, MARKERS,
                                    PER_STEP, Qos, Topic)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -449,7 +451,7 @@ class CoreXYSimNode(Node):
         response.features.custom_info = (
             'corexy_sim: one virtual CoreXY machine stepped at 1/time_step; the play state, '
             'reset scopes and stepping map onto lockstep, ~/set_paused and ~/reset '
-            '(README, section "simulation_interfaces")')
+            f'({README_NODE}, Services)')
         return response
 
     def _on_get_simulation_state(self, request: Any, response: Any) -> Any:
@@ -474,9 +476,11 @@ class CoreXYSimNode(Node):
 
     def _on_step_simulation(self, request: Any, response: Any) -> Any:
         with self._lock:
-            outcome = self.control.check_steps(request.steps)
+            outcome = self.control.check_steps(request.steps, MAX_SERVICE_STEPS)
         if outcome.ok:
             self._advance(request.steps)
+        else:
+            self.get_logger().warning(f'step_simulation refused: {outcome.message}')
         self._result(response.result, outcome)
         return response
 
@@ -534,8 +538,20 @@ class CoreXYSimNode(Node):
         try:
             self._check(parameters)
         except (ParameterError, ValueError) as error:
+            self._restore_types(parameters)
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
+
+    def _restore_types(self, parameters: List[Parameter]) -> None:
+        # rclpy sets a dynamically typed parameter's stored descriptor type to the
+        # type of the value before this callback can refuse it, so that after a
+        # refused `ros2 param set belt_tension_1 abc` the parameter would be
+        # described as a string; give it back the type of the value it kept.
+        for parameter in parameters:
+            if self.has_parameter(parameter.name):
+                descriptor = self.describe_parameter(parameter.name)
+                if descriptor.dynamic_typing:
+                    descriptor.type = self.get_parameter(parameter.name).type_.value
 
     def _check(self, parameters: List[Parameter]) -> None:
         core = self._core_changes(parameters)
