@@ -23,6 +23,7 @@ fields.  A missing optional library is a :class:`MissingExtra` (an
 ``ImportError``) whose message ends with the install command.
 """
 
+import reprlib
 from typing import Any
 
 #: How to get the optional libraries of the offline side (scenario files, bags, plots).
@@ -33,15 +34,36 @@ def short_repr(value: Any, limit: int = 60) -> str:
     """
     Return ``repr(value)``, shortened if longer than ``limit`` characters (a huge int).
 
+    Bounded in time and memory whatever ``value`` is: a huge integer is never
+    converted to decimal (Python refuses beyond 4300 digits), and a container
+    is shown only to a few items and levels (a YAML alias bomb shares one list
+    a billion times; its full repr would never end).
+
     :param value: anything
     :param limit: the longest repr kept whole
     """
-    text = repr(value)
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 190:
+        # About 57 digits or more: the exact digits say nothing more than their count.
+        digits = int(value.bit_length() * 0.30102999566398120) + 1
+        sign = '-' if value < 0 else ''
+        return f'{sign}an integer of about {digits} digits (|value| ~ 2**{value.bit_length()})'
+    if isinstance(value, (list, tuple, dict, set, frozenset)):
+        text = _BOUNDED.repr(value)
+    else:
+        text = repr(value)
     if len(text) <= limit:
         return text
-    if isinstance(value, int):
-        return f'{text[:12]}...{text[-4:]} (an integer of {len(text.lstrip("-"))} digits)'
     return f'{text[:limit - 20]}...{text[-12:]} ({len(text)} characters)'
+
+
+class _BoundedRepr(reprlib.Repr):
+    def repr_int(self, x: int, level: int) -> str:
+        return short_repr(x)
+
+
+_BOUNDED = _BoundedRepr()
+_BOUNDED.maxlevel, _BOUNDED.maxlist, _BOUNDED.maxtuple, _BOUNDED.maxdict = 3, 6, 6, 6
+_BOUNDED.maxstring, _BOUNDED.maxother, _BOUNDED.maxlong = 40, 40, 40
 
 
 class CoreXYError(ValueError):

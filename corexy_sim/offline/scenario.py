@@ -128,19 +128,64 @@ def require_yaml():
     return require('yaml', 'reading YAML files')
 
 
+#: The largest YAML file read [bytes]: a scenario or parameter file is a few
+#: hundred bytes; this bounds the memory a wrong file (a log, /dev/zero) takes.
+MAX_YAML_BYTES = 1 << 20
+
+
+def _strict_loader(yaml):
+    # SafeLoader that refuses what safe_load lets through silently or with a
+    # traceback: a repeated key (the last one would win), an integer Python
+    # cannot convert (over 4300 digits).
+    class StrictLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=deep)
+                try:
+                    repeated = key in seen
+                    seen.add(key)
+                except TypeError:   # unhashable: the base class says so
+                    break
+                if repeated:
+                    raise yaml.constructor.ConstructorError(
+                        'while reading a mapping', node.start_mark,
+                        f'found the key {short_repr(key)} twice (the first value would be '
+                        'ignored)', key_node.start_mark)
+            return super().construct_mapping(node, deep=deep)
+
+        def construct_yaml_int(self, node):
+            try:
+                return super().construct_yaml_int(node)
+            except ValueError:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'the integer of {len(node.value)} characters is too large '
+                    '(|value| <= 1.8e308)', node.start_mark) from None
+
+    StrictLoader.add_constructor('tag:yaml.org,2002:int', StrictLoader.construct_yaml_int)
+    return StrictLoader
+
+
 def read_yaml(path: str, what: str):
     """
     Read a YAML file as UTF-8 text.
+
+    At most :data:`MAX_YAML_BYTES` are read; a key given twice in a mapping is
+    an error (YAML 1.2 requires unique keys; PyYAML would keep the last).
 
     :param path: the file
     :param what: what it is, for messages (``'scenario'``)
     :returns: the parsed data
     :raises OSError: if it cannot be read
-    :raises ValueError: if it is not UTF-8 text or not valid YAML (the message says where)
+    :raises ValueError: if it is not UTF-8 text, too large, or not valid YAML (the
+        message says where)
     """
     yaml = require_yaml()
     with open(path, 'rb') as f:
-        raw = f.read()
+        raw = f.read(MAX_YAML_BYTES + 1)
+    if len(raw) > MAX_YAML_BYTES:
+        raise ValueError(f'the {what} is larger than {MAX_YAML_BYTES >> 20} MB: not a '
+                         f'{what} file')
     try:
         text = raw.decode('utf-8')
     except UnicodeDecodeError as e:
@@ -148,9 +193,11 @@ def read_yaml(path: str, what: str):
         raise ValueError(f'the {what} is not UTF-8 text (byte {raw[e.start]:#04x} on line '
                          f'{line})') from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_strict_loader(yaml))
     except yaml.YAMLError as e:
         raise ValueError(f'not valid YAML: {e}') from None
+    except RecursionError:
+        raise ValueError('not valid YAML here: nested too deeply') from None
 
 
 def load(path: str) -> Scenario:
