@@ -24,6 +24,7 @@ the harmonic "circle"), a constant, and a table read from CSV (zero-order hold).
 Only numpy and the standard library are used.
 """
 
+import codecs
 import csv
 import math
 import os
@@ -132,8 +133,8 @@ class ZeroOrderHold(Signal):
         bad = np.nonzero(np.diff(t) <= 0.0)[0]
         if len(bad):
             k = int(bad[0]) + 1
-            raise SignalError(f'times must increase strictly: row {k + 1} has t = {t[k]!r} '
-                              f'after t = {t[k - 1]!r}')
+            raise SignalError(f'times must increase strictly: row {k + 1} has t = '
+                              f'{float(t[k])!r} after t = {float(t[k - 1])!r}')
         self.times = t
         # Row 0 of the lookup table is the zero before the first time.
         self._table = np.vstack([np.zeros((1, 2)), v])
@@ -268,7 +269,8 @@ def from_csv(path: PathLike) -> ZeroOrderHold:
     Read a zero-order-hold table from a CSV file with columns t, v1, v2.
 
     The first line may be the header ``t,v1,v2``; blank lines and lines
-    starting with ``#`` are skipped.
+    starting with ``#`` are skipped.  A UTF-8 byte order mark (as spreadsheet
+    programs write) is ignored.
 
     :param path: the file; t [s] strictly increasing, v1, v2 [V]
     :raises OSError: if the file cannot be read
@@ -277,7 +279,7 @@ def from_csv(path: PathLike) -> ZeroOrderHold:
     times, values = [], []
     lineno = 0
     try:
-        with open(path, newline='', encoding='utf-8') as f:
+        with open(path, newline='', encoding='utf-8-sig') as f:
             reader = csv.reader(f)
             for row in reader:
                 lineno = reader.line_num
@@ -300,7 +302,7 @@ def from_csv(path: PathLike) -> ZeroOrderHold:
                 times.append(t)
                 values.append((v1, v2))
     except UnicodeDecodeError:
-        raise SignalError(f'{path}: not UTF-8 text (after line {lineno})') from None
+        raise SignalError(f'{path}: not UTF-8 text (line {_bad_utf8_line(path)})') from None
     except csv.Error as e:
         # e.g. a field over csv.field_size_limit() or a NUL byte
         raise SignalError(f'{path}, line {lineno + 1}: not a valid CSV row: {e}') from None
@@ -310,6 +312,21 @@ def from_csv(path: PathLike) -> ZeroOrderHold:
         return ZeroOrderHold(times, values)
     except SignalError as e:
         raise SignalError(f'{path}: {e}') from None
+
+
+def _bad_utf8_line(path: PathLike) -> int:
+    # The text decoder reads ahead of the csv reader, so its line count is not
+    # where the bad byte is: decode again in chunks, counting newlines.
+    decoder = codecs.getincrementaldecoder('utf-8')()
+    line = 1
+    with open(path, 'rb') as f:
+        for chunk in iter(lambda: f.read(1 << 16), b''):
+            try:
+                decoder.decode(chunk)
+            except UnicodeDecodeError as e:
+                return line + chunk[:e.start].count(b'\n')
+            line += chunk.count(b'\n')
+    return line
 
 
 def _finite(name: str, value: float) -> float:
