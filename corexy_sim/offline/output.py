@@ -46,6 +46,10 @@ TERMINATING_SIGNALS = tuple(s for s in (getattr(signal, 'SIGHUP', None), signal.
                                         signal.SIGTERM) if s is not None)
 
 
+#: Linux's limits on a path and on one name in it [bytes].
+_PATH_MAX, _NAME_MAX = 4096, 255
+
+
 class OutputError(ValueError):
     """
     An output folder cannot be used; nothing was written.
@@ -98,6 +102,12 @@ def terminate_on_signals() -> Iterator[None]:
             signal.signal(s, h)
 
 
+def _stage_prefix(out: str, kind: str) -> str:
+    # '.DIR.tmp-' beside DIR: cut DIR's name so that the temporary name (prefix,
+    # 8 random characters) fits in NAME_MAX (255) whenever DIR's own name does.
+    return '.' + os.path.basename(out)[:200] + '.' + kind + '-'
+
+
 def _inside(path: str, folder: str) -> bool:
     # Whether ``path`` is ``folder`` or lies below it (both absolute and real).
     return path == folder or path.startswith(folder.rstrip(os.sep) + os.sep)
@@ -126,6 +136,13 @@ def check_out(out: str, force: bool = False, inputs: Iterable[str] = (),
 def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
                need_bytes: int) -> str:
     path = os.path.abspath(out)
+    if len(os.fsencode(path)) >= _PATH_MAX:
+        raise OutputError(option, out, f'is too long a path ({len(os.fsencode(path))} bytes; '
+                          f'at most {_PATH_MAX - 1})')
+    for part in path.split(os.sep):
+        if len(os.fsencode(part)) > _NAME_MAX:
+            raise OutputError(option, out, f'has a name of {len(os.fsencode(part))} bytes '
+                              f'(at most {_NAME_MAX}): {part[:20]}...')
     if os.path.islink(path):
         target = os.path.realpath(path)
         if not os.path.exists(target):
@@ -188,8 +205,10 @@ class StagedFolder:
         parent = os.path.dirname(self.out)
         try:
             os.makedirs(parent, exist_ok=True)
-            self.path = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.tmp-',
-                                         dir=parent)
+            self.path = tempfile.mkdtemp(prefix=_stage_prefix(self.out, 'tmp'), dir=parent)
+        except RecursionError:  # os.makedirs of thousands of levels
+            raise OutputError(self.option, self.out, 'cannot be created: too many levels of '
+                              'folders') from None
         except OSError as e:
             raise OutputError(self.option, self.out,
                               f'cannot be created: {e.strerror} ({e.filename})') from None
@@ -204,7 +223,7 @@ class StagedFolder:
             self.commit()
             return
         self.discard()
-        if isinstance(value, OSError):
+        if isinstance(value, OSError) and not isinstance(value, BrokenPipeError):
             raise OutputError(self.option, self.out, f'writing failed: {value.strerror} '
                               f'({value.filename})') from None
 
@@ -221,7 +240,7 @@ class StagedFolder:
         try:
             aside = None
             if os.path.lexists(self.out):
-                aside = tempfile.mkdtemp(prefix='.' + os.path.basename(self.out) + '.old-',
+                aside = tempfile.mkdtemp(prefix=_stage_prefix(self.out, 'old'),
                                          dir=os.path.dirname(self.out))
                 os.rmdir(aside)
                 os.rename(self.out, aside)
