@@ -58,8 +58,11 @@ EXIT_STATUS = {
        'names the field, the value and the rule; nothing is written',
     129: 'ended by SIGHUP (128 + 1); the temporary folder is removed, DIR untouched',
     130: 'ended by SIGINT / Ctrl-C (128 + 2); likewise',
+    141: 'the reader of standard output went away (SIGPIPE, 128 + 13, e.g. | head): '
+         'stopped quietly; a run in progress is discarded as on a signal',
     143: 'ended by SIGTERM (128 + 15); likewise',
 }
+EXIT_BROKEN_PIPE = 141
 #: The resolutions ``figures --dpi`` accepts.
 DPI_RANGE = (10, 1000)
 
@@ -81,7 +84,7 @@ for each command's options.
 
 _RUN_HELP = """\
 Simulate one scenario file.  A scenario (YAML) has: duration [s], solver
-(exact | article), parameters (CoreXYParams names, SI), initial {x, y} [m] and
+(zoh (default) | exact | article), parameters (CoreXYParams names, SI), initial {x, y} [m] and
 input: one of csv: FILE (columns t,v1,v2, zero-order hold), constant {v1, v2},
 rectangular {steps: [[t_start, v1, v2], ...]}, ramp {rate: [r1, r2], start,
 offset} or circle {amplitude, frequency, phase}.  Examples ship in the
@@ -237,6 +240,9 @@ def parse_sets(items: Sequence[str]) -> dict:
 
 def params_from_args(args) -> CoreXYParams:
     """Build parameters from ``--params`` and ``--set``."""
+    if args.params is not None and not args.params.strip():
+        # An unset shell variable ('--params "$FILE"') must not mean Table 1 silently.
+        raise CliError(f'--params {args.params!r}: must name a file (it is empty)')
     values = load_params_file(args.params) if args.params else {}
     values.update(parse_sets(args.set))
     try:
@@ -310,12 +316,22 @@ def cmd_dead_zone(args) -> int:
     s['notes'] = dead_zone_notes(p, s)
     if args.format == 'json':
         # Strict JSON: a non-finite number is a bug here, never 'Infinity' in the output.
-        print(json.dumps(s, indent=2, allow_nan=False))
+        _emit(json.dumps(s, indent=2, allow_nan=False))
     else:
-        print(format_dead_zone_text(p, s))
-        for line in s['notes']:
-            print('note: ' + line)
+        _emit('\n'.join([format_dead_zone_text(p, s)] + ['note: ' + n for n in s['notes']]))
     return EXIT_OK
+
+
+def _emit(text: str) -> None:
+    # Standard output is an output too: a full disk is a one-line error, not a
+    # traceback (a closed pipe is handled in main()).
+    try:
+        sys.stdout.write(text + '\n')
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as e:
+        raise CliError(f'cannot write to standard output: {e.strerror}') from None
 
 
 # -- figures ----------------------------------------------------------------------------
@@ -334,8 +350,7 @@ def cmd_figures(args) -> int:
     with StagedFolder(real) as tmp:
         made = plots.make_all(tmp, dpi=args.dpi, log=log)
     if not args.quiet:
-        for name in made:
-            print(os.path.join(args.out, name))
+        _emit('\n'.join(os.path.join(args.out, name) for name in made))
     return EXIT_OK
 
 
@@ -419,6 +434,16 @@ def main(argv: Optional[List[str]] = None) -> int:
     except KeyboardInterrupt:
         print(f'{name}: interrupted; nothing was written', file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # '| head' closed the pipe: stop quietly, as a C tool ended by SIGPIPE would.
+        # Later writes (and the flush at exit) go nowhere instead of raising again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                os.dup2(devnull, stream.fileno())
+            except (OSError, ValueError):
+                pass
+        return EXIT_BROKEN_PIPE
 
 
 def _one_line(error: BaseException) -> str:

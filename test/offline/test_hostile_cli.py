@@ -44,6 +44,11 @@ CONFIG = ROOT / 'config' / 'corexy_sim.yaml'
 HUGE = '1' + '0' * 400
 INPUT = 'input:\n  constant: {v1: 3.0, v2: 0.0}\n'
 OK = 'duration: 0.05\n' + INPUT
+# Nine levels of nine aliases: 9**9 numbers if expanded (the repr of it never ends).
+ALIAS_BOMB = ('description: [' + ', '.join(
+    ['&l0 [1, 1, 1, 1, 1, 1, 1, 1, 1]']
+    + [f'&l{k} [' + ', '.join([f'*l{k - 1}'] * 9) + ']' for k in range(1, 9)])
+    + ']\nduration: *l8\n' + INPUT)
 
 
 def scenario(duration='0.05', parameters='', extra='', input_=INPUT):
@@ -55,10 +60,22 @@ def scenario(duration='0.05', parameters='', extra='', input_=INPUT):
 
 
 def corexy_sim(argv, cwd, timeout=120):
-    """Run the CLI of this worktree as a subprocess; return (exit status, stderr)."""
+    """Run the CLI of this worktree as a subprocess; return (exit status, stderr).
+
+    A last argument ``>FILE`` sends standard output to FILE (e.g. ``/dev/full``).
+    """
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    res = subprocess.run([sys.executable, '-m', 'corexy_sim.offline.cli', *argv], cwd=cwd,
-                         env=env, capture_output=True, timeout=timeout)
+    stdout = subprocess.PIPE
+    if argv and argv[-1].startswith('>'):
+        stdout = open(argv[-1][1:], 'wb')
+        argv = argv[:-1]
+    try:
+        res = subprocess.run([sys.executable, '-m', 'corexy_sim.offline.cli', *argv], cwd=cwd,
+                             env=env, stdout=stdout, stderr=subprocess.PIPE, timeout=timeout)
+    finally:
+        if stdout is not subprocess.PIPE:
+            stdout.close()
+    res.stdout = res.stdout or b''
     return res.returncode, res.stderr.decode('utf-8', 'replace'), res.stdout.decode()
 
 
@@ -169,6 +186,41 @@ CASES = [
      ['dead-zone', '--params', 'p.yaml'], 0, '', 'absent'),
     ('f5-params-typo', {'p.yaml': 'corexy_sim:\n  ros__parameters:\n    belt_tensoin_1: 2.0\n'},
      ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tensoin_1'", 'absent'),
+    # Review of issue 12: cases the first table did not name.
+    ('r12-duplicate-key', {'s.yaml': 'duration: 0.05\nduration: 1.0e+6\n' + INPUT},
+     ['run', 's.yaml', '--out', 'out'], 2, "key 'duration' twice", 'absent'),
+    ('r12-duplicate-params-key', {'p.yaml': 'belt_tension_1: 1.0\nbelt_tension_1: 5.0\n'},
+     ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tension_1' twice", 'absent'),
+    ('r12-alias-bomb', {'s.yaml': ALIAS_BOMB}, ['run', 's.yaml', '--out', 'out'], 2,
+     "'duration'", 'absent'),
+    ('r12-nested-too-deeply', {'s.yaml': 'duration: ' + '[' * 100000 + ']' * 100000 + '\n'},
+     ['run', 's.yaml', '--out', 'out'], 2, 'nested too deeply', 'absent'),
+    ('r12-int-beyond-4300-digits', {'s.yaml': scenario(duration='1' + '0' * 5000)},
+     ['run', 's.yaml', '--out', 'out'], 2, 'too large', 'absent'),
+    ('r12-hex-int-beyond-4300-digits', {'s.yaml': scenario(parameters='gravity: 0x' + 'f' * 4000)},
+     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.gravity'", 'absent'),
+    ('r12-scenario-is-dev-zero', {}, ['run', '/dev/zero', '--out', 'out'], 2, 'larger than',
+     'absent'),
+    ('r12-csv-with-bom', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                          'in.csv': b'\xef\xbb\xbft,v1,v2\r\n0.0,3.0,0.0\r\n'},
+     ['run', 's.yaml', '--out', 'out', '-q'], 0, '', 'complete'),
+    ('r12-csv-not-utf8-names-the-line',
+     {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+      'in.csv': b't,v1,v2\n0.0,1.0,0.0\n0.01,1.0,0.0\n0.02,1.0,\xe9\n'},
+     ['run', 's.yaml', '--out', 'out'], 2, 'line 4', 'absent'),
+    ('r12-csv-times-message-plain', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                                     'in.csv': '0.0,1,1\n0.02,1,1\n0.01,1,1\n'},
+     ['run', 's.yaml', '--out', 'out'], 2, 'row 3 has t = 0.01 after t = 0.02', 'absent'),
+    ('r12-out-name-of-250-bytes', {'s.yaml': OK},
+     ['run', 's.yaml', '--out', 'd' * 250, '-q'], 0, '', 'absent'),
+    ('r12-out-path-too-long', {'s.yaml': OK}, ['run', 's.yaml', '--out', 'a/' * 3000], 2,
+     'too long', 'absent'),
+    ('r12-out-too-deep', {'s.yaml': OK}, ['run', 's.yaml', '--out', 'a/' * 1500], 2,
+     '--out', 'absent'),
+    ('r12-params-empty-string', {}, ['dead-zone', '--params', ''], 2, "--params ''",
+     'absent'),
+    ('r12-dead-zone-stdout-full', {}, ['dead-zone', '>/dev/full'], 2, 'standard output',
+     'absent'),
 ]
 
 
@@ -203,6 +255,10 @@ def test_cli_table(tmp_path, case, files, argv, status, text, out_state):
         assert not errors, err
     if out_state == 'absent':
         assert not os.path.lexists(out) or os.path.islink(out)
+        if status == 0 and '--out' in argv:
+            # The run went to a folder of another name: it is complete.
+            done = tmp_path / argv[argv.index('--out') + 1]
+            assert sorted(os.listdir(done)) == ['scenario.yaml', 'trajectory.csv']
     elif out_state == 'untouched':
         assert tree(out) == before
     else:
@@ -247,6 +303,27 @@ def test_missing_extra_exits_1_with_the_hint_once(tmp_path):
     assert res.returncode == 1, res.stderr
     assert res.stderr.count('pip install "corexy_sim[offline]"') == 1, res.stderr
     assert 'Traceback' not in res.stderr and not (tmp_path / 'out').exists()
+
+
+def test_closed_pipe_exits_141_quietly(tmp_path):
+    # 'corexy-sim dead-zone --format json | head -1': the reader is gone before the write.
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.offline.cli', 'dead-zone',
+                             '--format', 'json'], cwd=tmp_path, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141, err
+    assert err == '', err
+
+
+def test_help_names_every_solver():
+    # 'corexy-sim run --help' lists the solvers a scenario may name, the default first.
+    from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
+    text = cli.build_parser()._subparsers._group_actions[0].choices['run'].format_help()
+    text = ' '.join(text.split())
+    assert f'{DEFAULT_SOLVER} (default)' in text
+    assert all(name in text for name in SOLVERS)
 
 
 def test_readme_exit_status_table_lists_every_code():
