@@ -57,6 +57,7 @@ def short_repr(value: Any, limit: int = 60) -> str:
 
 
 class _BoundedRepr(reprlib.Repr):
+
     def repr_int(self, x: int, level: int) -> str:
         return short_repr(x)
 

@@ -138,6 +138,7 @@ def _strict_loader(yaml):
     # traceback: a repeated key (the last one would win), an integer Python
     # cannot convert (over 4300 digits).
     class StrictLoader(yaml.SafeLoader):
+
         def construct_mapping(self, node, deep=False):
             seen = set()
             for key_node, _ in node.value:
