@@ -305,6 +305,28 @@ def test_missing_extra_exits_1_with_the_hint_once(tmp_path):
     assert 'Traceback' not in res.stderr and not (tmp_path / 'out').exists()
 
 
+def test_short_repr_looks_at_a_bounded_part_of_any_value():
+    # An alias bomb shares one list 9**9 times; a message shows a few items of it, so
+    # only a few of the leaves are ever looked at (a full repr would look at them all).
+    from corexy_sim.errors import short_repr
+    seen = []
+
+    class Leaf:
+
+        def __repr__(self):
+            seen.append(1)
+            return 'leaf'
+
+    bomb = [Leaf()] * 9
+    for _ in range(8):
+        bomb = [bomb] * 9
+    text = short_repr(bomb)
+    assert len(text) < 100 and len(seen) < 1000, (text, len(seen))
+    # Integers Python will not print in decimal (over 4300 digits) are described, not raised.
+    assert 'digits' in short_repr(int('f' * 4000, 16))
+    assert 'digits' in short_repr([-10 ** 5000])
+
+
 def test_closed_pipe_exits_141_quietly(tmp_path):
     # 'corexy-sim dead-zone --format json | head -1': the reader is gone before the write.
     env = dict(os.environ, PYTHONPATH=str(ROOT))
