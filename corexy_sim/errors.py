@@ -50,7 +50,12 @@ def short_repr(value: Any, limit: int = 60) -> str:
     if isinstance(value, (list, tuple, dict, set, frozenset)):
         text = _BOUNDED.repr(value)
     else:
-        text = repr(value)
+        try:
+            text = repr(value)
+        except ValueError:  # e.g. a numpy object array holding an int beyond 4300 digits
+            shape = getattr(value, 'shape', None)
+            text = (f'<{type(value).__name__}' + (f' of shape {shape}' if shape is not None
+                                                  else '') + ' holding a huge integer>')
     if len(text) <= limit:
         return text
     return f'{text[:limit - 20]}...{text[-12:]} ({len(text)} characters)'

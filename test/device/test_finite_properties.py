@@ -226,3 +226,16 @@ def test_stability_limit_is_the_damping_eigenvalue(solver, factor):
         with pytest.raises(ParameterError):
             dev.solver = 'article'
         assert dev.solver == 'exact'
+
+
+def test_object_arrays_of_huge_integers_are_refused_with_the_library_errors():
+    # numpy object arrays holding an integer Python will not print (over 4300 digits):
+    # the message describes it; the error is the library's own, never a bare ValueError.
+    big = int('f' * 4000, 16)
+    batch = BatchDevices([CoreXYParams()] * 3)
+    with pytest.raises(InputError):
+        batch.step(np.array([[big, 1]] * 3, dtype=object))
+    with pytest.raises(InputError):
+        batch.reset(x=np.array([big] * 3, dtype=object))
+    with pytest.raises(ParameterError):
+        CoreXYParams(collar_mass=np.array(big, dtype=object))
