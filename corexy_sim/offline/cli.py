@@ -178,6 +178,11 @@ def load_params_file(path: str, note=None) -> dict:
         raise CliError(f'--params {path}: must be a mapping of parameter names to numbers')
     nodes = _ros_nodes(data, '')
     if nodes:
+        flat = [str(k) for k, v in data.items() if not isinstance(v, dict)]
+        if flat:
+            # Either shape, not both: the flat names would be dropped without a word.
+            raise CliError(f'--params {path}: mixes flat parameters ({", ".join(flat)}) with '
+                           'ROS node entries (NODE: {ros__parameters: ...}); use one shape')
         ours = [(key, values) for key, values in nodes
                 if key.rstrip('/').split('/')[-1] in ('**', '*', 'corexy_sim')]
         if not ours and len(nodes) == 1:
