@@ -204,7 +204,8 @@ def step_count(duration: float, time_step: float) -> int:
     """
     Return the number of steps that cover ``duration`` [s] with steps of ``time_step`` [s].
 
-    A duration that is a whole number of steps up to rounding gives exactly that number.
+    A duration that is a whole number of steps up to rounding gives exactly that number;
+    any positive duration gives at least one step.
 
     :raises InputError: if that number exceeds :data:`MAX_STEPS` (or is not finite)
     """
@@ -212,7 +213,9 @@ def step_count(duration: float, time_step: float) -> int:
     if not steps <= MAX_STEPS:
         raise InputError('duration', duration, f'gives {steps:.3g} steps of {time_step!r} s: '
                          f'at most {MAX_STEPS} (2**53) steps can be run')
-    return max(0, int(math.ceil(steps)))
+    # Any positive duration covers at least one step (the 1e-9 allowance for
+    # rounding must not round a tiny duration down to no step at all).
+    return max(1 if duration > 0.0 else 0, int(math.ceil(steps)))
 
 
 def stream(device: CoreXYDevice, signal, duration: float, sinks: Sequence[Sink] = (),

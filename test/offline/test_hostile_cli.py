@@ -93,7 +93,8 @@ def tree(folder):
 
 
 # (case id, files to write, argv, exit status, text the message must contain,
-#  state of 'out' afterwards: 'absent', 'untouched' (the files it had) or 'complete')
+#  state of 'out' afterwards: 'absent', 'untouched' (the files it had), 'complete' or
+#  'one row' (a CSV of a single step))
 CASES = [
     # 1. Valid-looking parameter sets that would overflow.
     ('f1-time-step-exact', {'s.yaml': scenario(parameters='time_step: 0.2',
@@ -220,6 +221,8 @@ CASES = [
     ('r12-params-flat-and-ros-mixed',
      {'p.yaml': 'belt_tension_1: 5.0\ncorexy_sim:\n  ros__parameters:\n    gravity: 9.8\n'},
      ['dead-zone', '--params', 'p.yaml'], 2, 'belt_tension_1', 'absent'),
+    ('r12-duration-below-the-rounding-allowance', {'s.yaml': scenario(duration='1.0e-13')},
+     ['run', 's.yaml', '--out', 'out', '-q'], 0, '', 'one row'),
     ('r12-params-empty-string', {}, ['dead-zone', '--params', ''], 2, "--params ''",
      'absent'),
     ('r12-dead-zone-stdout-full', {}, ['dead-zone', '>/dev/full'], 2, 'standard output',
@@ -264,6 +267,9 @@ def test_cli_table(tmp_path, case, files, argv, status, text, out_state):
             assert sorted(os.listdir(done)) == ['scenario.yaml', 'trajectory.csv']
     elif out_state == 'untouched':
         assert tree(out) == before
+    elif out_state == 'one row':
+        data = np.atleast_1d(np.genfromtxt(out / 'trajectory.csv', delimiter=',', names=True))
+        assert len(data) == 1
     else:
         assert sorted(os.listdir(out)) == ['scenario.yaml', 'trajectory.csv']
         data = np.genfromtxt(out / 'trajectory.csv', delimiter=',', names=True)
