@@ -60,7 +60,8 @@ def scenario(duration='0.05', parameters='', extra='', input_=INPUT):
 
 
 def corexy_sim(argv, cwd, timeout=120):
-    """Run the CLI of this worktree as a subprocess; return (exit status, stderr).
+    """
+    Run the CLI of this worktree as a subprocess; return (exit status, stderr).
 
     A last argument ``>FILE`` sends standard output to FILE (e.g. ``/dev/full``).
     """
