@@ -29,7 +29,7 @@ import platform
 import statistics
 import sys
 import time
-from typing import Callable, Dict, List, Sequence, Tuple
+from typing import Callable, Dict, List, Tuple
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -76,6 +76,16 @@ def machine_line(m: Dict[str, object]) -> str:
     return (f'{m["cpu"]}, nproc = {m["nproc"]}, Python {m["python"]}, numpy {m["numpy"]}, '
             f'mujoco {m["mujoco"]}; load average {m["load_average_1_5_15_min"]} '
             '(1, 5, 15 min) at the start of the run')
+
+
+def best_of(func, repeat: int = 3) -> float:
+    """Return the shortest wall time [s] of ``repeat`` calls."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return min(times)
 
 
 def interleaved_timings(runs: Dict[str, Callable[[], int]], repeats: int) -> Dict[str, dict]:
@@ -169,11 +179,6 @@ def ratio(a: float, b: float) -> float:
     if a is None or b is None or b == 0.0:
         return math.nan
     return a / b
-
-
-def as_list(x: Sequence[float]) -> List[float]:
-    """Return a plain list of floats (for JSON)."""
-    return [float(v) for v in x]
 
 
 def standalone_main(doc: str, key: str, run: Callable[[bool], Dict]) -> None:

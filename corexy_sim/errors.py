@@ -24,10 +24,13 @@ fields.  A missing optional library is a :class:`MissingExtra` (an
 """
 
 import reprlib
+import types
 from typing import Any
 
 #: How to get the optional libraries of the offline side (scenario files, bags, plots).
-OFFLINE_EXTRA = 'pip install "corexy_sim[offline]"'
+#: corexy_sim is installed from its source folder (it is on no package index), so the
+#: hint names the command that works there.
+OFFLINE_EXTRA = 'pip install ".[offline]" in the corexy_sim source folder'
 
 
 def short_repr(value: Any, limit: int = 60) -> str:
@@ -114,7 +117,7 @@ class MissingExtra(ImportError):
         super().__init__(f'{purpose} needs the {library!r} library: {extra}', name=library)
 
 
-def require(module: str, purpose: str):
+def require(module: str, purpose: str) -> types.ModuleType:
     """
     Import an optional library or raise :class:`MissingExtra`.
 

@@ -112,16 +112,6 @@ class Trajectory:
         """All columns as floats, shape (n, len(COLUMNS))."""
         return np.column_stack([self._cols[c].astype(float) for c in COLUMNS])
 
-    def write_csv(self, path: str, digits: int = 12) -> None:
-        """
-        Write the rows as CSV with a header line of :data:`COLUMNS`.
-
-        :param path: the file to write
-        :param digits: significant digits of the float columns
-        """
-        with CsvSink(path, digits) as sink:
-            sink(0, self._cols)
-
 
 class CsvSink:
     """
@@ -218,7 +208,7 @@ def step_count(duration: float, time_step: float) -> int:
     return max(1 if duration > 0.0 else 0, int(math.ceil(steps)))
 
 
-def stream(device: CoreXYDevice, signal, duration: float, sinks: Sequence[Sink] = (),
+def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequence[Sink] = (),
            progress: Optional[Progress] = None, observers: Sequence[Observer] = (),
            chunk: int = 5000) -> int:
     """
@@ -286,7 +276,7 @@ def _sample(signal, times: np.ndarray) -> list:
     return volts.tolist()
 
 
-def run(device: CoreXYDevice, signal, duration: float,
+def run(device: CoreXYDevice, signal: Signal, duration: float,
         progress: Optional[Progress] = None,
         observers: Sequence[Observer] = (), chunk: int = 5000) -> Trajectory:
     """

@@ -37,6 +37,7 @@ PyYAML is needed only to read files (:func:`load`); :func:`from_dict` takes plai
 
 import math
 import os
+import types
 from typing import Any, Dict, Mapping, Optional
 
 from corexy_sim.device import CoreXYDevice
@@ -123,7 +124,7 @@ class Scenario:
         }
 
 
-def require_yaml():
+def require_yaml() -> types.ModuleType:
     """Return the ``yaml`` module, or raise :class:`~corexy_sim.errors.MissingExtra`."""
     return require('yaml', 'reading YAML files')
 
@@ -133,7 +134,7 @@ def require_yaml():
 MAX_YAML_BYTES = 1 << 20
 
 
-def _strict_loader(yaml):
+def _strict_loader(yaml: types.ModuleType) -> type:
     # SafeLoader that refuses what safe_load lets through silently or with a
     # traceback: a repeated key (the last one would win), an integer Python
     # cannot convert (over 4300 digits).
@@ -167,7 +168,7 @@ def _strict_loader(yaml):
     return StrictLoader
 
 
-def read_yaml(path: str, what: str):
+def read_yaml(path: str, what: str) -> Any:
     """
     Read a YAML file as UTF-8 text.
 
