@@ -32,7 +32,7 @@ import math
 import operator
 import threading
 import time
-from typing import Any, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
@@ -615,22 +615,26 @@ def _noop() -> None:
     pass
 
 
-def main(args: Optional[List[str]] = None) -> None:
+def spin_node(make_node: Callable[[], Node], args: Optional[List[str]] = None,
+              start_errors: Tuple[type, ...] = ()) -> None:
     """
-    Run the node until Ctrl-C or an external shutdown.
+    Run a node in the Jazzy ``main`` form: init, spin until Ctrl-C or shutdown, clean up.
 
-    A bad parameter at start-up (from a params file or ``-p``) is logged with
-    its name, value and rule, and the process exits with status 1.
+    :param make_node: builds the node (after ``rclpy.init``)
+    :param args: the command line (ROS arguments included), or None for ``sys.argv``
+    :param start_errors: exceptions that mean a bad start-up value: logged with the
+        node's message, then the process exits with status 1
     """
     rclpy.init(args=args)
     node = None
     try:
-        node = CoreXYSimNode()
+        node = make_node()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ParameterError, ParameterException, InputError) as error:
-        get_logger(NODE_NAME).fatal(f'cannot start: {error}')
+    except start_errors as error:
+        get_logger(NODE_NAME if node is None else node.get_name()).fatal(
+            f'cannot start: {error}')
         raise SystemExit(1)
     except RuntimeError:
         # On Ctrl-C rclpy shuts the context down while the executor may still be
@@ -642,6 +646,16 @@ def main(args: Optional[List[str]] = None) -> None:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def main(args: Optional[List[str]] = None) -> None:
+    """
+    Run the node until Ctrl-C or an external shutdown.
+
+    A bad parameter at start-up (from a params file or ``-p``) is logged with
+    its name, value and rule, and the process exits with status 1.
+    """
+    spin_node(CoreXYSimNode, args, (ParameterError, ParameterException, InputError))
 
 
 if __name__ == '__main__':

@@ -38,10 +38,9 @@ from typing import List, Optional
 from corexy_sim.ros.control_law import (axis_voltage, DEFAULT_BOUND_DIFF, DEFAULT_BOUND_SUM,
                                         motor_voltages, PeriodTrigger, STATE_TOPICS)
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
+from corexy_sim.ros.node import spin_node
 from corexy_sim.ros.topics import COMMAND
 from geometry_msgs.msg import PoseStamped, TwistStamped
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
@@ -183,17 +182,7 @@ class PController(Node):
 
 def main(args: Optional[List[str]] = None) -> None:
     """Run the controller until Ctrl-C or an external shutdown."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PController()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(PController, args)
 
 
 if __name__ == '__main__':
