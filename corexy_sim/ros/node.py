@@ -615,6 +615,15 @@ def _noop() -> None:
     pass
 
 
+def _shuts_down_within(seconds: float) -> bool:
+    deadline = time.monotonic() + seconds
+    while rclpy.ok():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def spin_node(make_node: Callable[[], Node], args: Optional[List[str]] = None,
               start_errors: Tuple[type, ...] = ()) -> None:
     """
@@ -638,9 +647,10 @@ def spin_node(make_node: Callable[[], Node], args: Optional[List[str]] = None,
         raise SystemExit(1)
     except RuntimeError:
         # On Ctrl-C rclpy shuts the context down while the executor may still be
-        # taking a message (a busy command topic): taking it then fails.  That is
-        # the shutdown, not an error; anything while the context is up is one.
-        if rclpy.ok():
+        # taking a message (a busy command topic): taking it then fails, sometimes
+        # just before the shutdown is visible.  That is the shutdown, not an error;
+        # a failure while the context stays up is one.
+        if not _shuts_down_within(1.0):
             raise
     finally:
         if node is not None:
