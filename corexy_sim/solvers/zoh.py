@@ -96,6 +96,12 @@ def _exp(z: float) -> float:
     if z < -700.0:
         return 0.0
     n = math.floor(z * _INV_LN2 + 0.5)
+    return math.ldexp(_exp_reduced(z, n), int(n))
+
+
+def _exp_reduced(z, n):
+    # e**(z - n ln 2) by the Taylor polynomial, for floats and arrays alike: the
+    # scalar and the batch paths run the very same operations, hence the same bits.
     r = (z - n * _LN2_HI) - n * _LN2_LO
     p = _E13 * r + _E12
     p = p * r + _E11
@@ -110,7 +116,7 @@ def _exp(z: float) -> float:
     p = p * r + _E2
     p = p * r + _E1
     p = p * r + _E0
-    return math.ldexp(p, int(n))
+    return p
 
 
 def _log(v: float) -> float:
@@ -706,21 +712,7 @@ def _sgn_batch(v):
 def _exp_batch(z):
     zc = np.maximum(z, -700.0)
     n = np.floor(zc * _INV_LN2 + 0.5)
-    r = (zc - n * _LN2_HI) - n * _LN2_LO
-    p = _E13 * r + _E12
-    p = p * r + _E11
-    p = p * r + _E10
-    p = p * r + _E9
-    p = p * r + _E8
-    p = p * r + _E7
-    p = p * r + _E6
-    p = p * r + _E5
-    p = p * r + _E4
-    p = p * r + _E3
-    p = p * r + _E2
-    p = p * r + _E1
-    p = p * r + _E0
-    return np.where(z < -700.0, 0.0, np.ldexp(p, n.astype(np.int32)))
+    return np.where(z < -700.0, 0.0, np.ldexp(_exp_reduced(zc, n), n.astype(np.int32)))
 
 
 def _log_batch(v):
