@@ -56,7 +56,7 @@ setup(
         'console_scripts': [
             'sim_node = corexy_sim.ros.node:main',
             'p_controller = corexy_sim.ros.p_controller:main',
-            'corexy-sim = corexy_sim.offline.cli:main',
+            'corexy-sim = corexy_sim.cli:main',
         ],
     },
 )

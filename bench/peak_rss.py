@@ -20,7 +20,7 @@ time, the Fig. 6 circle input of ``scenarios/fig6_circle.yaml``, T = 1 ms; the
 10 h run takes several minutes and writes a CSV of about 9 GB into a temporary
 folder, removed afterwards) or pass
 durations in seconds: ``python3 bench/peak_rss.py 60 600 --bag``.  Each run is
-a separate ``python -m corexy_sim.offline.cli run`` process of this working
+a separate ``python -m corexy_sim.cli run`` process of this working
 tree; its peak resident set size comes from ``wait4`` (the kernel's
 ``ru_maxrss`` of that child alone).  Prints a table, the least-squares slope of
 peak RSS against duration [MB per simulated hour] and the machine.  Not a test:
@@ -59,7 +59,7 @@ def measure(duration: float, solver: str, bag: bool, work: str) -> dict:
     with open(path, 'w', encoding='utf-8') as f:
         yaml.safe_dump(dict(scenario, duration=duration, solver=solver), f)
     out = os.path.join(work, 'out')
-    argv = [sys.executable, '-m', 'corexy_sim.offline.cli', 'run', path, '--out', out, '-q']
+    argv = [sys.executable, '-m', 'corexy_sim.cli', 'run', path, '--out', out, '-q']
     if bag:
         argv.append('--bag')
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))

@@ -18,7 +18,7 @@ The package's architecture, checked: rooms in a one-way order, no cycle, numpy-o
 
 The order, lowest first (README, Development)::
 
-    errors -> model -> solvers -> device -> batch -> ros -> offline
+    errors -> model -> solvers -> device -> batch -> ros -> offline -> identify -> sweep -> cli
 
 A module imports only from its own room or lower ones; ``corexy_sim/__init__.py``
 (the public API) gathers from below.
@@ -33,7 +33,8 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / 'corexy_sim'
-ROOMS = ('errors', 'model', 'solvers', 'device', 'batch', 'ros', 'offline')
+ROOMS = ('errors', 'model', 'solvers', 'device', 'batch', 'ros', 'offline', 'identify', 'sweep',
+         'cli')
 #: The rooms a user gets with ``pip install corexy_sim`` alone (numpy and the stdlib).
 CORE_ROOMS = ('errors', 'model', 'solvers', 'device', 'batch')
 

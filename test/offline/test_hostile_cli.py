@@ -16,7 +16,7 @@
 Bad input never gets past ``corexy-sim``, through the real CLI (README: Exit status).
 
 A table of hostile and careless command lines, one or more per family of
-mistakes, each run as a ``python -m corexy_sim.offline.cli`` subprocess: the exit
+mistakes, each run as a ``python -m corexy_sim.cli`` subprocess: the exit
 status, the one-line message naming the field, the output folder untouched or
 complete, and no temporary folder left.  Termination signals are sent to a real
 run mid-way.  A hypothesis property drives random parameter sets and inputs
@@ -34,7 +34,8 @@ import time
 
 from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
-from corexy_sim.offline import cli, runner
+from corexy_sim import cli
+from corexy_sim.offline import runner
 from corexy_sim.solvers import SOLVERS
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
@@ -73,7 +74,7 @@ def corexy_sim(argv, cwd, timeout=120):
         stdout = open(argv[-1][1:], 'wb')
         argv = argv[:-1]
     try:
-        res = subprocess.run([sys.executable, '-m', 'corexy_sim.offline.cli', *argv], cwd=cwd,
+        res = subprocess.run([sys.executable, '-m', 'corexy_sim.cli', *argv], cwd=cwd,
                              env=env, stdout=stdout, stderr=subprocess.PIPE, timeout=timeout)
     finally:
         if stdout is not subprocess.PIPE:
@@ -309,7 +310,7 @@ def test_missing_extra_exits_1_with_the_hint_once(tmp_path):
     (tmp_path / 'yaml' / '__init__.py').write_text('raise ImportError("hidden")\n')
     (tmp_path / 's.yaml').write_text(OK)
     env = dict(os.environ, PYTHONPATH=f'{tmp_path}{os.pathsep}{ROOT}')
-    res = subprocess.run([sys.executable, '-m', 'corexy_sim.offline.cli', 'run', 's.yaml',
+    res = subprocess.run([sys.executable, '-m', 'corexy_sim.cli', 'run', 's.yaml',
                           '--out', 'out'], cwd=tmp_path, env=env, capture_output=True,
                          text=True, timeout=60)
     assert res.returncode == 1, res.stderr
@@ -342,7 +343,7 @@ def test_short_repr_looks_at_a_bounded_part_of_any_value():
 def test_closed_pipe_exits_141_quietly(tmp_path):
     # 'corexy-sim dead-zone --format json | head -1': the reader is gone before the write.
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.offline.cli', 'dead-zone',
+    proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.cli', 'dead-zone',
                              '--format', 'json'], cwd=tmp_path, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()
@@ -386,7 +387,7 @@ def test_signal_mid_run_cleans_up(tmp_path, signum, existing):
         (out / 'keep.txt').write_text('mine')
         argv.append('--force')
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.offline.cli', *argv],
+    proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.cli', *argv],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:

@@ -19,7 +19,7 @@ import os
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.offline import cli
+from corexy_sim import cli
 from corexy_sim.offline import runner
 from corexy_sim.offline import scenario
 from corexy_sim.offline import signals
