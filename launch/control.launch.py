@@ -16,21 +16,34 @@
 The virtual CoreXY machine under the standard ros2_control stack.
 
 ``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy] [name:=m1]
-[use_sim_time:=true] [active_controller:=joint_trajectory_controller] [rviz:=true]``
+[frame_prefix:=auto] [namespaced_tf:=false] [use_sim_time:=true]
+[active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]``
 
 Starts sim_node (its JointState output on ``sim/joint_states``, commands on
-``sim/joint_commands``, frame ``base_link``), robot_state_publisher with the
-URDF expanded from ``urdf/corexy.urdf.xacro`` (travel limits, pulley radius and
-supply voltage from the node's parameters file), ``ros2_control_node`` with
-``config/controllers.yaml`` (two JointStateTopicSystem hardware components) and
-the spawners: joint_state_broadcaster and the active controller, the other
-controller loaded inactive.
+``sim/joint_commands``, frame ``base_link`` or the params file's ``frame_id``),
+robot_state_publisher with the URDF expanded from ``urdf/corexy.urdf.xacro``
+(travel limits, pulley radius and supply voltage from the node's parameters
+file), ``ros2_control_node`` with ``config/controllers.yaml`` (two
+JointStateTopicSystem hardware components) and the spawners:
+joint_state_broadcaster and the active controller, the other controller loaded
+inactive.
+
+Several machines in one graph, one launch each with its ``namespace:=``: by
+default every frame gets the prefix ``<namespace>/`` on the shared /tf
+(robot_state_publisher's ``frame_prefix``; the node's ``frame_id`` and RViz
+follow); ``namespaced_tf:=true`` instead remaps /tf and /tf_static into the
+namespace and keeps the frame names (the Nav2 multi-robot layout).
 """
 
 import os
+import tempfile
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
-from corexy_sim.ros.description import node_parameters, robot_description, xacro_arguments
+from corexy_sim.ros.description import (frame_prefix, node_parameters, robot_description,
+                                        rviz_config, stack_frame, tf_remappings,
+                                        xacro_arguments)
+from corexy_sim.ros.launch_actions import fleet_arguments, respawn_notices, truthy
+from corexy_sim.ros.topics import STACK_NAMES
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
@@ -39,13 +52,9 @@ import yaml
 
 NODE_NAME = 'corexy_sim'
 #: The node's JointState topics under the stack (relative: they follow the namespace).
-JOINT_COMMANDS_TOPIC = 'sim/joint_commands'
-JOINT_STATES_TOPIC = 'sim/joint_states'
+JOINT_COMMANDS_TOPIC = STACK_NAMES['joint_commands_topic']
+JOINT_STATES_TOPIC = STACK_NAMES['joint_states_topic']
 CONTROLLERS = ('effort_controller', 'joint_trajectory_controller')
-
-
-def _truthy(text: str) -> bool:
-    return text.strip().lower() in ('true', '1', 'yes', 'on')
 
 
 def _setup(context, *args, **kwargs):
@@ -55,7 +64,7 @@ def _setup(context, *args, **kwargs):
     params_file = get('params_file')
     controllers_file = get('controllers_file')
     active = get('active_controller')
-    use_sim_time = _truthy(get('use_sim_time'))
+    use_sim_time = truthy(get('use_sim_time'))
     if active not in CONTROLLERS:
         raise RuntimeError(f'active_controller:={active} is invalid: must be one of '
                            f'{", ".join(CONTROLLERS)}')
@@ -69,27 +78,44 @@ def _setup(context, *args, **kwargs):
         warnings.append(LogInfo(msg=f'WARNING: {params_file} has no section for {full} (its '
                                 f'keys: {", ".join(map(str, document)) or "none"}), so none '
                                 'of its parameters apply; key the section /** or ' + full))
+    namespaced_tf = truthy(get('namespaced_tf'))
+    prefix = frame_prefix(get('frame_prefix'), namespace, namespaced_tf)
+    base = stack_frame(parameters)
+    remap_tf = tf_remappings(namespaced_tf)
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),
-        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, JOINT_STATES_TOPIC))
+        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, JOINT_STATES_TOPIC, base))
     sim_time = {'use_sim_time': use_sim_time}
+    respawn = truthy(get('respawn'))
+    # The params file first; then what the stack needs.  frame_id is the file's own
+    # (stack_frame) with the machine's prefix, so a file can still choose it.
+    sim = Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
+               output='screen', emulate_tty=True,
+               parameters=[params_file, {'frame_id': prefix + base,
+                                         'joint_commands_topic': JOINT_COMMANDS_TOPIC,
+                                         'joint_states_topic': JOINT_STATES_TOPIC,
+                                         'command_timeout': float(get('command_timeout')),
+                                         'publish_clock': use_sim_time}],
+               arguments=['--ros-args', '--log-level', get('log_level')],
+               respawn=respawn, respawn_delay=float(get('respawn_delay')))
     actions = warnings + [
-        Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
-             output='screen', emulate_tty=True,
-             parameters=[params_file, {'frame_id': 'base_link',
-                                       'joint_commands_topic': JOINT_COMMANDS_TOPIC,
-                                       'joint_states_topic': JOINT_STATES_TOPIC,
-                                       'command_timeout': float(get('command_timeout')),
-                                       'publish_clock': use_sim_time}],
-             arguments=['--ros-args', '--log-level', get('log_level')]),
+        sim,
         Node(package='robot_state_publisher', executable='robot_state_publisher',
-             namespace=namespace, output='screen',
-             parameters=[{'robot_description': urdf}, sim_time]),
-        # The controller manager takes the URDF from robot_state_publisher's topic.
+             namespace=namespace, output='screen', remappings=remap_tf,
+             parameters=[{'robot_description': urdf, 'frame_prefix': prefix}, sim_time]),
+        # The controller manager takes the URDF from robot_state_publisher's topic; its
+        # diagnostics are named by its full name (/m1/controller_manager: ...), so that two
+        # machines' statuses differ.
         Node(package='controller_manager', executable='ros2_control_node', namespace=namespace,
-             output='screen', parameters=[controllers_file, sim_time],
+             output='screen',
+             parameters=[controllers_file, sim_time, {'diagnostic_updater.use_fqn': True}],
              remappings=[('~/robot_description', 'robot_description')]),
     ]
+    if respawn:
+        actions += respawn_notices(sim, (
+            'Meanwhile the controllers run on: JointStateTopicSystem keeps the last state it '
+            'received (stale), joint_state_broadcaster and TF repeat it' +
+            (', and /clock stops' if use_sim_time else '') + '.'))
     spawn = ['--param-file', controllers_file, '--controller-manager', 'controller_manager',
              '--controller-manager-timeout', '60']
     inactive = [c for c in CONTROLLERS if c != active]
@@ -101,16 +127,22 @@ def _setup(context, *args, **kwargs):
              output='screen', parameters=[sim_time],
              arguments=inactive + ['--inactive'] + spawn),
     ]
-    if _truthy(get('rviz')):
+    if truthy(get('rviz')):
         try:
             get_package_share_directory('rviz2')
         except PackageNotFoundError:
             actions.append(LogInfo(msg='rviz:=true, but rviz2 is not installed: no RViz '
                                    '(install ros-jazzy-rviz2)'))
         else:
+            with open(os.path.join(share, 'rviz', 'corexy.rviz'), encoding='utf-8') as f:
+                config = rviz_config(f.read(), prefix + base)
+            # A file per launch: the fixed frame is this machine's (m1/base_link).
+            with tempfile.NamedTemporaryFile('w', prefix='corexy_', suffix='.rviz',
+                                             delete=False) as f:
+                f.write(config)
             actions.append(Node(package='rviz2', executable='rviz2', namespace=namespace,
-                                output='screen', parameters=[sim_time],
-                                arguments=['-d', os.path.join(share, 'rviz', 'corexy.rviz')]))
+                                output='screen', parameters=[sim_time], remappings=remap_tf,
+                                arguments=['-d', f.name]))
     return actions
 
 
@@ -144,5 +176,4 @@ def generate_launch_description() -> LaunchDescription:
                               description='true: start RViz with rviz/corexy.rviz'),
         DeclareLaunchArgument('log_level', default_value='info',
                               description='ROS log level of sim_node'),
-        OpaqueFunction(function=_setup),
-    ])
+    ] + fleet_arguments() + [OpaqueFunction(function=_setup)])

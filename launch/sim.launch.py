@@ -15,39 +15,58 @@
 """
 Launch the corexy_sim device node with a parameter file.
 
-``ros2 launch corexy_sim sim.launch.py params_file:=my.yaml namespace:=xy name:=machine_1``
+``ros2 launch corexy_sim sim.launch.py params_file:=my.yaml namespace:=xy name:=machine_1
+[frame_prefix:=auto] [namespaced_tf:=false] [respawn:=true] [respawn_delay:=2.0]``
 
 The shipped params file is keyed ``/**`` and so reaches the node under any
 namespace and name.  A file with no section for the node (e.g. keyed
 ``corexy_sim:`` while the node is ``/xy/corexy_sim``) would be ignored by ROS
 without a word; this launch file warns about it.
+
+With a namespace the node's ``frame_id`` (the file's, default ``corexy_base``)
+gets the prefix ``<namespace>/`` (``frame_prefix:=auto``), so that two machines'
+poses and markers are in two frames; ``namespaced_tf:=true`` (TF kept inside the
+namespace, Nav2 style) or ``frame_prefix:=`` keep it unprefixed.  The node
+itself publishes no TF.
 """
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
+from corexy_sim.ros.description import frame_prefix, node_frame, node_parameters
+from corexy_sim.ros.launch_actions import fleet_arguments, respawn_notices, truthy
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+import yaml
 
 
-def _check_params_file(context, *args, **kwargs):
-    """Warn when the params file has no section that reaches the node."""
-    import yaml
-    from corexy_sim.ros.description import node_parameters
-    path = LaunchConfiguration('params_file').perform(context)
-    namespace = LaunchConfiguration('namespace').perform(context)
-    name = LaunchConfiguration('name').perform(context)
+def _setup(context, *args, **kwargs):
+    """Return the node, with a warning when the params file has no section that reaches it."""
+    get = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
+    path, namespace, name = get('params_file'), get('namespace'), get('name')
     with open(path, encoding='utf-8') as stream:
         document = yaml.safe_load(stream) or {}
-    if node_parameters(document, name, namespace):
-        return []
-    full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
-    keys = ', '.join(str(k) for k in document) or 'none'
-    return [LogInfo(msg=f'WARNING: {path} has no section for {full} (its keys: {keys}), so '
-                        'none of its parameters apply; key the section /** (any node) or '
-                        f'{full}')]
+    parameters = node_parameters(document, name, namespace)
+    actions = []
+    if not parameters:
+        full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
+        keys = ', '.join(str(k) for k in document) or 'none'
+        actions.append(LogInfo(msg=f'WARNING: {path} has no section for {full} (its keys: '
+                               f'{keys}), so none of its parameters apply; key the section '
+                               f'/** (any node) or {full}'))
+    prefix = frame_prefix(get('frame_prefix'), namespace, truthy(get('namespaced_tf')))
+    overrides = [{'frame_id': prefix + node_frame(parameters)}] if prefix else []
+    respawn = truthy(get('respawn'))
+    node = Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
+                output='screen', emulate_tty=True, parameters=[path] + overrides,
+                arguments=['--ros-args', '--log-level', get('log_level')],
+                respawn=respawn, respawn_delay=float(get('respawn_delay')))
+    actions.append(node)
+    if respawn:
+        actions += respawn_notices(node, 'Subscribers get nothing until it is back.')
+    return actions
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -64,9 +83,4 @@ def generate_launch_description() -> LaunchDescription:
                               description='name of the node (its services are ~/...)'),
         DeclareLaunchArgument('log_level', default_value='info',
                               description='ROS log level of the node'),
-        OpaqueFunction(function=_check_params_file),
-        Node(package='corexy_sim', executable='sim_node', name=LaunchConfiguration('name'),
-             namespace=LaunchConfiguration('namespace'), output='screen', emulate_tty=True,
-             parameters=[LaunchConfiguration('params_file')],
-             arguments=['--ros-args', '--log-level', LaunchConfiguration('log_level')]),
-    ])
+    ] + fleet_arguments() + [OpaqueFunction(function=_setup)])

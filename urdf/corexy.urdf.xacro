@@ -41,6 +41,10 @@
                              controller manager's namespace
     joint_states_topic       where it reads the state (the node's joint_states_topic)
     ros2_control             true: add the <ros2_control> blocks
+    base_frame               the root link (default base_link): the node's frame_id without
+                             a prefix; robot_state_publisher's frame_prefix prefixes every
+                             link on TF (m1/base_link, m1/collar, ...), the URDF keeps the
+                             unprefixed names
 -->
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="corexy">
   <xacro:arg name="x_min" default="-inf"/>
@@ -54,6 +58,7 @@
   <xacro:arg name="joint_commands_topic" default="sim/joint_commands"/>
   <xacro:arg name="joint_states_topic" default="sim/joint_states"/>
   <xacro:arg name="ros2_control" default="true"/>
+  <xacro:arg name="base_frame" default="base_link"/>
 
   <!-- Finite numbers for the URDF (urdfdom reads no "inf") and for the drawing. -->
   <xacro:property name="unlimited" value="1000.0"/>
@@ -97,7 +102,7 @@
     </visual>
   </xacro:macro>
 
-  <link name="base_link">
+  <link name="$(arg base_frame)">
     <!-- the rails along y (left, right) and the front and back bars -->
     <xacro:bar x="${left}" y="${(front + back) / 2}" sx="${rail}" sy="${back - front}"
                material="frame_grey"/>
@@ -126,7 +131,7 @@
   </link>
 
   <joint name="gantry_y" type="prismatic">
-    <parent link="base_link"/>
+    <parent link="$(arg base_frame)"/>
     <child link="gantry"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
@@ -156,7 +161,7 @@
       </visual>
     </link>
     <joint name="${name}" type="revolute">
-      <parent link="base_link"/>
+      <parent link="$(arg base_frame)"/>
       <child link="${name}_pulley"/>
       <origin xyz="${x} ${y} 0" rpy="0 0 0"/>
       <axis xyz="0 0 1"/>

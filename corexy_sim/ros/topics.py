@@ -27,7 +27,9 @@ recorder's QoS override file ``config/record_qos.yaml``
 table (:func:`markdown_table`).  A test checks that the shipped copies agree.
 
 ``python3 -m corexy_sim.ros.topics --record-qos`` prints the override file,
-``--markdown`` the README table.
+``--record-topics`` what ``launch/record.launch.py`` records (both take
+``--namespace NS``; the latter ``--stack`` for the names under
+``launch/control.launch.py``), ``--markdown`` the README table.
 """
 
 import argparse
@@ -161,6 +163,24 @@ MARKERS = BY_NAME['markers']
 CLOCK = BY_NAME['/clock']
 
 
+#: The node's topic names under ``launch/control.launch.py``, by name parameter: the
+#: stack's hardware interface talks to the node on ``sim/...``, and ``joint_states`` is
+#: joint_state_broadcaster's (250 Hz, the controller manager's copy), not the node's.
+STACK_NAMES = {'joint_commands_topic': 'sim/joint_commands',
+               'joint_states_topic': 'sim/joint_states'}
+
+
+def topic_name(topic: Topic, stack: bool = False) -> str:
+    """
+    Return a topic's name as the node uses it, relative unless absolute.
+
+    :param topic: one of :data:`TOPICS`
+    :param stack: True for the names ``launch/control.launch.py`` gives the node
+        (:data:`STACK_NAMES`), False for the node's defaults
+    """
+    return STACK_NAMES.get(topic.name_parameter, topic.name) if stack else topic.name
+
+
 def full_name(name: str, namespace: str = '') -> str:
     """
     Return the absolute name of a node topic.
@@ -184,19 +204,46 @@ def record_qos_yaml(namespace: str = '') -> str:
     Return the ``ros2 bag record --qos-profile-overrides-path`` file for the node's topics.
 
     The recorder's reader QoS is the node's offered QoS: a deep reliable queue on
-    every per-step topic, so a busy machine does not make it lose steps.
+    every per-step topic, so a busy machine does not make it lose steps.  A topic
+    the node can be given another name (``joint_states_topic``) has an entry under
+    its default name and under its name in ``launch/control.launch.py``
+    (``sim/joint_states``); entries of topics not recorded are ignored by rosbag2.
 
     :param namespace: the node's namespace (the file holds absolute names)
     """
+    where = f'namespace {namespace.strip("/")!r}' if namespace.strip('/') else 'no namespace'
+    option = f' --namespace {namespace.strip("/")}' if namespace.strip('/') else ''
     lines = ['# QoS overrides for `ros2 bag record --qos-profile-overrides-path`: the recorder',
              "# keeps a reader queue as deep as the node's, so a busy machine does not make it",
              '# lose steps of the 1 kHz topics.  Generated from corexy_sim/ros/topics.py',
-             '# (python3 -m corexy_sim.ros.topics --record-qos); names without a namespace.']
+             f'# (python3 -m corexy_sim.ros.topics --record-qos{option}); {where}; the',
+             "# sim/ names are the node's under launch/control.launch.py."]
+    names: List[str] = []
     for t in recorded():
-        q = t.qos
-        lines.append(f'{full_name(t.name, namespace)}: {{history: {q.history}, depth: {q.depth}, '
-                     f'reliability: {q.reliability}, durability: {q.durability}}}')
+        for stack in (False, True):
+            name = full_name(topic_name(t, stack), namespace)
+            if name not in names:
+                names.append(name)
+                q = t.qos
+                lines.append(f'{name}: {{history: {q.history}, depth: {q.depth}, '
+                             f'reliability: {q.reliability}, durability: {q.durability}}}')
     return '\n'.join(lines) + '\n'
+
+
+def record_topics(namespace: str = '', stack: bool = False) -> List[str]:
+    """
+    Return the absolute names ``launch/record.launch.py`` records.
+
+    The node's per-step topics (not ``/clock``, which only ``publish_clock``
+    switches on), its two command topics and ``/diagnostics`` (whose ``steps``
+    tell how many steps a recording should hold).
+
+    :param namespace: the node's namespace
+    :param stack: True under ``launch/control.launch.py``: the node's JointState
+        topics are ``sim/joint_states`` and ``sim/joint_commands`` there
+    """
+    chosen = [t for t in recorded() if not t.condition] + [COMMAND, JOINT_COMMAND, DIAGNOSTICS]
+    return [full_name(topic_name(t, stack), namespace) for t in chosen]
 
 
 def markdown_table() -> str:
@@ -222,11 +269,18 @@ def main(argv: Optional[List[str]] = None) -> int:
                       help='the recorder QoS override file (config/record_qos.yaml)')
     what.add_argument('--bag-topics', action='store_true',
                       help='absolute names of the per-step topics a bag of a run holds')
+    what.add_argument('--record-topics', action='store_true',
+                      help='absolute names launch/record.launch.py records, one a line')
     what.add_argument('--markdown', action='store_true', help="the README's topics table")
     parser.add_argument('--namespace', default='', help='node namespace (default none)')
+    parser.add_argument('--stack', action='store_true',
+                        help='with --record-topics: the names under launch/control.launch.py')
     args = parser.parse_args(argv)
     if args.record_qos:
         sys.stdout.write(record_qos_yaml(args.namespace))
+    elif args.record_topics:
+        sys.stdout.write(''.join(name + '\n' for name in
+                                 record_topics(args.namespace, args.stack)))
     elif args.bag_topics:
         sys.stdout.write(''.join(full_name(t.name, args.namespace) + '\n' for t in recorded()))
     else:

@@ -12,17 +12,22 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""sim.launch.py warns about a params file that cannot reach the node (needs ROS launch)."""
+"""sim.launch.py's actions for its arguments, without starting them (needs ROS launch)."""
 
 import importlib.util
 import pathlib
 
 import pytest
 
+yaml = pytest.importorskip('yaml', reason='pyyaml')
 launch = pytest.importorskip('launch', reason='needs ROS 2 Jazzy launch: .ci/ros_tests.sh')
 pytest.importorskip('launch_ros', reason='needs ROS 2 Jazzy launch_ros: .ci/ros_tests.sh')
 
+from corexy_sim.errors import ParameterError  # noqa: E402, I100 (after the skip)
+from launch_ros.actions import Node  # noqa: E402
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+SHIPPED = ROOT / 'config' / 'corexy_sim.yaml'
 
 
 def _launch_module():
@@ -32,23 +37,89 @@ def _launch_module():
     return module
 
 
-def _check(params_file, namespace, name='corexy_sim'):
+def setup(**arguments):
+    """Return sim.launch.py's actions for launch arguments (the declared defaults for the rest)."""
+    module = _launch_module()
     context = launch.LaunchContext()
-    context.launch_configurations.update(
-        {'params_file': str(params_file), 'namespace': namespace, 'name': name})
-    return _launch_module()._check_params_file(context)
+    for entity in module.generate_launch_description().entities:
+        if isinstance(entity, launch.actions.DeclareLaunchArgument):
+            context.launch_configurations[entity.name] = str(arguments.get(
+                entity.name, ''.join(s.perform(context) for s in entity.default_value)))
+    return module._setup(context)
+
+
+def warnings(actions):
+    return [''.join(s.perform(launch.LaunchContext()) for s in a.msg) for a in actions
+            if isinstance(a, launch.actions.LogInfo)]
+
+
+def node(actions):
+    [found] = [a for a in actions if isinstance(a, Node)]
+    return found
+
+
+def overrides(actions):
+    """Return the dict parameters the launch gives the node after its params file."""
+    merged = {}
+    for entry in node(actions)._Node__parameters:
+        if isinstance(entry, dict):
+            for key, value in entry.items():
+                key = ''.join(k.perform(launch.LaunchContext()) for k in key)
+                # launch_ros keeps a value as substitutions yielding its YAML text.
+                merged[key] = yaml.safe_load(''.join(v.perform(launch.LaunchContext())
+                                                     for v in value))
+    return merged
 
 
 def test_a_file_keyed_for_another_node_is_warned_about(tmp_path):
     path = tmp_path / 'old.yaml'
     path.write_text('corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n')
-    actions = _check(path, 'xy')
-    assert len(actions) == 1
-    text = ''.join(s.perform(launch.LaunchContext()) for s in actions[0].msg)
+    [text] = warnings(setup(params_file=path, namespace='xy'))
     assert '/xy/corexy_sim' in text and 'corexy_sim' in text and '/**' in text
-    assert _check(path, '') == []  # in the root namespace the old key still works
+    assert warnings(setup(params_file=path)) == []  # in the root namespace the old key works
 
 
 def test_the_shipped_file_reaches_any_node():
-    shipped = ROOT / 'config' / 'corexy_sim.yaml'
-    assert _check(shipped, 'xy', 'machine_1') == []
+    assert warnings(setup(params_file=SHIPPED, namespace='xy', name='machine_1')) == []
+
+
+def test_the_frame_gets_the_namespace_as_prefix_unless_tf_is_namespaced(tmp_path):
+    # No namespace: the params file's frame_id, untouched.
+    assert overrides(setup()) == {}
+    # A namespace: the node's default frame, prefixed (robot_state_publisher's convention).
+    assert overrides(setup(namespace='m1')) == {'frame_id': 'm1/corexy_base'}
+    assert overrides(setup(namespace='/a/m2')) == {'frame_id': 'a/m2/corexy_base'}
+    # The file's own frame_id gets the prefix too.
+    path = tmp_path / 'frame.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    frame_id: plate\n')
+    assert overrides(setup(params_file=path, namespace='m1')) == {'frame_id': 'm1/plate'}
+    assert overrides(setup(params_file=path, frame_prefix='lab_')) == {'frame_id': 'lab_plate'}
+    # Namespaced TF (Nav2 layout) and an empty prefix keep the frame names.
+    assert overrides(setup(namespace='m1', namespaced_tf='true')) == {}
+    assert overrides(setup(namespace='m1', frame_prefix='')) == {}
+
+
+def test_a_bad_prefix_or_frame_is_refused_with_its_name(tmp_path):
+    with pytest.raises(ParameterError, match='frame_prefix.*must not start with /'):
+        setup(frame_prefix='/m1/')
+    path = tmp_path / 'frame.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    frame_id: "bad frame"\n')
+    with pytest.raises(ParameterError, match='frame_id'):
+        setup(params_file=path, namespace='m1')
+
+
+def _respawn(action):
+    # ExecuteLocal's private fields (launch has no public getter for them).
+    context = launch.LaunchContext()
+    value = action._ExecuteLocal__respawn
+    flag = value if isinstance(value, bool) else launch.utilities.type_utils.\
+        perform_typed_substitution(context, value, bool)
+    return flag, action._ExecuteLocal__respawn_delay
+
+
+def test_respawn_is_off_by_default_and_logged_when_on():
+    assert _respawn(node(setup()))[0] is False
+    actions = setup(respawn='true', respawn_delay='0.5')
+    assert _respawn(node(actions)) == (True, 0.5)
+    handlers = [a for a in actions if isinstance(a, launch.actions.RegisterEventHandler)]
+    assert len(handlers) == 2

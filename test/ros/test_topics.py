@@ -58,14 +58,38 @@ def test_shipped_record_qos_file_is_the_generated_one():
     text = path.read_text(encoding='utf-8')
     assert text == topics.record_qos_yaml(), (
         'regenerate: python3 -m corexy_sim.ros.topics --record-qos > config/record_qos.yaml')
-    # As rosbag2 reads it: every per-step output at the node's offered depth.
+    # As rosbag2 reads it: every per-step output at the node's offered depth, under the
+    # node's own names and under the names control.launch.py gives it (sim/joint_states).
     overrides = yaml.safe_load(text)
     expected = {topics.full_name(t.name): t for t in PUBLISHED if t.per_step}
+    expected['/sim/joint_states'] = topics.BY_NAME['joint_states']
     assert set(overrides) == set(expected) and '/clock' in overrides
     for name, profile in overrides.items():
         qos = expected[name].qos
         assert profile == {'history': qos.history, 'depth': qos.depth,
                            'reliability': qos.reliability, 'durability': qos.durability}, name
+
+
+def test_record_qos_for_a_namespace_names_every_topic_in_it():
+    yaml = pytest.importorskip('yaml', reason='pyyaml reads the QoS file')
+    root = yaml.safe_load(topics.record_qos_yaml())
+    spaced = yaml.safe_load(topics.record_qos_yaml('/m1/'))
+    assert spaced == {('/m1' + name if name != '/clock' else name): profile
+                      for name, profile in root.items()}
+
+
+def test_record_topics_under_the_stack_are_the_nodes_not_the_broadcasters():
+    alone = topics.record_topics()
+    stack = topics.record_topics('m1', stack=True)
+    assert '/joint_states' in alone and '/joint_commands' in alone
+    assert '/m1/sim/joint_states' in stack and '/m1/sim/joint_commands' in stack
+    # joint_state_broadcaster's /m1/joint_states is not the node's: left out.
+    assert '/m1/joint_states' not in stack
+    per_step = {t.name for t in PER_STEP}
+    assert {n for n in stack if n.startswith('/m1/') and n[4:] in per_step
+            or n == '/m1/sim/joint_states'} == {
+        topics.full_name(topics.topic_name(t, True), 'm1') for t in PER_STEP}
+    assert '/diagnostics' in stack and '/clock' not in stack
 
 
 def test_readme_topics_table_is_the_generated_one():
