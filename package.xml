@@ -36,6 +36,9 @@
   <exec_depend>joint_state_topic_hardware_interface</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>xacro</exec_depend>
+  <!-- launch/record.launch.py: ros2 bag record into mcap. -->
+  <exec_depend>ros2bag</exec_depend>
+  <exec_depend>rosbag2_storage_mcap</exec_depend>
   <!-- Optional at run time: without it the node starts and logs that the
        simulation_interfaces services are off. -->
   <exec_depend>simulation_interfaces</exec_depend>
@@ -50,6 +53,7 @@
   <test_depend>control_msgs</test_depend>
   <test_depend>controller_manager_msgs</test_depend>
   <test_depend>tf2_ros_py</test_depend>
+  <test_depend>rosbag2_py</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

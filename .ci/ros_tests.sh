@@ -70,7 +70,7 @@ status=0
 "$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_sim_node.py" \
   "$repo/test/ros/test_launch_files.py" "$repo/test/ros/test_security.py" \
   "$repo/test/ros/test_description.py" "$repo/test/ros/test_control_launch_file.py" || status=1
-for launch_file in test_sim_node_launch.py test_namespace_launch.py; do
+for launch_file in test_sim_node_launch.py test_namespace_launch.py test_respawn_launch.py; do
   if command -v launch_test > /dev/null; then
     launch_test "$repo/test/ros/$launch_file" || status=1
   else
@@ -93,13 +93,32 @@ for name in needed:
 print(' '.join(missing))
 PY
 )" || missing="(ament_index_python failed)"
-if [[ -n "$missing" ]]; then
-  echo "ros_tests: SKIPPED test/ros/test_control_launch.py: not installed: $missing"
-elif command -v launch_test > /dev/null; then
-  launch_test "$repo/test/ros/test_control_launch.py" || status=1
-else
-  "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_control_launch.py" || status=1
+# test_fleet_launch.py: two stacks in one graph (frame_prefix and namespaced TF), and
+# record.launch.py's bag of one of them counted against /diagnostics (needs ros2 bag, mcap).
+if [[ -z "$missing" ]]; then
+  missing_bag="$("$py" - <<'PY'
+from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+missing = []
+for name in ('ros2bag', 'rosbag2_py', 'rosbag2_storage_mcap'):
+    try:
+        get_package_share_directory(name)
+    except PackageNotFoundError:
+        missing.append(name)
+print(' '.join(missing))
+PY
+)" || missing_bag="(ament_index_python failed)"
 fi
+for launch_file in test_control_launch.py test_fleet_launch.py; do
+  why="$missing"
+  [[ -z "$why" && "$launch_file" == test_fleet_launch.py ]] && why="${missing_bag:-}"
+  if [[ -n "$why" ]]; then
+    echo "ros_tests: SKIPPED test/ros/$launch_file: not installed: $why"
+  elif command -v launch_test > /dev/null; then
+    launch_test "$repo/test/ros/$launch_file" || status=1
+  else
+    "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/$launch_file" || status=1
+  fi
+done
 # The ament linters, as `colcon test` runs them (from the package's source folder).
 (cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \
    test/test_copyright.py) || status=1

@@ -145,3 +145,85 @@ def test_rviz_starts_with_the_shipped_config_or_says_why_not():
         assert any('rviz2 is not installed' in text for text in logs), logs
     else:
         assert ('rviz2', 'rviz2') in nodes(actions)
+
+
+def test_a_namespace_prefixes_every_frame_on_the_shared_tf():
+    found = nodes(setup(namespace='m1'))
+    sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
+    assert sim['frame_id'] == 'm1/base_link'
+    rsp_node = found[('robot_state_publisher', 'robot_state_publisher')]
+    rsp = parameters(rsp_node)
+    # robot_state_publisher prefixes the URDF's links; the URDF keeps their names.
+    assert _text(rsp['frame_prefix']) == 'm1/'
+    assert '<link name="base_link">' in _text(rsp['robot_description'])
+    assert not rsp_node.expanded_remapping_rules
+    # The controller managers' diagnostics carry their full names (/m1/controller_manager).
+    cm = parameters(found[('controller_manager', 'ros2_control_node')])
+    assert _text(cm['diagnostic_updater.use_fqn']) is True
+
+
+def _remaps(node):
+    return [(_plain(a) if not isinstance(a, str) else a, _plain(b) if not isinstance(b, str)
+             else b) for a, b in node._Node__remappings]
+
+
+def test_namespaced_tf_remaps_tf_into_the_namespace_and_keeps_the_frames():
+    found = nodes(setup(namespace='m2', namespaced_tf='true'))
+    sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
+    assert sim['frame_id'] == 'base_link'
+    rsp_node = found[('robot_state_publisher', 'robot_state_publisher')]
+    assert _text(parameters(rsp_node)['frame_prefix']) in ('', None)
+    assert ('/tf', 'tf') in _remaps(rsp_node) and ('/tf_static', 'tf_static') in _remaps(rsp_node)
+    # An explicit prefix still applies, with the frame the params file does not set.
+    found = nodes(setup(namespace='m2', frame_prefix='lab/m2_'))
+    sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
+    assert sim['frame_id'] == 'lab/m2_base_link'
+
+
+def test_a_params_file_sets_the_frame_which_the_urdf_root_follows(tmp_path):
+    path = tmp_path / 'frame.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    frame_id: plate\n')
+    found = nodes(setup(params_file=str(path), namespace='m1'))
+    sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
+    assert sim['frame_id'] == 'm1/plate'
+    urdf = _text(parameters(found[('robot_state_publisher', 'robot_state_publisher')])[
+        'robot_description'])
+    assert '<link name="plate">' in urdf and '<parent link="plate"/>' in urdf
+    assert urdf.count('<parent link="plate"/>') == 3  # gantry_y and both pulleys
+    assert 'link="base_link"' not in urdf and 'name="base_link"' not in urdf
+    # The node's default frame (the shipped file lists it) means the stack's base_link.
+    shipped = ROOT / 'config' / 'corexy_sim.yaml'
+    assert yaml.safe_load(shipped.read_text())['/**']['ros__parameters']['frame_id'] == \
+        'corexy_base'
+    sim = parameters(nodes(setup(params_file=str(shipped)))[('corexy_sim', 'sim_node')])
+    assert _text(sim['frame_id']) == 'base_link'
+
+
+def test_a_bad_frame_prefix_is_refused_by_name():
+    from corexy_sim.errors import ParameterError
+    with pytest.raises(ParameterError, match='frame_prefix'):
+        setup(namespace='m1', frame_prefix='/m1/')
+    with pytest.raises(ParameterError, match='frame_prefix'):
+        setup(frame_prefix='m 1/')
+
+
+def test_the_rviz_config_gets_the_machines_frame():
+    from corexy_sim.ros.description import rviz_config
+    text = (ROOT / 'rviz' / 'corexy.rviz').read_text()
+    config = yaml.safe_load(rviz_config(text, 'm1/base_link'))
+    manager = config['Visualization Manager']
+    assert manager['Global Options']['Fixed Frame'] == 'm1/base_link'
+    grid = [d for d in manager['Displays'] if d['Class'] == 'rviz_default_plugins/Grid']
+    assert grid[0]['Reference Frame'] == 'm1/base_link'
+    settings = [line for line in rviz_config(text, 'm1/base_link').splitlines()
+                if not line.lstrip().startswith('#')]
+    assert not [line for line in settings if 'base_link' in line.replace('m1/base_link', '')]
+
+
+def test_respawn_restarts_sim_node_and_logs_it():
+    sim = nodes(setup())[('corexy_sim', 'sim_node')]
+    assert sim._ExecuteLocal__respawn is False
+    actions = setup(respawn='true', respawn_delay='1.5')
+    sim = nodes(actions)[('corexy_sim', 'sim_node')]
+    assert sim._ExecuteLocal__respawn is True and sim._ExecuteLocal__respawn_delay == 1.5
+    assert len([a for a in actions if isinstance(a, launch.actions.RegisterEventHandler)]) == 2
