@@ -118,6 +118,14 @@ def _setup(context, *args, **kwargs):
             (', and /clock stops' if use_sim_time else '') + '.'))
     spawn = ['--param-file', controllers_file, '--controller-manager', 'controller_manager',
              '--controller-manager-timeout', '60']
+    if prefix + base != 'base_link':
+        # joint_state_broadcaster stamps its joint_states with frame_id (default base_link):
+        # the machine's frame too, from a second file read after the controllers file.
+        with tempfile.NamedTemporaryFile('w', prefix='corexy_jsb_', suffix='.yaml',
+                                         delete=False) as f:
+            yaml.safe_dump({'/**/joint_state_broadcaster': {
+                'ros__parameters': {'frame_id': prefix + base}}}, f)
+        spawn += ['--param-file', f.name]
     inactive = [c for c in CONTROLLERS if c != active]
     actions += [
         Node(package='controller_manager', executable='spawner', namespace=namespace,

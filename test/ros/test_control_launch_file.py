@@ -160,6 +160,17 @@ def test_a_namespace_prefixes_every_frame_on_the_shared_tf():
     # The controller managers' diagnostics carry their full names (/m1/controller_manager).
     cm = parameters(found[('controller_manager', 'ros2_control_node')])
     assert _text(cm['diagnostic_updater.use_fqn']) is True
+    # joint_state_broadcaster's frame_id, from a second file after the controllers file.
+    for spawner in [a for a in setup(namespace='m1') if isinstance(a, Node)
+                    and a.node_executable == 'spawner']:
+        args = [_plain(x) for x in spawner.cmd[1:]]
+        files = [args[k + 1] for k, a in enumerate(args) if a == '--param-file']
+        assert len(files) == 2 and files[0].endswith('controllers.yaml'), files
+        assert yaml.safe_load(pathlib.Path(files[1]).read_text()) == {
+            '/**/joint_state_broadcaster': {'ros__parameters': {'frame_id': 'm1/base_link'}}}
+    # Without a prefix the broadcaster's default (base_link) is the frame already.
+    spawners = [a for a in setup() if isinstance(a, Node) and a.node_executable == 'spawner']
+    assert all([_plain(x) for x in a.cmd[1:]].count('--param-file') == 1 for a in spawners)
 
 
 def _remaps(node):

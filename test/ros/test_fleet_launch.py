@@ -69,6 +69,7 @@ from rclpy.serialization import deserialize_message  # noqa: E402
 from rclpy.time import Time  # noqa: E402
 from ros_helpers import call, spin_for, wait_for  # noqa: E402
 from rosidl_runtime_py.utilities import get_message  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 import tf2_ros  # noqa: E402
@@ -119,6 +120,12 @@ class TestFleet(unittest.TestCase):
             cls.node.create_subscription(PoseStamped, f'/{m}/collar/pose',
                                          cls.poses[m].append, 10)
         cls.node.create_subscription(DiagnosticArray, '/diagnostics', cls._diagnostics, 50)
+        # joint_state_broadcaster's joint_states: their frame is the machine's too.
+        cls.broadcast_frames = {m: set() for m in MACHINES}
+        for m in MACHINES:
+            cls.node.create_subscription(
+                JointState, f'/{m}/joint_states',
+                lambda msg, m=m: cls.broadcast_frames[m].add(msg.header.frame_id), 10)
         cls.effort = {m: cls.node.create_publisher(Float64MultiArray,
                                                    f'/{m}/effort_controller/commands', 10)
                       for m in MACHINES}
@@ -300,6 +307,7 @@ class TestFleet(unittest.TestCase):
         if mode == 'prefix':
             self.set_paused('m1', True)
             RECORDED_STEPS['end'] = self.steps_while_paused('m1')
+            self.assertEqual(self.broadcast_frames, {m: {f'{m}/base_link'} for m in MACHINES})
             # Diagnostics per machine: the nodes' and the controller managers' statuses.
             for m in MACHINES:
                 self.assertIn(f'/{m}/corexy_sim', self.status_names)
