@@ -26,7 +26,7 @@ without a word; this launch file warns about it.
 With a namespace the node's ``frame_id`` (the file's, default ``corexy_base``)
 gets the prefix ``<namespace>/`` (``frame_prefix:=auto``), so that two machines'
 poses and markers are in two frames; ``namespaced_tf:=true`` (TF kept inside the
-namespace, Nav2 style) or ``frame_prefix:=`` keep it unprefixed.  The node
+namespace, Nav2 style) or ``frame_prefix:=none`` keep it unprefixed.  The node
 itself publishes no TF.
 """
 

@@ -40,6 +40,8 @@ from corexy_sim.ros.node_params import NODE_PARAMETERS
 
 #: The ``frame_prefix`` launch argument's default: the namespace and a slash.
 AUTO_PREFIX = 'auto'
+#: ``frame_prefix:=none``: no prefix (``ros2 launch`` refuses an empty ``frame_prefix:=``).
+NO_PREFIX = 'none'
 #: The machine's base frame under the stack when the params file does not choose one:
 #: REP-105's base_link, the URDF's root link.
 STACK_FRAME = 'base_link'
@@ -163,7 +165,8 @@ def frame_prefix(argument: str, namespace: str, namespaced_tf: bool = False) -> 
     :param argument: the ``frame_prefix`` launch argument; :data:`AUTO_PREFIX`
         (the default) means the namespace and ``/`` when a namespace is given and TF
         is shared (as diff_drive_controller's ``tf_frame_prefix``), no prefix
-        otherwise; any other value is used as given (``''``: no prefix)
+        otherwise; :data:`NO_PREFIX` or ``''`` mean no prefix; any other value is
+        used as given
     :param namespace: the launch's namespace, e.g. ``m1``, ``/m1`` or ``''``
     :param namespaced_tf: True when /tf and /tf_static are remapped into the
         namespace (frame names then stay as in the URDF)
@@ -172,6 +175,8 @@ def frame_prefix(argument: str, namespace: str, namespaced_tf: bool = False) -> 
     if argument == AUTO_PREFIX:
         ns = namespace.strip('/')
         return ns + '/' if ns and not namespaced_tf else ''
+    if argument == NO_PREFIX:
+        return ''
     return check_frame('frame_prefix', argument, allow_empty=True)
 
 

@@ -40,7 +40,7 @@ def fleet_arguments() -> List[Any]:
             'frame_prefix', default_value=AUTO_PREFIX,
             description='put in front of every TF frame of the machine, as written '
             "(robot_state_publisher's convention: m1/ gives m1/base_link); auto: "
-            '<namespace>/ with a namespace and shared TF, none otherwise; empty: none'),
+            '<namespace>/ with a namespace and shared TF, none otherwise; none: no prefix'),
         DeclareLaunchArgument(
             'namespaced_tf', default_value='false',
             description='true: /tf and /tf_static remapped into the namespace '

@@ -97,6 +97,7 @@ def test_the_frame_gets_the_namespace_as_prefix_unless_tf_is_namespaced(tmp_path
     # Namespaced TF (Nav2 layout) and an empty prefix keep the frame names.
     assert overrides(setup(namespace='m1', namespaced_tf='true')) == {}
     assert overrides(setup(namespace='m1', frame_prefix='')) == {}
+    assert overrides(setup(namespace='m1', frame_prefix='none')) == {}
 
 
 def test_a_bad_prefix_or_frame_is_refused_with_its_name(tmp_path):
