@@ -94,7 +94,7 @@ print(' '.join(missing))
 PY
 )" || missing="(ament_index_python failed)"
 # test_fleet_launch.py: two stacks in one graph (frame_prefix and namespaced TF), and
-# record.launch.py's bag of one of them counted against /diagnostics (needs ros2 bag, mcap).
+# record.launch.py's bag of one of them counted against the node's step count (needs ros2 bag, mcap).
 if [[ -z "$missing" ]]; then
   missing_bag="$("$py" - <<'PY'
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
