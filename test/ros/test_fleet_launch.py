@@ -193,21 +193,25 @@ class TestFleet(unittest.TestCase):
     def can(self, buffer, base, collar):
         return self.buffers[buffer].can_transform(base, collar, Time())
 
-    def move(self, distance=0.05, timeout=20.0):
+    def move(self, frames, distance=0.05, timeout=20.0):
         """
         Drive each machine along its own axis until its pose moved ``distance`` [m], then 0 V.
 
         Until the stack's discovery has settled (slow on a loaded machine) the commands may
-        not arrive yet, so a fixed time would not do.
+        not arrive yet, so a fixed time would not do.  Every 20 ms each machine's TF lookup
+        is taken, also while it comes to rest: return them, {machine: [(x, y), ...]}.
         """
         start = {m: self.pose(m)[1:] for m in MACHINES}
         going = set(MACHINES)
+        track = {m: [] for m in MACHINES}
         deadline = time.monotonic() + timeout
         while going and time.monotonic() < deadline:
             for m in MACHINES:
                 volts = MOVES[m] if m in going else (0.0, 0.0)
                 self.effort[m].publish(Float64MultiArray(data=list(volts)))
             spin_for(self.executor, 0.02)
+            for m, (base, collar, buffer) in frames.items():
+                track[m].append(self.collar(buffer, base, collar))
             for m in list(going):
                 if self.poses[m]:
                     p = self.poses[m][-1].pose.position
@@ -219,6 +223,9 @@ class TestFleet(unittest.TestCase):
             for m in MACHINES:
                 self.effort[m].publish(Float64MultiArray(data=[0.0, 0.0]))
             spin_for(self.executor, 0.02)
+            for m, (base, collar, buffer) in frames.items():
+                track[m].append(self.collar(buffer, base, collar))
+        return track
 
     def pose(self, machine):
         self.poses[machine].clear()
@@ -284,7 +291,12 @@ class TestFleet(unittest.TestCase):
             self.assertNotIn('collar', self.buffers['/tf'].all_frames_as_string())
         start = {m: self.collar(b, base, c) for m, (base, c, b) in frames.items()}
         for _ in range(2):
-            self.move()
+            track = self.move(frames)
+            # While both move, each lookup follows its own machine: m1's collar only ever
+            # along x, m2's only along y (frames that collided would mix the two).
+            self.assertGreater(min(len(t) for t in track.values()), 10)
+            self.assertLess(max(abs(y - start['m1'][1]) for _, y in track['m1']), 1e-6)
+            self.assertLess(max(abs(x - start['m2'][0]) for x, _ in track['m2']), 1e-6)
             for m, (base, collar, buffer) in frames.items():
                 self.assertEqual(self.pose(m)[0], base)
                 # TF comes to this machine's own pose (not the other's) once it is at rest;
