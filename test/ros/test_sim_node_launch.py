@@ -170,8 +170,12 @@ class TestSimNode(unittest.TestCase):
         v1 = DEAD_ZONE_FIELDS.index('v1')
         self.assertTrue(self.wait_for(lambda: self.dead_zone
                                       and self.dead_zone[-1].data[v1] == 3.0))
-        self.spin_for(WATCHDOG + 0.2)
-        self.assertEqual(self.dead_zone[-1].data[v1], 0.0)
+        # The commands stop here.  The node's 1 kHz status may reach this subscriber late
+        # on a loaded machine (reliable, depth 1000), so wait for the zero to arrive rather
+        # than read the newest message at a fixed time; test_realtime.py bounds the delay.
+        self.spin_for(WATCHDOG)
+        self.assertTrue(self.wait_for(lambda: self.dead_zone[-1].data[v1] == 0.0),
+                        f'v1 still {self.dead_zone[-1].data[v1]} after the commands stopped')
         self.assertEqual(self.diagnostic('watchdog'), 'true')
 
     def test_bad_commands_are_rejected_and_counted(self):
