@@ -181,10 +181,13 @@ class TestFleet(unittest.TestCase):
                 # is lost (DDS discovery); ask again.
                 continue
             states = {c.name: c.state for c in response.controller}
-            if states.get('effort_controller') == 'active':
+            # Both spawners done (the second loads the trajectory controller inactive): a
+            # spawner still at work when the launch stops would be killed by SIGINT.
+            if states == {'joint_state_broadcaster': 'active', 'effort_controller': 'active',
+                          'joint_trajectory_controller': 'inactive'}:
                 return
             spin_for(self.executor, 0.5)
-        self.fail(f'{machine}: effort_controller not active: {states}')
+        self.fail(f'{machine}: controllers not up: {states}')
 
     def collar(self, buffer, base, collar):
         t = self.buffers[buffer].lookup_transform(base, collar, Time()).transform.translation
