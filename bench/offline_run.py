@@ -32,8 +32,8 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from bench_util import best_of  # noqa: E402, I100 (after the path insert)
-from corexy_sim.device import CoreXYDevice  # noqa: E402
 from corexy_sim import cli  # noqa: E402
+from corexy_sim.device import CoreXYDevice  # noqa: E402
 from corexy_sim.offline import runner  # noqa: E402
 from corexy_sim.offline.experiments import FIGURE_EXPERIMENTS  # noqa: E402
 from corexy_sim.solvers import SOLVERS  # noqa: E402
