@@ -41,13 +41,15 @@ import threading
 import time
 from typing import List, Optional, Sequence
 
-from corexy_sim.errors import CoreXYError, MissingExtra, OFFLINE_EXTRA, ParameterError
+from corexy_sim.errors import (CoreXYError, MissingExtra, OFFLINE_EXTRA, ParameterError,
+                               ParamsFileError)
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
 from corexy_sim.offline.output import (OutputError, run_to_folder, terminate_on_signals,
                                        Terminated)
 from corexy_sim.offline.runner import RunError
 from corexy_sim.offline.scenario import ScenarioError
 from corexy_sim.offline.signals import SignalError
+from corexy_sim.ros import params_file
 
 EXIT_OK, EXIT_MISSING, EXIT_USAGE = 0, 1, 2
 #: Every exit status and its meaning (the README's "Exit status" paragraph).
@@ -63,6 +65,8 @@ EXIT_STATUS = {
     143: 'ended by SIGTERM (128 + 15); likewise',
 }
 EXIT_BROKEN_PIPE = 141
+#: The node whose entries of a ROS params file ``dead-zone --params`` takes by default.
+DEFAULT_NODE = '/corexy_sim'
 #: The resolutions ``figures --dpi`` accepts.
 DPI_RANGE = (10, 1000)
 
@@ -149,19 +153,21 @@ def cmd_run(args) -> int:
 
 # -- dead zone --------------------------------------------------------------------------
 
-def load_params_file(path: str, note=None) -> dict:
+def load_params_file(path: str, note=None, node: str = DEFAULT_NODE) -> dict:
     """
     Read physical parameters from YAML: a flat mapping or a ROS params file.
 
-    The ROS shape is ``NODE: {ros__parameters: {...}}`` with any node key
-    (``corexy_sim``, ``/corexy_sim``, the wildcard ``/**``, a namespace, nested or
-    not); entries for the wildcard and for a node called ``corexy_sim`` are merged
-    (the node's win), or the only node entry is taken.  The node's own
-    parameters (``solver``, ``timer_period``, ..., ``use_sim_time``) are skipped
-    with a note; anything else unknown is an error (a typo).
+    A ROS params file (``NODE: {ros__parameters: {...}}``) gives what the node
+    ``node`` would get from it, by rcl's rule
+    (:func:`corexy_sim.ros.params_file.parameters_for_node`: the full name, ``/**``,
+    ``*`` and ``**``, later entries winning); a file with no entry for that node
+    is an error.  The node's own parameters (``solver``, ``timer_period``, ...,
+    ``use_sim_time``) are skipped with a note; anything else unknown is an
+    error (a typo).
 
     :param path: the file
     :param note: called with a line about what was skipped (default: stderr)
+    :param node: the node's full name, e.g. ``'/machine_1/corexy_sim'``
     :raises CliError: if it cannot be read or has another shape
     """
     from corexy_sim.offline.scenario import read_yaml
@@ -176,30 +182,8 @@ def load_params_file(path: str, note=None) -> dict:
         return {}
     if not isinstance(data, dict):
         raise CliError(f'--params {path}: must be a mapping of parameter names to numbers')
-    nodes = _ros_nodes(data, '')
-    if nodes:
-        flat = [str(k) for k, v in data.items() if not isinstance(v, dict)]
-        if flat:
-            # Either shape, not both: the flat names would be dropped without a word.
-            raise CliError(f'--params {path}: mixes flat parameters ({", ".join(flat)}) with '
-                           'ROS node entries (NODE: {ros__parameters: ...}); use one shape')
-        ours = [(key, values) for key, values in nodes
-                if key.rstrip('/').split('/')[-1] in ('**', '*', 'corexy_sim')]
-        if not ours and len(nodes) == 1:
-            ours = nodes
-        if not ours:
-            raise CliError(f'--params {path}: none of its node entries '
-                           f'({", ".join(k for k, _ in nodes)}) is corexy_sim or /**')
-        # The wildcard first, so that the node's own entry overrides it (as ROS does).
-        ours.sort(key=lambda item: item[0].rstrip('/').split('/')[-1] != '**')
-        merged = {}
-        for key, values in ours:
-            if values is None:
-                continue
-            if not isinstance(values, dict):
-                raise CliError(f'--params {path}: {key}.ros__parameters must be a mapping')
-            merged.update(values)
-        data = merged
+    if params_file.is_params_file(data):
+        data = _node_entry(path, data, node)
     skipped = [k for k in data if isinstance(k, str) and k not in PARAMETER_NAMES
                and (k in NODE_PARAMETERS or k in _ROS_PARAMETERS or k.startswith('qos_'))]
     if skipped:
@@ -213,18 +197,24 @@ def load_params_file(path: str, note=None) -> dict:
 _ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service', 'qos_overrides')
 
 
-def _ros_nodes(data: dict, prefix: str) -> list:
-    # (node key, ros__parameters) of every entry, nested namespaces included.
-    found = []
-    for key, value in data.items():
-        if not isinstance(value, dict):
-            continue
-        name = f'{prefix}/{key}' if prefix else str(key)
-        if 'ros__parameters' in value:
-            found.append((name, value['ros__parameters']))
-        else:
-            found += _ros_nodes(value, name)
-    return found
+def _node_entry(path: str, data: dict, node: str) -> dict:
+    # The parameters the node gets from a ROS params file, by rcl's rule.
+    flat = [str(k) for k, v in data.items() if not isinstance(v, dict)]
+    if flat:
+        # Either shape, not both: the flat names would be dropped without a word.
+        raise CliError(f'--params {path}: mixes flat parameters ({", ".join(flat)}) with '
+                       'ROS node entries (NODE: {ros__parameters: ...}); use one shape')
+    namespace, _, name = node.rpartition('/')
+    try:
+        if not params_file.keys_for_node(data, name, namespace):
+            keys = ', '.join(key for key, _ in params_file.entries(data))
+            full = params_file.full_name(name, namespace)
+            raise CliError(f'--params {path}: none of its node entries ({keys}) reaches the '
+                           f'node {full} by the rule of rcl; key an entry /** or {full}, or '
+                           'give --node /NS/NAME')
+        return params_file.parameters_for_node(data, name, namespace)
+    except ParamsFileError as e:
+        raise CliError(f'--params {path}: {e}') from None
 
 
 def parse_sets(items: Sequence[str]) -> dict:
@@ -248,13 +238,23 @@ def params_from_args(args) -> CoreXYParams:
     if args.params is not None and not args.params.strip():
         # An unset shell variable ('--params "$FILE"') must not mean Table 1 silently.
         raise CliError(f'--params {args.params!r}: must name a file (it is empty)')
-    values = load_params_file(args.params) if args.params else {}
+    node = getattr(args, 'node', DEFAULT_NODE)
+    values = load_params_file(args.params, node=node) if args.params else {}
     values.update(parse_sets(args.set))
     try:
         return CoreXYParams.from_dict(values)
     except ParameterError as e:
         where = f'--params {args.params}: ' if args.params else ''
         raise CliError(where + str(e)) from None
+
+
+def _node_name(text: str) -> str:
+    # argparse type of --node: a full node name, '/ns/name' (a leading '/' optional).
+    namespace, _, name = text.strip().rpartition('/')
+    try:
+        return params_file.full_name(name, namespace)
+    except ParamsFileError as e:
+        raise argparse.ArgumentTypeError(f'{text!r}: {e.rule}') from None
 
 
 def format_dead_zone_text(p: CoreXYParams, s: dict) -> str:
@@ -389,6 +389,9 @@ def build_parser() -> argparse.ArgumentParser:
     dz.add_argument('--params', metavar='FILE',
                     help='YAML parameters: a flat mapping or a ROS params file '
                          '(corexy_sim: {ros__parameters: {...}})')
+    dz.add_argument('--node', default=DEFAULT_NODE, type=_node_name, metavar='/NS/NAME',
+                    help='the node whose entries of a ROS params file apply, by the rule of rcl '
+                         f'(default {DEFAULT_NODE})')
     dz.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                     help='override one parameter (repeatable), e.g. --set belt_tension_1=2')
     dz.add_argument('--format', choices=('json', 'text'), default='text',

@@ -103,6 +103,10 @@ class InputError(_NamedValueError):
     """A command or initial state was rejected; the device state is unchanged."""
 
 
+class ParamsFileError(_NamedValueError):
+    """A ROS parameters file breaks rcl's rules (``name`` says where in the file)."""
+
+
 class MissingExtra(ImportError):
     """
     An optional library is missing; the message says which and how to install it.

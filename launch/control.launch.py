@@ -31,11 +31,11 @@ import os
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from corexy_sim.ros.description import node_parameters, robot_description, xacro_arguments
+from corexy_sim.ros.params_file import entries, load_document
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-import yaml
 
 NODE_NAME = 'corexy_sim'
 #: The node's JointState topics under the stack (relative: they follow the namespace).
@@ -60,14 +60,15 @@ def _setup(context, *args, **kwargs):
         raise RuntimeError(f'active_controller:={active} is invalid: must be one of '
                            f'{", ".join(CONTROLLERS)}')
     name = get('name')
-    with open(params_file, encoding='utf-8') as f:
-        document = yaml.safe_load(f) or {}
+    # rcl's rule (corexy_sim.ros.params_file); a file rcl refuses stops the launch here.
+    document = load_document(params_file)
     parameters = node_parameters(document, name, namespace)
+    keys = ', '.join(key for key, _ in entries(document)) or 'none'
     warnings = []
     if not parameters:
         full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
         warnings.append(LogInfo(msg=f'WARNING: {params_file} has no section for {full} (its '
-                                f'keys: {", ".join(map(str, document)) or "none"}), so none '
+                                f'keys: {keys}), so none '
                                 'of its parameters apply; key the section /** or ' + full))
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),

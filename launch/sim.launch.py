@@ -34,17 +34,16 @@ from launch_ros.actions import Node
 
 def _check_params_file(context, *args, **kwargs):
     """Warn when the params file has no section that reaches the node."""
-    import yaml
-    from corexy_sim.ros.description import node_parameters
+    from corexy_sim.ros import params_file
     path = LaunchConfiguration('params_file').perform(context)
     namespace = LaunchConfiguration('namespace').perform(context)
     name = LaunchConfiguration('name').perform(context)
-    with open(path, encoding='utf-8') as stream:
-        document = yaml.safe_load(stream) or {}
-    if node_parameters(document, name, namespace):
+    # rcl's rule, and its refusals (ParamsFileError) stop the launch with one line.
+    document = params_file.load_document(path)
+    if params_file.keys_for_node(document, name, namespace):
         return []
-    full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
-    keys = ', '.join(str(k) for k in document) or 'none'
+    full = params_file.full_name(name, namespace)
+    keys = ', '.join(key for key, _ in params_file.entries(document)) or 'none'
     return [LogInfo(msg=f'WARNING: {path} has no section for {full} (its keys: {keys}), so '
                         'none of its parameters apply; key the section /** (any node) or '
                         f'{full}')]

@@ -17,17 +17,18 @@
 The machine's URDF from the node's parameters, without rclpy.
 
 ``launch/control.launch.py`` reads the node's section of a parameters file
-(:func:`node_parameters`), turns the parameters the URDF depends on (travel
-limits, pulley radius, supply voltage) into xacro arguments
+(:func:`node_parameters`, by :mod:`corexy_sim.ros.params_file`'s rule), turns
+the parameters the URDF depends on (travel limits, pulley radius, supply
+voltage) into xacro arguments
 (:func:`xacro_arguments`) and expands ``urdf/corexy.urdf.xacro``
 (:func:`robot_description`, which needs the ROS ``xacro`` package).
 """
 
 import math
-import re
 from typing import Any, Dict, Mapping, Optional
 
 from corexy_sim.model.params import CoreXYParams
+from corexy_sim.ros.params_file import parameters_for_node
 
 #: Parameters of the node that the URDF depends on.
 URDF_PARAMETERS = ('x_min', 'x_max', 'y_min', 'y_max', 'pulley_radius', 'supply_voltage')
@@ -38,37 +39,18 @@ URDF_NODE_PARAMETERS = {'initial_x': 0.0, 'initial_y': 0.0}
 def node_parameters(document: Mapping[str, Any], node_name: str, namespace: str = ''
                     ) -> Dict[str, Any]:
     """
-    Return the ``ros__parameters`` a node gets from a loaded parameters file.
+    Return the parameters a node gets from a loaded parameters file (rcl's rule).
 
-    Keys match as in rcl: the node's full name (``/ns/name``; a key without a
-    leading slash counts from the root, so ``corexy_sim`` matches only the
-    node in the root namespace), or a pattern with ``*`` / ``**`` wildcards such as ``/**`` or
-    ``/**/corexy_sim``.  Sections are merged in file order (a later key wins).
+    The rule is :func:`corexy_sim.ros.params_file.parameters_for_node`'s (this name
+    stays for the launch files): the node's full name, ``/**``, ``*`` and ``**``
+    as rcl resolves them, later entries winning.
 
     :param document: the YAML file as loaded by ``yaml.safe_load``
     :param node_name: e.g. ``'corexy_sim'``
     :param namespace: e.g. ``'xy'`` or ``'/xy'``; empty for the root
+    :raises corexy_sim.errors.ParamsFileError: where rcl would refuse the file
     """
-    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    full = f'{ns}/{node_name}'
-    merged: Dict[str, Any] = {}
-    for key, section in (document or {}).items():
-        if not isinstance(section, Mapping) or 'ros__parameters' not in section:
-            continue
-        pattern = str(key)
-        if not pattern.startswith('/'):
-            # rcl reads a key without a leading slash from the root: 'corexy_sim'
-            # is '/corexy_sim' and does not match '/xy/corexy_sim'.
-            pattern = '/' + pattern
-        if _key_regex(pattern).fullmatch(full):
-            merged.update(section['ros__parameters'] or {})
-    return merged
-
-
-def _key_regex(pattern: str) -> 're.Pattern[str]':
-    # rcl's wildcards: '/**' any number of namespace levels (also none), '*' one name.
-    parts = [re.escape(part).replace(r'\*', '[^/]*') for part in pattern.split('/**')]
-    return re.compile('(?:/[^/]+)*'.join(parts))
+    return parameters_for_node(document, node_name, namespace)
 
 
 def xacro_arguments(parameters: Mapping[str, Any],

@@ -32,9 +32,9 @@ import subprocess
 import sys
 import time
 
+from corexy_sim import cli
 from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
-from corexy_sim import cli
 from corexy_sim.offline import runner
 from corexy_sim.solvers import SOLVERS
 from hypothesis import given, HealthCheck, settings
@@ -188,7 +188,11 @@ CASES = [
     ('f5-params-with-other-nodes',
      {'p.yaml': 'controller_manager:\n  ros__parameters:\n    update_rate: 100\n'
                 '/machine_1/corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n'},
-     ['dead-zone', '--params', 'p.yaml'], 0, '', 'absent'),
+     ['dead-zone', '--params', 'p.yaml', '--node', '/machine_1/corexy_sim'], 0, '', 'absent'),
+    ('f5-params-no-entry-for-the-node',
+     {'p.yaml': 'controller_manager:\n  ros__parameters:\n    update_rate: 100\n'
+                '/machine_1/corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n'},
+     ['dead-zone', '--params', 'p.yaml'], 2, 'reaches the node /corexy_sim', 'absent'),
     ('f5-params-typo', {'p.yaml': 'corexy_sim:\n  ros__parameters:\n    belt_tensoin_1: 2.0\n'},
      ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tensoin_1'", 'absent'),
     # Review of issue 12: cases the first table did not name.

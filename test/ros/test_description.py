@@ -27,6 +27,7 @@ import math
 import pathlib
 import xml.etree.ElementTree as ElementTree
 
+from corexy_sim.errors import ParamsFileError
 from corexy_sim.ros.description import node_parameters, robot_description, xacro_arguments
 from corexy_sim.ros.joints import AXIS_JOINTS, joint_command_voltages, JOINT_NAMES, MOTOR_JOINTS
 import numpy as np
@@ -53,10 +54,17 @@ def test_keys_match_as_in_rcl(key, namespace, matches):
     assert got == ({'x_max': 0.2} if matches else {})
 
 
-def test_later_sections_win_and_other_entries_are_ignored():
+def test_later_sections_win_and_other_nodes_are_ignored():
     document = {'/**': section(x_max=0.1, y_max=0.1), 'corexy_sim': section(x_max=0.3),
-                'not_a_node': 5, 'no_params': {'x': 1}}
+                'other_node': section(x_max=5.0)}
     assert node_parameters(document, 'corexy_sim') == {'x_max': 0.3, 'y_max': 0.1}
+
+
+@pytest.mark.parametrize('entry', [{'not_a_node': 5}, {'no_params': {'x': 1}}])
+def test_an_entry_rcl_refuses_is_an_error_not_ignored(entry):
+    # rcl refuses the whole file (the node would not start): say so before launching.
+    with pytest.raises(ParamsFileError):
+        node_parameters({'/**': section(x_max=0.1), **entry}, 'corexy_sim')
 
 
 def test_xacro_arguments_default_and_infinite():
