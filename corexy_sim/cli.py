@@ -44,11 +44,7 @@ from typing import List, Optional, Sequence
 from corexy_sim.errors import (CoreXYError, MissingExtra, OFFLINE_EXTRA, ParameterError,
                                ParamsFileError)
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
-from corexy_sim.offline.output import (OutputError, run_to_folder, terminate_on_signals,
-                                       Terminated)
-from corexy_sim.offline.runner import RunError
-from corexy_sim.offline.scenario import ScenarioError
-from corexy_sim.offline.signals import SignalError
+from corexy_sim.offline.output import run_to_folder, terminate_on_signals, Terminated
 from corexy_sim.ros import params_file
 
 EXIT_OK, EXIT_MISSING, EXIT_USAGE = 0, 1, 2
@@ -101,8 +97,8 @@ DIR/trajectory.png.
 """
 
 
-class CliError(Exception):
-    """A user error: printed without a traceback, exit status 2."""
+class CliError(CoreXYError):
+    """A bad command line or ``--params`` file: printed without a traceback, exit status 2."""
 
 
 def _progress_printer(label: str, stream=None, every: float = 2.0):
@@ -432,8 +428,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     except MissingExtra as e:
         print(f'{name}: error: {e}', file=sys.stderr)
         return EXIT_MISSING
-    except (CliError, CoreXYError, OutputError, RunError, ScenarioError, SignalError) as e:
-        # Every user error: one line, no traceback (anything else is a bug and shows one).
+    except CoreXYError as e:
+        # Every rejection of the package is one (corexy_sim.errors): one line, no
+        # traceback; anything else is a bug and shows one.
         print(f'{name}: error: {_one_line(e)}', file=sys.stderr)
         return EXIT_USAGE
     except Terminated as e:

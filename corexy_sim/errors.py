@@ -16,16 +16,20 @@
 """
 The errors corexy_sim raises, one family for every user mistake.
 
-Every rejection of a value is a :class:`CoreXYError` (a ``ValueError``), so a
-caller can catch them all at once; :class:`ParameterError` and
-:class:`InputError` carry the offending ``name``, ``value`` and ``rule`` as
-fields.  A missing optional library is a :class:`MissingExtra` (an
-``ImportError``) whose message ends with the install command.
+Every rejection corexy_sim raises is a :class:`CoreXYError` (a ``ValueError``),
+so a caller can catch them all at once: the core's (:class:`ParameterError`,
+:class:`InputError`, :class:`SettingError`), the parameters file's
+(:class:`ParamsFileError`) and the offline side's (``OutputError``,
+``SignalError``, ``RunError``, ``ScenarioError``, ``CliError``, each defined
+where it is raised).  Each carries ``name``, ``value`` and ``rule`` as fields
+where it has them (None where not), so no caller reads them out of a message.
+A missing optional library is a :class:`MissingExtra` (an ``ImportError``)
+whose message ends with the install command.
 """
 
 import reprlib
 import types
-from typing import Any
+from typing import Any, Optional
 
 #: How to get the optional libraries of the offline side (scenario files, bags, plots).
 #: corexy_sim is installed from its source folder (it is on no package index), so the
@@ -76,7 +80,17 @@ _BOUNDED.maxstring, _BOUNDED.maxother, _BOUNDED.maxlong = 40, 40, 40
 
 
 class CoreXYError(ValueError):
-    """Base class: a value given to corexy_sim was rejected; nothing changed."""
+    """
+    Base class: a value given to corexy_sim was rejected; nothing changed.
+
+    :ivar name: what was rejected (a parameter, a field, an option), or None
+    :ivar value: the rejected value, or None
+    :ivar rule: the rule it breaks, or None
+    """
+
+    name: Optional[str] = None
+    value: Any = None
+    rule: Optional[str] = None
 
 
 class _NamedValueError(CoreXYError):
@@ -101,6 +115,10 @@ class ParameterError(_NamedValueError):
 
 class InputError(_NamedValueError):
     """A command or initial state was rejected; the device state is unchanged."""
+
+
+class SettingError(_NamedValueError):
+    """A setting of a component (the stepper, a sensor, a controller) breaks its rule."""
 
 
 class ParamsFileError(_NamedValueError):

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, fields
 import math
 from typing import Any, Optional
 
+from corexy_sim.errors import SettingError
 import numpy as np
 
 
@@ -59,11 +60,11 @@ class MeasurementParams:
             value = getattr(self, f.name)
             if f.type in (int, 'int'):
                 if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                    raise ValueError(f'{f.name} = {value!r} is invalid: must be an int >= 0'
-                                     + ('' if f.metadata.get('seed') else ' (0 disables)'))
+                    raise SettingError(f.name, value, 'must be an int >= 0' + (
+                        '' if f.metadata.get('seed') else ' (0 disables)'))
             elif isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value) or value < 0.0:
-                raise ValueError(f'{f.name} = {value!r} is invalid: must be a finite number >= 0')
+                raise SettingError(f.name, value, 'must be a finite number >= 0')
 
     @property
     def ideal(self) -> bool:

@@ -37,7 +37,7 @@ import signal
 import tempfile
 from typing import Callable, Iterable, Iterator, Optional, Sequence
 
-from corexy_sim.errors import require
+from corexy_sim.errors import CoreXYError, require
 from corexy_sim.offline.runner import (CHUNK, Collector, CsvSink, MIN_CSV_ROW_BYTES, PLOT_ROWS,
                                        Progress, step_count, stream)
 from corexy_sim.offline.scenario import Scenario
@@ -51,9 +51,11 @@ TERMINATING_SIGNALS = tuple(s for s in (getattr(signal, 'SIGHUP', None), signal.
 _PATH_MAX, _NAME_MAX = 4096, 255
 
 
-class OutputError(ValueError):
+class OutputError(CoreXYError):
     """
     An output folder cannot be used; nothing was written.
+
+    ``name`` is the option, ``value`` the path (also kept as ``option`` and ``path``).
 
     :param option: the option that named it, e.g. ``'--out'``
     :param path: the folder as given
@@ -62,6 +64,7 @@ class OutputError(ValueError):
 
     def __init__(self, option: str, path: str, rule: str):
         self.option, self.path, self.rule = option, path, rule
+        self.name, self.value = option, path
         super().__init__(f'{option} {path!r}: {rule}')
 
 

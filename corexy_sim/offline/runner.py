@@ -31,7 +31,7 @@ import os
 from typing import Callable, Dict, List, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.errors import InputError
+from corexy_sim.errors import CoreXYError, InputError
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
 from corexy_sim.solvers import STUCK_U, STUCK_W, STUCK_X, STUCK_Y
 import numpy as np
@@ -73,16 +73,19 @@ Observer = Callable[[CoreXYDevice], None]
 Sink = Callable[[int, Dict[str, np.ndarray]], None]
 
 
-class RunError(ValueError):
+class RunError(CoreXYError):
     """
     A run stopped on bad input part-way; the message names the field and the time.
+
+    ``name`` is the field and ``rule`` the message.
 
     :param field: ``'input'`` (the signal) or ``'duration'``
     :param message: what is wrong
     """
 
     def __init__(self, field: str, message: str):
-        self.field = field
+        self.field = self.name = field
+        self.rule = message
         super().__init__(f'field {field!r}: {message}')
 
 

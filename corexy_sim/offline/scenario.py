@@ -41,6 +41,7 @@ import types
 from typing import Any, Dict, Mapping, Optional
 
 from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import CoreXYError
 from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
 from corexy_sim.errors import require
@@ -64,9 +65,9 @@ SHAPES = {
 }
 
 
-class ScenarioError(ValueError):
+class ScenarioError(CoreXYError):
     """
-    A scenario is invalid.
+    A scenario is invalid (``name`` is the field, ``rule`` the message).
 
     :param field: dotted name of the offending field, e.g. ``input.circle.amplitude``
     :param message: what is wrong with it
@@ -74,7 +75,8 @@ class ScenarioError(ValueError):
     """
 
     def __init__(self, field: str, message: str, source: Optional[str] = None):
-        self.field = field
+        self.field = self.name = field
+        self.rule = message
         self.source = source
         where = f'{source}: ' if source else ''
         super().__init__(f'{where}field {field!r}: {message}')
@@ -179,27 +181,27 @@ def read_yaml(path: str, what: str) -> Any:
     :param what: what it is, for messages (``'scenario'``)
     :returns: the parsed data
     :raises OSError: if it cannot be read
-    :raises ValueError: if it is not UTF-8 text, too large, or not valid YAML (the
+    :raises CoreXYError: if it is not UTF-8 text, too large, or not valid YAML (the
         message says where)
     """
     yaml = require_yaml()
     with open(path, 'rb') as f:
         raw = f.read(MAX_YAML_BYTES + 1)
     if len(raw) > MAX_YAML_BYTES:
-        raise ValueError(f'the {what} is larger than {MAX_YAML_BYTES >> 20} MB: not a '
-                         f'{what} file')
+        raise CoreXYError(f'the {what} is larger than {MAX_YAML_BYTES >> 20} MB: not a '
+                          f'{what} file')
     try:
         text = raw.decode('utf-8')
     except UnicodeDecodeError as e:
         line = raw[:e.start].count(b'\n') + 1
-        raise ValueError(f'the {what} is not UTF-8 text (byte {raw[e.start]:#04x} on line '
-                         f'{line})') from None
+        raise CoreXYError(f'the {what} is not UTF-8 text (byte {raw[e.start]:#04x} on line '
+                          f'{line})') from None
     try:
         return yaml.load(text, Loader=_strict_loader(yaml))
     except yaml.YAMLError as e:
-        raise ValueError(f'not valid YAML: {e}') from None
+        raise CoreXYError(f'not valid YAML: {e}') from None
     except RecursionError:
-        raise ValueError('not valid YAML here: nested too deeply') from None
+        raise CoreXYError('not valid YAML here: nested too deeply') from None
 
 
 def load(path: str) -> Scenario:

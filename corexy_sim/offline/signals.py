@@ -30,13 +30,13 @@ import math
 import os
 from typing import Iterable, Sequence, Tuple, Union
 
-from corexy_sim.errors import short_repr
+from corexy_sim.errors import CoreXYError, short_repr
 import numpy as np
 
 PathLike = Union[str, os.PathLike]
 
 
-class SignalError(ValueError):
+class SignalError(CoreXYError):
     """A signal definition is invalid; the message says what and where."""
 
 

@@ -32,6 +32,8 @@ makes two runs bit-identical.
 import math
 from typing import Optional, Tuple
 
+from corexy_sim.errors import SettingError
+
 #: What the controller subscribes to (relative to its namespace): the state it answers.
 STATE_TOPICS = ('collar/pose', 'collar/twist', 'dead_zone')
 
@@ -90,8 +92,8 @@ class PeriodTrigger:
 
     def __init__(self, period_ns: int, step_ns: int):
         if step_ns < 1 or period_ns < step_ns:
-            raise ValueError(f'period_ns = {period_ns!r}, step_ns = {step_ns!r} are invalid: '
-                             'need 1 <= step_ns <= period_ns')
+            raise SettingError('step_ns', step_ns, f'need 1 <= step_ns <= period_ns = '
+                               f'{period_ns!r}')
         self.period_ns, self.step_ns = int(period_ns), int(step_ns)
         self.pose_ns: Optional[int] = None
         self.twist_ns: Optional[int] = None

@@ -34,7 +34,7 @@ there, a spec here and a line in the YAML.
 import math
 from typing import Any, Callable, Dict, NamedTuple, Optional, Tuple
 
-from corexy_sim.errors import ParameterError
+from corexy_sim.errors import CoreXYError, ParameterError, SettingError
 from corexy_sim.model.params import PARAMETER_NAMES, PARAMETER_UNITS
 from corexy_sim.ros.realtime import RealTimeStepper
 from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
@@ -56,7 +56,8 @@ class NodeParameter(NamedTuple):
     :param effect: when a change takes effect: ``now``, ``reset`` (on ``~/reset``)
         or ``start`` (read-only)
     :param units: e.g. ``s``; '' for none
-    :param check: an extra rule: called with the value, raises ValueError
+    :param check: an extra rule: called with the value, raises a
+        :class:`~corexy_sim.errors.CoreXYError` whose ``rule`` says what is wrong
     :param apply: dotted path of the node's setter called with an accepted
         value while running (e.g. ``stepper.set_real_time_factor``); '' if
         the node reads the value when it needs it
@@ -96,12 +97,12 @@ CORE_RANGES.update(belt_tension_1=((0.0, 1.0e4),), belt_tension_2=((0.0, 1.0e4),
 
 def _check_solver(value: str) -> None:
     if value not in SOLVERS:
-        raise ValueError(f'must be one of {tuple(SOLVERS)}')
+        raise SettingError('solver', value, f'must be one of {tuple(SOLVERS)}')
 
 
 def _check_finite(value: float) -> None:
     if not math.isfinite(value):
-        raise ValueError('must be finite')
+        raise SettingError('value', value, 'must be finite')
 
 
 NODE_PARAMETERS: Dict[str, NodeParameter] = {
@@ -215,12 +216,9 @@ def validate(name: str, value: Any) -> Any:
     if spec.check is not None:
         try:
             spec.check(value)
-        except ValueError as error:
-            if isinstance(error, ParameterError):
-                raise
-            # The realtime checks word their message with the name; keep the rule only.
-            rule = str(error).split(' is invalid: ', 1)[-1]
-            raise ParameterError(name, value, rule) from None
+        except CoreXYError as error:
+            # Every check names its rule as a field (corexy_sim.errors); say it of this name.
+            raise ParameterError(name, value, error.rule or str(error)) from None
     return value
 
 

@@ -40,6 +40,7 @@ import math
 import time
 from typing import Any, Callable, Dict, Optional, Sequence
 
+from corexy_sim.errors import CoreXYError, SettingError
 from corexy_sim.ros.joints import joint_command_voltages
 
 #: Why a command was rejected (the node logs these, throttled).
@@ -84,7 +85,7 @@ class RealTimeStepper:
                  step_on_command: bool = False, as_fast_as_possible: bool = False,
                  fast_chunk: int = 1):
         if not (math.isfinite(time_step) and time_step > 0.0):
-            raise ValueError(f'time_step = {time_step!r} is invalid: must be > 0')
+            raise SettingError('time_step', time_step, 'must be > 0')
         self.device = device
         self.time_step = float(time_step)
         self.clock = clock
@@ -128,28 +129,27 @@ class RealTimeStepper:
 
     @staticmethod
     def check_real_time_factor(value: float) -> None:
-        """Raise ValueError unless ``value`` is a finite number > 0 (sim s per wall s)."""
+        """Raise SettingError unless ``value`` is a finite number > 0 (sim s per wall s)."""
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-            raise ValueError(f'real_time_factor = {value!r} is invalid: must be finite and > 0')
+            raise SettingError('real_time_factor', value, 'must be finite and > 0')
 
     @staticmethod
     def check_max_catch_up_steps(value: int) -> None:
-        """Raise ValueError unless ``value`` is an int >= 1 (steps)."""
+        """Raise SettingError unless ``value`` is an int >= 1 (steps)."""
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f'max_catch_up_steps = {value!r} is invalid: must be an int >= 1')
+            raise SettingError('max_catch_up_steps', value, 'must be an int >= 1')
 
     @staticmethod
     def check_step_count(value: int) -> None:
-        """Raise ValueError unless ``value`` is an int >= 1 (steps)."""
+        """Raise SettingError unless ``value`` is an int >= 1 (steps)."""
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f'step count {value!r} is invalid: must be an int >= 1')
+            raise SettingError('step count', value, 'must be an int >= 1')
 
     @staticmethod
     def check_command_timeout(value: float) -> None:
-        """Raise ValueError unless ``value`` is a finite number >= 0 [s] (0 disables)."""
+        """Raise SettingError unless ``value`` is a finite number >= 0 [s] (0 disables)."""
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-            raise ValueError(f'command_timeout = {value!r} is invalid: must be >= 0 '
-                             '(0 disables)')
+            raise SettingError('command_timeout', value, 'must be >= 0 (0 disables)')
 
     def _anchor(self, now: float) -> None:
         # Steps due at wall time w: anchor_steps + floor((w - anchor_wall) rtf / T).
@@ -230,7 +230,7 @@ class RealTimeStepper:
         """
         self.check_step_count(n)
         if not self.on_request:
-            raise ValueError('steps can only be requested in lockstep mode or while paused')
+            raise CoreXYError('steps can only be requested in lockstep mode or while paused')
         self.pending_steps += n
 
     def resync(self) -> None:
