@@ -28,7 +28,7 @@ the rule; 128 + N when signal N ends the run (129 SIGHUP, 130 SIGINT / Ctrl-C,
 143 SIGTERM), after removing the temporary folder.  Outputs are written into a
 temporary folder next to DIR, which replaces DIR whole only when complete; DIR
 must be missing or empty unless ``--force``.  The work itself is done by
-:func:`corexy_sim.offline.output.run_to_folder` (a Python API); this module
+:func:`corexy_sim.offline.run_to_folder.run_to_folder` (a Python API); this module
 only parses, prints and maps errors to exit codes.
 """
 
@@ -44,7 +44,8 @@ from typing import List, Optional, Sequence
 from corexy_sim.errors import (CoreXYError, MissingExtra, OFFLINE_EXTRA, ParameterError,
                                ParamsFileError)
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
-from corexy_sim.offline.output import run_to_folder, terminate_on_signals, Terminated
+from corexy_sim.offline.output import terminate_on_signals, Terminated
+from corexy_sim.offline.run_to_folder import run_to_folder
 from corexy_sim.ros import params_file
 
 EXIT_OK, EXIT_MISSING, EXIT_USAGE = 0, 1, 2

@@ -19,7 +19,7 @@ The offline run loop: step a device through an input signal, stream or collect t
 each step reads a few floats off the device, and every chunk goes to the sinks
 as named columns, so memory does not grow with the duration.  :func:`run`
 collects the rows into a :class:`Trajectory` (in memory);
-:func:`corexy_sim.offline.output.run_to_folder` streams a scenario's outputs
+:func:`corexy_sim.offline.run_to_folder.run_to_folder` streams a scenario's outputs
 (CSV, scenario.yaml, optional bag and plot) into a folder that is either
 complete or untouched.  Optional observers (the bag writer) see the device after
 every step.
@@ -286,7 +286,7 @@ def run(device: CoreXYDevice, signal: Signal, duration: float,
     Step ``device`` through ``signal`` for ``duration`` seconds, keep every row in memory.
 
     As :func:`stream` (same arguments); for long runs write to a folder with
-    :func:`corexy_sim.offline.output.run_to_folder` instead, whose memory does not grow
+    :func:`corexy_sim.offline.run_to_folder.run_to_folder` instead, whose memory does not grow
     with the duration.
 
     :returns: one row per step
@@ -298,7 +298,7 @@ def run(device: CoreXYDevice, signal: Signal, duration: float,
     if available is not None and need > available:
         raise InputError('duration', duration, f'gives {n} steps, about {need / 1e9:.3g} GB '
                          f'in memory, more than the {available / 1e9:.3g} GB available: '
-                         'stream the run to a folder (output.run_to_folder, corexy-sim run)')
+                         'stream the run to a folder (offline.run_to_folder, corexy-sim run)')
     collect = Collector()
     stream(device, signal, duration, sinks=(collect,), progress=progress,
            observers=observers, chunk=chunk)

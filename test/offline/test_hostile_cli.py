@@ -498,13 +498,13 @@ def test_cli_run_property_names_the_culprit(tmp_path, capsys):
 def test_run_to_folder_stops_cleanly_on_a_bad_input_part_way(tmp_path):
     # A Python signal (no analytic peak) that overflows the unsaturated torque at t = 10 ms:
     # the run stops there with RunError naming the input and the time; nothing is written.
-    from corexy_sim.offline import output, runner, scenario
+    from corexy_sim.offline import run_to_folder, runner, scenario
     scen = scenario.from_dict({'duration': 0.05, 'parameters': {'supply_voltage': math.inf},
                                'input': {'constant': {'v1': 1.0, 'v2': 0.0}}})
     scen.signal = lambda t: (1e308 if t >= 0.01 else 1.0, 1e308 if t >= 0.01 else 0.0)
     out = tmp_path / 'out'
     with pytest.raises(runner.RunError) as err:
-        output.run_to_folder(scen, str(out), bag=True)
+        run_to_folder.run_to_folder(scen, str(out), bag=True)
     assert err.value.field == 'input' and 't = 0.01' in str(err.value)
     assert not out.exists() and not leftovers(tmp_path)
     # The in-memory API gives the same error.
