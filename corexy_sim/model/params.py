@@ -176,6 +176,14 @@ def validate(p: CoreXYParams) -> None:
 
     :raises ParameterError: naming the first parameter that breaks a rule.
     """
+    # In this order, so that the first rule broken is the one named.
+    _validate_values(p)
+    _validate_friction(p)
+    _validate_limits(p)
+
+
+def _validate_values(p: CoreXYParams) -> None:
+    # Each value alone: a number, not NaN, finite unless it may be, and its sign.
     for name in PARAMETER_NAMES:
         value = getattr(p, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -192,12 +200,18 @@ def validate(p: CoreXYParams) -> None:
             raise ParameterError(name, getattr(p, name), 'must be >= 0')
     if not p.supply_voltage > 0.0:
         raise ParameterError('supply_voltage', p.supply_voltage, 'must be > 0 (inf disables)')
+
+
+def _validate_friction(p: CoreXYParams) -> None:
     for static, kinetic in _FRICTION_PAIRS:
         mu_s, mu_k = getattr(p, static), getattr(p, kinetic)
         if mu_k < 0.0:
             raise ParameterError(kinetic, mu_k, 'must be >= 0')
         if mu_k > mu_s:
             raise ParameterError(kinetic, mu_k, f'must be <= {static} = {mu_s!r}')
+
+
+def _validate_limits(p: CoreXYParams) -> None:
     for low, high in _LIMIT_PAIRS:
         lo, hi = getattr(p, low), getattr(p, high)
         if lo == math.inf:

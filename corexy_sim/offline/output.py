@@ -137,7 +137,16 @@ def check_out(out: str, force: bool = False, inputs: Iterable[str] = (),
 
 def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
                need_bytes: int) -> str:
+    # In this order, so that the first problem found is the one named.
     path = os.path.abspath(out)
+    _check_path_length(path, out, option)
+    real = _check_target(path, out, force, option)
+    _check_not_holding(real, out, inputs, option)
+    _check_parent(real, out, need_bytes, option)
+    return real
+
+
+def _check_path_length(path: str, out: str, option: str) -> None:
     if len(os.fsencode(path)) >= _PATH_MAX:
         raise OutputError(option, out, f'is too long a path ({len(os.fsencode(path))} bytes; '
                           f'at most {_PATH_MAX - 1})')
@@ -145,6 +154,10 @@ def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
         if len(os.fsencode(part)) > _NAME_MAX:
             raise OutputError(option, out, f'has a name of {len(os.fsencode(part))} bytes '
                               f'(at most {_NAME_MAX}): {part[:20]}...')
+
+
+def _check_target(path: str, out: str, force: bool, option: str) -> str:
+    # The folder itself: no dangling link, a folder if it exists, empty unless force.
     if os.path.islink(path):
         target = os.path.realpath(path)
         if not os.path.exists(target):
@@ -157,6 +170,11 @@ def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
         if os.listdir(real) and not force:
             raise OutputError(option, out, 'is a folder that is not empty; give --force to '
                               'replace it whole, or another folder')
+    return real
+
+
+def _check_not_holding(real: str, out: str, inputs: Iterable[str], option: str) -> None:
+    # Replacing the folder must not delete the current folder, the home or an input.
     here = os.path.realpath(os.getcwd())
     if _inside(here, real) or real == os.path.realpath(os.path.expanduser('~')):
         raise OutputError(option, out, 'contains the current folder (or is your home); '
@@ -166,6 +184,10 @@ def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
         if _inside(src, real):
             raise OutputError(option, out, f'contains an input of the run ({name}); its '
                               'outputs would replace it: give a folder of its own')
+
+
+def _check_parent(real: str, out: str, need_bytes: int, option: str) -> None:
+    # The nearest existing ancestor: a writable folder with room for the outputs.
     parent = os.path.dirname(real)
     probe = parent
     while not os.path.exists(probe):
@@ -179,7 +201,6 @@ def _check_out(out: str, force: bool, inputs: Iterable[str], option: str,
         if need_bytes > free:
             raise OutputError(option, out, f'the outputs need at least {need_bytes / 1e9:.3g} '
                               f'GB, only {free / 1e9:.3g} GB are free there')
-    return real
 
 
 class StagedFolder:

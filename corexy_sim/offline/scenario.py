@@ -235,25 +235,12 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
     if not isinstance(data, Mapping):
         raise fail('(top level)', f'must be a mapping with keys {", ".join(KEYS)}, '
                    f'got {_kind(data)}')
-    for key in data:
-        if key not in KEYS:
-            raise fail(str(key), 'unknown key; known: ' + ', '.join(KEYS))
-    for key, required in KEYS.items():
-        if required and key not in data:
-            raise fail(key, 'is required')
+    _check_keys(data, '', KEYS, [key for key, required in KEYS.items() if required], fail)
     duration = _number(data['duration'], 'duration', fail)
     if not duration > 0.0:
         raise fail('duration', f'= {duration!r} must be > 0 [s]')
-    solver = data.get('solver', DEFAULT_SOLVER)
-    if not isinstance(solver, str):
-        raise fail('solver', f'must be a string ({" or ".join(SOLVERS)}), got {_kind(solver)}')
-    if solver not in SOLVERS:
-        raise fail('solver', f'= {solver!r} is unknown; must be one of: {", ".join(SOLVERS)}')
-    description = data.get('description', '')
-    if description is None:
-        description = ''
-    if not isinstance(description, str):
-        raise fail('description', f'must be a string, got {_kind(description)}')
+    solver = _solver(data.get('solver', DEFAULT_SOLVER), fail)
+    description = _description(data.get('description', ''), fail)
     params = _parameters(data.get('parameters', {}), fail)
     try:
         runner.step_count(duration, params.time_step)
@@ -266,11 +253,37 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
         raise fail(f'parameters.{e.name}',
                    f'= {short_repr(e.value)} is invalid: {e.rule}') from None
     except InputError as e:
-        field = 'initial.x' if str(e).startswith('initial x') else 'initial.y'
+        field = 'initial.x' if e.name == 'initial x' else 'initial.y'
         raise fail(field, str(e)) from None
     signal, spec = _input(data['input'], base_dir, fail)
     _check_input_range(signal, spec, duration, params, fail)
     return Scenario(duration, solver, params, x0, y0, signal, spec, description, source)
+
+
+def _check_keys(mapping: Mapping, prefix: str, known, required, fail) -> None:
+    # Unknown keys first (a typo), then the missing ones; the field names the key.
+    for key in mapping:
+        if key not in known:
+            raise fail(f'{prefix}{key}', 'unknown key; known: ' + ', '.join(known))
+    for key in required:
+        if key not in mapping:
+            raise fail(f'{prefix}{key}', 'is required')
+
+
+def _solver(solver: Any, fail) -> str:
+    if not isinstance(solver, str):
+        raise fail('solver', f'must be a string ({" or ".join(SOLVERS)}), got {_kind(solver)}')
+    if solver not in SOLVERS:
+        raise fail('solver', f'= {solver!r} is unknown; must be one of: {", ".join(SOLVERS)}')
+    return solver
+
+
+def _description(description: Any, fail) -> str:
+    if description is None:
+        return ''
+    if not isinstance(description, str):
+        raise fail('description', f'must be a string, got {_kind(description)}')
+    return description
 
 
 def _check_input_range(signal, spec, duration: float, params: CoreXYParams, fail) -> None:
@@ -350,26 +363,35 @@ def _input(spec: Any, base_dir: str, fail):
         raise fail(f'input.{shape}', f'unknown input shape; known: {shapes}')
     field = f'input.{shape}'
     if shape == 'csv':
-        if not isinstance(args, str) or not args:
-            raise fail(field, f'must be a file name (columns t,v1,v2), got {_kind(args)}')
-        path = args if os.path.isabs(args) else os.path.join(base_dir, args)
-        path = os.path.normpath(path)
-        if not os.path.isfile(path):
-            raise fail(field, f'file not found: {path}')
-        try:
-            return signals.from_csv(path), {'csv': path}
-        except (OSError, signals.SignalError) as e:
-            raise fail(field, str(e)) from None
+        return _csv_input(args, field, base_dir, fail)
     required, optional = SHAPES[shape]
     if not isinstance(args, Mapping):
         raise fail(field, f'must be a mapping with keys {", ".join(required + optional)}, '
                    f'got {_kind(args)}')
-    for key in args:
-        if key not in required + optional:
-            raise fail(f'{field}.{key}', 'unknown key; known: ' + ', '.join(required + optional))
-    for key in required:
-        if key not in args:
-            raise fail(f'{field}.{key}', 'is required')
+    _check_keys(args, f'{field}.', required + optional, required, fail)
+    clean = _shape_arguments(args, field, fail)
+    try:
+        signal = getattr(signals, shape)(**clean)
+    except signals.SignalError as e:
+        raise fail(field, str(e)) from None
+    return signal, {shape: clean}
+
+
+def _csv_input(args: Any, field: str, base_dir: str, fail):
+    if not isinstance(args, str) or not args:
+        raise fail(field, f'must be a file name (columns t,v1,v2), got {_kind(args)}')
+    path = args if os.path.isabs(args) else os.path.join(base_dir, args)
+    path = os.path.normpath(path)
+    if not os.path.isfile(path):
+        raise fail(field, f'file not found: {path}')
+    try:
+        return signals.from_csv(path), {'csv': path}
+    except (OSError, signals.SignalError) as e:
+        raise fail(field, str(e)) from None
+
+
+def _shape_arguments(args: Mapping, field: str, fail) -> Dict[str, Any]:
+    # The numbers of an input shape, each checked under its own field name.
     clean = {}
     for key, value in args.items():
         sub = f'{field}.{key}'
@@ -381,11 +403,7 @@ def _input(spec: Any, base_dir: str, fail):
             clean[key] = [_number(v, f'{sub}[{k}]', fail) for k, v in enumerate(value)]
         else:
             clean[key] = _number(value, sub, fail)
-    try:
-        signal = getattr(signals, shape)(**clean)
-    except signals.SignalError as e:
-        raise fail(field, str(e)) from None
-    return signal, {shape: clean}
+    return clean
 
 
 def _steps(value: Any, field: str, fail):
