@@ -17,13 +17,15 @@ Shared helpers of the physics tests, derived from the article, not from the code
 
 :func:`article_capacities` recomputes the group capacities from Section 2.2's
 normal forces; :func:`holding_extent_lp` finds the holding octagon's extent by
-linear programming; :func:`run` drives a :class:`CoreXYDevice`.
+linear programming; :func:`run` drives a :class:`CoreXYDevice`;
+:func:`assert_batch_equals_singles` is the one "a batch is its single devices" check.
 """
 
+import dataclasses
 import math
-from typing import Callable, Tuple
+from typing import Callable, List, Sequence, Tuple
 
-from corexy_sim.device import CoreXYDevice
+from corexy_sim.device import CoreXYDevice, DeviceState
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
 from scipy.optimize import linprog
@@ -102,3 +104,38 @@ def run(p: CoreXYParams, signal: Callable[[float], Tuple[float, float]], duratio
 def constant(v1: float, v2: float) -> Callable[[float], Tuple[float, float]]:
     """Return a constant voltage input."""
     return lambda t: (v1, v2)
+
+
+#: State fields every BatchDevices has; the check fails if one of them is not compared.
+BATCH_STATE_FIELDS = frozenset(('t', 'step_count', 'x', 'y', 'dx', 'dy', 'theta_1', 'theta_2',
+                                'v1', 'v2', 'i1', 'i2', 'friction_x', 'friction_y',
+                                'saturated'))
+
+
+def assert_batch_equals_singles(batch, singles: Sequence[CoreXYDevice]) -> List[str]:
+    """
+    Assert that device i of a batch holds exactly the state of ``singles[i]``.
+
+    Compared: every field of :class:`~corexy_sim.device.DeviceState` that the batch
+    has (at least :data:`BATCH_STATE_FIELDS`, and any it gains later), and the
+    flags (the stuck groups and the end stops), each as exact array equality.
+
+    :param batch: a :class:`corexy_sim.batch.BatchDevices` of N devices
+    :param singles: N :class:`CoreXYDevice` (the same object may repeat)
+    :returns: the names compared
+    """
+    states = [device.snapshot() for device in singles]
+    assert batch.n == len(states), (batch.n, len(states))
+    compared = []
+    for field in dataclasses.fields(DeviceState):
+        if not hasattr(batch, field.name):
+            continue
+        got = np.broadcast_to(np.asarray(getattr(batch, field.name)), (len(states),))
+        want = np.array([getattr(state, field.name) for state in states])
+        np.testing.assert_array_equal(got, want, err_msg=field.name)
+        compared.append(field.name)
+    np.testing.assert_array_equal(batch.flags, np.array([d.flags for d in singles]),
+                                  err_msg='flags')
+    missing = BATCH_STATE_FIELDS - set(compared)
+    assert not missing, f'the batch lacks {sorted(missing)}'
+    return compared + ['flags']

@@ -19,6 +19,7 @@ from corexy_sim.batch import BatchDevices
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
 from corexy_sim.model.params import CoreXYParams
+from helpers import assert_batch_equals_singles
 import numpy as np
 import pytest
 
@@ -48,10 +49,7 @@ def test_batch_matches_single_devices_bit_for_bit(solver):
         for i, device in enumerate(singles):
             device.step(*voltages[k, i])
         seen.update((batch.flags & 15).tolist())
-    for name in ('x', 'y', 'dx', 'dy', 'theta_1', 'theta_2', 'i1', 'i2', 'v1', 'v2',
-                 'friction_x', 'friction_y', 'flags', 'saturated'):
-        single = np.array([getattr(d, name) for d in singles])
-        np.testing.assert_array_equal(getattr(batch, name), single, err_msg=name)
+    assert_batch_equals_singles(batch, singles)
     # The scenario must exercise what it claims to: sticking, sliding and the stops.
     assert 15 in seen and 0 in seen, seen
     assert any(d.at_x_min or d.at_y_max for d in singles)
@@ -79,3 +77,22 @@ def test_batch_constructor_errors():
         BatchDevices(CoreXYParams())
     with pytest.raises(InputError, match='initial x'):
         BatchDevices(CoreXYParams(x_min=0.0), n=2, x=np.array([0.1, -0.1]))
+
+
+@pytest.mark.parametrize('name', ['x', 'dx', 'theta_2', 'v1', 'friction_y', 'saturated'])
+def test_the_batch_check_sees_one_field_of_one_device_differ(name):
+    # The shared check must not pass a batch whose state differs anywhere.
+    params = CoreXYParams(supply_voltage=3.5)
+    batch = BatchDevices([params, params])
+    singles = [CoreXYDevice(params), CoreXYDevice(params)]
+    for _ in range(50):
+        batch.step(np.array([[4.0, 1.0], [-2.0, 3.0]]))
+        singles[0].step(4.0, 1.0)
+        singles[1].step(-2.0, 3.0)
+    compared = assert_batch_equals_singles(batch, singles)
+    assert {'t', 'step_count', 'i1', 'i2', 'flags'} <= set(compared)
+    values = getattr(batch, name).copy()
+    values[1] = not values[1] if values.dtype == bool else np.nextafter(values[1], np.inf)
+    setattr(batch, name, values)
+    with pytest.raises(AssertionError, match=name):
+        assert_batch_equals_singles(batch, singles)

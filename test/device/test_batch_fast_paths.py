@@ -18,6 +18,7 @@
 from corexy_sim.batch import BatchDevices
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.model.params import CoreXYParams
+from helpers import assert_batch_equals_singles
 import numpy as np
 import pytest
 
@@ -44,8 +45,5 @@ def test_batch_without_travel_limits_matches_single_devices(solver):
         for i, device in enumerate(singles):
             device.step(float(volts[i, 0]), float(volts[i, 1]))
         seen.update((batch.flags & 15).tolist())
-    for name in ('x', 'y', 'dx', 'dy', 'theta_1', 'theta_2', 'i1', 'i2', 'friction_x',
-                 'friction_y', 'flags'):
-        single = np.array([getattr(d, name) for d in singles])
-        np.testing.assert_array_equal(getattr(batch, name), single, err_msg=name)
+    assert_batch_equals_singles(batch, singles)
     assert 15 in seen and 0 in seen and len(seen) > 2, seen

@@ -28,6 +28,7 @@ from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError, ParameterError
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
 from corexy_sim.solvers import SOLVERS
+from helpers import assert_batch_equals_singles
 from hypothesis import example, given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -125,10 +126,9 @@ def test_device_and_batch_finite_or_named_error(changes, solver, commands):
         batch.step(np.array([[v1, v2], [v1, v2]], dtype=float))
         for name in ('x', 'y', 'dx', 'dy', 'friction_x', 'friction_y', 'i1', 'i2',
                      'theta_1', 'theta_2', 'v1', 'v2'):
-            values = getattr(batch, name)
-            assert np.all(np.isfinite(values)), name
-            # A batch reproduces the single device to the last bit.
-            assert values[0] == getattr(state, name), (name, values[0], getattr(state, name))
+            assert np.all(np.isfinite(getattr(batch, name))), name
+        # A batch reproduces the single device to the last bit (both of its devices).
+        assert_batch_equals_singles(batch, [dev, dev])
 
 
 @pytest.mark.parametrize('command', [
