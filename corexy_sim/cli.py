@@ -203,6 +203,8 @@ def _node_entry(path: str, data: dict, node: str) -> dict:
                        'ROS node entries (NODE: {ros__parameters: ...}); use one shape')
     namespace, _, name = node.rpartition('/')
     try:
+        # Read again with its values typed as rcl types them (1e3 a double, ~ text).
+        data = params_file.load_document(path)
         if not params_file.keys_for_node(data, name, namespace):
             keys = ', '.join(key for key, _ in params_file.entries(data))
             full = params_file.full_name(name, namespace)
@@ -210,7 +212,7 @@ def _node_entry(path: str, data: dict, node: str) -> dict:
                            f'node {full} by the rule of rcl; key an entry /** or {full}, or '
                            'give --node /NS/NAME')
         return params_file.parameters_for_node(data, name, namespace)
-    except ParamsFileError as e:
+    except (OSError, ParamsFileError) as e:
         raise CliError(f'--params {path}: {e}') from None
 
 

@@ -37,10 +37,10 @@ files' checks, identification and sweeps.  The rule is the one of ROS 2 Jazzy
 
 What rcl refuses to load (an invalid name, a value where a node name belongs,
 an alias, an empty value) is a :class:`corexy_sim.errors.ParamsFileError`
-here, so a file this module accepts is one the node starts with.  Values are
-typed by PyYAML, which agrees with rcl on the files this package writes and
-ships; it reads ``1e3`` as text where rcl reads a double, so write doubles with a
-decimal point (``1.0e3``), as the writer does.
+here, so a file this module accepts is one the node starts with.  A file read by
+:func:`load_document` has its unquoted values typed as rcl types them
+(:func:`rcl_scalar`: ``1e3`` is a double, ``y`` a bool, ``~`` text), where
+PyYAML alone would differ; a document loaded otherwise keeps PyYAML's types.
 
 :func:`write_params_file` writes the node's format (``/**: ros__parameters:``)
 atomically: the file is complete or untouched.
@@ -168,7 +168,74 @@ def _flatten(values: Mapping, prefix: str, out: Dict[str, Any], node_key: str) -
             raise ParamsFileError(f'{node_key}: parameter {dotted!r}', value,
                                   'has no value (rcl refuses the file)')
         else:
-            out[dotted] = value
+            out[dotted] = _typed(value, f'{node_key}: parameter {dotted!r}')
+
+
+def _typed(value: Any, where: str) -> Any:
+    # A plain scalar read by load_document is typed as rcl types it; an array must
+    # hold one type (rcl refuses [1, 2.0]).
+    if isinstance(value, _Plain):
+        if not value:
+            raise ParamsFileError(where, value, 'has no value (rcl refuses the file)')
+        return rcl_scalar(str(value))
+    if isinstance(value, list):
+        items = [_typed(item, where) for item in value]
+        if len({type(item) for item in items}) > 1:
+            raise ParamsFileError(where, value, 'an array must hold one type (rcl refuses '
+                                  'the file)')
+        return items
+    return value
+
+
+class _Plain(str):
+    # A plain (unquoted) YAML scalar, as load_document reads it, not typed yet.
+    __slots__ = ()
+
+
+_INT = re.compile(r'[+-]?(?:0[xX](?P<hex>[0-9a-fA-F]+)|(?P<oct>0[0-7]*)|(?P<dec>[1-9][0-9]*))')
+_FLOAT = re.compile(r'[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?'
+                    r'|inf|infinity|nan)', re.IGNORECASE)
+_HEX_FLOAT = re.compile(r'[+-]?0[xX](?:[0-9a-fA-F]+\.?[0-9a-fA-F]*|\.[0-9a-fA-F]+)'
+                        r'(?:[pP][+-]?[0-9]+)?')
+_TRUE = frozenset('Y y yes Yes YES true True TRUE on On ON'.split())
+_FALSE = frozenset('N n no No NO false False FALSE off Off OFF'.split())
+_YAML_SPECIAL = {'.nan': math.nan, '.NaN': math.nan, '.NAN': math.nan}
+_YAML_SPECIAL.update({sign + inf: (-math.inf if sign == '-' else math.inf)
+                      for sign in ('', '+', '-') for inf in ('.inf', '.Inf', '.INF')})
+
+
+def rcl_scalar(text: str) -> Any:
+    """
+    Type an unquoted YAML scalar as rcl_yaml_param_parser does (``get_value``).
+
+    A bool if one of YAML 1.1's words (``y``, ``yes``, ``on``, ``true``, ... and
+    their negations), else an int if ``strtol(text, 0)`` reads it whole within
+    int64 (``0x10`` is 16, ``010`` is 8), else a double if ``strtod`` reads it whole
+    without overflow (``1e3``, ``inf``, ``.inf``), else the text.  A quoted scalar
+    is always a string.
+
+    :param text: the scalar as written, e.g. ``'1e3'``
+    :returns: bool, int, float or str
+    """
+    if text in _TRUE or text in _FALSE:
+        return text in _TRUE
+    match = _INT.fullmatch(text)
+    if match:
+        base = 16 if match.group('hex') else 8 if match.group('oct') else 10
+        digits = match.group('hex') or match.group('oct') or match.group('dec')
+        value = int(digits, base) * (-1 if text.startswith('-') else 1)
+        if -2 ** 63 <= value < 2 ** 63:
+            return value
+    if text in _YAML_SPECIAL:
+        return _YAML_SPECIAL[text]
+    if _FLOAT.fullmatch(text) or _HEX_FLOAT.fullmatch(text):
+        value = float(text) if _FLOAT.fullmatch(text) else float.fromhex(text)
+        if math.isfinite(value) or not _FINITE_DIGITS.search(text):
+            return value  # strtod's ERANGE (an overflow) leaves the text a string
+    return text
+
+
+_FINITE_DIGITS = re.compile(r'[0-9]')
 
 
 def key_regex(key: str) -> 're.Pattern[str]':
@@ -256,12 +323,26 @@ def load_document(path: Union[str, os.PathLike]) -> Any:
         text = stream.read()
     try:
         events = list(yaml.parse(text, Loader=yaml.SafeLoader))
+        if any(isinstance(event, yaml.AliasEvent) for event in events):
+            raise ParamsFileError(str(path), '*alias', 'rcl does not support YAML aliases')
+        return yaml.load(text, Loader=_rcl_loader(yaml))
     except yaml.YAMLError as e:
         raise ParamsFileError(str(path), '...', f'not valid YAML: {" ".join(str(e).split())}'
                               ) from None
-    if any(isinstance(event, yaml.AliasEvent) for event in events):
-        raise ParamsFileError(str(path), '*alias', 'rcl does not support YAML aliases')
-    return yaml.safe_load(text)
+
+
+def _rcl_loader(yaml: Any) -> type:
+    # PyYAML with its implicit typing off: an unquoted scalar stays text (a _Plain) for
+    # rcl_scalar to type as rcl does, a quoted one is a str.
+    class RclLoader(yaml.SafeLoader):
+        yaml_implicit_resolvers: Dict[str, Any] = {}
+
+        def construct_yaml_str(self, node):
+            value = super().construct_scalar(node)
+            return _Plain(value) if node.style is None else str(value)
+
+    RclLoader.add_constructor('tag:yaml.org,2002:str', RclLoader.construct_yaml_str)
+    return RclLoader
 
 
 def read_params_file(path: Union[str, os.PathLike], node_name: str, namespace: str = ''
@@ -325,7 +406,8 @@ def _value(name: str, value: Any) -> str:
         return str(int(value))
     if kind is float:
         return _double(float(value))
-    return _scalar(value)
+    # Quoted, a string is a string to rcl and PyYAML alike ('inf' plain is a double).
+    return json.dumps(value)
 
 
 def _kind(name: str, value: Any) -> type:

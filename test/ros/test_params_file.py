@@ -106,7 +106,22 @@ TABLE = [
     ('an empty file gives nothing', '', [('', 'corexy_sim', {})]),
     ('an empty ros__parameters mapping gives nothing', '/**:\n  ros__parameters: {}\n',
      [('', 'corexy_sim', {})]),
+    ('unquoted values are typed as rcl types them, quoted ones are text',
+     '/**:\n  ros__parameters:\n    a: 1e3\n    b: y\n    c: ~\n    d: 0x10\n    e: 010\n'
+     '    f: inf\n    g: 1_000\n    h: 1:30\n    i: 2012-01-01\n    j: "1.5"\n'
+     "    k: 1e400\n    l: [1, 2]\n    m: -.inf\n    n: -0x10\n    o: 08\n    p: 'yes'\n"
+     '    q: Off\n    r: 9223372036854775808\n',
+     [('', 'corexy_sim', {'a': 1000.0, 'b': True, 'c': '~', 'd': 16, 'e': 8, 'f': math.inf,
+                          'g': '1_000', 'h': '1:30', 'i': '2012-01-01', 'j': '1.5',
+                          'k': '1e400', 'l': [1, 2], 'm': -math.inf, 'n': -16, 'o': 8.0,
+                          'p': 'yes', 'q': False, 'r': 9.223372036854776e18})]),
+    ('a key that is a number is a name (and a name cannot start with a digit)',
+     _section('7', a=1), [('', 'corexy_sim', ERROR)]),
     # What rcl refuses: the node would not start, so the reader says so.
+    ('an empty mapping as a value', '/**:\n  ros__parameters:\n    a: {}\n',
+     [('', 'corexy_sim', ERROR)]),
+    ('an array of two types', '/**:\n  ros__parameters:\n    a: [1, 2.0]\n',
+     [('', 'corexy_sim', ERROR)]),
     ('a wildcard inside a name', _section('/x*/corexy_sim', a=1), [('xy', 'corexy_sim', ERROR)]),
     ('a wildcard ending a node name', _section('/corexy_*', a=1), [('', 'corexy_sim', ERROR)]),
     ('a repeated slash', _section('//corexy_sim', a=1), [('', 'corexy_sim', ERROR)]),
@@ -241,8 +256,11 @@ def _rclpy_parameters(rclpy, paths, name, namespace):
     except Exception:  # noqa: B902 (rclpy raises its RCLError: the file was refused)
         return ERROR
     try:
-        node = rclpy.create_node(name, namespace=namespace, context=context,
-                                 automatically_declare_parameters_from_overrides=True)
+        try:
+            node = rclpy.create_node(name, namespace=namespace, context=context,
+                                     automatically_declare_parameters_from_overrides=True)
+        except ValueError:  # a parameter rcl read without a value: the node cannot start
+            return ERROR
         try:
             got = {k: p.value for k, p in node.get_parameters_by_prefix('').items()}
         finally:
