@@ -172,24 +172,28 @@ def _flatten(values: Mapping, prefix: str, out: Dict[str, Any], node_key: str) -
 
 
 def _typed(value: Any, where: str) -> Any:
-    # A plain scalar read by load_document is typed as rcl types it; an array must
-    # hold one type (rcl refuses [1, 2.0]).
-    if isinstance(value, _Plain):
-        if not value:
-            raise ParamsFileError(where, value, 'has no value (rcl refuses the file)')
-        return rcl_scalar(str(value))
-    if isinstance(value, list):
-        items = [_typed(item, where) for item in value]
-        if len({type(item) for item in items}) > 1:
-            raise ParamsFileError(where, value, 'an array must hold one type (rcl refuses '
-                                  'the file)')
-        return items
+    # An array must hold one type (rcl refuses [1, 2.0]).
+    if isinstance(value, list) and len({type(item) for item in value}) > 1:
+        raise ParamsFileError(where, value, 'an array must hold one type (rcl refuses the '
+                              'file)')
     return value
 
 
 class _Plain(str):
-    # A plain (unquoted) YAML scalar, as load_document reads it, not typed yet.
+    # A plain (unquoted) YAML scalar, as _rcl_loader reads it, not typed yet.
     __slots__ = ()
+
+
+def _resolve(node: Any) -> Any:
+    # Type the plain scalars of a document read by _rcl_loader: keys stay names
+    # (str), values are typed by rcl_scalar, an empty value is None (no value).
+    if isinstance(node, dict):
+        return {str(key): _resolve(value) for key, value in node.items()}
+    if isinstance(node, list):
+        return [_resolve(item) for item in node]
+    if isinstance(node, _Plain):
+        return rcl_scalar(str(node)) if node else None
+    return node
 
 
 _INT = re.compile(r'[+-]?(?:0[xX](?P<hex>[0-9a-fA-F]+)|(?P<oct>0[0-7]*)|(?P<dec>[1-9][0-9]*))')
@@ -325,7 +329,7 @@ def load_document(path: Union[str, os.PathLike]) -> Any:
         events = list(yaml.parse(text, Loader=yaml.SafeLoader))
         if any(isinstance(event, yaml.AliasEvent) for event in events):
             raise ParamsFileError(str(path), '*alias', 'rcl does not support YAML aliases')
-        return yaml.load(text, Loader=_rcl_loader(yaml))
+        return _resolve(yaml.load(text, Loader=_rcl_loader(yaml)))
     except yaml.YAMLError as e:
         raise ParamsFileError(str(path), '...', f'not valid YAML: {" ".join(str(e).split())}'
                               ) from None
