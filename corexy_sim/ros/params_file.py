@@ -50,7 +50,7 @@ import json
 import math
 import os
 import re
-import tempfile
+import secrets
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from corexy_sim.errors import ParamsFileError, require
@@ -451,17 +451,15 @@ _YAML_WORDS = frozenset(('y', 'n', 'yes', 'no', 'true', 'false', 'on', 'off', 'n
 
 def _atomic_write(path: str, text: str) -> None:
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix='.' + os.path.basename(path) + '.',
-                               suffix='.tmp')
+    # A new name in the same folder (so os.replace is atomic), created with mode 0666
+    # under the umask like any file (mkstemp's 0600, or setting the umask, would not be).
+    tmp = os.path.join(folder, f'.{os.path.basename(path)}.{secrets.token_hex(8)}.tmp')
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
         with os.fdopen(fd, 'w', encoding='utf-8') as stream:
             stream.write(text)
             stream.flush()
             os.fsync(stream.fileno())
-        # mkstemp makes the file 0600; a params file is as readable as any other.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         try:
