@@ -43,6 +43,7 @@ from corexy_sim.ros.description import (frame_prefix, node_parameters, robot_des
                                         rviz_config, stack_frame, tf_remappings,
                                         xacro_arguments)
 from corexy_sim.ros.launch_actions import fleet_arguments, respawn_notices, truthy
+from corexy_sim.ros.params_file import entries, load_document
 from corexy_sim.ros.topics import STACK_NAMES
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
@@ -69,14 +70,15 @@ def _setup(context, *args, **kwargs):
         raise RuntimeError(f'active_controller:={active} is invalid: must be one of '
                            f'{", ".join(CONTROLLERS)}')
     name = get('name')
-    with open(params_file, encoding='utf-8') as f:
-        document = yaml.safe_load(f) or {}
+    # rcl's rule (corexy_sim.ros.params_file); a file rcl refuses stops the launch here.
+    document = load_document(params_file)
     parameters = node_parameters(document, name, namespace)
+    keys = ', '.join(key for key, _ in entries(document)) or 'none'
     warnings = []
     if not parameters:
         full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
         warnings.append(LogInfo(msg=f'WARNING: {params_file} has no section for {full} (its '
-                                f'keys: {", ".join(map(str, document)) or "none"}), so none '
+                                f'keys: {keys}), so none '
                                 'of its parameters apply; key the section /** or ' + full))
     namespaced_tf = truthy(get('namespaced_tf'))
     prefix = frame_prefix(get('frame_prefix'), namespace, namespaced_tf)

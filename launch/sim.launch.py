@@ -33,26 +33,26 @@ itself publishes no TF.
 import os
 
 from ament_index_python.packages import get_package_share_directory
+from corexy_sim.ros import params_file
 from corexy_sim.ros.description import frame_prefix, node_frame, node_parameters
 from corexy_sim.ros.launch_actions import fleet_arguments, respawn_notices, truthy
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-import yaml
 
 
 def _setup(context, *args, **kwargs):
     """Return the node, with a warning when the params file has no section that reaches it."""
     get = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
     path, namespace, name = get('params_file'), get('namespace'), get('name')
-    with open(path, encoding='utf-8') as stream:
-        document = yaml.safe_load(stream) or {}
+    # rcl's rule, and its refusals (ParamsFileError) stop the launch with one line.
+    document = params_file.load_document(path)
     parameters = node_parameters(document, name, namespace)
     actions = []
-    if not parameters:
-        full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
-        keys = ', '.join(str(k) for k in document) or 'none'
+    if not params_file.keys_for_node(document, name, namespace):
+        full = params_file.full_name(name, namespace)
+        keys = ', '.join(key for key, _ in params_file.entries(document)) or 'none'
         actions.append(LogInfo(msg=f'WARNING: {path} has no section for {full} (its keys: '
                                f'{keys}), so none of its parameters apply; key the section '
                                f'/** (any node) or {full}'))

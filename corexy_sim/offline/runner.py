@@ -19,7 +19,7 @@ The offline run loop: step a device through an input signal, stream or collect t
 each step reads a few floats off the device, and every chunk goes to the sinks
 as named columns, so memory does not grow with the duration.  :func:`run`
 collects the rows into a :class:`Trajectory` (in memory);
-:func:`corexy_sim.offline.output.run_to_folder` streams a scenario's outputs
+:func:`corexy_sim.offline.run_to_folder.run_to_folder` streams a scenario's outputs
 (CSV, scenario.yaml, optional bag and plot) into a folder that is either
 complete or untouched.  Optional observers (the bag writer) see the device after
 every step.
@@ -31,7 +31,7 @@ import os
 from typing import Callable, Dict, List, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.errors import InputError
+from corexy_sim.errors import CoreXYError, InputError
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
 from corexy_sim.solvers import STUCK_U, STUCK_W, STUCK_X, STUCK_Y
 import numpy as np
@@ -73,16 +73,19 @@ Observer = Callable[[CoreXYDevice], None]
 Sink = Callable[[int, Dict[str, np.ndarray]], None]
 
 
-class RunError(ValueError):
+class RunError(CoreXYError):
     """
     A run stopped on bad input part-way; the message names the field and the time.
+
+    ``name`` is the field and ``rule`` the message.
 
     :param field: ``'input'`` (the signal) or ``'duration'``
     :param message: what is wrong
     """
 
     def __init__(self, field: str, message: str):
-        self.field = field
+        self.field = self.name = field
+        self.rule = message
         super().__init__(f'field {field!r}: {message}')
 
 
@@ -283,7 +286,7 @@ def run(device: CoreXYDevice, signal: Signal, duration: float,
     Step ``device`` through ``signal`` for ``duration`` seconds, keep every row in memory.
 
     As :func:`stream` (same arguments); for long runs write to a folder with
-    :func:`corexy_sim.offline.output.run_to_folder` instead, whose memory does not grow
+    :func:`corexy_sim.offline.run_to_folder.run_to_folder` instead, whose memory does not grow
     with the duration.
 
     :returns: one row per step
@@ -295,7 +298,7 @@ def run(device: CoreXYDevice, signal: Signal, duration: float,
     if available is not None and need > available:
         raise InputError('duration', duration, f'gives {n} steps, about {need / 1e9:.3g} GB '
                          f'in memory, more than the {available / 1e9:.3g} GB available: '
-                         'stream the run to a folder (output.run_to_folder, corexy-sim run)')
+                         'stream the run to a folder (offline.run_to_folder, corexy-sim run)')
     collect = Collector()
     stream(device, signal, duration, sinks=(collect,), progress=progress,
            observers=observers, chunk=chunk)

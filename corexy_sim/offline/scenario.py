@@ -41,6 +41,7 @@ import types
 from typing import Any, Dict, Mapping, Optional
 
 from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import CoreXYError
 from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
 from corexy_sim.errors import require
@@ -64,9 +65,9 @@ SHAPES = {
 }
 
 
-class ScenarioError(ValueError):
+class ScenarioError(CoreXYError):
     """
-    A scenario is invalid.
+    A scenario is invalid (``name`` is the field, ``rule`` the message).
 
     :param field: dotted name of the offending field, e.g. ``input.circle.amplitude``
     :param message: what is wrong with it
@@ -74,7 +75,8 @@ class ScenarioError(ValueError):
     """
 
     def __init__(self, field: str, message: str, source: Optional[str] = None):
-        self.field = field
+        self.field = self.name = field
+        self.rule = message
         self.source = source
         where = f'{source}: ' if source else ''
         super().__init__(f'{where}field {field!r}: {message}')
@@ -179,27 +181,27 @@ def read_yaml(path: str, what: str) -> Any:
     :param what: what it is, for messages (``'scenario'``)
     :returns: the parsed data
     :raises OSError: if it cannot be read
-    :raises ValueError: if it is not UTF-8 text, too large, or not valid YAML (the
+    :raises CoreXYError: if it is not UTF-8 text, too large, or not valid YAML (the
         message says where)
     """
     yaml = require_yaml()
     with open(path, 'rb') as f:
         raw = f.read(MAX_YAML_BYTES + 1)
     if len(raw) > MAX_YAML_BYTES:
-        raise ValueError(f'the {what} is larger than {MAX_YAML_BYTES >> 20} MB: not a '
-                         f'{what} file')
+        raise CoreXYError(f'the {what} is larger than {MAX_YAML_BYTES >> 20} MB: not a '
+                          f'{what} file')
     try:
         text = raw.decode('utf-8')
     except UnicodeDecodeError as e:
         line = raw[:e.start].count(b'\n') + 1
-        raise ValueError(f'the {what} is not UTF-8 text (byte {raw[e.start]:#04x} on line '
-                         f'{line})') from None
+        raise CoreXYError(f'the {what} is not UTF-8 text (byte {raw[e.start]:#04x} on line '
+                          f'{line})') from None
     try:
         return yaml.load(text, Loader=_strict_loader(yaml))
     except yaml.YAMLError as e:
-        raise ValueError(f'not valid YAML: {e}') from None
+        raise CoreXYError(f'not valid YAML: {e}') from None
     except RecursionError:
-        raise ValueError('not valid YAML here: nested too deeply') from None
+        raise CoreXYError('not valid YAML here: nested too deeply') from None
 
 
 def load(path: str) -> Scenario:
@@ -233,25 +235,12 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
     if not isinstance(data, Mapping):
         raise fail('(top level)', f'must be a mapping with keys {", ".join(KEYS)}, '
                    f'got {_kind(data)}')
-    for key in data:
-        if key not in KEYS:
-            raise fail(str(key), 'unknown key; known: ' + ', '.join(KEYS))
-    for key, required in KEYS.items():
-        if required and key not in data:
-            raise fail(key, 'is required')
+    _check_keys(data, '', KEYS, [key for key, required in KEYS.items() if required], fail)
     duration = _number(data['duration'], 'duration', fail)
     if not duration > 0.0:
         raise fail('duration', f'= {duration!r} must be > 0 [s]')
-    solver = data.get('solver', DEFAULT_SOLVER)
-    if not isinstance(solver, str):
-        raise fail('solver', f'must be a string ({" or ".join(SOLVERS)}), got {_kind(solver)}')
-    if solver not in SOLVERS:
-        raise fail('solver', f'= {solver!r} is unknown; must be one of: {", ".join(SOLVERS)}')
-    description = data.get('description', '')
-    if description is None:
-        description = ''
-    if not isinstance(description, str):
-        raise fail('description', f'must be a string, got {_kind(description)}')
+    solver = _solver(data.get('solver', DEFAULT_SOLVER), fail)
+    description = _description(data.get('description', ''), fail)
     params = _parameters(data.get('parameters', {}), fail)
     try:
         runner.step_count(duration, params.time_step)
@@ -264,11 +253,37 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
         raise fail(f'parameters.{e.name}',
                    f'= {short_repr(e.value)} is invalid: {e.rule}') from None
     except InputError as e:
-        field = 'initial.x' if str(e).startswith('initial x') else 'initial.y'
+        field = 'initial.x' if e.name == 'initial x' else 'initial.y'
         raise fail(field, str(e)) from None
     signal, spec = _input(data['input'], base_dir, fail)
     _check_input_range(signal, spec, duration, params, fail)
     return Scenario(duration, solver, params, x0, y0, signal, spec, description, source)
+
+
+def _check_keys(mapping: Mapping, prefix: str, known, required, fail) -> None:
+    # Unknown keys first (a typo), then the missing ones; the field names the key.
+    for key in mapping:
+        if key not in known:
+            raise fail(f'{prefix}{key}', 'unknown key; known: ' + ', '.join(known))
+    for key in required:
+        if key not in mapping:
+            raise fail(f'{prefix}{key}', 'is required')
+
+
+def _solver(solver: Any, fail) -> str:
+    if not isinstance(solver, str):
+        raise fail('solver', f'must be a string ({" or ".join(SOLVERS)}), got {_kind(solver)}')
+    if solver not in SOLVERS:
+        raise fail('solver', f'= {solver!r} is unknown; must be one of: {", ".join(SOLVERS)}')
+    return solver
+
+
+def _description(description: Any, fail) -> str:
+    if description is None:
+        return ''
+    if not isinstance(description, str):
+        raise fail('description', f'must be a string, got {_kind(description)}')
+    return description
 
 
 def _check_input_range(signal, spec, duration: float, params: CoreXYParams, fail) -> None:
@@ -348,26 +363,35 @@ def _input(spec: Any, base_dir: str, fail):
         raise fail(f'input.{shape}', f'unknown input shape; known: {shapes}')
     field = f'input.{shape}'
     if shape == 'csv':
-        if not isinstance(args, str) or not args:
-            raise fail(field, f'must be a file name (columns t,v1,v2), got {_kind(args)}')
-        path = args if os.path.isabs(args) else os.path.join(base_dir, args)
-        path = os.path.normpath(path)
-        if not os.path.isfile(path):
-            raise fail(field, f'file not found: {path}')
-        try:
-            return signals.from_csv(path), {'csv': path}
-        except (OSError, signals.SignalError) as e:
-            raise fail(field, str(e)) from None
+        return _csv_input(args, field, base_dir, fail)
     required, optional = SHAPES[shape]
     if not isinstance(args, Mapping):
         raise fail(field, f'must be a mapping with keys {", ".join(required + optional)}, '
                    f'got {_kind(args)}')
-    for key in args:
-        if key not in required + optional:
-            raise fail(f'{field}.{key}', 'unknown key; known: ' + ', '.join(required + optional))
-    for key in required:
-        if key not in args:
-            raise fail(f'{field}.{key}', 'is required')
+    _check_keys(args, f'{field}.', required + optional, required, fail)
+    clean = _shape_arguments(args, field, fail)
+    try:
+        signal = getattr(signals, shape)(**clean)
+    except signals.SignalError as e:
+        raise fail(field, str(e)) from None
+    return signal, {shape: clean}
+
+
+def _csv_input(args: Any, field: str, base_dir: str, fail):
+    if not isinstance(args, str) or not args:
+        raise fail(field, f'must be a file name (columns t,v1,v2), got {_kind(args)}')
+    path = args if os.path.isabs(args) else os.path.join(base_dir, args)
+    path = os.path.normpath(path)
+    if not os.path.isfile(path):
+        raise fail(field, f'file not found: {path}')
+    try:
+        return signals.from_csv(path), {'csv': path}
+    except (OSError, signals.SignalError) as e:
+        raise fail(field, str(e)) from None
+
+
+def _shape_arguments(args: Mapping, field: str, fail) -> Dict[str, Any]:
+    # The numbers of an input shape, each checked under its own field name.
     clean = {}
     for key, value in args.items():
         sub = f'{field}.{key}'
@@ -379,11 +403,7 @@ def _input(spec: Any, base_dir: str, fail):
             clean[key] = [_number(v, f'{sub}[{k}]', fail) for k, v in enumerate(value)]
         else:
             clean[key] = _number(value, sub, fail)
-    try:
-        signal = getattr(signals, shape)(**clean)
-    except signals.SignalError as e:
-        raise fail(field, str(e)) from None
-    return signal, {shape: clean}
+    return clean
 
 
 def _steps(value: Any, field: str, fail):

@@ -15,8 +15,9 @@
 """
 Bad input never gets past ``corexy-sim``, through the real CLI (README: Exit status).
 
-A table of hostile and careless command lines, one or more per family of
-mistakes, each run as a ``python -m corexy_sim.cli`` subprocess: the exit
+A table of hostile and careless command lines grouped by the rule they check
+(:data:`RULES`; a case's id is ``rule/case``), each run as a
+``python -m corexy_sim.cli`` subprocess: the exit
 status, the one-line message naming the field, the output folder untouched or
 complete, and no temporary folder left.  Termination signals are sent to a real
 run mid-way.  A hypothesis property drives random parameter sets and inputs
@@ -96,142 +97,183 @@ def tree(folder):
             if p.is_file()}
 
 
-# (case id, files to write, argv, exit status, text the message must contain,
-#  state of 'out' afterwards: 'absent', 'untouched' (the files it had), 'complete' or
-#  'one row' (a CSV of a single step))
-CASES = [
-    # 1. Valid-looking parameter sets that would overflow.
-    ('f1-time-step-exact', {'s.yaml': scenario(parameters='time_step: 0.2',
-                                               extra='solver: exact\n')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.time_step'", 'absent'),
-    ('f1-time-step-article',
-     {'s.yaml': scenario(parameters='time_step: 0.08', extra='solver: article\n')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.time_step'", 'absent'),
-    ('f1-huge-mass', {'s.yaml': scenario(parameters='collar_mass: 1.0e+308')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.collar_mass'", 'absent'),
-    ('f1-subnormal-radius', {'s.yaml': scenario(parameters='pulley_radius: 1.0e-320')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.pulley_radius'", 'absent'),
-    ('f1-gain-overflow',
-     {'s.yaml': scenario(parameters='torque_constant: 1.0e+200, motor_resistance: 1.0e-200')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.torque_constant'", 'absent'),
-    ('f1-unsaturated-1e308-volts',
-     {'s.yaml': scenario(parameters='supply_voltage: .inf',
-                         input_='input:\n  constant: {v1: 1.0e+308, v2: 0.0}\n')},
-     ['run', 's.yaml', '--out', 'out', '--bag'], 2, "'input.constant'", 'absent'),
-    ('f1-dead-zone-subnormal', {}, ['dead-zone', '--set', 'pulley_radius=1e-320',
-                                    '--format', 'json'], 2, "'pulley_radius'", 'absent'),
-    # 2. Tracebacks before: now exit 2 with the field named.
-    ('f2-huge-int-duration', {'s.yaml': scenario(duration=HUGE)},
-     ['run', 's.yaml', '--out', 'out'], 2, "'duration'", 'absent'),
-    ('f2-huge-int-parameter', {'s.yaml': scenario(parameters=f'gravity: {HUGE}')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.gravity'", 'absent'),
-    ('f2-huge-int-initial', {'s.yaml': scenario(extra=f'initial: {{x: {HUGE}}}\n')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'initial.x'", 'absent'),
-    ('f2-huge-int-params-file', {'p.yaml': f'belt_tension_2: {HUGE}\n'},
-     ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tension_2'", 'absent'),
-    ('f2-non-string-key', {'s.yaml': scenario(parameters='7: 1.0')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.7'", 'absent'),
-    ('f2-non-string-top-key', {'s.yaml': OK + '3: 4\n'},
-     ['run', 's.yaml', '--out', 'out'], 2, "field '3'", 'absent'),
-    ('f2-non-utf8-scenario', {'s.yaml': b'duration: 0.05\ndescription: "\xff\xfe"\n' +
-                              INPUT.encode()},
-     ['run', 's.yaml', '--out', 'out'], 2, "'file'", 'absent'),
-    ('f2-non-utf8-csv', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
-                         'in.csv': b't,v1,v2\n0.0,1.0,\xe9\n'},
-     ['run', 's.yaml', '--out', 'out'], 2, "'input.csv'", 'absent'),
-    ('f2-csv-field-limit', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
-                            'in.csv': 't,v1,v2\n0.0,' + '1' * 200000 + ',0\n'},
-     ['run', 's.yaml', '--out', 'out'], 2, "'input.csv'", 'absent'),
-    ('f2-csv-infinite-value', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
-                               'in.csv': 't,v1,v2\n0.0,1e400,0\n'},
-     ['run', 's.yaml', '--out', 'out'], 2, 'line 2', 'absent'),
-    ('f2-ramp-overflows-part-way',
-     {'s.yaml': scenario(duration='4.0', input_='input:\n  ramp: {rate: [1.0e+308, 0.0]}\n')},
-     ['run', 's.yaml', '--out', 'out', '--bag'], 2, "'input.ramp'", 'absent'),
-    ('f2-too-many-steps', {'s.yaml': scenario(duration='1.0e+300')},
-     ['run', 's.yaml', '--out', 'out'], 2, "'duration'", 'absent'),
-    ('f2-too-big-for-the-disk', {'s.yaml': scenario(duration='1.0e+12')},
-     ['run', 's.yaml', '--out', 'out'], 2, 'GB', 'absent'),
-    ('f2-figures-dpi-0', {}, ['figures', '--out', 'out', '--dpi', '0'], 2, '--dpi', 'absent'),
-    ('f2-out-under-a-file', {'s.yaml': OK, 'afile': 'x'},
-     ['run', 's.yaml', '--out', 'afile/out'], 2, '--out', 'absent'),
-    ('f2-out-unwritable', {'s.yaml': OK}, ['run', 's.yaml', '--out', '/proc/1/corexy_out'], 2,
-     '--out', 'absent'),
-    ('f2-params-non-utf8', {'p.yaml': b'belt_tension_1: 1.0 # \xff\n'},
-     ['dead-zone', '--params', 'p.yaml'], 2, '--params', 'absent'),
-    ('f2-bad-set', {}, ['dead-zone', '--set', 'belt_tension_1=abc'], 2, "'belt_tension_1'",
-     'absent'),
-    # 3. Nothing half-written, nothing overwritten by surprise.
-    ('f3-out-empty-string', {'s.yaml': OK}, ['run', 's.yaml', '--out', ''], 2, '--out',
-     'absent'),
-    ('f3-out-dangling-link', {'s.yaml': OK, '@out': '/nonexistent/target'},
-     ['run', 's.yaml', '--out', 'out'], 2, 'dangling', 'absent'),
-    ('f3-out-not-empty', {'s.yaml': OK, 'out/keep.txt': 'mine', 'out/bag/old.mcap': 'old'},
-     ['run', 's.yaml', '--out', 'out'], 2, '--force', 'untouched'),
-    ('f3-out-is-the-scenario-folder', {'out/s.yaml': OK, 'out/trajectory.csv': 't,v1,v2\n'},
-     ['run', 'out/s.yaml', '--out', 'out', '--force'], 2, 'input of the run', 'untouched'),
-    ('f3-out-holds-the-input-csv', {'s.yaml': scenario(input_='input:\n  csv: out/in.csv\n'),
-                                    'out/in.csv': 't,v1,v2\n0.0,1.0,0.0\n'},
-     ['run', 's.yaml', '--out', 'out', '--force'], 2, 'input of the run', 'untouched'),
-    ('f3-out-current-folder', {'s.yaml': OK}, ['run', 's.yaml', '--out', '.', '--force'], 2,
-     'current folder', 'absent'),
-    ('f3-force-replaces-whole', {'s.yaml': OK, 'out/keep.txt': 'mine', 'out/bag/x': 'old'},
-     ['run', 's.yaml', '--out', 'out', '--force', '-q'], 0, '', 'complete'),
-    ('f3-figures-not-empty', {'out/keep.txt': 'mine'}, ['figures', '--out', 'out'], 2,
-     '--force', 'untouched'),
-    # 5. The package's own files are accepted.
-    ('f5-shipped-params', {}, ['dead-zone', '--params', str(CONFIG)], 0, 'skipped the node '
-     'parameters solver', 'absent'),
-    ('f5-wildcard-params', {'p.yaml': '/**:\n  ros__parameters:\n    belt_tension_1: 2.0\n'
-                            '    solver: article\n    use_sim_time: true\n'},
-     ['dead-zone', '--params', 'p.yaml'], 0, 'skipped', 'absent'),
-    ('f5-params-with-other-nodes',
-     {'p.yaml': 'controller_manager:\n  ros__parameters:\n    update_rate: 100\n'
-                '/machine_1/corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n'},
-     ['dead-zone', '--params', 'p.yaml'], 0, '', 'absent'),
-    ('f5-params-typo', {'p.yaml': 'corexy_sim:\n  ros__parameters:\n    belt_tensoin_1: 2.0\n'},
-     ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tensoin_1'", 'absent'),
-    # Review of issue 12: cases the first table did not name.
-    ('r12-duplicate-key', {'s.yaml': 'duration: 0.05\nduration: 1.0e+6\n' + INPUT},
-     ['run', 's.yaml', '--out', 'out'], 2, "key 'duration' twice", 'absent'),
-    ('r12-duplicate-params-key', {'p.yaml': 'belt_tension_1: 1.0\nbelt_tension_1: 5.0\n'},
-     ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tension_1' twice", 'absent'),
-    ('r12-alias-bomb', {'s.yaml': ALIAS_BOMB}, ['run', 's.yaml', '--out', 'out'], 2,
-     "'duration'", 'absent'),
-    ('r12-nested-too-deeply', {'s.yaml': 'duration: ' + '[' * 100000 + ']' * 100000 + '\n'},
-     ['run', 's.yaml', '--out', 'out'], 2, 'nested too deeply', 'absent'),
-    ('r12-int-beyond-4300-digits', {'s.yaml': scenario(duration='1' + '0' * 5000)},
-     ['run', 's.yaml', '--out', 'out'], 2, 'too large', 'absent'),
-    ('r12-hex-int-beyond-4300-digits', {'s.yaml': scenario(parameters='gravity: 0x' + 'f' * 4000)},
-     ['run', 's.yaml', '--out', 'out'], 2, "'parameters.gravity'", 'absent'),
-    ('r12-scenario-is-dev-zero', {}, ['run', '/dev/zero', '--out', 'out'], 2, 'larger than',
-     'absent'),
-    ('r12-csv-with-bom', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
-                          'in.csv': b'\xef\xbb\xbft,v1,v2\r\n0.0,3.0,0.0\r\n'},
-     ['run', 's.yaml', '--out', 'out', '-q'], 0, '', 'complete'),
-    ('r12-csv-not-utf8-names-the-line',
-     {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
-      'in.csv': b't,v1,v2\n0.0,1.0,0.0\n0.01,1.0,0.0\n0.02,1.0,\xe9\n'},
-     ['run', 's.yaml', '--out', 'out'], 2, 'line 4', 'absent'),
-    ('r12-csv-times-message-plain', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
-                                     'in.csv': '0.0,1,1\n0.02,1,1\n0.01,1,1\n'},
-     ['run', 's.yaml', '--out', 'out'], 2, 'row 3 has t = 0.01 after t = 0.02', 'absent'),
-    ('r12-out-name-of-250-bytes', {'s.yaml': OK},
-     ['run', 's.yaml', '--out', 'd' * 250, '-q'], 0, '', 'absent'),
-    ('r12-out-path-too-long', {'s.yaml': OK}, ['run', 's.yaml', '--out', 'a/' * 3000], 2,
-     'too long', 'absent'),
-    ('r12-out-too-deep', {'s.yaml': OK}, ['run', 's.yaml', '--out', 'a/' * 1500], 2,
-     '--out', 'absent'),
-    ('r12-params-flat-and-ros-mixed',
-     {'p.yaml': 'belt_tension_1: 5.0\ncorexy_sim:\n  ros__parameters:\n    gravity: 9.8\n'},
-     ['dead-zone', '--params', 'p.yaml'], 2, 'belt_tension_1', 'absent'),
-    ('r12-duration-below-the-rounding-allowance', {'s.yaml': scenario(duration='1.0e-13')},
-     ['run', 's.yaml', '--out', 'out', '-q'], 0, '', 'one row'),
-    ('r12-params-empty-string', {}, ['dead-zone', '--params', ''], 2, "--params ''",
-     'absent'),
-    ('r12-dead-zone-stdout-full', {}, ['dead-zone', '>/dev/full'], 2, 'standard output',
-     'absent'),
+#: The rules the table checks: (rule id, the rule, [(case, files, argv, exit status,
+#: text the message must contain, state of 'out' afterwards: 'absent', 'untouched'
+#: (the files it had), 'complete' or 'one row' (a CSV of a single step))]).
+RULES = [
+    ('refused-before-overflow',
+     'A parameter set or input that would overflow a step is refused before the run, '
+     'naming the field.',
+     [
+      ('time-step-beyond-the-exact-solver-limit',
+       {'s.yaml': scenario(parameters='time_step: 0.2', extra='solver: exact\n')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.time_step'", 'absent'),
+      ('time-step-beyond-the-article-solver-limit',
+       {'s.yaml': scenario(parameters='time_step: 0.08', extra='solver: article\n')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.time_step'", 'absent'),
+      ('mass-of-1e308', {'s.yaml': scenario(parameters='collar_mass: 1.0e+308')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.collar_mass'", 'absent'),
+      ('subnormal-pulley-radius', {'s.yaml': scenario(parameters='pulley_radius: 1.0e-320')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.pulley_radius'", 'absent'),
+      ('torque-gain-overflows',
+       {'s.yaml': scenario(parameters='torque_constant: 1.0e+200, motor_resistance: 1.0e-200')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.torque_constant'", 'absent'),
+      ('unsaturated-1e308-volts',
+       {'s.yaml': scenario(parameters='supply_voltage: .inf',
+                           input_='input:\n  constant: {v1: 1.0e+308, v2: 0.0}\n')},
+       ['run', 's.yaml', '--out', 'out', '--bag'], 2, "'input.constant'", 'absent'),
+      ('dead-zone-of-a-subnormal-radius', {},
+       ['dead-zone', '--set', 'pulley_radius=1e-320', '--format', 'json'], 2, "'pulley_radius'",
+       'absent'),
+      ('ramp-overflows-part-way',
+       {'s.yaml': scenario(duration='4.0', input_='input:\n  ramp: {rate: [1.0e+308, 0.0]}\n')},
+       ['run', 's.yaml', '--out', 'out', '--bag'], 2, "'input.ramp'", 'absent'),
+     ]),
+    ('number-beyond-a-float',
+     'A number no float holds is refused with its field named, never a traceback.',
+     [
+      ('duration', {'s.yaml': scenario(duration=HUGE)},
+       ['run', 's.yaml', '--out', 'out'], 2, "'duration'", 'absent'),
+      ('parameter', {'s.yaml': scenario(parameters=f'gravity: {HUGE}')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.gravity'", 'absent'),
+      ('initial-position', {'s.yaml': scenario(extra=f'initial: {{x: {HUGE}}}\n')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'initial.x'", 'absent'),
+      ('params-file-value', {'p.yaml': f'belt_tension_2: {HUGE}\n'},
+       ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tension_2'", 'absent'),
+      ('int-beyond-4300-digits', {'s.yaml': scenario(duration='1' + '0' * 5000)},
+       ['run', 's.yaml', '--out', 'out'], 2, 'too large', 'absent'),
+      ('hex-int-beyond-4300-digits', {'s.yaml': scenario(parameters='gravity: 0x' + 'f' * 4000)},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.gravity'", 'absent'),
+     ]),
+    ('duration',
+     'The duration gives a number of steps that fits in memory and on the disk.',
+     [
+      ('too-many-steps', {'s.yaml': scenario(duration='1.0e+300')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'duration'", 'absent'),
+      ('outputs-too-big-for-the-disk', {'s.yaml': scenario(duration='1.0e+12')},
+       ['run', 's.yaml', '--out', 'out'], 2, 'GB', 'absent'),
+      ('below-the-rounding-allowance-is-one-step', {'s.yaml': scenario(duration='1.0e-13')},
+       ['run', 's.yaml', '--out', 'out', '-q'], 0, '', 'one row'),
+     ]),
+    ('yaml-read-safely',
+     'A YAML file is read safely: UTF-8, bounded in size and depth, string keys given '
+     'once, no alias bomb.',
+     [
+      ('scenario-not-utf8', {'s.yaml': b'duration: 0.05\ndescription: "\xff\xfe"\n' +
+                             INPUT.encode()},
+       ['run', 's.yaml', '--out', 'out'], 2, "'file'", 'absent'),
+      ('params-file-not-utf8', {'p.yaml': b'belt_tension_1: 1.0 # \xff\n'},
+       ['dead-zone', '--params', 'p.yaml'], 2, '--params', 'absent'),
+      ('non-string-parameter-key', {'s.yaml': scenario(parameters='7: 1.0')},
+       ['run', 's.yaml', '--out', 'out'], 2, "'parameters.7'", 'absent'),
+      ('non-string-top-key', {'s.yaml': OK + '3: 4\n'},
+       ['run', 's.yaml', '--out', 'out'], 2, "field '3'", 'absent'),
+      ('key-given-twice', {'s.yaml': 'duration: 0.05\nduration: 1.0e+6\n' + INPUT},
+       ['run', 's.yaml', '--out', 'out'], 2, "key 'duration' twice", 'absent'),
+      ('params-key-given-twice', {'p.yaml': 'belt_tension_1: 1.0\nbelt_tension_1: 5.0\n'},
+       ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tension_1' twice", 'absent'),
+      ('alias-bomb', {'s.yaml': ALIAS_BOMB}, ['run', 's.yaml', '--out', 'out'], 2,
+       "'duration'", 'absent'),
+      ('nested-too-deeply', {'s.yaml': 'duration: ' + '[' * 100000 + ']' * 100000 + '\n'},
+       ['run', 's.yaml', '--out', 'out'], 2, 'nested too deeply', 'absent'),
+      ('endless-file', {}, ['run', '/dev/zero', '--out', 'out'], 2, 'larger than',
+       'absent'),
+     ]),
+    ('csv-input',
+     'A CSV input is UTF-8 rows t,v1,v2 of finite numbers, times increasing; a bad row '
+     'is named by its line.',
+     [
+      ('not-utf8', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                    'in.csv': b't,v1,v2\n0.0,1.0,\xe9\n'},
+       ['run', 's.yaml', '--out', 'out'], 2, "'input.csv'", 'absent'),
+      ('not-utf8-names-the-line',
+       {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+        'in.csv': b't,v1,v2\n0.0,1.0,0.0\n0.01,1.0,0.0\n0.02,1.0,\xe9\n'},
+       ['run', 's.yaml', '--out', 'out'], 2, 'line 4', 'absent'),
+      ('field-beyond-the-csv-limit', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                                      'in.csv': 't,v1,v2\n0.0,' + '1' * 200000 + ',0\n'},
+       ['run', 's.yaml', '--out', 'out'], 2, "'input.csv'", 'absent'),
+      ('infinite-value-names-the-line', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                                         'in.csv': 't,v1,v2\n0.0,1e400,0\n'},
+       ['run', 's.yaml', '--out', 'out'], 2, 'line 2', 'absent'),
+      ('times-not-increasing', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                                'in.csv': '0.0,1,1\n0.02,1,1\n0.01,1,1\n'},
+       ['run', 's.yaml', '--out', 'out'], 2, 'row 3 has t = 0.01 after t = 0.02', 'absent'),
+      ('byte-order-mark-and-crlf-accepted', {'s.yaml': scenario(input_='input:\n  csv: in.csv\n'),
+                                             'in.csv': b'\xef\xbb\xbft,v1,v2\r\n0.0,3.0,0.0\r\n'},
+       ['run', 's.yaml', '--out', 'out', '-q'], 0, '', 'complete'),
+     ]),
+    ('output-folder',
+     'An output folder is checked before the run, never half-written, never replaced '
+     'by surprise.',
+     [
+      ('empty-name', {'s.yaml': OK}, ['run', 's.yaml', '--out', ''], 2, '--out',
+       'absent'),
+      ('under-a-file', {'s.yaml': OK, 'afile': 'x'},
+       ['run', 's.yaml', '--out', 'afile/out'], 2, '--out', 'absent'),
+      ('unwritable', {'s.yaml': OK}, ['run', 's.yaml', '--out', '/proc/1/corexy_out'], 2,
+       '--out', 'absent'),
+      ('dangling-link', {'s.yaml': OK, '@out': '/nonexistent/target'},
+       ['run', 's.yaml', '--out', 'out'], 2, 'dangling', 'absent'),
+      ('not-empty-without-force',
+       {'s.yaml': OK, 'out/keep.txt': 'mine', 'out/bag/old.mcap': 'old'},
+       ['run', 's.yaml', '--out', 'out'], 2, '--force', 'untouched'),
+      ('figures-not-empty-without-force', {'out/keep.txt': 'mine'}, ['figures', '--out', 'out'], 2,
+       '--force', 'untouched'),
+      ('force-replaces-whole', {'s.yaml': OK, 'out/keep.txt': 'mine', 'out/bag/x': 'old'},
+       ['run', 's.yaml', '--out', 'out', '--force', '-q'], 0, '', 'complete'),
+      ('holds-the-scenario', {'out/s.yaml': OK, 'out/trajectory.csv': 't,v1,v2\n'},
+       ['run', 'out/s.yaml', '--out', 'out', '--force'], 2, 'input of the run', 'untouched'),
+      ('holds-the-input-csv', {'s.yaml': scenario(input_='input:\n  csv: out/in.csv\n'),
+                               'out/in.csv': 't,v1,v2\n0.0,1.0,0.0\n'},
+       ['run', 's.yaml', '--out', 'out', '--force'], 2, 'input of the run', 'untouched'),
+      ('is-the-current-folder', {'s.yaml': OK}, ['run', 's.yaml', '--out', '.', '--force'], 2,
+       'current folder', 'absent'),
+      ('name-of-250-bytes-accepted', {'s.yaml': OK},
+       ['run', 's.yaml', '--out', 'd' * 250, '-q'], 0, '', 'absent'),
+      ('path-too-long', {'s.yaml': OK}, ['run', 's.yaml', '--out', 'a/' * 3000], 2,
+       'too long', 'absent'),
+      ('too-deep', {'s.yaml': OK}, ['run', 's.yaml', '--out', 'a/' * 1500], 2,
+       '--out', 'absent'),
+     ]),
+    ('params-file',
+     '--params takes a flat mapping or what rcl gives the --node from a ROS params '
+     'file; anything else is named.',
+     [
+      ('shipped-config-accepted', {}, ['dead-zone', '--params', str(CONFIG)], 0,
+       'skipped the node parameters solver', 'absent'),
+      ('wildcard-entry-accepted', {'p.yaml': '/**:\n  ros__parameters:\n    belt_tension_1: 2.0\n'
+                                   '    solver: article\n    use_sim_time: true\n'},
+       ['dead-zone', '--params', 'p.yaml'], 0, 'skipped', 'absent'),
+      ('full-name-entry-with-node',
+       {'p.yaml': 'controller_manager:\n  ros__parameters:\n    update_rate: 100\n'
+                  '/machine_1/corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n'},
+       ['dead-zone', '--params', 'p.yaml', '--node', '/machine_1/corexy_sim'], 0, '', 'absent'),
+      ('no-entry-for-the-node',
+       {'p.yaml': 'controller_manager:\n  ros__parameters:\n    update_rate: 100\n'
+                  '/machine_1/corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n'},
+       ['dead-zone', '--params', 'p.yaml'], 2, 'reaches the node /corexy_sim', 'absent'),
+      ('unknown-parameter',
+       {'p.yaml': 'corexy_sim:\n  ros__parameters:\n    belt_tensoin_1: 2.0\n'},
+       ['dead-zone', '--params', 'p.yaml'], 2, "'belt_tensoin_1'", 'absent'),
+      ('flat-and-ros-shapes-mixed',
+       {'p.yaml': 'belt_tension_1: 5.0\ncorexy_sim:\n  ros__parameters:\n    gravity: 9.8\n'},
+       ['dead-zone', '--params', 'p.yaml'], 2, 'belt_tension_1', 'absent'),
+      ('empty-file-name', {}, ['dead-zone', '--params', ''], 2, "--params ''",
+       'absent'),
+     ]),
+    ('command-line',
+     'A bad command-line value is refused with the option named; a full standard '
+     'output is an error, not a traceback.',
+     [
+      ('dpi-of-0', {}, ['figures', '--out', 'out', '--dpi', '0'], 2, '--dpi', 'absent'),
+      ('set-not-a-number', {}, ['dead-zone', '--set', 'belt_tension_1=abc'], 2, "'belt_tension_1'",
+       'absent'),
+      ('standard-output-full', {}, ['dead-zone', '>/dev/full'], 2, 'standard output',
+       'absent'),
+     ]),
 ]
+CASES = [(f'{rule}/{case[0]}',) + case[1:] for rule, _, cases in RULES for case in cases]
 
 
 def _write_files(folder, files):
@@ -249,7 +291,7 @@ def _write_files(folder, files):
 
 @pytest.mark.parametrize('case, files, argv, status, text, out_state', CASES,
                          ids=[c[0] for c in CASES])
-def test_cli_table(tmp_path, case, files, argv, status, text, out_state):
+def test_each_rule_of_the_cli_table(tmp_path, case, files, argv, status, text, out_state):
     _write_files(tmp_path, files)
     out = tmp_path / 'out'
     before = tree(out) if out.is_dir() else None
@@ -494,13 +536,13 @@ def test_cli_run_property_names_the_culprit(tmp_path, capsys):
 def test_run_to_folder_stops_cleanly_on_a_bad_input_part_way(tmp_path):
     # A Python signal (no analytic peak) that overflows the unsaturated torque at t = 10 ms:
     # the run stops there with RunError naming the input and the time; nothing is written.
-    from corexy_sim.offline import output, runner, scenario
+    from corexy_sim.offline import run_to_folder, runner, scenario
     scen = scenario.from_dict({'duration': 0.05, 'parameters': {'supply_voltage': math.inf},
                                'input': {'constant': {'v1': 1.0, 'v2': 0.0}}})
     scen.signal = lambda t: (1e308 if t >= 0.01 else 1.0, 1e308 if t >= 0.01 else 0.0)
     out = tmp_path / 'out'
     with pytest.raises(runner.RunError) as err:
-        output.run_to_folder(scen, str(out), bag=True)
+        run_to_folder.run_to_folder(scen, str(out), bag=True)
     assert err.value.field == 'input' and 't = 0.01' in str(err.value)
     assert not out.exists() and not leftovers(tmp_path)
     # The in-memory API gives the same error.
