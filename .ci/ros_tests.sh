@@ -69,7 +69,8 @@ cd "$ws"
 status=0
 "$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_sim_node.py" \
   "$repo/test/ros/test_launch_files.py" "$repo/test/ros/test_security.py" \
-  "$repo/test/ros/test_description.py" "$repo/test/ros/test_control_launch_file.py" || status=1
+  "$repo/test/ros/test_description.py" "$repo/test/ros/test_control_launch_file.py" \
+  "$repo/test/ros/test_codecs_rclpy.py" || status=1
 for launch_file in test_sim_node_launch.py test_namespace_launch.py; do
   if command -v launch_test > /dev/null; then
     launch_test "$repo/test/ros/$launch_file" || status=1
