@@ -315,11 +315,11 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
     with StagedFolder(real) as tmp:
         with open(os.path.join(tmp, 'scenario.yaml'), 'w', encoding='utf-8') as f:
             yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
-        observers, sinks = [], []
+        sinks = []
         recorder = None
         if bag:
             recorder = BagRecorder(os.path.join(tmp, 'bag'), scen.params).start()
-            observers.append(recorder)
+            sinks.append(recorder)
             files.append('bag')
         plot_rows = None
         if plot:
@@ -330,7 +330,7 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
                 sinks.insert(0, csv_sink)
                 chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
-                       progress=progress, observers=observers, chunk=chunk)
+                       progress=progress, chunk=chunk)
         except BaseException:
             if recorder is not None:
                 recorder.close()

@@ -16,24 +16,30 @@
 The offline run loop: step a device through an input signal, stream or collect the rows.
 
 :func:`stream` is the loop: the input is sampled one chunk of steps at a time,
-each step reads a few floats off the device, and every chunk goes to the sinks
-as named columns, so memory does not grow with the duration.  :func:`run`
+each step reads a few floats off the device, and the device advances one
+chunk per call (``CoreXYDevice.run(voltages)`` where the device has it, else a loop
+over ``step()`` giving the same bits) and every chunk goes to the sinks as named
+columns, so memory does not grow with the duration.  :func:`run`
 collects the rows into a :class:`Trajectory` (in memory);
 :func:`corexy_sim.offline.output.run_to_folder` streams a scenario's outputs
 (CSV, scenario.yaml, optional bag and plot) into a folder that is either
-complete or untouched.  Optional observers (the bag writer) see the device after
-every step.
+complete or untouched.  A sink that sets ``needs_states = True`` (the bag
+writer) also gets every :class:`~corexy_sim.device.DeviceState` field of the
+chunk.  Optional observers see the device after every step (they force the
+step-by-step loop).
 """
 
+from dataclasses import fields as _dataclass_fields
 import math
 import operator
 import os
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence
 
-from corexy_sim.device import CoreXYDevice
+from corexy_sim.device import CoreXYDevice, DeviceState
 from corexy_sim.errors import InputError
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
-from corexy_sim.solvers import STUCK_U, STUCK_W, STUCK_X, STUCK_Y
+from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, STUCK_U, STUCK_W,
+                                STUCK_X, STUCK_Y)
 import numpy as np
 
 #: The leading trajectory columns: time [s], position [m], velocity [m/s],
@@ -64,6 +70,14 @@ _PER_STEP = ('t', 'x', 'y', 'dx', 'dy', 'v1', 'v2', 'i1', 'i2', 'flags', 'tau_x'
 #: Constant within a run (they change only with the parameters).
 _PER_RUN = ('torque_bound_x', 'torque_bound_y', 'voltage_bound_sum', 'voltage_bound_diff')
 _FLAG_BITS = {'stuck_x': STUCK_X, 'stuck_y': STUCK_Y, 'stuck_u': STUCK_U, 'stuck_w': STUCK_W}
+_LIMIT_BITS = {'at_x_min': AT_X_MIN, 'at_x_max': AT_X_MAX, 'at_y_min': AT_Y_MIN,
+               'at_y_max': AT_Y_MAX}
+#: Every field of a :class:`~corexy_sim.device.DeviceState`, in its order.
+STATE_FIELDS = tuple(f.name for f in _dataclass_fields(DeviceState))
+#: Fields read off the device every step when a sink needs whole states (flags
+#: decode into stuck_* and at_*; the bounds are per run).
+_PER_STEP_FULL = tuple(f for f in STATE_FIELDS if f not in _FLAG_BITS and f not in _LIMIT_BITS
+                       and f not in _PER_RUN) + ('flags',)
 _RENAME = {'dx': 'vx', 'dy': 'vy'}
 
 Signal = Callable[[float], Sequence[float]]
@@ -117,6 +131,12 @@ class CsvSink:
     """
     Write chunks of rows to a CSV file as they come (header line of :data:`COLUMNS`).
 
+    Floats are ``'%.{digits}g' % value``; a column whose values all compare
+    equal within a chunk is its first value repeated (so -0.0 after 0.0 prints
+    ``0``), booleans ``1`` / ``0``.  A chunk is formatted by one ``%`` over a
+    row template (the constant columns written into it), a C loop instead of
+    one Python call per value.
+
     :param path: the file to create
     :param digits: significant digits of the float columns
     """
@@ -133,18 +153,26 @@ class CsvSink:
         if not n:
             return
         fmt = self.fmt
-        cells = []
+        cells, varying = [], []
         for name in COLUMNS:
             col = cols[name]
             if name in BOOL_COLUMNS:
-                strings = np.where(col, '1', '0').tolist()
+                cells.append('%d')
+                varying.append(col)
             elif np.all(col == col[0]):
-                strings = [fmt % col[0]] * n
+                cells.append((fmt % col[0]).replace('%', '%%'))
             else:
-                strings = [fmt % v for v in col.tolist()]
-            cells.append(strings)
-        self._file.write('\n'.join(map(','.join, zip(*cells))))
-        self._file.write('\n')
+                cells.append(fmt)
+                varying.append(col)
+        template = ','.join(cells) + '\n'
+        if varying:
+            table = np.empty((n, len(varying)), dtype=np.float64)
+            for j, col in enumerate(varying):
+                table[:, j] = col
+            text = (template * n) % tuple(table.ravel().tolist())
+        else:
+            text = template * n
+        self._file.write(text)
         self.rows += n
 
     def close(self) -> None:
@@ -180,7 +208,7 @@ class Collector:
         else:
             idx = np.arange(start, start + n)
             keep = (idx % self.stride == 0) | (idx == self.last)
-        self._chunks.append({k: np.asarray(v)[keep] for k, v in cols.items()})
+        self._chunks.append({k: np.asarray(cols[k])[keep] for k in COLUMNS})
 
     def trajectory(self) -> Trajectory:
         """Return the kept rows as a :class:`Trajectory`."""
@@ -215,50 +243,104 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
     Step ``device`` through ``signal`` for ``duration`` seconds, handing rows to ``sinks``.
 
     Step k (k = 0, 1, ...) applies the voltages ``signal`` gives at the start
-    of the step, t = t0 + k T (zero-order hold).  Memory is one chunk of rows.
+    of the step, t = t0 + k T (zero-order hold).  The signal is sampled once per
+    chunk and the device advances a chunk per call (:func:`step_chunk`).
+    Memory is one chunk of rows.
 
     :param device: the machine, in its initial state (it is stepped in place)
     :param signal: ``signal.sample(times)`` -> shape (n, 2) [V], or a callable
         ``t -> (v1, v2)`` [V]
     :param duration: simulated time [s]
-    :param sinks: each called as ``sink(first_step, columns)`` after every chunk
+    :param sinks: each called as ``sink(first_step, columns)`` after every chunk:
+        the :data:`COLUMNS`, and with every :class:`~corexy_sim.device.DeviceState`
+        field too if any sink has ``needs_states = True``
     :param progress: called as ``progress(steps_done, steps_total)`` after every chunk
-    :param observers: each called with the device after every step
+    :param observers: each called with the device after every step (this makes
+        the run step by step)
     :param chunk: steps per chunk
     :returns: the number of steps run
     :raises RunError: if the signal gives a non-finite voltage, or a step would
-        leave a non-finite state (the sinks have the rows before it)
+        leave a non-finite state (the sinks have the chunks before it)
     """
     tau = device.params.time_step
     n = step_count(duration, tau)
     t0 = device.t
-    dev = device
-    step = dev.step
-    # One C call reads the whole row in _PER_STEP order.
-    read_row = operator.attrgetter(*_PER_STEP)
     observers = tuple(observers)
+    states = any(getattr(sink, 'needs_states', False) for sink in sinks)
     chunk = max(1, int(chunk))
     done = 0
     while done < n:
         end = min(n, done + chunk)
         times = t0 + tau * np.arange(done, end)
         volts = _sample(signal, times)
-        rows = [None] * (end - done)
-        for j, (v1, v2) in enumerate(volts):
-            try:
-                step(v1, v2)
-            except InputError as e:
-                raise RunError('input', f'at t = {times[j]!r} s: {e}') from None
-            for obs in observers:
-                obs(dev)
-            rows[j] = read_row(dev)
-        cols = _columns(rows, dev)
+        cols = step_chunk(device, volts, states=states, observers=observers, times=times)
         for sink in sinks:
             sink(done, cols)
         done = end
         if progress is not None:
             progress(done, n)
     return n
+
+
+def step_chunk(device: CoreXYDevice, volts: np.ndarray, states: bool = False,
+               observers: Sequence[Observer] = (),
+               times: Optional[np.ndarray] = None) -> Dict[str, np.ndarray]:
+    """
+    Advance ``device`` by one step per row of ``volts``; return the rows as columns.
+
+    Uses ``device.run(volts)`` (one compiled call) where the device has it and no
+    observer needs to see every step; else a loop over ``device.step``.  Both
+    give the same bits.
+
+    :param device: the machine (stepped in place)
+    :param volts: finite voltage commands [V], shape (n, 2)
+    :param states: also return every :class:`~corexy_sim.device.DeviceState` field
+    :param observers: each called with the device after every step
+    :param times: the start time of each step [s], shape (n,), for error messages
+    :returns: {column: array (n,)}: the :data:`COLUMNS` (``vx``, ``vy`` are ``dx``,
+        ``dy``), and with ``states`` the state fields
+    :raises RunError: if a step would leave a non-finite state
+    """
+    volts = np.asarray(volts, dtype=float).reshape(-1, 2)
+    run = getattr(device, 'run', None)
+    if run is not None and not observers:
+        try:
+            traj = run(volts)
+        except InputError as e:
+            raise RunError('input', str(e)) from None
+        return _trajectory_columns(traj, states)
+    return _loop_columns(device, volts, states, observers, times)
+
+
+def _loop_columns(device, volts, states, observers, times) -> Dict[str, np.ndarray]:
+    names = _PER_STEP_FULL if states else _PER_STEP
+    # One C call reads the whole row.
+    read_row = operator.attrgetter(*names)
+    step = device.step
+    rows = [None] * len(volts)
+    for j, (v1, v2) in enumerate(volts.tolist()):
+        try:
+            step(v1, v2)
+        except InputError as e:
+            at = f'at t = {times[j]!r} s: ' if times is not None else ''
+            raise RunError('input', f'{at}{e}') from None
+        for obs in observers:
+            obs(device)
+        rows[j] = read_row(device)
+    return _columns(rows, device, names)
+
+
+#: The state fields the CSV columns come from (a Trajectory has one array per field).
+_CSV_STATE_FIELDS = ('t', 'x', 'y', 'dx', 'dy', 'v1', 'v2', 'i1', 'i2') + tuple(
+    f for f in DEAD_ZONE_FIELDS if f not in ('v1', 'v2'))
+
+
+def _trajectory_columns(traj: Any, states: bool) -> Dict[str, np.ndarray]:
+    # A Trajectory of CoreXYDevice.run: one (n,) array per DeviceState field.
+    cols = {name: np.asarray(getattr(traj, name))
+            for name in (STATE_FIELDS if states else _CSV_STATE_FIELDS)}
+    cols['vx'], cols['vy'] = cols['dx'], cols['dy']
+    return cols
 
 
 def _sample(signal, times: np.ndarray) -> list:
@@ -309,14 +391,14 @@ def _available_memory() -> Optional[int]:
         return None
 
 
-def _columns(rows, dev) -> Dict[str, np.ndarray]:
+def _columns(rows, dev, names=_PER_STEP) -> Dict[str, np.ndarray]:
     n = len(rows)
     if n:
         table = np.array(rows, dtype=float)
     else:
-        table = np.zeros((0, len(_PER_STEP)))
+        table = np.zeros((0, len(names)))
     cols = {}
-    for j, name in enumerate(_PER_STEP):
+    for j, name in enumerate(names):
         cols[_RENAME.get(name, name)] = table[:, j]
     flags = cols.pop('flags').astype(np.int64)
     for name, bit in _FLAG_BITS.items():
@@ -324,4 +406,10 @@ def _columns(rows, dev) -> Dict[str, np.ndarray]:
     cols['saturated'] = cols['saturated'] != 0.0
     for name in _PER_RUN:
         cols[name] = np.full(n, float(getattr(dev, name)) if dev is not None else 0.0)
+    if 'step_count' in cols:
+        # Whole states: the DeviceState names and types as well.
+        for name, bit in _LIMIT_BITS.items():
+            cols[name] = (flags & bit) != 0
+        cols['step_count'] = cols['step_count'].astype(np.int64)
+        cols['dx'], cols['dy'] = cols['vx'], cols['vy']
     return cols
