@@ -28,11 +28,12 @@ then :mod:`corexy_sim.ros` (the node, which alone imports rclpy) and
 """
 
 from corexy_sim.batch import BatchDevices
-from corexy_sim.device import CoreXYDevice, DeviceState
+from corexy_sim.device import CoreXYDevice, DeviceState, Trajectory
 from corexy_sim.errors import CoreXYError, InputError, MissingExtra, ParameterError
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
 
 __all__ = ['BatchDevices', 'CoreXYDevice', 'CoreXYError', 'CoreXYParams', 'DEFAULT_SOLVER',
-           'DeviceState', 'InputError', 'MissingExtra', 'ParameterError', 'SOLVERS']
+           'DeviceState', 'InputError', 'MissingExtra', 'ParameterError', 'SOLVERS',
+           'Trajectory']
 __version__ = '0.1.0'

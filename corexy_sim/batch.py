@@ -24,44 +24,23 @@ No Python loop runs over devices.
 """
 
 import numbers
-from typing import Any, Optional, Sequence, Union
+from typing import Dict, Optional, Sequence, Union
 
-from corexy_sim.errors import InputError, short_repr
+from corexy_sim.device import real_array as _real_array, voltage_array
+from corexy_sim.errors import InputError
 from corexy_sim.model.dynamics import batch_coefficients
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
                                 group_flags)
 import numpy as np
 
+#: The attributes :meth:`BatchDevices.run` can record after every step.
+RECORDABLE = ('x', 'y', 'dx', 'dy', 'theta_1', 'theta_2', 'v1', 'v2', 'i1', 'i2', 'friction_x',
+              'friction_y', 'saturated', 'flags', 't')
+_RECORD_DTYPE = {'saturated': bool, 'flags': np.int64}
+
 #: Most devices one batch takes (memory: about 1 KB per device while stepping).
 MAX_DEVICES = 10**8
-
-
-def _real_array(name: str, value: Any) -> np.ndarray:
-    # What CoreXYDevice accepts, as arrays: real numbers (ints and floats, not
-    # bools, complex numbers, strings or objects such as an int too large for a float).
-    try:
-        a = np.asarray(value)
-    except (TypeError, ValueError) as e:
-        raise InputError(name, value, f'must be an array of real numbers ({e})') from None
-    if a.dtype == object:
-        # Python objects one by one, by the device's own rule (an int beyond a float,
-        # a Fraction, a string ...).
-        flat = a.reshape(-1).tolist()
-        for k, item in enumerate(flat):
-            if isinstance(item, bool) or not isinstance(item, numbers.Real):
-                raise InputError(name, value, f'element {k} = {short_repr(item)} is not a '
-                                 'real number (as CoreXYDevice refuses it)')
-            try:
-                flat[k] = float(item)
-            except OverflowError:
-                raise InputError(name, value, f'element {k} = {short_repr(item)} is too '
-                                 'large for a float') from None
-        return np.array(flat, dtype=np.float64).reshape(a.shape)
-    if a.dtype.kind not in 'iuf':
-        raise InputError(name, value, f'must be real numbers, got dtype {a.dtype} (bool, '
-                         'complex and strings are refused, as by CoreXYDevice)')
-    return a
 
 
 def _first(mask: np.ndarray, limit: int = 10) -> str:
@@ -206,6 +185,44 @@ class BatchDevices:
         self.theta_1, self.theta_2 = theta_1, theta_2
         self.v1, self.v2 = a1, a2
         self.step_count += 1
+
+    def run(self, voltages: np.ndarray, record: Sequence[str] = ()) -> Dict[str, np.ndarray]:
+        """
+        Advance every device ``steps`` steps; optionally keep some state arrays per step.
+
+        Equal, bit for bit, to ``steps`` calls of :meth:`step` with ``voltages[k]``;
+        the batch's attributes hold the final state afterwards.
+
+        :param voltages: [V], shape (steps, N, 2): ``voltages[k, i]`` = (v1, v2) of
+            device i at step k
+        :param record: names of :data:`RECORDABLE` attributes to keep after every step
+        :returns: ``{name: array of shape (steps, N)}`` for each name of ``record``
+            (row k = the attribute after step k); empty by default
+        :raises InputError: on a wrong shape, a non-finite command or an unknown name,
+            before any step (nothing changes); or if step k would leave a non-finite
+            state for some device: the error names k and the devices, and the batch is
+            left as after step k - 1 (every device; the result is not returned)
+        """
+        v = voltage_array(voltages, f'(steps, {self.n}, 2)', 3)
+        if v.shape[1] != self.n:
+            raise InputError('voltages.shape', v.shape,
+                             f'the voltages have shape {v.shape}: expected (steps, {self.n}, 2)')
+        record = tuple(record)
+        unknown = [name for name in record if name not in RECORDABLE]
+        if unknown:
+            raise InputError('record', unknown, f'must be names of {RECORDABLE}')
+        steps = v.shape[0]
+        out = {name: np.empty((steps, self.n), dtype=_RECORD_DTYPE.get(name, np.float64))
+               for name in record}
+        for k in range(steps):
+            try:
+                self.step(v[k])
+            except InputError as e:
+                raise InputError(f'voltages[{k}]', e.value, f'{e.rule} (at step {k} of {steps} '
+                                 f'for {e.name}; the batch is left after step {k - 1})') from None
+            for name in record:
+                out[name][k] = getattr(self, name)
+        return out
 
     # Derived from the state when read, not every step (a sweep reads them rarely).
 

@@ -23,14 +23,15 @@ solvers' float-only functions, so a 1 kHz loop allocates no numpy arrays.
 from dataclasses import dataclass, fields
 import math
 import numbers
-from typing import Optional
+from typing import Any, Optional
 
-from corexy_sim.errors import InputError, ParameterError
+from corexy_sim.errors import InputError, ParameterError, short_repr
 from corexy_sim.model.dead_zone import article_voltage_bounds
 from corexy_sim.model.dynamics import check_derived, coefficients
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
                                 group_flags, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,98 @@ class DeviceState:
     torque_bound_y: float
     voltage_bound_sum: float
     voltage_bound_diff: float
+
+
+_STATE_FIELDS = tuple(f.name for f in fields(DeviceState))
+_INT_FIELDS = ('step_count',)
+_BOOL_FIELDS = tuple(f.name for f in fields(DeviceState) if f.type in (bool, 'bool'))
+
+
+class Trajectory:
+    """
+    What :meth:`CoreXYDevice.run` returns: every :class:`DeviceState` field, step by step.
+
+    One attribute per field of :class:`DeviceState`, of the same name and unit, each a
+    numpy array of shape (n,): row k is the field's value in :meth:`CoreXYDevice.snapshot`
+    after the k-th of the n steps (k = 0 is the state after the first step).  dtype
+    float64, except ``step_count`` (int64) and the flags ``saturated``, ``stuck_*`` and
+    ``at_*`` (bool).  ``len(trajectory)`` is n; :meth:`state` gives one row as a
+    :class:`DeviceState`.
+    """
+
+    __slots__ = _STATE_FIELDS
+
+    def __init__(self, **columns: np.ndarray):
+        for name in _STATE_FIELDS:
+            setattr(self, name, columns[name])
+
+    def __len__(self) -> int:
+        """Return the number of steps n."""
+        return len(self.t)
+
+    def state(self, k: int) -> DeviceState:
+        """Return row ``k`` as a :class:`DeviceState` of plain Python values."""
+        return DeviceState(**{name: getattr(self, name)[k].item() for name in _STATE_FIELDS})
+
+    def columns(self) -> dict:
+        """Return ``{field name: array of shape (n,)}`` in :class:`DeviceState` order."""
+        return {name: getattr(self, name) for name in _STATE_FIELDS}
+
+
+def real_array(name: str, value: Any) -> np.ndarray:
+    """
+    Return ``value`` as a numpy array of real numbers, as :class:`CoreXYDevice` accepts them.
+
+    Ints and floats pass (any shape); bools, complex numbers, strings and objects such
+    as an int too large for a float are refused.
+
+    :raises InputError: naming ``name`` for anything else
+    """
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as e:
+        raise InputError(name, value, f'must be an array of real numbers ({e})') from None
+    if a.dtype == object:
+        # Python objects one by one, by the device's own rule (an int beyond a float,
+        # a Fraction, a string ...).
+        flat = a.reshape(-1).tolist()
+        for k, item in enumerate(flat):
+            if isinstance(item, bool) or not isinstance(item, numbers.Real):
+                raise InputError(name, value, f'element {k} = {short_repr(item)} is not a '
+                                 'real number (as CoreXYDevice refuses it)')
+            try:
+                flat[k] = float(item)
+            except OverflowError:
+                raise InputError(name, value, f'element {k} = {short_repr(item)} is too '
+                                 'large for a float') from None
+        return np.array(flat, dtype=np.float64).reshape(a.shape)
+    if a.dtype.kind not in 'iuf':
+        raise InputError(name, value, f'must be real numbers, got dtype {a.dtype} (bool, '
+                         'complex and strings are refused, as by CoreXYDevice)')
+    return a
+
+
+def voltage_array(voltages: Any, shape_rule: str, ndim: int) -> np.ndarray:
+    """
+    Check an array of voltage commands [V] whose last axis is (v1, v2).
+
+    :param voltages: array-like of ``ndim`` dimensions, the last of length 2
+    :param shape_rule: the expected shape, for the message (e.g. ``'(n, 2)'``)
+    :returns: a C-contiguous float64 copy
+    :raises InputError: on a wrong shape or a non-finite entry (naming the first row)
+    """
+    v = real_array('voltages', voltages)
+    if v.ndim != ndim or v.shape[-1] != 2:
+        raise InputError('voltages.shape', v.shape,
+                         f'the voltages have shape {v.shape}: expected {shape_rule}')
+    v = np.array(v, dtype=np.float64, order='C')
+    bad = ~np.isfinite(v)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0][:-1])
+        raise InputError(f'voltages[{", ".join(map(str, where))}]', v[where].tolist(),
+                         f'must be finite numbers ({int(bad.sum())} non-finite entries); '
+                         'nothing was stepped')
+    return v
 
 
 class CoreXYDevice:
@@ -291,6 +384,39 @@ class CoreXYDevice:
         self._steps_since_base += 1
         self.t = self._t_base + self._steps_since_base * tau
 
+    def run(self, voltages: Any) -> Trajectory:
+        """
+        Apply n steps of voltage commands at once and return every step's state.
+
+        Row k of the result equals, bit for bit, :meth:`snapshot` after the k-th of n
+        calls ``step(v[k, 0], v[k, 1])``, and the device ends in the same state as
+        after those calls (saturation as in :meth:`step`).
+
+        :param voltages: commands [V], array-like of shape (n, 2): column 0 is v1,
+            column 1 is v2
+        :returns: a :class:`Trajectory` of n rows
+        :raises InputError: on a wrong shape or a non-finite command, before any step
+            (nothing changes); or if the step of row k would leave a non-finite state:
+            the error names row k, and the device is left as after row k - 1 (the last
+            good step; rows before k are applied, the trajectory is not returned)
+        """
+        v = voltage_array(voltages, '(n, 2)', 2)
+        n = v.shape[0]
+        cols = {name: np.empty(n, dtype=np.int64 if name in _INT_FIELDS else
+                               (bool if name in _BOOL_FIELDS else np.float64))
+                for name in _STATE_FIELDS}
+        rows = v.tolist()
+        for k in range(n):
+            v1, v2 = rows[k]
+            try:
+                self.step(v1, v2)
+            except InputError as e:
+                raise InputError(f'voltages[{k}]', (v1, v2), f'{e.rule} (row {k} of {n}; '
+                                 f'the device is left after row {k - 1})') from None
+            for name in _STATE_FIELDS:
+                cols[name][k] = getattr(self, name)
+        return Trajectory(**cols)
+
     def _non_finite(self, v1: float, v2: float, **values: float) -> None:
         bad = ', '.join(f'{k} = {v!r}' for k, v in values.items() if not math.isfinite(v))
         raise InputError('voltage command', (v1, v2),
@@ -346,9 +472,6 @@ class CoreXYDevice:
     def snapshot(self) -> DeviceState:
         """Return the current state as an immutable :class:`DeviceState`."""
         return DeviceState(**{name: getattr(self, name) for name in _STATE_FIELDS})
-
-
-_STATE_FIELDS = tuple(f.name for f in fields(DeviceState))
 
 
 def _finite(value) -> bool:
