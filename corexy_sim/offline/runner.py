@@ -33,6 +33,7 @@ from dataclasses import fields as _dataclass_fields
 import math
 import operator
 import os
+import re
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice, DeviceState
@@ -307,7 +308,10 @@ def step_chunk(device: CoreXYDevice, volts: np.ndarray, states: bool = False,
         try:
             traj = run(volts)
         except InputError as e:
-            raise RunError('input', str(e)) from None
+            # run() names the row (voltages[k]) of the step that failed.
+            row = re.fullmatch(r'voltages\[(\d+)\]', str(e.name))
+            at = f'at t = {times[int(row.group(1))]!r} s: ' if row and times is not None else ''
+            raise RunError('input', f'{at}{e}') from None
         return _trajectory_columns(traj, states)
     return _loop_columns(device, volts, states, observers, times)
 
