@@ -37,7 +37,7 @@ message of such a bag back with rosbags' Reader and deserializer.
 Needs the ``rosbags`` library (the ``offline`` extra).
 """
 
-from typing import Any, Dict, List, Mapping, Optional, Sequence
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from corexy_sim.device import DeviceState
 from corexy_sim.errors import require
@@ -45,7 +45,7 @@ from corexy_sim.model.params import CoreXYParams
 from corexy_sim.ros.codecs import stamps_ns, topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
-from corexy_sim.ros.messages import rosbags_backend
+from corexy_sim.ros.messages import _BASE_DEFAULTS, _NUMPY_TYPES, Backend
 from corexy_sim.ros.node_params import NODE_PARAMETERS
 from corexy_sim.ros.topics import (CLOCK, DIAGNOSTICS, full_name, MARKERS, PER_STEP, PUBLISHED,
                                    Qos)
@@ -107,34 +107,36 @@ def _bulk_classes():
                                               write_uint64)
 
     class BulkMcapWriter(McapWriter):
-        """rosbags' MCAP storage writer, plus blocks of pre-encoded message records."""
+        """rosbags' MCAP storage writer, plus runs of pre-encoded message records."""
 
-        def write_block(self, channel_ids: Sequence[int], stamps: np.ndarray,
-                        block: np.ndarray, offsets: Sequence[int]) -> None:
+        def write_records(self, data: Sequence[Any], index: Mapping[int, List[Any]],
+                          count: Mapping[int, int], lo: int, hi: int) -> None:
             """
-            Append message records: row j of ``block`` holds step j's records.
+            Append message records to the pending chunk.
 
-            :param channel_ids: the channel of each record of a row
-            :param stamps: log time of row j [ns], shape (n,)
-            :param block: the records, shape (n, row bytes) uint8
-            :param offsets: where each record starts in a row [bytes]
+            :param data: the records, buffers written one after the other
+            :param index: per channel, its (log time, offset from the first
+                record) entries, arrays of shape (m, 2) or (time, offset) pairs
+            :param count: records per channel
+            :param lo: earliest log time [ns]
+            :param hi: latest log time [ns]
             """
-            n = len(stamps)
-            if not n:
-                return
-            lo, hi = int(stamps[0]), int(stamps[-1])
             chunk = self.chunk
             self.message_start_time = min(lo, self.message_start_time)
             self.message_end_time = max(hi, self.message_end_time)
             chunk.message_start_time = min(lo, chunk.message_start_time)
             chunk.message_end_time = max(hi, chunk.message_end_time)
             base = chunk.bio.tell()
-            rows = base + block.shape[1] * np.arange(n, dtype=np.uint64)
-            for cid, off in zip(channel_ids, offsets):
-                self.channel_stats[cid] += n
-                chunk.msgs[cid].append(np.stack([stamps.astype(np.uint64),
-                                                 rows + np.uint64(off)], axis=1))
-            chunk.bio.write(np.ascontiguousarray(block).data)
+            for cid, entries in index.items():
+                self.channel_stats[cid] += count[cid]
+                for entry in entries:
+                    if isinstance(entry, tuple):
+                        chunk.msgs[cid].append((entry[0], base + entry[1]))
+                    else:
+                        entry[:, 1] += np.uint64(base)
+                        chunk.msgs[cid].append(entry)
+            for part in data:
+                chunk.bio.write(part)
 
         def close_chunk(self) -> None:
             """Close the pending chunk (McapWriter's, its message index from arrays)."""
@@ -181,62 +183,162 @@ def _bulk_classes():
 
         STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: BulkMcapWriter}
 
-        def write_block(self, connections: Sequence[Any], stamps: np.ndarray,
-                        rows: Sequence[np.ndarray]) -> None:
+        def write_steps(self, connections: Sequence[Any], stamps: np.ndarray,
+                        rows: Sequence[np.ndarray],
+                        extras: Sequence[Tuple[int, Any, bytes]] = ()) -> None:
             """
-            Write n steps of messages: step j gives ``rows[k][j]`` to ``connections[k]``.
+            Write n steps of messages in the node's order.
 
-            :param connections: one per topic, in the order of a step's messages
+            Step j writes ``rows[k][j]`` on ``connections[k]`` for every k, then
+            the ``extras`` of step j, all at time ``stamps[j]``.
+
+            :param connections: one per per-step topic, in a step's order
             :param stamps: bag time of step j [ns], non-decreasing, shape (n,)
             :param rows: per connection, the n encoded messages, (n, size) uint8
+            :param extras: (step j, connection, serialized message) written after
+                step j's per-step messages, in step order
             """
             storage = self.storage
+            n = len(stamps)
             if not isinstance(storage, BulkMcapWriter) or (
                     self.compression_mode != CompressionMode.NONE):
+                pending = list(extras)
                 for j, stamp in enumerate(stamps.tolist()):
                     for conn, data in zip(connections, rows):
                         self.write(conn, stamp, data[j].tobytes())
+                    while pending and pending[0][0] == j:
+                        self.write(pending[0][1], stamp, pending.pop(0)[2])
                 return
-            n = len(stamps)
             if not n:
                 return
-            sizes = [r.shape[1] for r in rows]
-            offsets = np.cumsum([0] + [MCAP_MESSAGE_HEAD + size for size in sizes])
-            head = np.zeros(offsets[-1], dtype=np.uint8)
-            stamp_cols = []
-            for conn, size, off in zip(connections, sizes, offsets.tolist()):
-                fields = head[off:off + MCAP_MESSAGE_HEAD]
-                fields[0] = 0x05
-                fields[1:9] = np.frombuffer((MCAP_MESSAGE_HEAD - 9 + size).to_bytes(8, 'little'),
-                                            dtype=np.uint8)
-                fields[9:11] = np.frombuffer(conn.id.to_bytes(2, 'little'), dtype=np.uint8)
-                stamp_cols += [off + 15, off + 23]
-            le = stamps.astype('<u8').view(np.uint8).reshape(n, 8)
-            ids = [conn.id for conn in connections]
-            done = 0
+            block, offsets = _records(connections, stamps, rows)
+            stride = block.shape[1]
+            extra_steps = np.array([e[0] for e in extras], dtype=np.int64)
+            done = e = 0
             while done < n:
                 # As many steps as keep the pending chunk near rosbags' 1 MiB.
                 room = MCAP_CHUNK_BYTES - storage.chunk.bio.tell()
-                m = min(n - done, max(1, room // int(offsets[-1]) + 1))
-                block = np.empty((m, int(offsets[-1])), dtype=np.uint8)
-                block[:] = head
-                part = le[done:done + m]
-                for col in stamp_cols:
-                    block[:, col:col + 8] = part
-                for data, off in zip(rows, offsets.tolist()):
-                    start = off + MCAP_MESSAGE_HEAD
-                    block[:, start:start + data.shape[1]] = data[done:done + m]
-                storage.write_block(ids, stamps[done:done + m], block, offsets[:-1].tolist())
+                end = min(n, done + max(1, room // stride + 1))
+                stop = int(np.searchsorted(extra_steps, end, 'left'))
+                data, index, count = [], {}, {}
+                # Extra bytes before each step of [done, end): the slow records.
+                shift = np.zeros(end - done, dtype=np.uint64)
+                prev, pos = done, 0
+                for j, conn, msg in extras[e:stop]:
+                    data.append(block[prev:j + 1].data)
+                    pos += (j + 1 - prev) * stride
+                    prev = j + 1
+                    ts = int(stamps[j])
+                    rec = _message_record(conn.id, ts, msg)
+                    index.setdefault(conn.id, []).append((ts, pos))
+                    count[conn.id] = count.get(conn.id, 0) + 1
+                    data.append(rec)
+                    pos += len(rec)
+                    shift[j + 1 - done:] += np.uint64(len(rec))
+                data.append(block[prev:end].data)
+                steps = np.arange(end - done, dtype=np.uint64) * np.uint64(stride) + shift
+                times = stamps[done:end].astype(np.uint64)
+                for conn, off in zip(connections, offsets):
+                    index.setdefault(conn.id, []).append(
+                        np.stack([times, steps + np.uint64(off)], axis=1))
+                    count[conn.id] = count.get(conn.id, 0) + end - done
+                storage.write_records(data, index, count, int(stamps[done]),
+                                      int(stamps[end - 1]))
                 if storage.chunk.bio.tell() > MCAP_CHUNK_BYTES:
                     storage.close_chunk()
-                done += m
+                e, done = stop, end
             for conn in connections:
                 self.counts[conn.id] += n
+            for _, conn, _ in extras:
+                self.counts[conn.id] += 1
             self.min_timestamp = min(int(stamps[0]), self.min_timestamp)
             self.max_timestamp = max(int(stamps[-1]), self.max_timestamp)
 
     _CLASSES.extend([BulkWriter, BulkMcapWriter])
     return _CLASSES
+
+
+def fast_rosbags_backend(typestore: Any) -> Backend:
+    """
+    Return :func:`~corexy_sim.ros.messages.rosbags_backend`'s messages, made faster.
+
+    The same default-valued rosbags messages, from a constructor per type
+    worked out once (the markers build about ten messages 30 times a simulated
+    second; walking the type definitions each time was most of the bag's cost).
+
+    :param typestore: e.g. ``rosbags.typesys.get_typestore(Stores.ROS2_JAZZY)``
+    """
+    makers: Dict[str, Callable[[], Any]] = {}
+
+    def maker(name: str) -> Callable[[], Any]:
+        made = makers.get(name)
+        if made is None:
+            made = makers[name] = _constructor(typestore, name, maker)
+        return made
+
+    def new(name: str) -> Any:
+        return maker(name)()
+
+    return Backend(new, lambda n: np.zeros(n, dtype=np.float64))
+
+
+def _constructor(typestore: Any, name: str, maker) -> Callable[[], Any]:
+    # The field values of messages._rosbags_default, as a list of factories.
+    cls = typestore.types[name]
+    _, fielddefs = typestore.fielddefs[name]
+    consts, makes = {}, []
+    for field, (kind, spec) in fielddefs:
+        kind = int(kind)
+        if kind == 1:  # BASE: immutable
+            consts[field] = _BASE_DEFAULTS.get(spec[0], 0)
+        elif kind == 2:  # NAME: a nested message
+            makes.append((field, (lambda sub: lambda: maker(sub)())(spec)))
+        else:  # ARRAY (3) or SEQUENCE (4)
+            (sub_kind, sub_spec), length = spec
+            size = length if kind == 3 else 0
+            if int(sub_kind) == 1 and sub_spec[0] not in ('string', 'bool'):
+                dtype = _NUMPY_TYPES[sub_spec[0]]
+                makes.append((field, (lambda n, d: lambda: np.zeros(n, dtype=d))(size, dtype)))
+            elif int(sub_kind) == 1:
+                fill = _BASE_DEFAULTS[sub_spec[0]]
+                makes.append((field, (lambda n, v: lambda: [v] * n)(size, fill)))
+            else:
+                makes.append((field, (lambda n, sub: lambda: [maker(sub)() for _ in range(n)])(
+                    size, sub_spec)))
+
+    def construct() -> Any:
+        values = dict(consts)
+        for field, make in makes:
+            values[field] = make()
+        return cls(**values)
+    return construct
+
+
+def _message_record(channel: int, stamp: int, data: bytes) -> bytes:
+    # An MCAP Message record, log and publish time the stamp, sequence 0 (as rosbags).
+    return (b'\x05' + (MCAP_MESSAGE_HEAD - 9 + len(data)).to_bytes(8, 'little')
+            + channel.to_bytes(2, 'little') + b'\x00' * 4 + stamp.to_bytes(8, 'little') * 2
+            + bytes(data))
+
+
+def _records(connections: Sequence[Any], stamps: np.ndarray,
+             rows: Sequence[np.ndarray]) -> Tuple[np.ndarray, List[int]]:
+    # Row j: step j's MCAP Message records, one per connection; and where each starts.
+    n = len(stamps)
+    sizes = [r.shape[1] for r in rows]
+    starts = np.cumsum([0] + [MCAP_MESSAGE_HEAD + size for size in sizes]).tolist()
+    head = np.zeros(starts[-1], dtype=np.uint8)
+    for conn, size, off in zip(connections, sizes, starts):
+        head[off:off + MCAP_MESSAGE_HEAD] = np.frombuffer(
+            _message_record(conn.id, 0, b'\x00' * size)[:MCAP_MESSAGE_HEAD], dtype=np.uint8)
+    block = np.empty((n, starts[-1]), dtype=np.uint8)
+    block[:] = head
+    le = stamps.astype('<u8').view(np.uint8).reshape(n, 8)
+    for data, off in zip(rows, starts):
+        block[:, off + 15:off + 23] = le
+        block[:, off + 23:off + 31] = le
+        block[:, off + MCAP_MESSAGE_HEAD:off + MCAP_MESSAGE_HEAD + data.shape[1]] = data
+    return block, starts[:-1]
 
 
 def every_n_steps(period: float, time_step: float) -> int:
@@ -271,7 +373,7 @@ class BagRecorder:
         writer_cls, storage, self.typestore, self._offered_qos = _rosbags()
         self.path = path
         self.writer = writer_cls(path, version=BAG_VERSION, storage_plugin=storage.MCAP)
-        self.backend = rosbags_backend(self.typestore)
+        self.backend = fast_rosbags_backend(self.typestore)
         self.codecs = topic_codecs(frame_id)
         self.frame_id = frame_id
         self.geometry = MachineGeometry.from_limits(params.x_min, params.x_max,
@@ -324,12 +426,6 @@ class BagRecorder:
         self.writer.write(conn, ns, self.typestore.serialize_cdr(msg, msg_type))
         self.counts[conn.topic] += 1
 
-    def _write_steps(self, stamps: np.ndarray, rows: List[np.ndarray]) -> None:
-        conns = [self.connections[name][0] for name in self._step_topics]
-        self.writer.write_block(conns, stamps, rows)
-        for conn in conns:
-            self.counts[conn.topic] += len(stamps)
-
     def __call__(self, start: int, cols: Mapping[str, np.ndarray]) -> None:
         """
         Record a chunk of steps.
@@ -344,21 +440,26 @@ class BagRecorder:
         stamps = stamps_ns(cols['t'])
         rows = [self.codecs[name].encode_states(cols, stamps) for name in self._step_topics]
         k = np.asarray(cols['step_count'], dtype=np.int64) - 1
-        slow = np.flatnonzero((k % self.markers_every == 0) | (k % self.diag_every == 0))
-        done = 0
-        for j in slow.tolist():
-            self._write_steps(stamps[done:j + 1], [r[done:j + 1] for r in rows])
-            done = j + 1
+        extras = []
+        markers, markers_type = self.connections[MARKERS.name]
+        diagnostics, diagnostics_type = self.connections[DIAGNOSTICS.name]
+        for j in np.flatnonzero((k % self.markers_every == 0)
+                                | (k % self.diag_every == 0)).tolist():
             state = DeviceState(**{f: cols[f][j].item() for f in _STATE_NAMES})
-            ns = int(stamps[j])
             if k[j] % self.markers_every == 0:
-                self._write(MARKERS.name, fill_markers(self.backend, state, self.geometry,
-                                                       frame_id=self.frame_id), ns)
+                msg = fill_markers(self.backend, state, self.geometry, frame_id=self.frame_id)
+                extras.append((j, markers, self.typestore.serialize_cdr(msg, markers_type)))
             if k[j] % self.diag_every == 0:
-                self._write(DIAGNOSTICS.name, fill_diagnostics(self.backend, state, self.stats,
-                                                               name=self.node_name,
-                                                               hardware_id=self.node_name), ns)
-        self._write_steps(stamps[done:], [r[done:] for r in rows])
+                msg = fill_diagnostics(self.backend, state, self.stats, name=self.node_name,
+                                       hardware_id=self.node_name)
+                extras.append((j, diagnostics,
+                               self.typestore.serialize_cdr(msg, diagnostics_type)))
+        conns = [self.connections[name][0] for name in self._step_topics]
+        self.writer.write_steps(conns, stamps, rows, extras)
+        for conn in conns:
+            self.counts[conn.topic] += n
+        for _, conn, _ in extras:
+            self.counts[conn.topic] += 1
 
 
 _STATE_NAMES = tuple(DeviceState.__dataclass_fields__)
