@@ -37,7 +37,7 @@ message of such a bag back with rosbags' Reader and deserializer.
 Needs the ``rosbags`` library (the ``offline`` extra).
 """
 
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
 from corexy_sim.device import DeviceState
 from corexy_sim.errors import require
@@ -341,6 +341,79 @@ def _records(connections: Sequence[Any], stamps: np.ndarray,
     return block, starts[:-1]
 
 
+class ProbedEncoder:
+    """
+    A fixed-layout message whose bytes depend on (t, x, y) only, as a template.
+
+    ``make(t, x, y) -> bytes`` (e.g. the markers, serialized by rosbags) is
+    called for two probe states with distinctive values; every place the probe's
+    stamp (int32 sec, uint32 nanosec) or x, y (float64) appears is a slot, the
+    rest is the template.  The template is then checked against ``make`` of
+    other states (x == y included); if the layout is not fixed, :attr:`ok` is
+    False and the caller serializes one message at a time.
+
+    :param make: the serializer, ``make(t [s], x [m], y [m]) -> bytes``
+    """
+
+    _PROBES = ((1234567.891011121, 0.1234567890123457, -0.09876543219876543),
+               (7654321.123456789, -0.3141592653589793, 0.2718281828459045))
+    _CHECKS = ((0.001, 0.0, 0.0), (2.5, 0.05, 0.05), (3599.999, -0.2, 1e-9))
+
+    def __init__(self, make: Callable[[float, float, float], bytes]):
+        t, x, y = self._PROBES[0]
+        self.template = bytearray(make(t, x, y))
+        self.size = len(self.template)
+        self.slots: Dict[str, List[int]] = {name: self._find(_pack_value(name, v))
+                                            for name, v in (('stamp', _stamp_bytes(t)),
+                                                            ('x', x), ('y', y))}
+        for offsets in self.slots.values():
+            for off in offsets:
+                self.template[off:off + 8] = b'\x00' * 8
+        self.ok = all(self.slots.values()) and all(
+            self.encode(np.array([stamps_ns(np.array([t]))[0]]), np.array([x]),
+                        np.array([y]))[0].tobytes() == bytes(make(t, x, y))
+            for t, x, y in self._PROBES[1:] + self._CHECKS)
+
+    def _find(self, needle: bytes) -> List[int]:
+        found, at = [], self.template.find(needle)
+        while at >= 0:
+            found.append(at)
+            at = self.template.find(needle, at + 1)
+        return found
+
+    def encode(self, stamps: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """
+        Return m messages, shape (m, size) uint8.
+
+        :param stamps: [ns], shape (m,)
+        :param x: collar x [m], shape (m,)
+        :param y: collar y [m], shape (m,)
+        """
+        m = len(stamps)
+        rows = np.empty((m, self.size), dtype=np.uint8)
+        rows[:] = np.frombuffer(bytes(self.template), dtype=np.uint8)
+        sec, nsec = np.divmod(np.asarray(stamps, dtype=np.int64), 10 ** 9)
+        stamp = np.empty((m, 2), dtype='<u4')
+        stamp[:, 0] = sec.astype('<i4').view('<u4')
+        stamp[:, 1] = nsec
+        values = {'stamp': stamp.view(np.uint8).reshape(m, 8),
+                  'x': np.asarray(x, dtype='<f8').view(np.uint8).reshape(m, 8),
+                  'y': np.asarray(y, dtype='<f8').view(np.uint8).reshape(m, 8)}
+        for name, offsets in self.slots.items():
+            for off in offsets:
+                rows[:, off:off + 8] = values[name]
+        return rows
+
+
+def _stamp_bytes(t: float) -> bytes:
+    sec, nsec = divmod(int(stamps_ns(np.array([t]))[0]), 10 ** 9)
+    return sec.to_bytes(4, 'little', signed=True) + nsec.to_bytes(4, 'little')
+
+
+def _pack_value(name: str, value: Any) -> bytes:
+    return value if name == 'stamp' else np.float64(value).astype('<f8').tobytes()
+
+
 def every_n_steps(period: float, time_step: float) -> int:
     """
     Return how many steps of ``time_step`` [s] make up ``period`` [s], at least 1.
@@ -391,6 +464,8 @@ class BagRecorder:
         self.counts: Dict[str, int] = {}
         #: A step's messages in the node's order: the per-step topics, then /clock.
         self._step_topics = [t.name for t in PER_STEP] + [CLOCK.name]
+        # The markers depend on (t, x, y) only: a template, checked on probes.
+        self._markers = ProbedEncoder(self._marker_bytes)
         self._open = False
 
     def start(self) -> 'BagRecorder':
@@ -421,6 +496,11 @@ class BagRecorder:
         """Close the bag."""
         self.close()
 
+    def _marker_bytes(self, t: float, x: float, y: float) -> bytes:
+        state = _XY(t, x, y)
+        msg = fill_markers(self.backend, state, self.geometry, frame_id=self.frame_id)
+        return bytes(self.typestore.serialize_cdr(msg, MARKERS.msg_type))
+
     def _write(self, name: str, msg: Any, ns: int) -> None:
         conn, msg_type = self.connections[name]
         self.writer.write(conn, ns, self.typestore.serialize_cdr(msg, msg_type))
@@ -443,13 +523,22 @@ class BagRecorder:
         extras = []
         markers, markers_type = self.connections[MARKERS.name]
         diagnostics, diagnostics_type = self.connections[DIAGNOSTICS.name]
-        for j in np.flatnonzero((k % self.markers_every == 0)
-                                | (k % self.diag_every == 0)).tolist():
-            state = DeviceState(**{f: cols[f][j].item() for f in _STATE_NAMES})
-            if k[j] % self.markers_every == 0:
-                msg = fill_markers(self.backend, state, self.geometry, frame_id=self.frame_id)
-                extras.append((j, markers, self.typestore.serialize_cdr(msg, markers_type)))
+        at_markers = k % self.markers_every == 0
+        marker_rows = iter(())
+        if self._markers.ok:
+            pick = np.flatnonzero(at_markers)
+            marker_rows = iter(self._markers.encode(stamps[pick], cols['x'][pick],
+                                                    cols['y'][pick]))
+        for j in np.flatnonzero(at_markers | (k % self.diag_every == 0)).tolist():
+            if at_markers[j]:
+                if self._markers.ok:
+                    data = next(marker_rows).tobytes()
+                else:
+                    data = self._marker_bytes(cols['t'][j].item(), cols['x'][j].item(),
+                                              cols['y'][j].item())
+                extras.append((j, markers, data))
             if k[j] % self.diag_every == 0:
+                state = DeviceState(**{f: cols[f][j].item() for f in _STATE_NAMES})
                 msg = fill_diagnostics(self.backend, state, self.stats, name=self.node_name,
                                        hardware_id=self.node_name)
                 extras.append((j, diagnostics,
@@ -463,3 +552,10 @@ class BagRecorder:
 
 
 _STATE_NAMES = tuple(DeviceState.__dataclass_fields__)
+
+
+class _XY(NamedTuple):
+    # What fill_markers reads of a state.
+    t: float
+    x: float
+    y: float

@@ -26,8 +26,9 @@ reference value (booleans 1 / 0).
 
 import csv
 import math
+import struct
 
-from corexy_sim.offline import output, runner, scenario
+from corexy_sim.offline import bag, output, runner, scenario
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import MessageSet, rosbags_backend, stamp_ns
 from corexy_sim.ros.topics import PER_STEP
@@ -54,8 +55,18 @@ def volts(t: float):
     return (0.0, 0.0)
 
 
-@pytest.mark.parametrize('chunk', [7, 4096])
-def test_bag_and_csv_of_a_chunked_run_equal_the_step_loop(tmp_path, chunk):
+class _Untemplated(bag.ProbedEncoder):
+    # The markers serialized one at a time (the fallback when no template fits).
+    def __init__(self, make):
+        super().__init__(make)
+        self.ok = False
+
+
+@pytest.mark.parametrize('chunk, templated', [(7, True), (4096, True), (500, False)])
+def test_bag_and_csv_of_a_chunked_run_equal_the_step_loop(tmp_path, monkeypatch, chunk,
+                                                          templated):
+    if not templated:
+        monkeypatch.setattr(bag, 'ProbedEncoder', _Untemplated)
     scen = scenario.from_dict({'duration': STEPS * 1e-3, 'solver': 'zoh',
                                'input': {'constant': {'v1': 1.0, 'v2': 0.0}}})
     scen.signal = volts
@@ -122,3 +133,20 @@ def test_bag_and_csv_of_a_chunked_run_equal_the_step_loop(tmp_path, chunk):
     assert first == per_step + ['markers', 'diagnostics']
     assert [ts for ts, _ in order] == sorted(ts for ts, _ in order)
     assert np.all(np.diff([ts for ts, t in order if t == '/clock']) > 0)
+
+
+def test_a_layout_that_moves_is_not_templated():
+    # The length of a string depends on x: no fixed template, so not ok.
+    def make(t, x, y):
+        text = repr(x).encode()
+        return len(text).to_bytes(4, 'little') + text + struct.pack('<d', y)
+    assert not bag.ProbedEncoder(make).ok
+
+    def fixed(t, x, y):
+        return struct.pack('<4xiIdd', *divmod(stamp_ns(t), 10 ** 9), x, y * 1.0)
+    enc = bag.ProbedEncoder(fixed)
+    assert enc.ok
+    stamps = np.array([stamp_ns(0.25), stamp_ns(7.0)])
+    rows = enc.encode(stamps, np.array([-0.0, math.nan]), np.array([1e-300, 3.0]))
+    assert rows[0].tobytes() == fixed(0.25, -0.0, 1e-300)
+    assert rows[1].tobytes() == fixed(7.0, math.nan, 3.0)
