@@ -38,11 +38,15 @@ setup(
     python_requires='>=3.10',
     install_requires=['setuptools', 'numpy'],
     extras_require={
-        # The offline runner: scenario files, rosbag2 output and the article's figures.
-        'offline': ['pyyaml', 'rosbags>=0.10', 'matplotlib'],
+        # The offline runner: scenario files, rosbag2 output and the article's figures;
+        # numba compiles the solver kernels behind CoreXYDevice.run and BatchDevices.
+        'offline': ['pyyaml', 'rosbags>=0.10', 'matplotlib', 'numba>=0.59'],
+        # The compiled kernels alone (BatchDevices, CoreXYDevice.run at full speed).
+        'batch': ['numba>=0.59'],
         # The peers the benchmarks compare against (bench/run_all.py).
         'bench': ['mujoco', 'matplotlib'],
         'test': ['pytest', 'hypothesis', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib',
+                 'numba>=0.59',
                  'flake8', 'flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',
                  'flake8-comprehensions', 'flake8-deprecated', 'flake8-docstrings',
                  'flake8-import-order', 'flake8-quotes', 'pydocstyle'],

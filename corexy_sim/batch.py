@@ -14,39 +14,67 @@
 
 
 """
-N independent CoreXY machines stepped at once with numpy, for sweeps.
+N independent CoreXY machines stepped at once, for sweeps.
 
-Each device has its own parameters and inputs.  The physics is the same as the
-single device's (:mod:`corexy_sim.solvers`): the same coefficients, the same
-candidates of the exact solver in the same order, the same AB2 mode logic, so a
-batch of one reproduces :class:`~corexy_sim.device.CoreXYDevice` to the last bit.
-No Python loop runs over devices.
+Each device has its own parameters and inputs.  The physics is the single
+device's: every device runs the same solver kernel (:mod:`corexy_sim.solvers`)
+through :func:`corexy_sim.solvers.drive.advance_device`, compiled with numba and
+spread over the cores (a ``prange`` loop over devices, each device through all
+the steps of a call), so a batch reproduces
+:class:`~corexy_sim.device.CoreXYDevice` to the last bit.  Without numba (or with
+``COREXY_SIM_JIT=0``) the same loop runs interpreted, with a warning: the same
+bits, about a hundred times slower.
 """
 
 import numbers
 from typing import Dict, Optional, Sequence, Union
+import warnings
 
 from corexy_sim.device import real_array as _real_array, voltage_array
 from corexy_sim.errors import InputError
-from corexy_sim.model.dynamics import batch_coefficients
+from corexy_sim.model.dynamics import coefficients
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
-                                group_flags)
+                                group_flags, load_compiled, NO_HISTORY, STUCK_U, STUCK_W,
+                                STUCK_X, STUCK_Y)
+from corexy_sim.solvers.common import COEF_INDEX, coefficient_row, ROW_SIZE
+from corexy_sim.solvers.drive import RECORD_CODES, run_interpreted, STATE_ROWS
 import numpy as np
+
+#: Most devices one batch takes (memory: about 200 bytes per device, and the inputs).
+MAX_DEVICES = 10**8
 
 #: The attributes :meth:`BatchDevices.run` can record after every step.
 RECORDABLE = ('x', 'y', 'dx', 'dy', 'theta_1', 'theta_2', 'v1', 'v2', 'i1', 'i2', 'friction_x',
               'friction_y', 'saturated', 'flags', 't')
 _RECORD_DTYPE = {'saturated': bool, 'flags': np.int64}
+_ROW = {name: k for k, name in enumerate(STATE_ROWS)}
+_CODE = {name: k for k, name in enumerate(RECORD_CODES)}
 
-#: Most devices one batch takes (memory: about 1 KB per device while stepping).
-MAX_DEVICES = 10**8
+_INTERPRETED_WARNING = ('numba is not available (or COREXY_SIM_JIT=0): BatchDevices runs its '
+                        'solver loop interpreted, about 100 times slower; '
+                        "pip install 'corexy_sim[batch]' for the compiled kernels")
 
 
 def _first(mask: np.ndarray, limit: int = 10) -> str:
     idx = np.flatnonzero(mask)
     more = f' and {len(idx) - limit} more' if len(idx) > limit else ''
     return str(idx[:limit].tolist()) + more
+
+
+def _distinct(params: Sequence[CoreXYParams]):
+    # Each distinct parameter set once, however many devices share it: devices holding
+    # the same object are grouped by identity (no hashing per device), the distinct
+    # objects by value.  Returns (the distinct sets, device -> set index (N,)).
+    ids = np.fromiter(map(id, params), dtype=np.uint64, count=len(params))
+    _unique, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
+    for k in first.tolist():
+        if not isinstance(params[k], CoreXYParams):
+            raise InputError('params', params[k], f'entry {k} is not a CoreXYParams')
+    distinct: Dict[CoreXYParams, int] = {}
+    slot = np.fromiter((distinct.setdefault(params[k], len(distinct)) for k in first.tolist()),
+                       dtype=np.intp, count=len(first))
+    return tuple(distinct), slot[inverse.reshape(-1)]
 
 
 class BatchDevices:
@@ -59,6 +87,11 @@ class BatchDevices:
         for all devices
     :param x: initial x [m], scalar or shape (N,)
     :param y: initial y [m], scalar or shape (N,)
+
+    The state attributes (``x, y, dx, dy, theta_1, theta_2, v1, v2, friction_x,
+    friction_y``, float64; ``saturated``, bool; ``flags``, int64; the derived
+    ``i1, i2, t``) are arrays of shape (N,) in SI units, replaced (not written
+    into) by every step, so an array read earlier keeps its values.
     """
 
     def __init__(self, params: Union[CoreXYParams, Sequence[CoreXYParams], None] = None,
@@ -76,15 +109,27 @@ class BatchDevices:
         params = list(params)
         if not params:
             raise InputError('params', params, 'is empty: need at least one device')
-        self._c = batch_coefficients(params)
-        if solver_def.check is not None:
-            for p in self._c.distinct:
+        if len(params) > MAX_DEVICES:
+            raise InputError('params', f'{len(params)} sets', f'at most {MAX_DEVICES} devices')
+        distinct, index = _distinct(params)
+        table = np.empty((len(distinct), ROW_SIZE))
+        for k, p in enumerate(distinct):
+            c = coefficients(p)       # check_derived: a ParameterError names the culprit
+            if solver_def.check is not None:
                 solver_def.check(p)
-        self._step = solver_def.batch_step
+            table[k] = coefficient_row(c, solver_def.prepare(c))
+        self._solver = solver_def
+        self._table, self._index = table, index
+        #: The distinct parameter sets, in the order of the rows of the coefficient table.
+        self.distinct = distinct
         self.params = params
         self.n = len(params)
         self.solver = solver
         self.reset(x, y)
+
+    def _coef(self, name: str) -> np.ndarray:
+        # One coefficient of every device, shape (N,).
+        return self._table[self._index, COEF_INDEX[name]]
 
     def reset(self, x: Union[float, np.ndarray] = 0.0,
               y: Union[float, np.ndarray] = 0.0) -> None:
@@ -95,9 +140,10 @@ class BatchDevices:
             out-of-limits position, or a shape other than () or (N,) (nothing changes)
         """
         n = self.n
-        c = self._c
+        limits = {name: self._coef(name) for name in ('x_min', 'x_max', 'y_min', 'y_max')}
         pos = {}
-        for name, value, low, high in (('x', x, c.x_min, c.x_max), ('y', y, c.y_min, c.y_max)):
+        for name, value, low, high in (('x', x, limits['x_min'], limits['x_max']),
+                                       ('y', y, limits['y_min'], limits['y_max'])):
             a = _real_array(f'initial {name}', value)
             if a.shape not in ((), (n,)):
                 raise InputError(f'initial {name}.shape', a.shape, f'must be () or ({n},)')
@@ -107,91 +153,63 @@ class BatchDevices:
                 raise InputError(f'initial {name} of devices {_first(bad)}', a[bad][:10].tolist(),
                                  'must be finite and within the travel limits')
             pos[name] = a
+        radius = self._coef('radius')
         with np.errstate(over='ignore'):
-            theta_1 = (pos['x'] + pos['y']) / c.radius
-            theta_2 = (pos['x'] - pos['y']) / c.radius
+            theta_1 = (pos['x'] + pos['y']) / radius
+            theta_2 = (pos['x'] - pos['y']) / radius
         bad = ~(np.isfinite(theta_1) & np.isfinite(theta_2))
         if bad.any():
             raise InputError(f'initial (x, y) of devices {_first(bad)}',
                              np.stack([pos['x'], pos['y']], axis=1)[bad][:10].tolist(),
                              'gives motor angles (x +- y)/r beyond the float range')
-        self.x, self.y = pos['x'], pos['y']
-        self.dx = np.zeros(n)
-        self.dy = np.zeros(n)
-        self.theta_1, self.theta_2 = theta_1, theta_2
-        self.v1 = np.zeros(n)
-        self.v2 = np.zeros(n)
-        self.friction_x = np.zeros(n)
-        self.friction_y = np.zeros(n)
-        self.saturated = np.zeros(n, dtype=bool)
-        self._limits = ((self.x <= c.x_min) * AT_X_MIN | (self.x >= c.x_max) * AT_X_MAX
-                        | (self.y <= c.y_min) * AT_Y_MIN | (self.y >= c.y_max) * AT_Y_MAX)
+        state = np.zeros((len(STATE_ROWS), n))
+        state[_ROW['x']], state[_ROW['y']] = pos['x'], pos['y']
+        state[_ROW['theta_1']], state[_ROW['theta_2']] = theta_1, theta_2
+        self._state = state
+        # At rest every group is stuck (CoreXYDevice.reset: group_flags(0, 0) and the limits).
+        self._flags = (group_flags(0.0, 0.0)
+                       | (pos['x'] <= limits['x_min']) * AT_X_MIN
+                       | (pos['x'] >= limits['x_max']) * AT_X_MAX
+                       | (pos['y'] <= limits['y_min']) * AT_Y_MIN
+                       | (pos['y'] >= limits['y_max']) * AT_Y_MAX).astype(np.int64)
+        self._saturated = np.zeros(n, dtype=bool)
+        self._hist = np.tile(np.array(NO_HISTORY), (n, 1))
         self.step_count = 0
-        self._memory = None
 
-    @property
-    def t(self) -> np.ndarray:
-        """Sim time of each device [s], shape (N,)."""
-        return self.step_count * self._c.time_step
+    # -- stepping -------------------------------------------------------------------
 
     def step(self, voltages: np.ndarray) -> None:
         """
         Apply one step of motor voltages to every device.
 
         :param voltages: [V], shape (N, 2): column 0 is v1, column 1 is v2
-        :raises InputError: on a wrong shape or a non-finite voltage (nothing changes)
+        :raises InputError: on a wrong shape or a non-finite voltage, or if the step
+            would leave a non-finite state for some device (nothing changes)
         """
         v = _real_array('voltages', voltages)
         if v.shape != (self.n, 2):
             raise InputError('voltages.shape', v.shape,
                              f'the voltages have shape {v.shape}: expected ({self.n}, 2)')
-        v = v.astype(np.float64)
+        v = np.ascontiguousarray(v, dtype=np.float64)
         bad = ~np.isfinite(v).all(axis=1)
         if bad.any():
             raise InputError(f'voltages of devices {_first(bad)}', v[bad][:10].tolist(),
                              'must be finite numbers')
-        c = self._c
-        lim = c.supply
-        a1 = np.clip(v[:, 0], -lim, lim)
-        a2 = np.clip(v[:, 1], -lim, lim)
-        # The article's history dict is updated in place: give it a copy, so that a
-        # rejected step leaves the batch unchanged (zoh's memory is an immutable tuple).
-        memory = dict(self._memory) if isinstance(self._memory, dict) else self._memory
-        with np.errstate(over='ignore', invalid='ignore'):
-            fx, fy = c.gain * (a1 + a2), c.gain * (a1 - a2)
-            out, memory = self._step(c, self.x, self.y, self.dx, self.dy, fx, fy, memory)
-            x, y, dx, dy, sx, sy, friction_x, friction_y, limits = out
-            r = c.radius
-            theta_1 = self.theta_1 + (sx + sy) / r
-            theta_2 = self.theta_2 + (sx - sy) / r
-            # As CoreXYDevice.step: the state and everything derived when read (rates,
-            # currents, motor torques) must be finite, or the step is refused.
-            i1 = (a1 - c.back_emf * (dx + dy) / r) / c.resistance
-            i2 = (a2 - c.back_emf * (dx - dy) / r) / c.resistance
-            total = (x + y + fx + fy + theta_1 + theta_2 + friction_x + friction_y
-                     + c.torque_constant * i1 + c.torque_constant * i2 + (dx + dy) / r
-                     + (dx - dy) / r + (dx - self.dx) / c.time_step
-                     + (dy - self.dy) / c.time_step)
-            bad = ~np.isfinite(total)
-        if bad.any():
-            raise InputError(f'voltages of devices {_first(bad)}', v[bad][:10].tolist(),
+        failed = self._advance(v[None], np.empty((0, 1, self.n)), np.empty(0, dtype=np.int64))
+        if failed is not None:
+            _k, devices = failed
+            raise InputError(f'voltages of devices {_first(devices)}', v[devices][:10].tolist(),
                              'the step would leave a non-finite state: the voltages, or the '
                              'state they act on, are too large for these parameters; '
                              'nothing changed')
-        self._memory = memory
-        self.saturated = (a1 != v[:, 0]) | (a2 != v[:, 1])
-        self.x, self.y, self.dx, self.dy = x, y, dx, dy
-        self.friction_x, self.friction_y, self._limits = friction_x, friction_y, limits
-        self.theta_1, self.theta_2 = theta_1, theta_2
-        self.v1, self.v2 = a1, a2
-        self.step_count += 1
 
     def run(self, voltages: np.ndarray, record: Sequence[str] = ()) -> Dict[str, np.ndarray]:
         """
-        Advance every device ``steps`` steps; optionally keep some state arrays per step.
+        Advance every device ``steps`` steps in one call; optionally keep values per step.
 
         Equal, bit for bit, to ``steps`` calls of :meth:`step` with ``voltages[k]``;
-        the batch's attributes hold the final state afterwards.
+        the batch's attributes hold the final state afterwards.  Each device goes
+        through all the steps of the call before the next (compiled, in parallel).
 
         :param voltages: [V], shape (steps, N, 2): ``voltages[k, i]`` = (v1, v2) of
             device i at step k
@@ -212,33 +230,110 @@ class BatchDevices:
         if unknown:
             raise InputError('record', unknown, f'must be names of {RECORDABLE}')
         steps = v.shape[0]
-        out = {name: np.empty((steps, self.n), dtype=_RECORD_DTYPE.get(name, np.float64))
-               for name in record}
-        for k in range(steps):
-            try:
-                self.step(v[k])
-            except InputError as e:
-                raise InputError(f'voltages[{k}]', e.value, f'{e.rule} (at step {k} of {steps} '
-                                 f'for {e.name}; the batch is left after step {k - 1})') from None
-            for name in record:
-                out[name][k] = getattr(self, name)
+        kernel_names = [name for name in record if name in _CODE]
+        codes = np.array([_CODE[name] for name in kernel_names], dtype=np.int64)
+        rec = np.empty((len(codes), steps, self.n))
+        start = self.step_count
+        failed = self._advance(v, rec, codes)
+        if failed is not None:
+            k, devices = failed
+            raise InputError(f'voltages[{k}]', v[k][devices][:10].tolist(),
+                             f'the step would leave a non-finite state for devices '
+                             f'{_first(devices)} (step {k} of {steps}): the voltages, or the '
+                             'state they act on, are too large for these parameters; the '
+                             f'batch is left after step {k - 1}')
+        out = {}
+        for name in record:
+            if name in _CODE:
+                col = rec[kernel_names.index(name)]
+                out[name] = col.astype(_RECORD_DTYPE[name]) if name in _RECORD_DTYPE else col
+            else:  # t
+                counts = np.arange(start + 1, start + steps + 1)
+                out[name] = counts[:, None] * self._coef('time_step')[None, :]
         return out
 
-    # Derived from the state when read, not every step (a sweep reads them rarely).
+    def _advance(self, v: np.ndarray, rec: np.ndarray, codes: np.ndarray):
+        # Run the kernels on copies of the state (the batch's arrays are replaced, never
+        # written into); on a non-finite state, rerun up to the step before it.
+        # Returns None, or (the first bad step k, the devices failing at k (mask)).
+        state, flags = self._state.copy(), self._flags.copy()
+        saturated, hist = self._saturated.copy(), self._hist.copy()
+        bad = np.full(self.n, -1, dtype=np.int64)
+        _drive(self._solver, self._table, self._index, v, state, flags, saturated, hist, rec,
+               codes, bad)
+        failed = None
+        if (bad >= 0).any():
+            k = int(bad[bad >= 0].min())
+            failed = (k, bad == k)
+            state, flags = self._state.copy(), self._flags.copy()
+            saturated, hist = self._saturated.copy(), self._hist.copy()
+            if k:
+                _drive(self._solver, self._table, self._index, v[:k], state, flags, saturated,
+                       hist, np.empty((0, k, self.n)), np.empty(0, dtype=np.int64), bad)
+            steps = k
+        else:
+            steps = v.shape[0]
+        self._state, self._flags, self._saturated, self._hist = state, flags, saturated, hist
+        self.step_count += steps
+        return failed
+
+    # -- state (rows of the state array: read-only views, replaced by every step) -----
+
+    x = property(lambda self: self._state[_ROW['x']], doc='Collar x [m], shape (N,).')
+    y = property(lambda self: self._state[_ROW['y']], doc='Collar y [m], shape (N,).')
+    dx = property(lambda self: self._state[_ROW['dx']], doc='Collar x velocity [m/s], (N,).')
+    dy = property(lambda self: self._state[_ROW['dy']], doc='Collar y velocity [m/s], (N,).')
+    theta_1 = property(lambda self: self._state[_ROW['theta_1']], doc='Motor 1 angle [rad].')
+    theta_2 = property(lambda self: self._state[_ROW['theta_2']], doc='Motor 2 angle [rad].')
+    v1 = property(lambda self: self._state[_ROW['v1']], doc='Motor 1 voltage applied [V].')
+    v2 = property(lambda self: self._state[_ROW['v2']], doc='Motor 2 voltage applied [V].')
+    friction_x = property(lambda self: self._state[_ROW['friction_x']],
+                          doc='Friction (and end-stop) force x of the last step [N m].')
+    friction_y = property(lambda self: self._state[_ROW['friction_y']],
+                          doc='Friction (and end-stop) force y of the last step [N m].')
+    saturated = property(lambda self: self._saturated,
+                         doc='Whether a command of the last step saturated, shape (N,) bool.')
 
     @property
     def flags(self) -> np.ndarray:
         """STUCK_* and AT_* bits of every device, shape (N,) (as ``CoreXYDevice.flags``)."""
-        return group_flags(self.dx, self.dy) | self._limits
+        return self._flags
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sim time of each device [s], shape (N,)."""
+        return self.step_count * self._coef('time_step')
 
     @property
     def i1(self) -> np.ndarray:
         """Motor 1 current [A], shape (N,) (Eq. 32)."""
-        c = self._c
-        return (self.v1 - c.back_emf * (self.dx + self.dy) / c.radius) / c.resistance
+        r = self._coef('radius')
+        return (self.v1 - self._coef('back_emf') * (self.dx + self.dy) / r) / self._coef(
+            'resistance')
 
     @property
     def i2(self) -> np.ndarray:
         """Motor 2 current [A], shape (N,) (Eq. 33)."""
-        c = self._c
-        return (self.v2 - c.back_emf * (self.dx - self.dy) / c.radius) / c.resistance
+        r = self._coef('radius')
+        return (self.v2 - self._coef('back_emf') * (self.dx - self.dy) / r) / self._coef(
+            'resistance')
+
+
+_warned = []
+
+
+def _drive(solver, table, index, v, state, flags, saturated, hist, rec, codes, bad) -> None:
+    compiled = load_compiled()
+    if compiled is not None:
+        compiled.DRIVERS[solver.index](table, index, v, state, flags, saturated, hist, rec,
+                                       codes, bad)
+        return
+    if not _warned:
+        _warned.append(True)
+        warnings.warn(_INTERPRETED_WARNING, RuntimeWarning, stacklevel=3)
+    run_interpreted(solver.kernel, table, index, v, state, flags, saturated, hist, rec, codes,
+                    bad)
+
+
+__all__ = ['BatchDevices', 'MAX_DEVICES', 'RECORDABLE', 'STUCK_U', 'STUCK_W', 'STUCK_X',
+           'STUCK_Y']

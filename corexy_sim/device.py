@@ -30,7 +30,10 @@ from corexy_sim.model.dead_zone import article_voltage_bounds
 from corexy_sim.model.dynamics import check_derived, coefficients
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
-                                group_flags, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
+                                group_flags, load_compiled, NO_HISTORY, STUCK_U, STUCK_W,
+                                STUCK_X, STUCK_Y)
+from corexy_sim.solvers.common import coefficient_row
+from corexy_sim.solvers.drive import RECORD_CODES, STATE_ROWS
 import numpy as np
 
 
@@ -196,8 +199,8 @@ class CoreXYDevice:
             raise InputError('params', params, 'must be a CoreXYParams (or None for Table 1)')
         self.params = params if params is not None else CoreXYParams()
         check_derived(self.params)
-        self.solver = solver
         self._coef = coefficients(self.params)
+        self.solver = solver
         self._bounds()
         self.reset(x, y)
 
@@ -216,9 +219,12 @@ class CoreXYDevice:
     @solver.setter
     def solver(self, name: str) -> None:
         self._check_solver(name, self.params)
-        self._step = get_solver(name).step
+        solver = get_solver(name)
+        self._solver_def = solver
+        self._step = solver.kernel
+        self._prep = solver.prepare(self._coef)
         self._solver_name = name
-        self._memory = None
+        self._memory = NO_HISTORY
 
     def check_params(self, params: CoreXYParams) -> None:
         """
@@ -257,8 +263,9 @@ class CoreXYDevice:
         self.check_params(params)
         self.params = params
         self._coef = coefficients(params)
+        self._prep = self._solver_def.prepare(self._coef)
         self._bounds()
-        self._memory = None
+        self._memory = NO_HISTORY
         self._t_base, self._steps_since_base = self.t, 0
         self._limit_flags()
 
@@ -298,7 +305,7 @@ class CoreXYDevice:
         self.friction_x = self.friction_y = 0.0
         self.saturated = False
         self.flags = group_flags(0.0, 0.0)
-        self._memory = None
+        self._memory = NO_HISTORY
         self._limit_flags()
 
     def set_time(self, t: float = 0.0) -> None:
@@ -347,7 +354,7 @@ class CoreXYDevice:
         g = c.gain
         fx, fy = g * (a1 + a2), g * (a1 - a2)
         dx0, dy0 = self.dx, self.dy
-        out, memory = self._step(c, self.x, self.y, dx0, dy0, fx, fy, self._memory)
+        out, memory = self._step(c, self._prep, self.x, self.y, dx0, dy0, fx, fy, self._memory)
         x, y, dx, dy, sx, sy, friction_x, friction_y, flags = out
         tau = c.time_step
         ax, ay = (dx - dx0) / tau, (dy - dy0) / tau
@@ -401,6 +408,73 @@ class CoreXYDevice:
             good step; rows before k are applied, the trajectory is not returned)
         """
         v = voltage_array(voltages, '(n, 2)', 2)
+        compiled = load_compiled()
+        if compiled is None or not len(v):
+            return self._run_interpreted(v)
+        n = v.shape[0]
+        c = self._coef
+        table = np.array([coefficient_row(c, self._prep)])
+        state = np.array([[self.x, self.y, self.dx, self.dy, self.theta_1, self.theta_2, self.v1,
+                           self.v2, self.friction_x, self.friction_y]]).T.copy()
+        flags = np.array([self.flags], dtype=np.int64)
+        saturated = np.array([self.saturated])
+        hist = np.array([self._memory], dtype=np.float64)
+        rec = np.empty((len(RECORD_CODES), n, 1))
+        bad = np.full(1, -1, dtype=np.int64)
+        compiled.DRIVERS[self._solver_def.index](
+            table, np.zeros(1, dtype=np.intp), v.reshape(n, 1, 2), state, flags, saturated, hist,
+            rec, np.arange(len(RECORD_CODES), dtype=np.int64), bad)
+        done = n if bad[0] < 0 else int(bad[0])
+        cols = {name: rec[k, :done, 0] for k, name in enumerate(RECORD_CODES)}
+        if done:
+            # The device takes the state after the last good step, as step() leaves it.
+            last = {name: col[-1].item() for name, col in cols.items()}
+            for name in STATE_ROWS:
+                setattr(self, name, last[name])
+            for name in ('i1', 'i2', 'ax', 'ay', 'tau_x', 'tau_y'):
+                setattr(self, name, last[name])
+            self.v1_command, self.v2_command = v[done - 1].tolist()
+            self.saturated = bool(saturated[0])
+            self.flags = int(flags[0])
+            self._memory = tuple(hist[0].tolist())
+            start = self._steps_since_base
+            first_count = self.step_count + 1
+            self.step_count += done
+            self._steps_since_base += done
+            self.t = self._t_base + self._steps_since_base * c.time_step
+        if bad[0] >= 0:
+            k = done
+            raise InputError(f'voltages[{k}]', tuple(v[k].tolist()),
+                             f'the step would leave a non-finite state at t = {self.t!r} s: '
+                             'the voltages, or the state they act on, are too large for these '
+                             f'parameters (row {k} of {n}; the device is left after row '
+                             f'{k - 1})')
+        r = c.radius
+        kt = self.params.torque_constant
+        fl = cols['flags'].astype(np.int64)
+        out = {
+            't': self._t_base + np.arange(start + 1, start + n + 1) * c.time_step,
+            'step_count': np.arange(first_count, first_count + n, dtype=np.int64),
+            'v1_command': v[:, 0].copy(), 'v2_command': v[:, 1].copy(),
+            'omega_1': (cols['dx'] + cols['dy']) / r, 'omega_2': (cols['dx'] - cols['dy']) / r,
+            'motor_torque_1': kt * cols['i1'], 'motor_torque_2': kt * cols['i2'],
+            'force_x': cols['tau_x'] / r, 'force_y': cols['tau_y'] / r,
+            'saturated': cols['saturated'] != 0.0,
+            'torque_bound_x': np.full(n, self.torque_bound_x),
+            'torque_bound_y': np.full(n, self.torque_bound_y),
+            'voltage_bound_sum': np.full(n, self.voltage_bound_sum),
+            'voltage_bound_diff': np.full(n, self.voltage_bound_diff)}
+        for bit, name in ((STUCK_X, 'stuck_x'), (STUCK_Y, 'stuck_y'), (STUCK_U, 'stuck_u'),
+                          (STUCK_W, 'stuck_w'), (AT_X_MIN, 'at_x_min'), (AT_X_MAX, 'at_x_max'),
+                          (AT_Y_MIN, 'at_y_min'), (AT_Y_MAX, 'at_y_max')):
+            out[name] = (fl & bit) != 0
+        for name in _STATE_FIELDS:
+            if name not in out:
+                out[name] = cols[name].copy()
+        return Trajectory(**out)
+
+    def _run_interpreted(self, v: np.ndarray) -> Trajectory:
+        # The reference: step() and the state after it, row by row.
         n = v.shape[0]
         cols = {name: np.empty(n, dtype=np.int64 if name in _INT_FIELDS else
                                (bool if name in _BOOL_FIELDS else np.float64))

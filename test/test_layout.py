@@ -37,6 +37,8 @@ ROOMS = ('errors', 'model', 'solvers', 'device', 'batch', 'ros', 'offline', 'ide
          'cli')
 #: The rooms a user gets with ``pip install corexy_sim`` alone (numpy and the stdlib).
 CORE_ROOMS = ('errors', 'model', 'solvers', 'device', 'batch')
+#: The one core module that imports numba (loaded lazily, by load_compiled()).
+NUMBA_MODULE = 'corexy_sim.solvers.compiled'
 
 
 def _module_name(path: pathlib.Path) -> str:
@@ -108,8 +110,18 @@ def test_core_rooms_need_only_numpy_and_the_standard_library():
     allowed = set(sys.stdlib_module_names) | {'numpy', 'corexy_sim'}
     wrong = [f'{name} imports {m}' for name, path in MODULES.items()
              if _room(name) in CORE_ROOMS or name == 'corexy_sim'
-             for m in _imports(path) if m.split('.')[0] not in allowed]
+             for m in _imports(path) if m.split('.')[0] not in allowed
+             and not (name == NUMBA_MODULE and m.split('.')[0] == 'numba')]
     assert not wrong, wrong
+
+
+def test_only_the_compiled_module_imports_numba_and_nothing_imports_it():
+    users = sorted(name for name, path in MODULES.items()
+                   if any(m.split('.')[0] == 'numba' for m in _imports(path)))
+    assert users == [NUMBA_MODULE], users
+    # Reached only through load_compiled() (importlib), never by an import statement.
+    importers = sorted(name for name, path in MODULES.items() if NUMBA_MODULE in _imports(path))
+    assert importers == [], importers
 
 
 def test_only_the_nodes_import_rclpy():
@@ -120,8 +132,8 @@ def test_only_the_nodes_import_rclpy():
 
 
 _BLOCKED = """
-import importlib.abc, sys
-BLOCKED = {'rclpy', 'yaml', 'matplotlib', 'rosbags'}
+import importlib.abc, sys, warnings
+BLOCKED = {'rclpy', 'yaml', 'matplotlib', 'rosbags', 'numba'}
 class Block(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
         if name.split('.')[0] in BLOCKED:
@@ -136,9 +148,21 @@ dev = CoreXYDevice(CoreXYParams())
 for _ in range(10):
     dev.step(3.0, 1.0)
 assert isinstance(dev.snapshot(), DeviceState)
-batch = BatchDevices(n=2)
+import numpy as np
 for name in SOLVERS:
-    BatchDevices(n=2, solver=name).step([[3.0, 1.0], [0.0, 0.0]])
+    # Without numba the device's run and the batch run the same kernels interpreted,
+    # the batch with a warning; the same bits as the device's steps.
+    dev = CoreXYDevice(solver=name)
+    traj = CoreXYDevice(solver=name).run([[3.0, 1.0], [2.0, -1.0]])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        batch = BatchDevices(n=2, solver=name)
+        batch.run(np.array([[[3.0, 1.0], [0.0, 0.0]], [[2.0, -1.0], [0.0, 0.0]]]))
+    assert any('numba' in str(w.message) for w in caught) or name != 'zoh', caught
+    for v1, v2 in ([3.0, 1.0], [2.0, -1.0]):
+        dev.step(v1, v2)
+    assert dev.snapshot() == traj.state(1), (name, dev.snapshot(), traj.state(1))
+    assert (batch.x[0], batch.dx[0], batch.y[0]) == (dev.x, dev.dx, dev.y)
 m = analysis.acceleration_map(CoreXYParams(), n=5)
 assert m['ax'].shape == (5, 5)
 assert not any(name.split('.')[0] in BLOCKED for name in sys.modules)
@@ -148,6 +172,35 @@ print('ok')
 
 def test_core_imports_with_the_optional_libraries_blocked():
     out = subprocess.run([sys.executable, '-c', _BLOCKED], cwd=ROOT, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == 'ok'
+
+
+_NODE_IMPORTS = """
+import sys
+from corexy_sim import CoreXYDevice
+import corexy_sim.ros
+dev = CoreXYDevice()
+for _ in range(10):
+    dev.step(3.0, 1.0)
+heavy = sorted(n for n in sys.modules
+               if n.split('.')[0] in ('numba', 'scipy', 'dask', 'pyarrow', 'matplotlib',
+                                      'llvmlite'))
+assert not heavy, heavy
+assert 'corexy_sim.solvers.compiled' not in sys.modules
+print('ok')
+"""
+
+
+def test_the_nodes_dependencies_never_import_numba():
+    # Every module of the ROS room but the two rclpy executables, and the device
+    # stepping as the node does it: no numba (nor the other offline libraries).
+    mods = sorted(name for name in MODULES if name.startswith('corexy_sim.ros.')
+                  and name not in ('corexy_sim.ros.node', 'corexy_sim.ros.p_controller'))
+    code = _NODE_IMPORTS.replace('import corexy_sim.ros\n',
+                                 ''.join(f'import {m}\n' for m in mods))
+    out = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == 'ok'

@@ -24,9 +24,9 @@ a solver step needs.
 """
 
 import math
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import List, Sequence, Tuple
 
-from corexy_sim.errors import InputError, ParameterError
+from corexy_sim.errors import ParameterError
 from corexy_sim.model.friction import article_torque_bounds, group_capacities
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
@@ -255,69 +255,3 @@ class Coefficients:
 def coefficients(p: CoreXYParams) -> Coefficients:
     """Precompute the solver constants of a parameter set."""
     return Coefficients(p)
-
-
-class BatchCoefficients:
-    """
-    The constants of N parameter sets, one array of shape (N,) per constant.
-
-    The same names as :class:`Coefficients`; the capacities are tuples of four
-    (N,) arrays, one per group (x, y, u, w), since numpy runs faster on contiguous
-    arrays than on columns of an (N, 4) array.  ``finite_limits`` is False when
-    no device has a finite travel limit, so that the steps can skip the end stops.
-    """
-
-    __slots__ = Coefficients.__slots__ + ('n', 'finite_limits', 'distinct')
-
-    def __init__(self, coefs: Sequence[Coefficients], index: Optional[np.ndarray] = None):
-        """
-        Gather the constants.
-
-        :param coefs: the distinct parameter sets' constants
-        :param index: device -> entry of ``coefs``, shape (N,) (default: one entry each)
-        """
-        self.n = len(coefs) if index is None else len(index)
-        if index is None:
-            def take(a):
-                return a
-        elif len(coefs) == 1:
-            # One set shared by all (the common sweep over inputs): a fill, not a gather.
-            def take(a):
-                return np.full(self.n, a[0])
-        else:
-            def take(a):
-                return a[index]
-        for name in Coefficients.__slots__:
-            if name in ('static', 'kinetic', 'torque_bounds'):
-                columns = tuple(take(np.array(col, dtype=np.float64))
-                                for col in zip(*(getattr(c, name) for c in coefs)))
-            else:
-                columns = take(np.array([getattr(c, name) for c in coefs], dtype=np.float64))
-            setattr(self, name, columns)
-        self.finite_limits = bool(np.isfinite(np.concatenate(
-            [self.x_min, self.x_max, self.y_min, self.y_max])).any())
-        self.distinct = ()
-
-
-def batch_coefficients(params: Sequence[CoreXYParams]) -> BatchCoefficients:
-    """
-    Precompute the solver constants of N parameter sets (arrays of shape (N,)).
-
-    Each distinct parameter set is computed once, however many devices share it:
-    devices holding the same object are grouped by identity (no hashing per
-    device), and the distinct objects by value.
-
-    :raises InputError: if an entry is not a CoreXYParams
-    """
-    ids = np.fromiter(map(id, params), dtype=np.uint64, count=len(params))
-    unique_ids, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
-    for k in first.tolist():
-        if not isinstance(params[k], CoreXYParams):
-            raise InputError('params', params[k], f'entry {k} is not a CoreXYParams')
-    distinct: Dict[CoreXYParams, int] = {}
-    slot = np.fromiter((distinct.setdefault(params[k], len(distinct)) for k in first.tolist()),
-                       dtype=np.intp, count=len(first))
-    out = BatchCoefficients([coefficients(p) for p in distinct], slot[inverse.reshape(-1)])
-    #: The distinct parameter sets, in the order of their constants.
-    out.distinct = tuple(distinct)
-    return out

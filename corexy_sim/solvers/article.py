@@ -37,16 +37,15 @@ diagonal motion the u and w elements chatter: that is the article's method.
 
 from typing import Optional, Tuple
 
-from corexy_sim.model.dynamics import (BatchCoefficients, check_explicit_time_step,
-                                       Coefficients)
+from corexy_sim.model.dynamics import check_explicit_time_step, Coefficients
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch, StepOutput,
-                                       STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
-import numpy as np
+from corexy_sim.solvers.common import (apply_travel_limits, kernel, NO_HISTORY, NO_PREP,
+                                       StepOutput, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 
-#: AB2 history carried between steps: (dx, dy, ax, ay, stuck-axes mode) of the
-#: previous step, or None to restart with an Euler step.
-History = Optional[Tuple[float, float, float, float, int]]
+#: AB2 history carried between steps: (stuck-axes mode, dx, dy, ax, ay) of the
+#: previous step, mode -1.0 (:data:`corexy_sim.solvers.common.NO_HISTORY`) to
+#: restart with an Euler step.
+History = Tuple[float, float, float, float, float]
 
 
 def check(p: CoreXYParams) -> None:
@@ -63,10 +62,17 @@ def check(p: CoreXYParams) -> None:
     check_explicit_time_step(p, 1.0, 'article')
 
 
-def _sign(value: float) -> int:
-    return (value > 0.0) - (value < 0.0)
+def prepare(c: Coefficients) -> Tuple[float, ...]:
+    """Return the precomputed constants ``m`` of the kernel: none (:data:`NO_PREP`)."""
+    return NO_PREP
 
 
+@kernel
+def _sign(value: float) -> float:
+    return 1.0 if value > 0.0 else (-1.0 if value < 0.0 else 0.0)
+
+
+@kernel
 def accelerations(c: Coefficients, dx: float, dy: float, fx: float, fy: float
                   ) -> Tuple[float, float, float, float, int]:
     """
@@ -86,6 +92,7 @@ def accelerations(c: Coefficients, dx: float, dy: float, fx: float, fy: float
     # Unrolled over the groups x, y, u = (1, 1), w = (1, -1) (the hot path).
     mx, my = c.mass_x, c.mass_y
     ru, rw = dx + dy, dx - dy
+    tx = ty = 0.0
     if dx == 0.0 or dy == 0.0 or ru == 0.0 or rw == 0.0:
         tx, ty = base_x / mx, base_y / my
     s_x = ck[0] * _sign(dx) if dx != 0.0 else cs[0] * _sign(tx)
@@ -114,24 +121,38 @@ def accelerations(c: Coefficients, dx: float, dy: float, fx: float, fy: float
 
 
 def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
-         history: History) -> Tuple[StepOutput, History]:
+         history: Optional[History] = None) -> Tuple[StepOutput, History]:
+    """
+    Advance one step with the article's AB2 scheme (:func:`step_kernel`).
+
+    :param history: the previous step's :data:`History`, or None
+    :returns: (:data:`corexy_sim.solvers.common.StepOutput`, the next history)
+    """
+    return step_kernel(c, NO_PREP, x, y, dx, dy, fx, fy,
+                       NO_HISTORY if history is None else history)
+
+
+@kernel
+def step_kernel(c: Coefficients, m: tuple, x: float, y: float, dx: float, dy: float, fx: float,
+                fy: float, h: History) -> Tuple[StepOutput, History]:
     """
     Advance one step of length ``c.time_step`` with the article's AB2 scheme.
 
-    :param c: :class:`corexy_sim.model.dynamics.Coefficients`
+    :param c: :class:`corexy_sim.model.dynamics.Coefficients` (or the kernel's tuple)
+    :param m: unused (:func:`prepare`)
     :param x: collar x at the start of the step [m] (likewise y)
     :param dx: collar x velocity [m/s] (likewise dy)
     :param fx: generalized input v_x = (B v)_1 [N m] (likewise fy)
-    :param history: the previous step's :data:`History`, or None
+    :param h: the previous step's :data:`History` (``NO_HISTORY``: restart)
     :returns: (:data:`corexy_sim.solvers.common.StepOutput`, the next history)
     """
     tau = c.time_step
     ax, ay, bx, by, mode = accelerations(c, dx, dy, fx, fy)
-    if history is None or history[4] != mode:
+    if h[0] != mode:
         sx, sy = tau * dx, tau * dy
         ndx, ndy = dx + tau * ax, dy + tau * ay
     else:
-        pdx, pdy, pax, pay, _ = history
+        _, pdx, pdy, pax, pay = h
         sx = 1.5 * tau * dx - 0.5 * tau * pdx
         sy = 1.5 * tau * dy - 0.5 * tau * pdy
         ndx = dx + 1.5 * tau * ax - 0.5 * tau * pax
@@ -155,70 +176,6 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
     flags = ((ndx == 0.0) * STUCK_X | (ndy == 0.0) * STUCK_Y
              | (ndx + ndy == 0.0) * STUCK_U | (ndx - ndy == 0.0) * STUCK_W)
     out = (nx, ny, ndx, ndy, sx, sy, bx, by, flags | limits)
-    return out, (None if clamped else (dx, dy, ax, ay, mode))
-
-
-# -- the same, vectorized over N devices (BatchDevices) ------------------------------
-
-_GROUP_DIRS = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))
-
-
-def batch_step(c: BatchCoefficients, x: np.ndarray, y: np.ndarray, dx: np.ndarray,
-               dy: np.ndarray, fx: np.ndarray, fy: np.ndarray,
-               history: Optional[dict]) -> Tuple[tuple, dict]:
-    """
-    Vectorized :func:`step`; states and inputs shape (N,).
-
-    :param history: arrays ``dx, dy, ax, ay, mode`` (N,) and ``valid`` (N,) bool from
-        the previous step, or None (no history: the first step is Euler)
-    :returns: ((x, y, dx, dy, step_x, step_y, b_x, b_y, limits), the next history);
-        as :func:`corexy_sim.solvers.exact.batch_step`
-    """
-    if history is None:
-        n = dx.shape[0]
-        history = {'dx': np.zeros(n), 'dy': np.zeros(n), 'ax': np.zeros(n),
-                   'ay': np.zeros(n), 'mode': np.zeros(n, dtype=np.int64),
-                   'valid': np.zeros(n, dtype=bool)}
-    tau, mx, my = c.time_step, c.mass_x, c.mass_y
-    cs, ck = c.static, c.kinetic
-    rates = (dx, dy, dx + dy, dx - dy)
-    base_x = c.damping * dx + fx
-    base_y = c.damping * dy + fy
-    bx = np.zeros_like(dx)
-    by = np.zeros_like(dx)
-    for i, (a, b) in enumerate(_GROUP_DIRS):
-        resting = rates[i] == 0.0
-        rate = np.where(resting, a * base_x / mx + b * base_y / my, rates[i])
-        s = np.where(resting, cs[i], ck[i]) * np.sign(rate)
-        bx = bx - s * a
-        by = by - s * b
-    bound_x, bound_y = c.torque_bounds
-    hold_x = (dx == 0.0) & (np.abs(fx) <= bound_x)
-    hold_y = (dy == 0.0) & (np.abs(fy) <= bound_y)
-    bx = np.where(hold_x, -base_x, np.where(dx == 0.0, -bound_x * np.sign(fx), bx))
-    by = np.where(hold_y, -base_y, np.where(dy == 0.0, -bound_y * np.sign(fy), by))
-    ax = np.where(hold_x, 0.0, (base_x + bx) / mx)
-    ay = np.where(hold_y, 0.0, (base_y + by) / my)
-    mode = hold_x * 1 | hold_y * 2
-    ab2 = history['valid'] & (history['mode'] == mode)
-    sx = np.where(ab2, 1.5 * tau * dx - 0.5 * tau * history['dx'], tau * dx)
-    sy = np.where(ab2, 1.5 * tau * dy - 0.5 * tau * history['dy'], tau * dy)
-    ndx = np.where(ab2, dx + 1.5 * tau * ax - 0.5 * tau * history['ax'], dx + tau * ax)
-    ndy = np.where(ab2, dy + 1.5 * tau * ay - 0.5 * tau * history['ay'], dy + tau * ay)
-    sx = np.where(hold_x, 0.0, sx)
-    ndx = np.where(hold_x, 0.0, ndx)
-    sy = np.where(hold_y, 0.0, sy)
-    ndy = np.where(hold_y, 0.0, ndy)
-    clamp_x = (dx != 0.0) & (ndx * dx <= 0.0)
-    clamp_y = (dy != 0.0) & (ndy * dy <= 0.0)
-    ndx = np.where(clamp_x, 0.0, ndx)
-    ndy = np.where(clamp_y, 0.0, ndy)
-    if c.finite_limits:
-        nx, ny, ndx, ndy, sx, sy, limits = apply_travel_limits_batch(c, x, y, ndx, ndy, sx, sy)
-        history['valid'] = ~(clamp_x | clamp_y | (limits != 0))
-    else:
-        nx, ny, limits = x + sx, y + sy, 0
-        history['valid'] = ~(clamp_x | clamp_y)
-    history['dx'], history['dy'], history['ax'], history['ay'] = dx, dy, ax, ay
-    history['mode'] = mode
-    return (nx, ny, ndx, ndy, sx, sy, bx, by, limits), history
+    if clamped:
+        return out, NO_HISTORY
+    return out, (float(mode), dx, dy, ax, ay)

@@ -14,24 +14,36 @@
 
 
 """
-What every solver shares: the step output, its flag bits and the travel limits.
+What every solver shares: the kernel signature, the step output, its flags, the end stops.
 
-A scalar step takes a :class:`corexy_sim.model.dynamics.Coefficients`, the state
-at the start of the step and the generalized input (v_x, v_y) = B v [N m], and
-returns a :data:`StepOutput` tuple of plain floats:
-``(x, y, dx, dy, step_x, step_y, friction_x, friction_y, flags)`` where
-step_x, step_y [m] are the displacement over the step, friction_x, friction_y
-[N m] the generalized friction (and end-stop) force that acted, and ``flags``
-the bits below.  A batch step does the same on arrays of shape (N,) with a
-:class:`corexy_sim.model.dynamics.BatchCoefficients`.
+Every solver's step is one function of plain scalar float code (math, tuples, no
+numpy arrays inside), marked with :func:`kernel`::
+
+    step_kernel(c, m, x, y, dx, dy, fx, fy, h) -> (StepOutput, h)
+
+``c`` holds the constants of a parameter set by name (a
+:class:`corexy_sim.model.dynamics.Coefficients` from Python, a
+:class:`KernelCoefficients` of the same names inside compiled code), ``m`` the
+solver's precomputed constants (``prepare(c)``: a tuple of :data:`PREP_SIZE`
+floats), the state the collar position [m] and velocity [m/s] at the start of
+the step, (fx, fy) = B v [N m] the generalized input held over the step, and
+``h`` what the solver carries from one step to the next (a tuple of
+:data:`HISTORY_SIZE` floats, :data:`NO_HISTORY` at the start and after a reset:
+the article's AB2 history; the others return it unchanged).  The step returns
+a :data:`StepOutput` tuple: ``(x, y, dx, dy, step_x, step_y, friction_x,
+friction_y, flags)`` where step_x, step_y [m] are the displacement over the
+step, friction_x, friction_y [N m] the generalized friction (and end-stop)
+force that acted, and ``flags`` the bits below.
+
+The same source runs interpreted (the ROS node, a machine without numba) and
+compiled by :mod:`corexy_sim.solvers.compiled` (numba ``njit``, nopython, no
+fastmath), which registers every :func:`kernel` function for compiled callers;
+this module imports no numba.
 """
 
-from typing import Tuple, TYPE_CHECKING, Union
+from typing import Callable, List, NamedTuple, Tuple, TypeVar, Union
 
 import numpy as np
-
-if TYPE_CHECKING:  # pragma: no cover
-    from corexy_sim.model.dynamics import BatchCoefficients, Coefficients
 
 #: Flag bits of a step's ``flags``: groups stuck at the end of the step ...
 STUCK_X = 1
@@ -46,6 +58,91 @@ AT_Y_MAX = 128
 
 StepOutput = Tuple[float, float, float, float, float, float, float, float, int]
 
+#: Length of a solver's precomputed constants ``m`` (zoh's step factors; zeros for
+#: the others) and of the history ``h`` carried between steps.
+PREP_SIZE = 17
+HISTORY_SIZE = 5
+#: The history of a device that has not stepped yet (the article restarts with Euler).
+NO_HISTORY = (-1.0, 0.0, 0.0, 0.0, 0.0)
+#: ``m`` of a solver that precomputes nothing.
+NO_PREP = (0.0,) * PREP_SIZE
+
+F = TypeVar('F', bound=Callable)
+#: Every function marked :func:`kernel`, in definition order (lowest callee first).
+KERNELS: List[Callable] = []
+
+
+def kernel(function: F) -> F:
+    """
+    Mark a scalar solver function as a kernel: compiled callers may call it.
+
+    Returns the function itself: interpreted code calls it as it is;
+    :mod:`corexy_sim.solvers.compiled` registers it with numba when loaded.
+    """
+    KERNELS.append(function)
+    return function
+
+
+class KernelCoefficients(NamedTuple):
+    """
+    The constants of :class:`corexy_sim.model.dynamics.Coefficients`, as a tuple of floats.
+
+    The same names and units, so the solver steps read either; numba takes this
+    one (the batch drivers build it from a row of :func:`coefficient_row`).
+    """
+
+    time_step: float
+    radius: float
+    resistance: float
+    torque_constant: float
+    back_emf: float
+    mass_x: float
+    mass_y: float
+    damping: float
+    gain: float
+    static: Tuple[float, float, float, float]
+    kinetic: Tuple[float, float, float, float]
+    torque_bounds: Tuple[float, float]
+    supply: float
+    x_min: float
+    x_max: float
+    y_min: float
+    y_max: float
+
+
+#: Floats in a row of :func:`coefficient_row`: the coefficients, then ``m``.
+COEF_SIZE = 24
+ROW_SIZE = COEF_SIZE + PREP_SIZE
+#: Column of each scalar coefficient in a row.
+COEF_INDEX = {'time_step': 0, 'radius': 1, 'resistance': 2, 'torque_constant': 3,
+              'back_emf': 4, 'mass_x': 5, 'mass_y': 6, 'damping': 7, 'gain': 8, 'supply': 19,
+              'x_min': 20, 'x_max': 21, 'y_min': 22, 'y_max': 23}
+
+
+def coefficient_row(c, m: Tuple[float, ...]) -> Tuple[float, ...]:
+    """
+    Flatten coefficients ``c`` and a solver's ``m`` into :data:`ROW_SIZE` floats.
+
+    :param c: a :class:`corexy_sim.model.dynamics.Coefficients`
+    :param m: the solver's ``prepare(c)``
+    """
+    return ((c.time_step, c.radius, c.resistance, c.torque_constant, c.back_emf, c.mass_x,
+             c.mass_y, c.damping, c.gain) + tuple(c.static) + tuple(c.kinetic)
+            + tuple(c.torque_bounds) + (c.supply, c.x_min, c.x_max, c.y_min, c.y_max)
+            + tuple(m))
+
+
+@kernel
+def row_coefficients(row) -> Tuple[KernelCoefficients, Tuple[float, ...]]:
+    """Return (c, m) from a row of :func:`coefficient_row` (a sequence of floats)."""
+    c = KernelCoefficients(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7],
+                           row[8], (row[9], row[10], row[11], row[12]),
+                           (row[13], row[14], row[15], row[16]), (row[17], row[18]), row[19],
+                           row[20], row[21], row[22], row[23])
+    m = (row[24], row[25], row[26], row[27], row[28], row[29], row[30], row[31], row[32],
+         row[33], row[34], row[35], row[36], row[37], row[38], row[39], row[40])
+    return c, m
+
 
 def group_flags(dx: Union[float, np.ndarray], dy: Union[float, np.ndarray]
                 ) -> Union[int, np.ndarray]:
@@ -59,7 +156,8 @@ def group_flags(dx: Union[float, np.ndarray], dy: Union[float, np.ndarray]
             | (dx + dy == 0.0) * STUCK_U | (dx - dy == 0.0) * STUCK_W)
 
 
-def apply_travel_limits(c: 'Coefficients', x: float, y: float, dx: float, dy: float,
+@kernel
+def apply_travel_limits(c, x: float, y: float, dx: float, dy: float,
                         sx: float, sy: float) -> Tuple[float, float, float, float,
                                                        float, float, int]:
     """
@@ -96,30 +194,8 @@ def apply_travel_limits(c: 'Coefficients', x: float, y: float, dx: float, dy: fl
     return nx, ny, dx, dy, sx, sy, flags
 
 
-def apply_travel_limits_batch(c: 'BatchCoefficients', x: np.ndarray, y: np.ndarray,
-                              dx: np.ndarray, dy: np.ndarray, sx: np.ndarray,
-                              sy: np.ndarray) -> Tuple[np.ndarray, ...]:
-    """
-    Vectorized :func:`apply_travel_limits`; every array shape (N,).
-
-    :returns: (x, y, dx, dy, sx, sy, limit flags), each shape (N,)
-    """
-    nx, ny = x + sx, y + sy
-    lo_x, hi_x = nx <= c.x_min, nx >= c.x_max
-    hi_x &= ~lo_x
-    lo_y, hi_y = ny <= c.y_min, ny >= c.y_max
-    hi_y &= ~lo_y
-    sx = np.where(lo_x, c.x_min - x, np.where(hi_x, c.x_max - x, sx))
-    sy = np.where(lo_y, c.y_min - y, np.where(hi_y, c.y_max - y, sy))
-    dx = np.where((lo_x & (dx < 0.0)) | (hi_x & (dx > 0.0)), 0.0, dx)
-    dy = np.where((lo_y & (dy < 0.0)) | (hi_y & (dy > 0.0)), 0.0, dy)
-    nx = np.where(lo_x, c.x_min, np.where(hi_x, c.x_max, nx))
-    ny = np.where(lo_y, c.y_min, np.where(hi_y, c.y_max, ny))
-    flags = lo_x * AT_X_MIN | hi_x * AT_X_MAX | lo_y * AT_Y_MIN | hi_y * AT_Y_MAX
-    return nx, ny, dx, dy, sx, sy, flags
-
-
-def soft_threshold_batch(value: np.ndarray, threshold: np.ndarray) -> np.ndarray:
-    """Shrink ``value`` towards zero by ``threshold`` (elementwise, the batch soft threshold)."""
-    return np.where(value > threshold, value - threshold,
-                    np.where(value < -threshold, value + threshold, 0.0))
+__all__ = ['apply_travel_limits', 'AT_X_MAX', 'AT_X_MIN', 'AT_Y_MAX', 'AT_Y_MIN',
+           'COEF_INDEX', 'COEF_SIZE', 'coefficient_row', 'group_flags', 'HISTORY_SIZE',
+           'kernel', 'KERNELS', 'KernelCoefficients', 'NO_HISTORY', 'NO_PREP', 'PREP_SIZE',
+           'ROW_SIZE', 'row_coefficients', 'StepOutput', 'STUCK_U', 'STUCK_W', 'STUCK_X',
+           'STUCK_Y']

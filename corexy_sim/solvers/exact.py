@@ -28,15 +28,12 @@ point of one of the eight open sectors; all are enumerated.  Groups on their
 line end the step with a rate of exactly 0.0, so sticking is exact.
 """
 
-from typing import Tuple
+from typing import Optional, Tuple
 
-from corexy_sim.model.dynamics import (BatchCoefficients, check_explicit_time_step,
-                                       Coefficients)
+from corexy_sim.model.dynamics import check_explicit_time_step, Coefficients
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.solvers.common import (apply_travel_limits, apply_travel_limits_batch,
-                                       soft_threshold_batch, StepOutput, STUCK_U, STUCK_W,
-                                       STUCK_X, STUCK_Y)
-import numpy as np
+from corexy_sim.solvers.common import (apply_travel_limits, kernel, NO_HISTORY, NO_PREP,
+                                       StepOutput, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
 
 #: Sign patterns (sigma_x, sigma_y, sigma_u, sigma_w) of the eight sectors between
 #: the lines x = 0, y = 0, x + y = 0 and x - y = 0, counter-clockwise from +x.
@@ -56,6 +53,12 @@ def check(p: CoreXYParams) -> None:
     check_explicit_time_step(p, 2.0, 'exact')
 
 
+def prepare(c: Coefficients) -> Tuple[float, ...]:
+    """Return the precomputed constants ``m`` of the kernel: none (:data:`NO_PREP`)."""
+    return NO_PREP
+
+
+@kernel
 def _soft(value: float, threshold: float) -> float:
     if value > threshold:
         return value - threshold
@@ -64,6 +67,7 @@ def _soft(value: float, threshold: float) -> float:
     return 0.0
 
 
+@kernel
 def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
                    cx: float, cy: float, cu: float, cw: float) -> Tuple[float, float]:
     """
@@ -126,9 +130,9 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
         if abs(g) <= tau * cy:
             return s, 0.0
     # Otherwise (rare: near a kink) every candidate, best objective first-come: the
-    # lines, then the sectors (the batch path keeps the same order and expression).
-    best = None
-    best_f = 0.0
+    # lines, then the sectors.
+    found = False
+    best_x = best_y = best_f = 0.0
     # On a line d . z = 0 the other three terms are linear in the position along it.
     # Line x = 0 (e = (0, 1)); line y = 0 (e = (1, 0)); line x + y = 0 (e = (1, -1));
     # line x - y = 0 (e = (1, 1)).
@@ -141,8 +145,8 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
         dzx, dzy = zx - vx, zy - vy
         f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
              + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
-        if best is None or f < best_f:
-            best, best_f = (zx, zy), f
+        if not found or f < best_f:
+            found, best_x, best_y, best_f = True, zx, zy, f
     for sx, sy, su, sw in SECTORS:
         zx = vx - tx * (sx * cx + su * cu + sw * cw)
         zy = vy - ty * (sy * cy + su * cu - sw * cw)
@@ -151,24 +155,37 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
             dzx, dzy = zx - vx, zy - vy
             f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
                  + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
-            if best is None or f < best_f:
-                best, best_f = (zx, zy), f
-    if best is None:
-        return 0.0, 0.0
-    return best
+            if not found or f < best_f:
+                found, best_x, best_y, best_f = True, zx, zy, f
+    return best_x, best_y
 
 
 def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, fy: float,
-         memory: None = None) -> Tuple[StepOutput, None]:
+         memory: Optional[tuple] = None) -> Tuple[StepOutput, tuple]:
+    """
+    Advance one step with the exact solver (:func:`step_kernel` with its ``m`` and ``h``).
+
+    :param memory: what the previous call returned, or None
+    :returns: (a :data:`corexy_sim.solvers.common.StepOutput`, the memory)
+    """
+    if memory is None:
+        memory = NO_HISTORY
+    return step_kernel(c, NO_PREP, x, y, dx, dy, fx, fy, memory)
+
+
+@kernel
+def step_kernel(c: Coefficients, m: tuple, x: float, y: float, dx: float, dy: float, fx: float,
+                fy: float, h: tuple) -> Tuple[StepOutput, tuple]:
     """
     Advance one step of length ``c.time_step`` with the exact solver.
 
-    :param c: :class:`corexy_sim.model.dynamics.Coefficients`
+    :param c: :class:`corexy_sim.model.dynamics.Coefficients` (or the kernel's tuple)
+    :param m: unused (:func:`prepare`)
     :param x: collar x at the start of the step [m] (likewise y)
     :param dx: collar x velocity [m/s] (likewise dy)
     :param fx: generalized input v_x = (B v)_1 [N m] (likewise fy)
-    :param memory: unused: the step depends on the current state only (None)
-    :returns: (a :data:`corexy_sim.solvers.common.StepOutput`, None)
+    :param h: unused: the step depends on the current state only; returned as it is
+    :returns: (a :data:`corexy_sim.solvers.common.StepOutput`, h)
     """
     tau = c.time_step
     mx, my = c.mass_x, c.mass_y
@@ -205,167 +222,4 @@ def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, f
     flags = ((zx == 0.0) * STUCK_X | (zy == 0.0) * STUCK_Y
              | (zx + zy == 0.0) * STUCK_U | (zx - zy == 0.0) * STUCK_W)
     return (nx, ny, zx, zy, sx, sy, mx * (zx - vx) / tau, my * (zy - vy) / tau,
-            flags | limits), None
-
-
-# -- the same, vectorized over N devices (BatchDevices) ------------------------------
-
-_SECTORS = np.array(SECTORS, dtype=np.float64)          # (8, 4)
-# Lines d . z = 0 as (e_x, e_y) along them, in the scalar solver's order.
-_LINES = np.array([(0.0, 1.0), (1.0, 0.0), (1.0, -1.0), (1.0, 1.0)])
-
-
-def _objective(mx, my, tau, vx, vy, cx, cy, cu, cw, zx, zy):
-    ex, ey = zx - vx, zy - vy
-    return (0.5 * (mx * ex * ex + my * ey * ey)
-            + tau * (cx * np.abs(zx) + cy * np.abs(zy) + cu * np.abs(zx + zy)
-                     + cw * np.abs(zx - zy)))
-
-
-def solve_velocity_batch(mx: np.ndarray, my: np.ndarray, tau: np.ndarray, vx: np.ndarray,
-                         vy: np.ndarray, cx: np.ndarray, cy: np.ndarray, cu: np.ndarray,
-                         cw: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """
-    Vectorized :func:`solve_velocity`; every argument shape (N,).
-
-    Like the scalar solver it first tries, for every device, the sector its
-    free velocity lies in; only the devices that does not settle go on to the
-    origin, then the lines, then the full enumeration, each on the shrinking
-    subset.  Each value is computed by the same expression as there, so the
-    result is the same to the last bit.
-
-    :returns: (zx, zy) [m/s], each shape (N,)
-    """
-    tx, ty = tau / mx, tau / my
-    sx = np.where(vx >= 0.0, 1.0, -1.0)
-    sy = np.where(vy >= 0.0, 1.0, -1.0)
-    su = np.where(vx + vy >= 0.0, 1.0, -1.0)
-    sw = np.where(vx - vy >= 0.0, 1.0, -1.0)
-    zx = vx - tx * (sx * cx + su * cu + sw * cw)
-    zy = vy - ty * (sy * cy + su * cu - sw * cw)
-    first = ((sx * zx >= 0.0) & (sy * zy >= 0.0) & (su * (zx + zy) >= 0.0)
-             & (sw * (zx - zy) >= 0.0) & ((zx != 0.0) | (zy != 0.0)))
-    if first.all():
-        return zx, zy
-    # The rest, on their own (smaller) arrays: the origin, the lines, then everything.
-    rest = np.flatnonzero(~first)
-    args = tuple(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw))
-    zx[rest], zy[rest] = _solve_unsettled(*args)
-    return zx, zy
-
-
-def _solve_unsettled(mx, my, tau, vx, vy, cx, cy, cu, cw):
-    # The scalar solver after its first sector: the origin, the lines, everything.
-    px, py = mx * vx / tau, my * vy / tau
-    origin = ((np.abs(py) <= cy + cu + cw) & (np.abs(px) <= cx + cu + cw)
-              & (np.abs(py - px) <= cx + cy + 2.0 * cw) & (np.abs(px + py) <= cx + cy + 2.0 * cu))
-    zx = np.zeros_like(vx)
-    zy = np.zeros_like(vx)
-    if origin.all():
-        return zx, zy
-    rest = np.flatnonzero(~origin)
-    args = tuple(a[rest] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw))
-    lzx, lzy, on_line = _solve_on_lines(*args)
-    zx[rest], zy[rest] = lzx, lzy
-    if not on_line.all():
-        left = rest[~on_line]
-        zx[left], zy[left] = _solve_all_candidates(*(a[~on_line] for a in args))
-    return zx, zy
-
-
-# The scalar solver's line tests, in its order (w, u, x, y): the direction e along
-# the line and the group direction d = (a, b) across it.
-_TEST_E = np.array([(1.0, 1.0), (1.0, -1.0), (0.0, 1.0), (1.0, 0.0)])
-_TEST_D = np.array([(1.0, -1.0), (1.0, 1.0), (1.0, 0.0), (0.0, 1.0)])
-
-
-def _solve_on_lines(mx, my, tau, vx, vy, cx, cy, cu, cw):
-    # A group stuck while the collar slides along its line: the first line whose
-    # soft threshold passes the subgradient test, as the scalar solver does it.
-    thresholds = np.stack([cx + cy + 2.0 * cu, cx + cy + 2.0 * cw, cy + cu + cw,
-                           cx + cu + cw], axis=1)                       # (N, 4)
-    ex, ey = _TEST_E[:, 0][None, :], _TEST_E[:, 1][None, :]
-    s = (soft_threshold_batch(mx[:, None] * ex * vx[:, None] + my[:, None] * ey * vy[:, None],
-                              tau[:, None] * thresholds)
-         / (mx[:, None] * ex * ex + my[:, None] * ey * ey))
-    lzx, lzy = s * ex, s * ey
-    a, b = _TEST_D[:, 0][None, :], _TEST_D[:, 1][None, :]
-    cxy, cuw = tau * (cx - cy), tau * (cu - cw)
-    cross = np.stack([cxy, cxy, cuw, cuw], axis=1)
-    cap = np.stack([2.0 * tau * cw, 2.0 * tau * cu, tau * cx, tau * cy], axis=1)
-    g = (mx[:, None] * (lzx - vx[:, None]) * a + my[:, None] * (lzy - vy[:, None]) * b
-         + np.where(s > 0.0, cross, -cross))
-    ok = (s != 0.0) & (np.abs(g) <= cap)
-    first = np.argmax(ok, axis=1)
-    rows = np.arange(vx.shape[0])
-    on_line = ok[rows, first]
-    return (np.where(on_line, lzx[rows, first], 0.0), np.where(on_line, lzy[rows, first], 0.0),
-            on_line)
-
-
-def _solve_all_candidates(mx, my, tau, vx, vy, cx, cy, cu, cw):
-    # Every candidate of every device at once: (N, 8) sectors and (N, 4) lines.
-    tx, ty = tau / mx, tau / my
-    sx, sy, su, sw = (_SECTORS[:, i][None, :] for i in range(4))        # (1, 8)
-    czx = vx[:, None] - tx[:, None] * (sx * cx[:, None] + su * cu[:, None] + sw * cw[:, None])
-    czy = vy[:, None] - ty[:, None] * (sy * cy[:, None] + su * cu[:, None] - sw * cw[:, None])
-    consistent = ((sx * czx >= 0.0) & (sy * czy >= 0.0) & (su * (czx + czy) >= 0.0)
-                  & (sw * (czx - czy) >= 0.0))                           # (N, 8)
-    rows = np.arange(vx.shape[0])
-    thresholds = np.stack([cy + cu + cw, cx + cu + cw, cx + cy + 2.0 * cw,
-                           cx + cy + 2.0 * cu], axis=1)                  # (N, 4)
-    ex, ey = _LINES[:, 0][None, :], _LINES[:, 1][None, :]
-    s = (soft_threshold_batch(mx[:, None] * ex * vx[:, None] + my[:, None] * ey * vy[:, None],
-                              tau[:, None] * thresholds)
-         / (mx[:, None] * ex * ex + my[:, None] * ey * ey))
-    lzx, lzy = s * ex, s * ey
-    cand_x = np.concatenate([lzx, czx], axis=1)                          # (N, 12)
-    cand_y = np.concatenate([lzy, czy], axis=1)
-    f = _objective(*(a[:, None] for a in (mx, my, tau, vx, vy, cx, cy, cu, cw)), cand_x, cand_y)
-    valid = np.concatenate([s != 0.0, consistent], axis=1)
-    f = np.where(valid, f, np.inf)
-    best = np.argmin(f, axis=1)
-    any_valid = valid[rows, best]
-    return (np.where(any_valid, cand_x[rows, best], 0.0),
-            np.where(any_valid, cand_y[rows, best], 0.0))
-
-
-def batch_step(c: BatchCoefficients, x: np.ndarray, y: np.ndarray, dx: np.ndarray,
-               dy: np.ndarray, fx: np.ndarray, fy: np.ndarray,
-               memory: None = None) -> Tuple[tuple, None]:
-    """
-    Vectorized :func:`step`; states and inputs shape (N,), ``memory`` unused (None).
-
-    :returns: (x, y, dx, dy, step_x, step_y, friction_x, friction_y, limits), each (N,)
-        except ``limits``, the AT_* bits (shape (N,), or 0 without finite limits); the
-        STUCK_* bits follow from the new velocities (:attr:`BatchDevices.flags`)
-    """
-    tau, mx, my = c.time_step, c.mass_x, c.mass_y
-    vx = dx + tau * (c.damping * dx + fx) / mx
-    vy = dy + tau * (c.damping * dy + fy) / my
-    cs, ck = c.static, c.kinetic
-    cx = np.where(dx == 0.0, cs[0], ck[0])
-    cy = np.where(dy == 0.0, cs[1], ck[1])
-    cu = np.where(dx + dy == 0.0, cs[2], ck[2])
-    cw = np.where(dx - dy == 0.0, cs[3], ck[3])
-    zx, zy = solve_velocity_batch(mx, my, tau, vx, vy, cx, cy, cu, cw)
-    if not c.finite_limits:
-        # No end stops anywhere: nothing blocks, nothing is clamped (the same
-        # values _travel_limits returns with infinite limits).
-        sx, sy = tau * zx, tau * zy
-        return (x + sx, y + sy, zx, zy, sx, sy, mx * (zx - vx) / tau, my * (zy - vy) / tau,
-                0), None
-    block_x = (((x <= c.x_min) & (vx < 0.0) & (zx < 0.0))
-               | ((x >= c.x_max) & (vx > 0.0) & (zx > 0.0)))
-    block_y = (((y <= c.y_min) & (vy < 0.0) & (zy < 0.0))
-               | ((y >= c.y_max) & (vy > 0.0) & (zy > 0.0)))
-    only_x = block_x & ~block_y
-    only_y = block_y & ~block_x
-    zy_x = soft_threshold_batch(my * vy, tau * (cy + cu + cw)) / my
-    zx_y = soft_threshold_batch(mx * vx, tau * (cx + cu + cw)) / mx
-    zx, zy = (np.where(block_x, 0.0, np.where(only_y, zx_y, zx)),
-              np.where(block_y, 0.0, np.where(only_x, zy_x, zy)))
-    nx, ny, zx, zy, sx, sy, limits = apply_travel_limits_batch(c, x, y, zx, zy, tau * zx, tau * zy)
-    friction_x = mx * (zx - vx) / tau
-    friction_y = my * (zy - vy) / tau
-    return (nx, ny, zx, zy, sx, sy, friction_x, friction_y, limits), None
+            flags | limits), h

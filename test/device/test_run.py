@@ -145,7 +145,7 @@ def test_batch_run_equals_batch_steps_and_single_devices(solver):
         traj = CoreXYDevice(params[i], solver=solver).run(v[:, i])
         for name in ('x', 'y', 'dx', 'dy', 'theta_1', 'theta_2', 'i1', 'i2', 'friction_x',
                      'friction_y', 'saturated', 't'):
-            np.testing.assert_array_equal(rec[name][:, i], getattr(traj, name), err_msg=name)
+            assert rec[name][:, i].tobytes() == getattr(traj, name).tobytes(), name
     assert ran.run(v[:3]) == {}
 
 

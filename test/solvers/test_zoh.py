@@ -435,7 +435,6 @@ def test_release_at_capacity_with_equal_kinetic_friction(force):
     # or re-stick and slip w at no time until MAX_EVENTS ran out and finish the step
     # stuck on the wrong line (2e-6 m and 2e-4 m/s off the reference at (0.25, 2.9)).
     from corexy_sim.batch import BatchDevices
-    from corexy_sim.model.dynamics import batch_coefficients
     p = _TANGENT
     c = coefficients(p)
     fx, fy = force
@@ -446,15 +445,14 @@ def test_release_at_capacity_with_equal_kinetic_friction(force):
     for k, name in enumerate(('x', 'y', 'dx', 'dy')):
         assert abs(out[k] - ref[name][-1]) <= 1e-9, (name, out[k], ref[name][-1])
     assert out[2] != out[3]  # w slides: off the line vx = vy
-    bc = batch_coefficients([p, CoreXYParams(), p])
-    z = np.zeros(3)
-    batch, _ = zoh.batch_step(bc, z, z, z, z, np.full(3, fx), np.full(3, fy), None)
-    for k in range(8):
-        assert batch[k][0] == out[k] and batch[k][2] == out[k]
-    # Devices, several steps (the node's path), single and batch alike.
+    # Devices, several steps (the node's path), single and batch alike (with a device
+    # of other parameters between them).
     dev = CoreXYDevice(p, solver='zoh')
-    fleet = BatchDevices([p, p], solver='zoh')
+    fleet = BatchDevices([p, CoreXYParams(), p], solver='zoh')
     for _ in range(5):
         dev.step(*volts)
-        fleet.step(np.array([volts, volts]))
-    assert fleet.x[0] == dev.x and fleet.y[1] == dev.y and fleet.dx[0] == dev.dx
+        fleet.step(np.array([volts, volts, volts]))
+        for i in (0, 2):
+            assert (fleet.x[i], fleet.y[i], fleet.dx[i], fleet.dy[i], fleet.friction_x[i],
+                    fleet.friction_y[i]) == (dev.x, dev.y, dev.dx, dev.dy, dev.friction_x,
+                                             dev.friction_y)
