@@ -13,76 +13,151 @@
 # limitations under the License.
 
 """
-Benchmark: a 60 s offline run without bag or plots, against the bare device loop.
+Benchmark: ``corexy-sim run``, whole process, against a baseline revision in the same run.
 
-Run ``python3 bench/offline_run.py``.  Prints the wall time of the bare loop
-(``device.step`` for every step, nothing recorded), of ``runner.run`` and of
-the whole ``corexy-sim run`` (scenario, run, CSV), their ratios and the
-machine, for every registered solver.  The input is the shipped Fig. 6 scenario
-(``scenarios/fig6_circle.yaml``, the experiment of
-:data:`corexy_sim.offline.experiments.FIGURE_EXPERIMENTS`) run for 60 s.  Not a
-test: the numbers depend on the machine and its load.
+Run ``python3 bench/offline_run.py`` (60 s and 600 s of a circle input, 3 V,
+0.5 Hz, T = 1 ms, the default solver: CSV only and with ``--bag``),
+``--long`` adds the 1 h run with ``--bag``, ``--quick`` runs 2 s cases only
+(a smoke test, for CI).  Every case is a fresh ``python3 -m corexy_sim.cli run``
+process (interpreter start and imports included) of this working tree and of
+the baseline (``--baseline REV``, default ``main``, extracted with
+``git archive`` into a temporary folder; ``--baseline none`` skips it; not run
+for the 1 h case), warm cache: the 60 s cases run once untimed first, then
+``--repeat`` times interleaved (this tree, baseline, ...), the longer ones
+once; the best wall time counts.  Prints per
+case the wall time, the CPU time (user + sys of the child, from ``wait4``), the
+peak RSS, the speed as a multiple of real time and the ratio to the baseline,
+and the machine with its load average.  ``--cold`` also times a first run with
+an empty numba cache (``NUMBA_CACHE_DIR`` a new folder): what a newcomer's
+first call costs.  ``--json FILE`` writes the results.  Not a test: the
+numbers depend on the machine and its load.
 """
 
+import argparse
+import json
 import os
-import platform
+import shutil
+import subprocess
 import sys
 import tempfile
+import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from bench_util import machine, machine_line, ROOT
+import yaml
 
-from bench_util import best_of  # noqa: E402, I100 (after the path insert)
-from corexy_sim.device import CoreXYDevice  # noqa: E402
-from corexy_sim import cli  # noqa: E402
-from corexy_sim.offline import runner  # noqa: E402
-from corexy_sim.offline.experiments import FIGURE_EXPERIMENTS  # noqa: E402
-from corexy_sim.solvers import SOLVERS  # noqa: E402
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
+#: The scenario: the circle input of the issue (3 V, 0.5 Hz), the default solver.
+SCENARIO = {'description': 'circle input, 3 V, 0.5 Hz', 'input': {
+    'circle': {'amplitude': 3.0, 'frequency': 0.5, 'phase': 0.0}}}
+#: (simulated seconds, --bag, goal as a multiple of real time) of the issue.
+CASES = ((60.0, False, 100.0), (60.0, True, 60.0), (600.0, False, 300.0), (600.0, True, 150.0))
+LONG = ((3600.0, True, 120.0),)
+QUICK = ((2.0, False, None), (2.0, True, None))
 
-DURATION = 60.0
-EXPERIMENT = FIGURE_EXPERIMENTS['fig6_circle']
-SCENARIO = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                        'scenarios', 'fig6_circle.yaml')
+
+def extract(rev: str, work: str) -> str:
+    """Return a folder holding revision ``rev`` of this repository (``git archive``)."""
+    dest = os.path.join(work, 'baseline')
+    os.makedirs(dest)
+    archive = subprocess.run(['git', '-C', str(ROOT), 'archive', rev], check=True,
+                             capture_output=True).stdout
+    subprocess.run(['tar', '-x', '-C', dest], input=archive, check=True)
+    return dest
+
+
+def run_once(tree: str, scenario: str, out: str, bag: bool, env_extra=None) -> dict:
+    """
+    Run ``corexy-sim run`` of ``tree`` in a child process; return wall, CPU and peak RSS.
+
+    :param tree: the source folder (put first on PYTHONPATH)
+    :param scenario: the scenario file
+    :param out: the output folder (replaced, removed afterwards)
+    :param bag: also write the bag
+    :param env_extra: more environment variables
+    """
+    argv = [sys.executable, '-m', 'corexy_sim.cli', 'run', scenario, '--out', out, '-q',
+            '--force'] + (['--bag'] if bag else [])
+    env = dict(os.environ, PYTHONPATH=tree, **(env_extra or {}))
+    start = time.perf_counter()
+    child = subprocess.Popen(argv, env=env, cwd=tree)
+    _, status, usage = os.wait4(child.pid, 0)
+    wall = time.perf_counter() - start
+    code = os.waitstatus_to_exitcode(status)
+    if code != 0:
+        raise SystemExit(f'{tree}: run of {scenario} failed with exit status {code}')
+    shutil.rmtree(out, ignore_errors=True)
+    return {'wall_s': wall, 'cpu_s': usage.ru_utime + usage.ru_stime,
+            'peak_rss_mb': usage.ru_maxrss / 1024.0}
 
 
 def main() -> None:
-    """Time the three variants for every solver and print a table."""
-    signal = EXPERIMENT.signal
-    with open(SCENARIO, encoding='utf-8') as f:
-        base = yaml.safe_load(f)
-    n = runner.step_count(DURATION, 0.001)
-    volts = signal.sample(0.001 * np.arange(n)).tolist()
-    print(f'machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, '
-          f'Python {platform.python_version()}, {platform.platform()}')
-    print(f'load average: {os.getloadavg()}')
-    print(f'{DURATION:g} s at T = 1 ms ({n} steps), {EXPERIMENT.description}')
-    with tempfile.TemporaryDirectory() as tmp:
-        for solver in SOLVERS:
-            params = EXPERIMENT.params()
-
-            def bare():
-                dev = CoreXYDevice(params, solver=solver)
-                step = dev.step
-                for v1, v2 in volts:
-                    step(v1, v2)
-
-            def run():
-                runner.run(CoreXYDevice(params, solver=solver), signal, DURATION)
-
-            path = os.path.join(tmp, f'{solver}.yaml')
+    """Time every case for this tree and the baseline; print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--quick', action='store_true', help='2 s cases only (CI)')
+    parser.add_argument('--long', action='store_true', help='also the 1 h run with --bag')
+    parser.add_argument('--baseline', default='main', help="revision to compare ('none': skip)")
+    parser.add_argument('--repeat', type=int, default=3, help='timed runs per case (best)')
+    parser.add_argument('--cold', action='store_true', help='also a run with an empty numba '
+                        'cache')
+    parser.add_argument('--json', help='write the results to this file')
+    args = parser.parse_args()
+    cases = QUICK if args.quick else CASES + (LONG if args.long else ())
+    m = machine()
+    print('machine: ' + machine_line(m), flush=True)
+    results = {'machine': m, 'baseline': args.baseline, 'cases': []}
+    with tempfile.TemporaryDirectory() as work:
+        trees = {'this tree': str(ROOT)}
+        if args.baseline != 'none':
+            trees[f'baseline {args.baseline}'] = extract(args.baseline, work)
+        out = os.path.join(work, 'out')
+        for duration, bag, goal in cases:
+            path = os.path.join(work, f'{duration:g}.yaml')
             with open(path, 'w', encoding='utf-8') as f:
-                yaml.safe_dump(dict(base, duration=DURATION, solver=solver), f)
-
-            def whole():
-                code = cli.main(['run', path, '--out', os.path.join(tmp, 'out'), '-q',
-                                 '--force'])
-                assert code == 0, f'corexy-sim run failed with exit status {code}'
-
-            t_bare, t_run, t_cli = best_of(bare), best_of(run), best_of(whole)
-            print(f'{solver:8s} bare loop {t_bare:.3f} s | runner.run {t_run:.3f} s '
-                  f'({t_run / t_bare:.2f}x) | corexy-sim run incl. CSV {t_cli:.3f} s '
-                  f'({t_cli / t_bare:.2f}x) | {DURATION / t_cli:.0f}x real time')
+                yaml.safe_dump(dict(SCENARIO, duration=duration), f)
+            repeat = args.repeat if duration <= 60 else 1
+            best = {}
+            # The baseline of the hour-long case alone would take a quarter of an hour.
+            here = {k: v for k, v in trees.items() if duration <= 600 or k == 'this tree'}
+            if duration <= 60:
+                for name, tree in here.items():
+                    run_once(tree, path, out, bag)   # warm: page cache, numba cache
+            for _ in range(repeat):
+                for name, tree in here.items():
+                    r = run_once(tree, path, out, bag)
+                    if name not in best or r['wall_s'] < best[name]['wall_s']:
+                        best[name] = r
+            row = {'duration_s': duration, 'bag': bag, 'goal_x_real_time': goal,
+                   'load_average': os.getloadavg(), 'runs': best}
+            results['cases'].append(row)
+            label = f'{duration:6g} s {"CSV + bag" if bag else "CSV only "}'
+            mine = best['this tree']
+            for name, r in best.items():
+                ratio = (f'; this tree {r["wall_s"] / mine["wall_s"]:.2f}x faster by wall, '
+                         f'{r["cpu_s"] / mine["cpu_s"]:.2f}x by CPU' if r is not mine else '')
+                print(f'{label} {name:16s} wall {r["wall_s"]:7.2f} s '
+                      f'({duration / r["wall_s"]:6.0f}x real time), CPU {r["cpu_s"]:7.2f} s '
+                      f'({duration / r["cpu_s"]:6.0f}x), peak RSS {r["peak_rss_mb"]:6.1f} MB'
+                      f'{ratio}', flush=True)
+            if goal:
+                print(f'{label} goal >= {goal:g}x real time: '
+                      f'{"met" if duration / mine["wall_s"] >= goal else "missed"} by wall, '
+                      f'{"met" if duration / mine["cpu_s"] >= goal else "missed"} by CPU; '
+                      f'load average {tuple(round(x, 2) for x in os.getloadavg())}',
+                      flush=True)
+        if args.cold:
+            path = os.path.join(work, '60.yaml')
+            with open(path, 'w', encoding='utf-8') as f:
+                yaml.safe_dump(dict(SCENARIO, duration=60.0), f)
+            cache = tempfile.mkdtemp(dir=work)
+            cold = run_once(str(ROOT), path, out, False, {'NUMBA_CACHE_DIR': cache})
+            warm = run_once(str(ROOT), path, out, False, {'NUMBA_CACHE_DIR': cache})
+            results['cold'] = {'cold': cold, 'warm': warm}
+            print(f'60 s CSV only, empty numba cache: wall {cold["wall_s"]:.2f} s, CPU '
+                  f'{cold["cpu_s"]:.2f} s; the next run (cache filled): wall '
+                  f'{warm["wall_s"]:.2f} s, CPU {warm["cpu_s"]:.2f} s', flush=True)
+    print('load average at the end: ' + str(tuple(round(x, 2) for x in os.getloadavg())))
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as f:
+            json.dump(results, f, indent=2)
 
 
 if __name__ == '__main__':

@@ -134,9 +134,9 @@ class CsvSink:
 
     Floats are ``'%.{digits}g' % value``; a column whose values all compare
     equal within a chunk is its first value repeated (so -0.0 after 0.0 prints
-    ``0``), booleans ``1`` / ``0``.  A chunk is formatted by one ``%`` over a
-    row template (the constant columns written into it), a C loop instead of
-    one Python call per value.
+    ``0``), booleans ``1`` / ``0``.  A chunk is formatted at once by
+    :func:`corexy_sim.offline.csvformat.format_rows` (compiled with numba, the
+    same text; for 12 digits) or by one ``%`` over a row template.
 
     :param path: the file to create
     :param digits: significant digits of the float columns
@@ -144,6 +144,7 @@ class CsvSink:
 
     def __init__(self, path: str, digits: int = 12):
         self.fmt = f'%.{digits}g'
+        self.digits = digits
         self.rows = 0
         self._file = open(path, 'w', newline='', encoding='utf-8')
         self._file.write(','.join(COLUMNS) + '\n')
@@ -153,26 +154,24 @@ class CsvSink:
         n = len(cols['t'])
         if not n:
             return
+        from corexy_sim.offline import csvformat
         fmt = self.fmt
-        cells, varying = [], []
+        cells, kinds = [], []
         for name in COLUMNS:
             col = cols[name]
             if name in BOOL_COLUMNS:
-                cells.append('%d')
-                varying.append(col)
+                cells.append(col)
+                kinds.append('bool')
             elif np.all(col == col[0]):
-                cells.append((fmt % col[0]).replace('%', '%%'))
+                cells.append(fmt % col[0])
+                kinds.append('const')
             else:
-                cells.append(fmt)
-                varying.append(col)
-        template = ','.join(cells) + '\n'
-        if varying:
-            table = np.empty((n, len(varying)), dtype=np.float64)
-            for j, col in enumerate(varying):
-                table[:, j] = col
-            text = (template * n) % tuple(table.ravel().tolist())
+                cells.append(col)
+                kinds.append('float')
+        if self.digits == csvformat.DIGITS:
+            text = csvformat.format_rows(cells, kinds)
         else:
-            text = template * n
+            text = csvformat.format_percent(cells, kinds, self.fmt)
         self._file.write(text)
         self.rows += n
 

@@ -1,0 +1,311 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+CSV text of a chunk of rows, ``'%.12g'`` per float, compiled where numba is there.
+
+:func:`format_rows` returns the text :class:`corexy_sim.offline.runner.CsvSink`
+writes: every float exactly as Python's ``'%.12g' % value``, booleans ``1`` /
+``0``, constant cells as given.  With numba a compiled loop writes the digits:
+each float is scaled by a power of ten into [1e11, 1e12) (at most two
+roundings, so within 3e-4 of the exact scaled value) and rounded to its 12
+digits; a value whose scaled fraction lies within 2e-3 of a half (a possible
+rounding tie), or outside about [1e-33, 1e55] in magnitude, is formatted by
+Python instead, so the text is identical to ``'%.12g'``.  Without numba (or
+with ``CORE_XY_SIM_CSV=python`` in the environment) one ``%`` over a row
+template does it all.
+"""
+
+import math
+import os
+from typing import Sequence, Union
+
+import numpy as np
+
+#: Significant digits of the float cells.
+DIGITS = 12
+#: A scaled fraction this close to a half is formatted by Python (possible tie).
+TIE_MARGIN = 2e-3
+_FLOAT, _BOOL, _CONST = 0, 1, 2
+
+Cell = Union[np.ndarray, str]
+
+
+def format_rows(columns: Sequence[Cell], kinds: Sequence[str]) -> str:
+    """
+    Return the CSV lines (each ending in a newline) of n rows.
+
+    :param columns: per column an array of shape (n,), or a str for a constant cell
+    :param kinds: per column ``'float'`` (``'%.12g'``), ``'bool'`` (``1`` / ``0``)
+        or ``'const'`` (the str as it is)
+    """
+    n = next((len(c) for c in columns if not isinstance(c, str)), None)
+    if n is None:
+        raise ValueError('at least one column must be an array')
+    if _compiled() is None:
+        return format_percent(columns, kinds)
+    return _format_compiled(columns, kinds, n)
+
+
+def format_percent(columns: Sequence[Cell], kinds: Sequence[str],
+                   fmt: str = f'%.{DIGITS}g') -> str:
+    """
+    Return the same lines as :func:`format_rows`, by one ``%`` over a row template.
+
+    :param columns: as :func:`format_rows`
+    :param kinds: as :func:`format_rows`
+    :param fmt: the format of a float cell
+    """
+    n = next((len(c) for c in columns if not isinstance(c, str)), None)
+    if n is None:
+        raise ValueError('at least one column must be an array')
+    cells, varying = [], []
+    for col, kind in zip(columns, kinds):
+        if kind == 'const':
+            cells.append(col.replace('%', '%%'))
+        else:
+            cells.append('%d' if kind == 'bool' else fmt)
+            varying.append(col)
+    template = ','.join(cells) + '\n'
+    if not varying:
+        return template * n
+    table = np.empty((n, len(varying)), dtype=np.float64)
+    for j, col in enumerate(varying):
+        table[:, j] = col
+    return (template * n) % tuple(table.ravel().tolist())
+
+
+def _format_compiled(columns, kinds, n) -> str:
+    digits_of, write_rows = _compiled()
+    floats = [c for c, k in zip(columns, kinds) if k == 'float']
+    table = np.empty((n, len(floats)), dtype=np.float64)
+    for j, col in enumerate(floats):
+        table[:, j] = col
+    mant, expo, special = digits_of(table)
+    # The values the compiled digits cannot vouch for, formatted by Python in row order.
+    flagged = table[special == 4]
+    text = ''.join(f'%.{DIGITS}g' % v for v in flagged.tolist()).encode('ascii')
+    lengths = np.array([len(f'%.{DIGITS}g' % v) for v in flagged.tolist()], dtype=np.int64)
+    fallback = np.frombuffer(text, dtype=np.uint8) if text else np.zeros(0, np.uint8)
+    kind_codes = np.array([{'float': _FLOAT, 'bool': _BOOL, 'const': _CONST}[k]
+                           for k in kinds], dtype=np.int64)
+    consts = [c.encode('utf-8') if k == 'const' else b'' for c, k in zip(columns, kinds)]
+    const_bytes = np.frombuffer(b''.join(consts) or b'\x00', dtype=np.uint8)
+    const_len = np.array([len(c) for c in consts], dtype=np.int64)
+    bools = [np.asarray(c) for c, k in zip(columns, kinds) if k == 'bool']
+    bool_table = np.zeros((n, max(1, len(bools))), dtype=np.uint8)
+    for j, col in enumerate(bools):
+        bool_table[:, j] = col != 0
+    width = 24 * len(floats) + 2 * len(kinds) + int(const_len.sum()) + 1
+    out = write_rows(mant, expo, special, fallback, lengths, kind_codes, const_bytes,
+                     const_len, bool_table, width)
+    return out.tobytes().decode('ascii')
+
+
+_CACHE = []
+
+
+def _compiled():
+    # The two compiled loops, or None without numba (or when told not to).
+    if _CACHE:
+        return _CACHE[0]
+    fns = None
+    if os.environ.get('CORE_XY_SIM_CSV', '') != 'python':
+        try:
+            import numba
+        except ImportError:
+            numba = None
+        if numba is not None:
+            fns = _build(numba)
+    _CACHE.append(fns)
+    return fns
+
+
+def _build(numba):
+    njit = numba.njit(cache=True, nogil=True)
+    digits_of = njit(_digits_of)
+    write_rows = njit(_write_rows)
+    return digits_of, write_rows
+
+
+def _digits_of(table):
+    # Per value: the 12-digit mantissa m (1e11 <= m < 1e12), the decimal exponent e
+    # of m * 10**(e - 11) plus 2**20 for a negative sign bit, and a code: 0 a
+    # finite nonzero value, 1 zero, 2 nan, 3 infinity, 4 for Python (tie or range).
+    n, k = table.shape
+    mant = np.zeros((n, k), dtype=np.int64)
+    expo = np.zeros((n, k), dtype=np.int64)
+    special = np.zeros((n, k), dtype=np.int8)
+    for i in range(n):
+        for j in range(k):
+            x = table[i, j]
+            if math.copysign(1.0, x) < 0.0:
+                expo[i, j] = 1 << 20  # the sign, taken back out in _write_rows
+            if x != x:
+                special[i, j] = 2
+                continue
+            a = abs(x)
+            if a == 0.0:
+                special[i, j] = 1
+                continue
+            if a == math.inf:
+                special[i, j] = 3
+                continue
+            if a < 1e-33 or a > 1e55:
+                special[i, j] = 4
+                continue
+            e = int(math.floor(math.log10(a)))
+            ok = False
+            scaled = 0.0
+            for _ in range(3):
+                p = 11 - e
+                if p > 22:
+                    scaled = a * 1e22 * 10.0 ** (p - 22)
+                elif p >= 0:
+                    scaled = a * 10.0 ** p
+                elif p >= -22:
+                    scaled = a / 10.0 ** (-p)
+                else:
+                    scaled = a / 1e22 / 10.0 ** (-p - 22)
+                if scaled < 1e11:
+                    e -= 1
+                elif scaled >= 1e12:
+                    e += 1
+                else:
+                    ok = True
+                    break
+            frac = scaled - math.floor(scaled)
+            if not ok or abs(frac - 0.5) < TIE_MARGIN:
+                special[i, j] = 4
+                continue
+            m = int(math.floor(scaled + 0.5))
+            if m >= 1000000000000:
+                m //= 10
+                e += 1
+            mant[i, j] = m
+            expo[i, j] += e
+    return mant, expo, special
+
+
+def _write_rows(mant, expo, special, fallback, lengths, kinds, const_bytes, const_len,
+                bools, width):
+    n = mant.shape[0]
+    out = np.empty(n * width, dtype=np.uint8)
+    digits = np.empty(12, dtype=np.uint8)
+    const_start = np.zeros(len(const_len) + 1, dtype=np.int64)
+    for c in range(len(const_len)):
+        const_start[c + 1] = const_start[c] + const_len[c]
+    pos = 0
+    fb = 0
+    fb_pos = 0
+    for i in range(n):
+        f = 0
+        b = 0
+        for c in range(len(kinds)):
+            if c:
+                out[pos] = 44  # ','
+                pos += 1
+            kind = kinds[c]
+            if kind == 2:
+                for q in range(const_len[c]):
+                    out[pos] = const_bytes[const_start[c] + q]
+                    pos += 1
+                continue
+            if kind == 1:
+                out[pos] = 49 if bools[i, b] else 48
+                pos += 1
+                b += 1
+                continue
+            code = special[i, f]
+            m = mant[i, f]
+            e = expo[i, f]
+            f += 1
+            if code == 4:
+                for q in range(lengths[fb]):
+                    out[pos] = fallback[fb_pos + q]
+                    pos += 1
+                fb_pos += lengths[fb]
+                fb += 1
+                continue
+            negative = e >= (1 << 19)
+            if negative:
+                e -= 1 << 20
+                if code != 2:
+                    out[pos] = 45  # '-'
+                    pos += 1
+            if code == 2:
+                out[pos] = 110
+                out[pos + 1] = 97
+                out[pos + 2] = 110  # 'nan', unsigned as Python writes it
+                pos += 3
+                continue
+            if code == 3:
+                out[pos] = 105
+                out[pos + 1] = 110
+                out[pos + 2] = 102  # 'inf'
+                pos += 3
+                continue
+            if code == 1:
+                out[pos] = 48  # '0'
+                pos += 1
+                continue
+            m = abs(m)
+            for q in range(11, -1, -1):
+                digits[q] = 48 + m % 10
+                m //= 10
+            last = 11
+            while last > 0 and digits[last] == 48:
+                last -= 1
+            if e < -4 or e >= 12:
+                out[pos] = digits[0]
+                pos += 1
+                if last > 0:
+                    out[pos] = 46  # '.'
+                    pos += 1
+                    for q in range(1, last + 1):
+                        out[pos] = digits[q]
+                        pos += 1
+                out[pos] = 101  # 'e'
+                out[pos + 1] = 45 if e < 0 else 43
+                pos += 2
+                ae = abs(e)
+                if ae >= 100:
+                    out[pos] = 48 + ae // 100
+                    pos += 1
+                out[pos] = 48 + (ae // 10) % 10
+                out[pos + 1] = 48 + ae % 10
+                pos += 2
+            elif e >= 0:
+                for q in range(e + 1):
+                    out[pos] = digits[q]
+                    pos += 1
+                if last > e:
+                    out[pos] = 46
+                    pos += 1
+                    for q in range(e + 1, last + 1):
+                        out[pos] = digits[q]
+                        pos += 1
+            else:
+                out[pos] = 48
+                out[pos + 1] = 46  # '0.'
+                pos += 2
+                for q in range(-e - 1):
+                    out[pos] = 48
+                    pos += 1
+                for q in range(last + 1):
+                    out[pos] = digits[q]
+                    pos += 1
+        out[pos] = 10  # '\n'
+        pos += 1
+    return out[:pos]
