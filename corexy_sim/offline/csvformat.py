@@ -23,12 +23,12 @@ roundings, so within 3e-4 of the exact scaled value) and rounded to its 12
 digits; a value whose scaled fraction lies within 2e-3 of a half (a possible
 rounding tie), or outside about [1e-33, 1e55] in magnitude, is formatted by
 Python instead, so the text is identical to ``'%.12g'``.  Without numba (or
-with ``CORE_XY_SIM_CSV=python`` in the environment) one ``%`` over a row
-template does it all.
+with ``COREXY_SIM_JIT=0`` in the environment, the solvers' switch) one ``%``
+over a row template does it all.  numba is reached through
+:func:`corexy_sim.solvers.load_compiled`, the package's one numba import.
 """
 
 import math
-import os
 from typing import Sequence, Union
 
 import numpy as np
@@ -117,19 +117,16 @@ _CACHE = []
 
 
 def _compiled():
-    # The two compiled loops, or None without numba (or when told not to).
+    # The two compiled loops, or None without numba (or with COREXY_SIM_JIT=0).
+    # numba comes through the solvers' one gateway to it (load_compiled), so that
+    # the package keeps a single module importing numba.
     if _CACHE:
         return _CACHE[0]
-    fns = None
-    if os.environ.get('CORE_XY_SIM_CSV', '') != 'python':
-        try:
-            import numba
-        except ImportError:
-            numba = None
-        if numba is not None:
-            fns = _build(numba)
-    _CACHE.append(fns)
-    return fns
+    from corexy_sim.solvers import load_compiled
+    compiled = load_compiled()
+    numba = getattr(compiled, 'numba', None)
+    _CACHE.append(_build(numba) if numba is not None else None)
+    return _CACHE[0]
 
 
 def _build(numba):
