@@ -29,7 +29,7 @@ over a row template does it all.  numba is reached through
 """
 
 import math
-from typing import Sequence, Union
+from typing import Any, Sequence, Union
 
 import numpy as np
 
@@ -55,6 +55,21 @@ def format_rows(columns: Sequence[Cell], kinds: Sequence[str]) -> str:
         raise ValueError('at least one column must be an array')
     if _compiled() is None:
         return format_percent(columns, kinds)
+    return bytes(_format_compiled(columns, kinds, n)).decode('utf-8')
+
+
+def format_rows_bytes(columns: Sequence[Cell], kinds: Sequence[str]) -> Any:
+    """
+    Return :func:`format_rows`'s lines UTF-8 encoded, as a buffer (bytes or a uint8 array).
+
+    :param columns: as :func:`format_rows`
+    :param kinds: as :func:`format_rows`
+    """
+    n = next((len(c) for c in columns if not isinstance(c, str)), None)
+    if n is None:
+        raise ValueError('at least one column must be an array')
+    if _compiled() is None:
+        return format_percent(columns, kinds).encode('utf-8')
     return _format_compiled(columns, kinds, n)
 
 
@@ -108,9 +123,8 @@ def _format_compiled(columns, kinds, n) -> str:
     for j, col in enumerate(bools):
         bool_table[:, j] = col != 0
     width = 24 * len(floats) + 2 * len(kinds) + int(const_len.sum()) + 1
-    out = write_rows(mant, expo, special, fallback, lengths, kind_codes, const_bytes,
-                     const_len, bool_table, width)
-    return out.tobytes().decode('ascii')
+    return write_rows(mant, expo, special, fallback, lengths, kind_codes, const_bytes,
+                      const_len, bool_table, width)
 
 
 _CACHE = []

@@ -38,8 +38,9 @@ import tempfile
 from typing import Callable, Iterable, Iterator, Optional, Sequence
 
 from corexy_sim.errors import require
-from corexy_sim.offline.runner import (CHUNK, Collector, CsvSink, MIN_CSV_ROW_BYTES, PLOT_ROWS,
-                                       Progress, step_count, stream)
+from corexy_sim.offline.runner import (CHUNK, Collector, COMPILED_MIN_STEPS, CsvSink,
+                                       MIN_CSV_ROW_BYTES, PLOT_ROWS, Progress, step_count,
+                                       stream)
 from corexy_sim.offline.scenario import Scenario
 
 #: The signals that end a run cleanly: exit status 128 + number (129, 130, 143).
@@ -326,7 +327,8 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
             plot_rows = Collector(stride=max(1, n // PLOT_ROWS), last=n - 1)
             sinks.append(plot_rows)
         try:
-            with CsvSink(os.path.join(tmp, 'trajectory.csv')) as csv_sink:
+            with CsvSink(os.path.join(tmp, 'trajectory.csv'),
+                         compiled=n >= COMPILED_MIN_STEPS) as csv_sink:
                 sinks.insert(0, csv_sink)
                 chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,

@@ -64,6 +64,12 @@ PLOT_ROWS = 20000
 CHUNK = 4096
 #: Memory a collected trajectory takes per step [bytes] (the row tuple, then columns).
 COLLECT_BYTES_PER_STEP = 400
+#: Runs of at least this many steps step with ``CoreXYDevice.run`` (compiled) and
+#: write the CSV with the compiled formatter; shorter ones step in a Python loop
+#: and format with ``%``.  Both give the same bits and the same text; loading numba
+#: and the cached kernels costs about as much CPU as 100 000 interpreted steps
+#: (bench/offline_run.py), and a short run never compiles anything.
+COMPILED_MIN_STEPS = 100_000
 
 #: Fields read off the device every step (flags decode into the stuck_* columns).
 _PER_STEP = ('t', 'x', 'y', 'dx', 'dy', 'v1', 'v2', 'i1', 'i2', 'flags', 'tau_x', 'tau_y',
@@ -140,14 +146,17 @@ class CsvSink:
 
     :param path: the file to create
     :param digits: significant digits of the float columns
+    :param compiled: use the compiled formatter (where numba is there)
     """
 
-    def __init__(self, path: str, digits: int = 12):
+    def __init__(self, path: str, digits: int = 12, compiled: bool = True):
         self.fmt = f'%.{digits}g'
         self.digits = digits
+        self.compiled = compiled
         self.rows = 0
-        self._file = open(path, 'w', newline='', encoding='utf-8')
-        self._file.write(','.join(COLUMNS) + '\n')
+        # Binary: the compiled formatter's bytes go out as they are.
+        self._file = open(path, 'wb')
+        self._file.write((','.join(COLUMNS) + '\n').encode('ascii'))
 
     def __call__(self, start: int, cols: Dict[str, np.ndarray]) -> None:
         """Append one chunk of rows (columns of equal length)."""
@@ -168,11 +177,11 @@ class CsvSink:
             else:
                 cells.append(col)
                 kinds.append('float')
-        if self.digits == csvformat.DIGITS:
-            text = csvformat.format_rows(cells, kinds)
+        if self.digits == csvformat.DIGITS and self.compiled:
+            data = csvformat.format_rows_bytes(cells, kinds)
         else:
-            text = csvformat.format_percent(cells, kinds, self.fmt)
-        self._file.write(text)
+            data = csvformat.format_percent(cells, kinds, self.fmt).encode('utf-8')
+        self._file.write(data)
         self.rows += n
 
     def close(self) -> None:
@@ -267,13 +276,15 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
     t0 = device.t
     observers = tuple(observers)
     states = any(getattr(sink, 'needs_states', False) for sink in sinks)
+    compiled = n >= COMPILED_MIN_STEPS
     chunk = max(1, int(chunk))
     done = 0
     while done < n:
         end = min(n, done + chunk)
         times = t0 + tau * np.arange(done, end)
         volts = _sample(signal, times)
-        cols = step_chunk(device, volts, states=states, observers=observers, times=times)
+        cols = step_chunk(device, volts, states=states, observers=observers, times=times,
+                          compiled=compiled)
         for sink in sinks:
             sink(done, cols)
         done = end
@@ -284,26 +295,28 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
 
 def step_chunk(device: CoreXYDevice, volts: np.ndarray, states: bool = False,
                observers: Sequence[Observer] = (),
-               times: Optional[np.ndarray] = None) -> Dict[str, np.ndarray]:
+               times: Optional[np.ndarray] = None,
+               compiled: bool = True) -> Dict[str, np.ndarray]:
     """
     Advance ``device`` by one step per row of ``volts``; return the rows as columns.
 
-    Uses ``device.run(volts)`` (one compiled call) where the device has it and no
-    observer needs to see every step; else a loop over ``device.step``.  Both
-    give the same bits.
+    Uses ``device.run(volts)`` (one compiled call) where the device has it, no
+    observer needs to see every step and ``compiled`` is set; else a loop over
+    ``device.step``.  Both give the same bits.
 
     :param device: the machine (stepped in place)
     :param volts: finite voltage commands [V], shape (n, 2)
     :param states: also return every :class:`~corexy_sim.device.DeviceState` field
     :param observers: each called with the device after every step
     :param times: the start time of each step [s], shape (n,), for error messages
+    :param compiled: use ``device.run`` where there is one
     :returns: {column: array (n,)}: the :data:`COLUMNS` (``vx``, ``vy`` are ``dx``,
         ``dy``), and with ``states`` the state fields
     :raises RunError: if a step would leave a non-finite state
     """
     volts = np.asarray(volts, dtype=float).reshape(-1, 2)
     run = getattr(device, 'run', None)
-    if run is not None and not observers:
+    if run is not None and compiled and not observers:
         try:
             traj = run(volts)
         except InputError as e:
@@ -346,7 +359,7 @@ def _trajectory_columns(traj: Any, states: bool) -> Dict[str, np.ndarray]:
     return cols
 
 
-def _sample(signal, times: np.ndarray) -> list:
+def _sample(signal, times: np.ndarray) -> np.ndarray:
     if hasattr(signal, 'sample'):
         with np.errstate(over='ignore', invalid='ignore'):
             volts = np.asarray(signal.sample(times), dtype=float).reshape(len(times), 2)
@@ -358,7 +371,7 @@ def _sample(signal, times: np.ndarray) -> list:
         k = int(np.argmax(bad))
         raise RunError('input', f'at t = {times[k]!r} s the signal gives (v1, v2) = '
                        f'{tuple(volts[k].tolist())!r} V: must be finite')
-    return volts.tolist()
+    return volts
 
 
 def run(device: CoreXYDevice, signal: Signal, duration: float,

@@ -62,11 +62,16 @@ class _Untemplated(bag.ProbedEncoder):
         self.ok = False
 
 
-@pytest.mark.parametrize('chunk, templated', [(7, True), (4096, True), (500, False)])
+@pytest.mark.parametrize('chunk, templated, compiled', [(7, True, True), (4096, True, False),
+                                                        (500, False, True)])
 def test_bag_and_csv_of_a_chunked_run_equal_the_step_loop(tmp_path, monkeypatch, chunk,
-                                                          templated):
+                                                          templated, compiled):
     if not templated:
         monkeypatch.setattr(bag, 'ProbedEncoder', _Untemplated)
+    # compiled: device.run and the compiled CSV formatter, as for a long run.
+    least = 0 if compiled else 10 ** 9
+    monkeypatch.setattr(runner, 'COMPILED_MIN_STEPS', least)
+    monkeypatch.setattr(output, 'COMPILED_MIN_STEPS', least)
     scen = scenario.from_dict({'duration': STEPS * 1e-3, 'solver': 'zoh',
                                'input': {'constant': {'v1': 1.0, 'v2': 0.0}}})
     scen.signal = volts
