@@ -24,13 +24,13 @@ the baseline (``--baseline REV``, default ``main``, extracted with
 ``git archive`` into a temporary folder; ``--baseline none`` skips it; not run
 for the 1 h case), warm cache: the 60 s cases run once untimed first, then
 ``--repeat`` times interleaved (this tree, baseline, ...), the longer ones
-once; the best wall time counts.  Prints per
-case the wall time, the CPU time (user + sys of the child, from ``wait4``), the
-peak RSS, the speed as a multiple of real time and the ratio to the baseline,
-and the machine with its load average.  ``--cold`` also times a first run with
-an empty numba cache (``NUMBA_CACHE_DIR`` a new folder): what a newcomer's
-first call costs.  ``--json FILE`` writes the results.  Not a test: the
-numbers depend on the machine and its load.
+once; the best wall time counts.  Prints per case the wall time, the CPU time
+(user + sys of the child, from ``wait4``), the peak RSS, the speed as a
+multiple of real time and the ratio to the baseline, and the machine with its
+load average.  ``--cold`` also times a 200 s run (long enough for the compiled
+path) with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder) and again
+with that cache filled: what a newcomer's first call costs.  ``--json FILE``
+writes the results.  Not a test: the numbers depend on the machine and its load.
 """
 
 import argparse
@@ -52,6 +52,8 @@ SCENARIO = {'description': 'circle input, 3 V, 0.5 Hz', 'input': {
 CASES = ((60.0, False, 100.0), (60.0, True, 60.0), (600.0, False, 300.0), (600.0, True, 150.0))
 LONG = ((3600.0, True, 120.0),)
 QUICK = ((2.0, False, None), (2.0, True, None))
+#: The newcomer's case (--cold): 200 000 steps, past the runner's compiled threshold.
+COLD_DURATION = 200.0
 
 
 def extract(rev: str, work: str) -> str:
@@ -144,14 +146,16 @@ def main() -> None:
                       f'load average {tuple(round(x, 2) for x in os.getloadavg())}',
                       flush=True)
         if args.cold:
-            path = os.path.join(work, '60.yaml')
+            # Long enough to take the compiled path (runner.COMPILED_MIN_STEPS).
+            path = os.path.join(work, 'cold.yaml')
             with open(path, 'w', encoding='utf-8') as f:
-                yaml.safe_dump(dict(SCENARIO, duration=60.0), f)
+                yaml.safe_dump(dict(SCENARIO, duration=COLD_DURATION), f)
             cache = tempfile.mkdtemp(dir=work)
             cold = run_once(str(ROOT), path, out, False, {'NUMBA_CACHE_DIR': cache})
             warm = run_once(str(ROOT), path, out, False, {'NUMBA_CACHE_DIR': cache})
             results['cold'] = {'cold': cold, 'warm': warm}
-            print(f'60 s CSV only, empty numba cache: wall {cold["wall_s"]:.2f} s, CPU '
+            print(f'{COLD_DURATION:g} s CSV only, empty numba cache: wall {cold["wall_s"]:.2f} s, '
+                  f'CPU '
                   f'{cold["cpu_s"]:.2f} s; the next run (cache filled): wall '
                   f'{warm["wall_s"]:.2f} s, CPU {warm["cpu_s"]:.2f} s', flush=True)
     print('load average at the end: ' + str(tuple(round(x, 2) for x in os.getloadavg())))

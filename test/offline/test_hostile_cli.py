@@ -32,9 +32,9 @@ import subprocess
 import sys
 import time
 
+from corexy_sim import cli
 from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
-from corexy_sim import cli
 from corexy_sim.offline import runner
 from corexy_sim.solvers import SOLVERS
 from hypothesis import given, HealthCheck, settings

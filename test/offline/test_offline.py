@@ -17,9 +17,9 @@
 import json
 import os
 
+from corexy_sim import cli
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim import cli
 from corexy_sim.offline import runner
 from corexy_sim.offline import scenario
 from corexy_sim.offline import signals
