@@ -26,8 +26,9 @@ from typing import Callable, Optional, Sequence
 
 from corexy_sim.errors import require
 from corexy_sim.offline.output import check_out, StagedFolder
-from corexy_sim.offline.runner import (CHUNK, Collector, CsvSink, MIN_CSV_ROW_BYTES, PLOT_ROWS,
-                                       Progress, step_count, stream)
+from corexy_sim.offline.runner import (CHUNK, Collector, COMPILED_MIN_STEPS, CsvSink,
+                                       MIN_CSV_ROW_BYTES, PLOT_ROWS, Progress, step_count,
+                                       stream)
 from corexy_sim.offline.scenario import Scenario
 
 
@@ -86,22 +87,23 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
     with StagedFolder(real) as tmp:
         with open(os.path.join(tmp, 'scenario.yaml'), 'w', encoding='utf-8') as f:
             yaml.safe_dump(scen.to_dict(), f, sort_keys=False)
-        observers, sinks = [], []
+        sinks = []
         recorder = None
         if bag:
             recorder = BagRecorder(os.path.join(tmp, 'bag'), scen.params).start()
-            observers.append(recorder)
+            sinks.append(recorder)
             files.append('bag')
         plot_rows = None
         if plot:
             plot_rows = Collector(stride=max(1, n // PLOT_ROWS), last=n - 1)
             sinks.append(plot_rows)
         try:
-            with CsvSink(os.path.join(tmp, 'trajectory.csv')) as csv_sink:
+            with CsvSink(os.path.join(tmp, 'trajectory.csv'),
+                         compiled=n >= COMPILED_MIN_STEPS) as csv_sink:
                 sinks.insert(0, csv_sink)
                 chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
-                       progress=progress, observers=observers, chunk=chunk)
+                       progress=progress, chunk=chunk)
         except BaseException:
             if recorder is not None:
                 recorder.close()
