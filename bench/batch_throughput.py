@@ -15,12 +15,15 @@
 """
 Batch throughput: device-steps per second of BatchDevices against mujoco.rollout.
 
-Every device gets a circle input of its own amplitude (0.5-3 V) and phase, so
-at each step some devices stick and some slide.  ``mujoco.rollout`` runs the
-same machine (:mod:`mujoco_model`, static frictionloss, noslip on) from the
-same initial state with the same controls, with one ``MjData`` per CPU
-(nthread = nproc) and a persistent thread pool; its output arrays are
-allocated outside the timing.
+Every device gets a circle input of its own amplitude (0.5-3 V) and phase, so at
+each step some devices stick and some slide. BatchDevices advances all the steps in
+one ``run`` call (the compiled kernels, a ``prange`` over devices);
+``batch_zoh_step`` is the same with one ``step`` call per time step (the per-call
+cost at small N). A warm-up call loads the compiled code first. ``mujoco.rollout``
+runs the same machine (:mod:`mujoco_model`, static frictionloss, noslip on) from the
+same initial state with the same controls, with one ``MjData`` per CPU (nthread =
+nproc) and a persistent thread pool; its output arrays are allocated outside the
+timing.
 """
 
 import os
@@ -33,12 +36,24 @@ import numpy as np
 
 NOSLIP = 10
 #: Fleet sizes and steps per timed run (full mode).
-SIZES = {1: 2000, 100: 1000, 10000: 100}
-QUICK_SIZES = {1: 50, 100: 20, 10000: 2}
+SIZES = {1: 20000, 100: 5000, 10000: 200}
+QUICK_SIZES = {1: 200, 100: 20, 10000: 2}
 
 
 def _batch_run(n, solver, voltages):
     batch = BatchDevices(CoreXYParams(), n=n, solver=solver)
+    batch.run(voltages[:2])                 # warm-up: load (or compile) the kernel
+
+    def run():
+        batch.reset()
+        batch.run(voltages)
+        return n * voltages.shape[0]
+    return run
+
+
+def _batch_steps(n, solver, voltages):
+    batch = BatchDevices(CoreXYParams(), n=n, solver=solver)
+    batch.step(voltages[0])
 
     def run():
         batch.reset()
@@ -87,7 +102,8 @@ def run(quick: bool = False) -> dict:
         voltages = fleet_voltages(n, steps)
         runs = {'batch_zoh': _batch_run(n, 'zoh', voltages),
                 'batch_exact': _batch_run(n, 'exact', voltages),
-                'batch_article': _batch_run(n, 'article', voltages)}
+                'batch_article': _batch_run(n, 'article', voltages),
+                'batch_zoh_step': _batch_steps(n, 'zoh', voltages[:max(2, steps // 10)])}
         rollout_state = None
         if have_mujoco:
             runs['mujoco_rollout'], rollout_state = _rollout_run(n, voltages, nthread)

@@ -36,6 +36,8 @@ import time
 import accuracy
 import batch_throughput
 from bench_util import fmt, machine, machine_line, ratio, ROOT
+import compile_time
+import device_run
 import mujoco_model
 import realtime_loop
 import single_step
@@ -93,8 +95,9 @@ def time_step_table(res):
 def batch_table(res):
     """Return the batch throughput table (Markdown lines)."""
     lines = ['| devices N | steps | BatchDevices zoh | BatchDevices exact | '
-             f'BatchDevices article | mujoco.rollout (nthread {res["nthread"]}) |',
-             '|---|---|---|---|---|---|']
+             f'BatchDevices article | mujoco.rollout (nthread {res["nthread"]}) | '
+             'zoh, one step() call per step |',
+             '|---|---|---|---|---|---|---|']
     for n, r in res['sizes'].items():
         ro = r.get('mujoco_rollout')
         base = ro['steps_per_s'] if ro else None
@@ -104,7 +107,37 @@ def batch_table(res):
             return text + (f' ({fmt(ratio(t["steps_per_s"], base))}x)' if base else '')
         lines.append(f'| {n} | {r["steps"]} | {cell(r["batch_zoh"])} | '
                      f'{cell(r["batch_exact"])} | {cell(r["batch_article"])} | '
-                     + (f'{fmt(base / 1e6)} M/s (1x) |' if ro else 'not installed |'))
+                     + (f'{fmt(base / 1e6)} M/s (1x) |' if ro else 'not installed |')
+                     + (f' {cell(r["batch_zoh_step"])} |' if 'batch_zoh_step' in r else ' |'))
+    return lines
+
+
+def device_run_table(res):
+    """Return the device.run table (Markdown lines)."""
+    lines = ['| solver | run(), one call | Python loop of step() + snapshot() | '
+             'Python loop of step() alone | speed-up vs each | same bits |',
+             '|---|---|---|---|---|---|']
+    for solver, r in res['solvers'].items():
+        lines.append(f'| {solver} | {fmt(r["run"]["us_per_step"])} us/step | '
+                     f'{fmt(r["python_loop_snapshot"]["us_per_step"])} us/step | '
+                     f'{fmt(r["python_loop_step_only"]["us_per_step"])} us/step | '
+                     f'{fmt(r["speedup_vs_snapshot_loop"])}x / '
+                     f'{fmt(r["speedup_vs_step_loop"])}x | '
+                     f'{"yes" if r["same_final_state"] else "**no**"} |')
+    return lines
+
+
+def compile_table(res):
+    """Return the compile / cache-load table (Markdown lines)."""
+    if 'solvers' not in res:
+        return [res.get('skipped', 'not measured')]
+    lines = ['| solver | first call, empty cache (compile) | first call, later process '
+             '(cache load) | import of corexy_sim + numba | load average (1 min) |',
+             '|---|---|---|---|---|']
+    for solver, r in res['solvers'].items():
+        lines.append(f'| {solver} | {fmt(r["compile"]["first_call_s"])} s | '
+                     f'{fmt(r["cache_load"]["first_call_s"] * 1e3)} ms | '
+                     f'{fmt(r["cache_load"]["import_s"])} s | {fmt(r["load_average"][0])} |')
     return lines
 
 
@@ -189,14 +222,23 @@ def goals(results):
                      worst_plain >= 1.0 and worst_art >= 1.0))
     else:
         rows.append(('single-device step no slower than mj_step', 'mujoco not installed', None))
-    big = results['batch']['sizes'].get('10000')
-    if big and 'mujoco_rollout' in big:
-        r_ex = ratio(big['batch_exact']['steps_per_s'], big['mujoco_rollout']['steps_per_s'])
-        r_ar = ratio(big['batch_article']['steps_per_s'], big['mujoco_rollout']['steps_per_s'])
-        rows.append(('batch at N = 10 000 at least 20x mujoco.rollout',
-                     f'exact {fmt(r_ex)}x, article {fmt(r_ar)}x', r_ex >= 20.0 and r_ar >= 20.0))
-    else:
-        rows.append(('batch at N = 10 000 at least 20x mujoco.rollout', 'not measured', None))
+    for n, goal in (('10000', 50.0), ('100', 20.0), ('1', 1.0)):
+        res = results['batch']['sizes'].get(n)
+        name = f'batch at N = {int(n):,} at least {fmt(goal)}x mujoco.rollout'.replace(',', ' ')
+        if res and 'mujoco_rollout' in res:
+            base = res['mujoco_rollout']['steps_per_s']
+            got = {s: ratio(res[f'batch_{s}']['steps_per_s'], base)
+                   for s in ('zoh', 'exact', 'article')}
+            rows.append((name, ', '.join(f'{s} {fmt(r)}x' for s, r in got.items()),
+                         min(got.values()) >= goal))
+        else:
+            rows.append((name, 'not measured', None))
+    dr = results.get('device_run')
+    if dr:
+        worst = min(r['speedup_vs_step_loop'] for r in dr['solvers'].values())
+        rows.append((f'device.run of {dr["steps"]} steps at least 30x the same step() loop',
+                     ', '.join(f'{s} {fmt(r["speedup_vs_step_loop"])}x'
+                               for s, r in dr['solvers'].items()), worst >= 30.0))
     rt = results['realtime']
     if 'runs' in rt:
         r = rt['runs'][0]
@@ -221,11 +263,16 @@ WHY = {
         'compiled code behind one Python call, so the interpreter overhead of each decides, '
         'and the margin is within the noise of this shared machine.'),
     'batch at N': (
-        'batch: a BatchDevices step is some 40 to 60 numpy calls over arrays of N (the '
-        'devices not settled by the free sector or the origin go through the line tests, '
-        'the rare rest through a full enumeration); `mujoco.rollout` runs compiled '
-        '`mj_step` on every core. 20x would need a few tens of ns per device-step from '
-        'numpy on this machine.'),
+        'batch: BatchDevices runs the compiled kernels over the 2 cores (a prange over '
+        'devices), as `mujoco.rollout` does; the ratio is then set by the work of a step '
+        '(a few dozen flops and up to six exponentials per zoh step against the '
+        'constraint solver of mj_step) and, at small N, by the call and thread-pool cost, '
+        'which on this shared, oversubscribed machine (load average far above nproc) dominates '
+        'short runs.'),
+    'device.run': (
+        'device.run: the compiled loop costs tens of ns per step; a call also builds the '
+        'Trajectory (39 arrays of n) and on this oversubscribed machine waits for a core, '
+        'so the ratio against the interpreted loop is what the shared machine allows.'),
 }
 
 
@@ -260,11 +307,28 @@ def markdown(results, figure=None, heading='##'):
     out += [''] + verification_lines(ss['verification'])
     bt = results['batch']
     out += ['', f'{heading}# Batch throughput', '',
-            'Device-steps per second of `BatchDevices` (numpy, one process) against '
+            'Device-steps per second of `BatchDevices` (the compiled kernels, one `run` '
+            'call over all the steps, a prange over the devices) against '
             f'`mujoco.rollout` of the same machine (noslip {bt["noslip_iterations"]}, '
             f'{bt["nthread"]} threads), best of {bt["repeats"]}; circle inputs of random '
             'amplitude and phase. In brackets: ratio to mujoco.rollout.', '']
     out += batch_table(bt)
+    dr = results.get('device_run')
+    if dr:
+        out += ['', f'{heading}# One device, many steps: device.run', '',
+                f'`CoreXYDevice.run(voltages)` of {dr["steps"]} steps (the circle input, 3 V, '
+                '0.5 Hz) in one call, against the same steps from a Python loop of `step()` '
+                '(keeping every `snapshot()`, which is what `run` returns, and keeping '
+                f'nothing), best of {dr["repeats"]}; a warm-up call loads the compiled code '
+                'first. "same bits": the final states agree exactly.', '']
+        out += device_run_table(dr)
+    ct = results.get('compile_time')
+    if ct:
+        out += ['', f'{heading}# Compilation and cache', '',
+                'The first `run` of a solver in a process with an empty numba cache compiles '
+                'its driver; later processes load it from the cache (`bench/compile_time.py`, '
+                'each in a fresh process). Absolute figures on the shared machine.', '']
+        out += compile_table(ct)
     out += ['', f'{heading}# Coarse steps: T = 10 ms against T = 1 ms', '',
             'The zoh solver integrates each held step exactly, so for an input that is '
             'piecewise constant on a 10 ms grid a run at T = 10 ms gives the states of a run '
@@ -366,6 +430,7 @@ def main(argv=None) -> int:
                'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
                'mujoco_installed': mujoco_model.available()}
     for key, module in (('single_step', single_step), ('batch', batch_throughput),
+                        ('device_run', device_run), ('compile_time', compile_time),
                         ('time_step', time_step), ('realtime', realtime_loop),
                         ('accuracy', accuracy)):
         t = time.time()

@@ -330,7 +330,7 @@ def _drive(solver, table, index, v, state, flags, saturated, hist, rec, codes, b
         return
     if not _warned:
         _warned.append(True)
-        warnings.warn(_INTERPRETED_WARNING, RuntimeWarning, stacklevel=3)
+        warnings.warn(_INTERPRETED_WARNING, RuntimeWarning, stacklevel=4)
     run_interpreted(solver.kernel, table, index, v, state, flags, saturated, hist, rec, codes,
                     bad)
 

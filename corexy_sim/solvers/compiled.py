@@ -17,15 +17,15 @@
 The solvers compiled: numba drivers around the same scalar steps (the one numba import).
 
 Loaded on first use by :func:`corexy_sim.solvers.load_compiled` (never by the
-device's step, so the ROS node never imports numba).  Every function marked
+device's step, so the ROS node never imports numba). Every function marked
 :func:`corexy_sim.solvers.common.kernel` is registered with
-``numba.extending.register_jitable``: interpreted callers keep the Python
-function, compiled ones get it compiled (nopython, no fastmath).  One driver per
-solver (``njit(parallel=True, cache=True)``) runs
+``numba.extending.register_jitable``: interpreted callers keep the Python function,
+compiled ones get it compiled (nopython, no fastmath). One driver per solver
+(``njit(parallel=True, cache=True)``) runs
 :func:`corexy_sim.solvers.drive.advance_device` for every device in a ``prange``
-loop; a driver is cached on disk, keyed by numba on this file's contents, and by
-:class:`_KernelSourcesLocator` on every kernel source besides (an edited solver
-never loads a stale cache).
+loop (one device: outside it); a driver is cached on disk, keyed by numba
+on this file's contents, and by :class:`_KernelSourcesLocator` on every kernel
+source besides (an edited solver never loads a stale cache).
 """
 
 import hashlib
@@ -105,9 +105,18 @@ _zoh, _exact, _article = zoh.step_kernel, exact.step_kernel, article.step_kernel
 _OPTIONS = {'cache': True, 'parallel': True, 'nogil': True}
 
 
+# One driver per solver, because numba caches a function per source function: a
+# step passed in as an argument could not be cached.  A single device (a batch of
+# one, CoreXYDevice.run) runs outside the prange: waking the thread pool costs more
+# than it brings there, and one function per solver compiles once for both uses.
+
 @numba.njit(**_OPTIONS)
 def run_zoh(table, index, volts, state, flags, saturated, hist, rec, codes, bad):
     """Advance every device with zoh (see :func:`corexy_sim.solvers.drive.advance_device`)."""
+    if index.shape[0] == 1:
+        bad[0] = _advance(_zoh, table[index[0]], volts, 0, state, flags, saturated, hist, rec,
+                          codes)
+        return
     for i in numba.prange(index.shape[0]):
         bad[i] = _advance(_zoh, table[index[i]], volts, i, state, flags, saturated, hist, rec,
                           codes)
@@ -116,6 +125,10 @@ def run_zoh(table, index, volts, state, flags, saturated, hist, rec, codes, bad)
 @numba.njit(**_OPTIONS)
 def run_exact(table, index, volts, state, flags, saturated, hist, rec, codes, bad):
     """Advance every device with exact (see :func:`corexy_sim.solvers.drive.advance_device`)."""
+    if index.shape[0] == 1:
+        bad[0] = _advance(_exact, table[index[0]], volts, 0, state, flags, saturated, hist, rec,
+                          codes)
+        return
     for i in numba.prange(index.shape[0]):
         bad[i] = _advance(_exact, table[index[i]], volts, i, state, flags, saturated, hist, rec,
                           codes)
@@ -124,6 +137,10 @@ def run_exact(table, index, volts, state, flags, saturated, hist, rec, codes, ba
 @numba.njit(**_OPTIONS)
 def run_article(table, index, volts, state, flags, saturated, hist, rec, codes, bad):
     """Advance every device with article (see :func:`corexy_sim.solvers.drive.advance_device`)."""
+    if index.shape[0] == 1:
+        bad[0] = _advance(_article, table[index[0]], volts, 0, state, flags, saturated, hist,
+                          rec, codes)
+        return
     for i in numba.prange(index.shape[0]):
         bad[i] = _advance(_article, table[index[i]], volts, i, state, flags, saturated, hist,
                           rec, codes)

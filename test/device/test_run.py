@@ -171,3 +171,67 @@ def test_batch_run_errors_leave_the_batch_as_it_was():
     assert batch.step_count == ref.step_count
     np.testing.assert_array_equal(batch.x, ref.x)
     np.testing.assert_array_equal(batch.dx, ref.dx)
+
+
+_INTERPRETED = """
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, 'test/device')
+from test_run import _hostile, _params
+from corexy_sim import BatchDevices
+from corexy_sim.batch import RECORDABLE
+from corexy_sim.solvers import load_compiled
+assert load_compiled() is None
+rng = np.random.default_rng(21)
+params = [_params(rng) for _ in range(3)]
+v = np.stack([_hostile(rng, 400) for _ in range(3)], axis=1)
+for solver in ('zoh', 'exact', 'article'):
+    rec = BatchDevices(params, solver=solver).run(v, record=RECORDABLE)
+    print(solver, hashlib.sha256(b''.join(rec[n].tobytes() for n in RECORDABLE)).hexdigest())
+"""
+
+
+def test_interpreted_batch_gives_the_compiled_bits():
+    # COREXY_SIM_JIT=0: the same kernels and loop, uncompiled (what a machine without
+    # numba runs), against the compiled ones in this process.
+    import hashlib
+    import os
+    import pathlib
+    import subprocess
+    import sys
+    from corexy_sim.solvers import load_compiled
+    if load_compiled() is None:
+        pytest.skip('numba is not installed: nothing compiled to compare with')
+    root = pathlib.Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, '-W', 'ignore', '-c', _INTERPRETED], cwd=root,
+                         env=dict(os.environ, COREXY_SIM_JIT='0'), capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    interpreted = dict(line.split() for line in out.stdout.strip().splitlines())
+    rng = np.random.default_rng(21)
+    params = [_params(rng) for _ in range(3)]
+    v = np.stack([_hostile(rng, 400) for _ in range(3)], axis=1)
+    for solver in SOLVERS:
+        rec = BatchDevices(params, solver=solver).run(v, record=RECORDABLE)
+        digest = hashlib.sha256(b''.join(rec[n].tobytes() for n in RECORDABLE)).hexdigest()
+        assert interpreted[solver] == digest, solver
+
+
+def test_the_cache_stamp_covers_every_kernel_source():
+    # numba keys a cached driver on its own file; every file holding a kernel must join
+    # the stamp, or an edited solver would load stale compiled code.
+    import inspect
+    import pathlib
+    from corexy_sim.solvers import common, load_compiled
+    compiled = load_compiled()
+    if compiled is None:
+        pytest.skip('numba is not installed')
+    files = {pathlib.Path(inspect.getfile(f)).resolve() for f in common.KERNELS}
+    assert files <= {p.resolve() for p in compiled._SOURCES}, files
+    from numba.core.caching import CacheImpl
+    locator = CacheImpl._locator_classes[0]
+    assert locator.__name__ == '_KernelSourcesLocator'
+    found = locator.from_function(compiled.run_zoh.py_func, compiled.__file__)
+    assert found is not None and found.get_source_stamp()[1] == compiled._sources_digest()
+    # Other files keep numba's own locators.
+    assert locator.from_function(test_run_in_chunks_equals_one_run, __file__) is None
