@@ -455,7 +455,7 @@ class CoreXYDevice:
         out = {
             't': self._t_base + np.arange(start + 1, start + n + 1) * c.time_step,
             'step_count': np.arange(first_count, first_count + n, dtype=np.int64),
-            'v1_command': v[:, 0].copy(), 'v2_command': v[:, 1].copy(),
+            'v1_command': v[:, 0], 'v2_command': v[:, 1],
             'omega_1': (cols['dx'] + cols['dy']) / r, 'omega_2': (cols['dx'] - cols['dy']) / r,
             'motor_torque_1': kt * cols['i1'], 'motor_torque_2': kt * cols['i2'],
             'force_x': cols['tau_x'] / r, 'force_y': cols['tau_y'] / r,
@@ -468,9 +468,10 @@ class CoreXYDevice:
                           (STUCK_W, 'stuck_w'), (AT_X_MIN, 'at_x_min'), (AT_X_MAX, 'at_x_max'),
                           (AT_Y_MIN, 'at_y_min'), (AT_Y_MAX, 'at_y_max')):
             out[name] = (fl & bit) != 0
+        # The rest are the recorded rows themselves (views of one fresh block, no copy).
         for name in _STATE_FIELDS:
             if name not in out:
-                out[name] = cols[name].copy()
+                out[name] = cols[name]
         return Trajectory(**out)
 
     def _run_interpreted(self, v: np.ndarray) -> Trajectory:
