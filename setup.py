@@ -42,7 +42,11 @@ setup(
         'offline': ['pyyaml', 'rosbags>=0.10', 'matplotlib'],
         # The peers the benchmarks compare against (bench/run_all.py).
         'bench': ['mujoco', 'matplotlib'],
+        # corexy-sim sweep: Dask for the tasks, pyarrow for the Parquet results (the spec
+        # is YAML, the heatmaps matplotlib).
+        'sweep': ['dask[distributed]', 'pyarrow', 'pyyaml', 'matplotlib'],
         'test': ['pytest', 'hypothesis', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib',
+                 'dask[distributed]', 'pyarrow',
                  'flake8', 'flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',
                  'flake8-comprehensions', 'flake8-deprecated', 'flake8-docstrings',
                  'flake8-import-order', 'flake8-quotes', 'pydocstyle'],

@@ -20,6 +20,7 @@ Commands::
     corexy-sim run SCENARIO.yaml --out DIR [--bag] [--plot] [--force]
     corexy-sim dead-zone [--params FILE] [--set NAME=VALUE ...] [--format json|text]
     corexy-sim figures --out DIR [--dpi N] [--force]
+    corexy-sim sweep SPEC.yaml --out DIR [--scheduler ADDRESS | --workers N] [--resume]
 
 Exit status (:data:`EXIT_STATUS`): 0 on success; 1 if an optional library (the
 ``offline`` extra) is missing; 2 for any bad input (command line, scenario,
@@ -77,6 +78,9 @@ dead zone, run offline without ROS.
       the dead zone of a parameter set (article's bounds and the exact octagon)
   corexy-sim figures --out figures
       every experiment of the article's Figs. 4-10 as PNGs
+  corexy-sim sweep study.yaml --out runs/study
+      a family of runs over parameter grids and random draws, on Dask:
+      DIR/results.parquet (one row per run), summary.md, heatmaps
 
 Units are SI throughout (m, s, V, A, N, N m).  Run 'corexy-sim COMMAND --help'
 for each command's options.
@@ -359,6 +363,55 @@ def cmd_figures(args) -> int:
     return EXIT_OK
 
 
+# -- sweep ------------------------------------------------------------------------------
+
+def cmd_sweep(args) -> int:
+    """Run a sweep spec on Dask into an output folder (:mod:`corexy_sim.sweep`)."""
+    from corexy_sim.sweep import load, run_sweep
+    plan = load(args.spec)
+    log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    try:
+        run_sweep(plan, args.out, scheduler=args.scheduler, workers=args.workers,
+                  resume=args.resume, chunk_size=args.chunk_size,
+                  connect_timeout=args.connect_timeout, log=log)
+    except (Terminated, KeyboardInterrupt) as e:
+        # The finished chunks are on disk: say how to finish, not 'nothing was written'.
+        print(f'corexy-sim sweep: interrupted; the finished chunks are kept in {args.out}: '
+              f'run again with --resume to finish only what is missing', file=sys.stderr)
+        return getattr(e, 'exit_status', 130)
+    return EXIT_OK
+
+
+def _add_sweep_parser(sub) -> None:
+    from corexy_sim.sweep.engine import CONNECT_TIMEOUT
+    sw = sub.add_parser(
+        'sweep', help='run a family of runs (parameter grids, random draws) on Dask',
+        description='Run every run of a sweep spec (a base scenario, axes over parameters, '
+                    'the initial position and the input, combined as a grid or zipped) on '
+                    'Dask: an in-process LocalCluster by default, or a running scheduler. '
+                    'Writes DIR/results.parquet (one row per run: every axis, every metric, '
+                    'status and error), DIR/spec.yaml (expanded), DIR/summary.md and, for a '
+                    '2-D grid, DIR/heatmap_METRIC.png.  See the README section "Sweeps".')
+    sw.add_argument('spec', metavar='SPEC.yaml', help='the sweep spec')
+    sw.add_argument('--out', required=True, metavar='DIR',
+                    help='output folder (missing or empty; with --resume the interrupted one)')
+    where = sw.add_mutually_exclusive_group()
+    where.add_argument('--scheduler', metavar='ADDRESS',
+                       help='a running Dask scheduler, e.g. tcp://HOST:8786')
+    where.add_argument('--workers', type=int, metavar='N',
+                       help='worker processes of the in-process cluster (default: one per '
+                            'core; 0: run in this process without Dask)')
+    sw.add_argument('--resume', action='store_true',
+                    help='finish the sweep in DIR: run only the chunks it lacks')
+    sw.add_argument('--chunk-size', type=int, metavar='RUNS',
+                    help='runs per task (default: about 4 tasks per worker, at most 8192); '
+                         'the results do not depend on it')
+    sw.add_argument('--connect-timeout', type=float, default=CONNECT_TIMEOUT, metavar='S',
+                    help=f'seconds to wait for --scheduler (default {CONNECT_TIMEOUT:g})')
+    sw.add_argument('--quiet', '-q', action='store_true', help='no progress output')
+    sw.set_defaults(func=cmd_sweep)
+
+
 # -- entry point ------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -405,6 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help='replace an existing non-empty DIR whole (never merged)')
     fig.add_argument('--quiet', '-q', action='store_true', help='no progress output')
     fig.set_defaults(func=cmd_figures)
+    _add_sweep_parser(sub)
     return parser
 
 

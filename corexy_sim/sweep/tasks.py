@@ -1,0 +1,203 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+One chunk of a sweep: a range of runs stepped by one BatchDevices, metrics in place.
+
+This is what a Dask task runs (:func:`run_chunk`), and what the in-process path
+calls directly; it needs numpy and corexy_sim only.  A run whose values break a
+rule (a kinetic coefficient above the static one after a draw, an initial
+position beyond the travel limits, an input the signal refuses) is marked
+``invalid`` with the rule and left out of the batch; a run whose step would leave
+a non-finite state is found by splitting the batch and marked ``failed``.
+Devices never interact, so the other runs' numbers do not depend on which runs
+share their batch.
+"""
+
+from typing import Dict, List, Optional
+
+from corexy_sim.batch import BatchDevices
+from corexy_sim.errors import InputError, ParameterError
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.offline import signals
+from corexy_sim.solvers import get_solver
+from corexy_sim.sweep.metrics import Accumulator, REFERENCE_METRICS
+from corexy_sim.sweep.spec import Plan
+import numpy as np
+
+#: Voltage samples one chunk holds at once [floats] (inputs swept per run are
+#: sampled a block of steps at a time).
+VOLTAGE_BUDGET = 1 << 22
+
+STATUS_OK, STATUS_INVALID, STATUS_FAILED = 'ok', 'invalid', 'failed'
+
+
+def _input_signal(shape: str, args: dict):
+    return getattr(signals, shape)(**args)
+
+
+def reference_path(plan: Plan) -> np.ndarray:
+    """
+    Return the path of the run at the scenario's own values, shape (steps, 2) [m].
+
+    :param plan: the sweep
+    """
+    scen = plan.scenario
+    batch = BatchDevices([scen.params], solver=scen.solver, x=scen.x0, y=scen.y0)
+    signal = scen.signal
+    tau = scen.params.time_step
+    out = np.empty((plan.steps, 2))
+    block = 4096
+    for b0 in range(0, plan.steps, block):
+        b1 = min(plan.steps, b0 + block)
+        volts = signal.sample(tau * np.arange(b0, b1))
+        for k in range(b1 - b0):
+            batch.step(volts[k:k + 1])
+            out[b0 + k, 0] = batch.x[0]
+            out[b0 + k, 1] = batch.y[0]
+    return out
+
+
+def run_chunk(plan: Plan, start: int, stop: int,
+              reference: Optional[np.ndarray] = None) -> Dict[str, object]:
+    """
+    Run the sweep's runs start .. stop - 1 and return their rows as columns.
+
+    :param plan: the sweep
+    :param start: first run index
+    :param stop: one past the last
+    :param reference: :func:`reference_path` when a metric needs it
+    :returns: {``run``: int64 (n,), each axis: float64 (n,), each metric: (n,),
+        ``status``: list of n str, ``error``: list of n str}
+    """
+    n = stop - start
+    values = plan.values(start, stop)
+    scen = plan.scenario
+    status = [STATUS_OK] * n
+    error = [''] * n
+    param_axes = [a for a in plan.axis_names if a in PARAMETER_NAMES]
+    input_axes = [a for a in plan.axis_names if a.startswith('input.')]
+    shape = next(iter(scen.input_spec))
+    base_input = dict(scen.input_spec[shape])
+    x0 = values['initial.x'] if 'initial.x' in values else np.full(n, scen.x0)
+    y0 = values['initial.y'] if 'initial.y' in values else np.full(n, scen.y0)
+    check = get_solver(scen.solver).check
+    params: List[Optional[CoreXYParams]] = [None] * n
+    signal_of = np.zeros(n, dtype=np.intp)
+    signal_list = []
+    param_cache: dict = {}
+    signal_cache: dict = {}
+    cols = [values[a].tolist() for a in param_axes]
+    icols = [values[a].tolist() for a in input_axes]
+    for i in range(n):
+        key = tuple(c[i] for c in cols)
+        try:
+            p = param_cache.get(key)
+            if p is None:
+                try:
+                    p = scen.params.replace(**dict(zip(param_axes, key))) if key else scen.params
+                    if check is not None:
+                        check(p)
+                except ParameterError as e:
+                    p = e
+                param_cache[key] = p
+            if isinstance(p, ParameterError):
+                raise p
+            for name, value in (('initial.x', x0[i]), ('initial.y', y0[i])):
+                low, high = ((p.x_min, p.x_max) if name == 'initial.x' else (p.y_min, p.y_max))
+                if not low <= value <= high:
+                    raise InputError(name, float(value), f'must be within the travel limits '
+                                     f'[{low!r}, {high!r}]')
+            ikey = tuple(c[i] for c in icols)
+            slot = signal_cache.get(ikey)
+            if slot is None:
+                args = dict(base_input)
+                args.update({a.split('.')[2]: v for a, v in zip(input_axes, ikey)})
+                sig = _input_signal(shape, args) if ikey else scen.signal
+                t_peak, peak = sig.peak(scen.duration)
+                if not np.isfinite(peak):
+                    raise signals.SignalError(f'the input reaches |v| = {peak!r} V at t = '
+                                              f'{t_peak!r} s: must stay finite')
+                slot = signal_cache[ikey] = len(signal_list)
+                signal_list.append(sig)
+            params[i] = p
+            signal_of[i] = slot
+        except (ParameterError, InputError, signals.SignalError) as e:
+            status[i] = STATUS_INVALID
+            error[i] = ' '.join(str(e).split())
+    results = {m: (np.zeros(n, dtype=bool) if m == 'limits_hit' else np.full(n, np.nan))
+               for m in plan.metrics}
+    good = np.array([i for i in range(n) if status[i] == STATUS_OK], dtype=np.intp)
+    if len(good):
+        ref = reference if set(plan.metrics) & set(REFERENCE_METRICS) else None
+        _simulate(plan, good, params, x0, y0, signal_list, signal_of, ref, results, status,
+                  error)
+    out: Dict[str, object] = {'run': np.arange(start, stop, dtype=np.int64)}
+    out.update(values)
+    out.update(results)
+    out['status'] = status
+    out['error'] = error
+    return out
+
+
+def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, results, status,
+              error) -> None:
+    # Step the runs idx together; on a refused step, split (devices never
+    # interact, so each half reproduces its runs' numbers) down to the run at fault.
+    scen = plan.scenario
+    try:
+        batch = BatchDevices([params[i] for i in idx], solver=scen.solver, x=x0[idx],
+                             y=y0[idx])
+        acc = Accumulator(plan.metrics, x0[idx], y0[idx],
+                          np.array([params[i].pulley_radius for i in idx]),
+                          scen.params.time_step, reference)
+        _step_all(plan, batch, acc, idx, signal_list, signal_of)
+    except InputError as e:
+        if len(idx) == 1:
+            i = int(idx[0])
+            status[i] = STATUS_FAILED
+            error[i] = ' '.join(str(e).split())
+            return
+        half = len(idx) // 2
+        for part in (idx[:half], idx[half:]):
+            _simulate(plan, part, params, x0, y0, signal_list, signal_of, reference, results,
+                      status, error)
+        return
+    for m, v in acc.result().items():
+        results[m][idx] = v
+
+
+def _step_all(plan, batch, acc, idx, signal_list, signal_of) -> None:
+    tau = plan.scenario.params.time_step
+    steps = plan.steps
+    slots, inverse = np.unique(signal_of[idx], return_inverse=True)
+    n = len(idx)
+    block = max(1, min(steps, VOLTAGE_BUDGET // (2 * len(slots))))
+    step, update = batch.step, acc.update
+    for b0 in range(0, steps, block):
+        b1 = min(steps, b0 + block)
+        times = tau * np.arange(b0, b1)
+        # The same sampling as corexy-sim run (runner.stream): signal.sample(times).
+        sampled = np.stack([np.asarray(signal_list[s].sample(times), dtype=float)
+                            for s in slots.tolist()])        # (signals, steps, 2)
+        for k in range(b1 - b0):
+            if len(slots) == 1:
+                v = np.broadcast_to(sampled[0, k], (n, 2))
+            else:
+                v = sampled[inverse, k]
+            try:
+                step(v)
+            except InputError as e:
+                raise InputError(e.name, e.value, f'{e.rule} (at t = {times[k]!r} s)') from None
+            update(batch)
