@@ -32,8 +32,8 @@ A spec (YAML, or the same as plain data)::
 spec, picklable, small (no per-run arrays), that computes the swept values of any
 range of runs (:meth:`Plan.values`) from the run indices alone.  Random values are
 drawn per block of :data:`DRAW_BLOCK` runs from a generator seeded by
-(seed, axis position, block), so they depend on the seed and the run's index
-only: never on the chunking or on which worker runs them.
+(seed, CRC-32 of the axis name, block), so they depend on the seed, the axis and
+the run's index only: never on the chunking or on which worker runs them.
 
 Every mistake is a :class:`SpecError` naming the field (``axes.belt_tension_1``).
 """
@@ -42,6 +42,7 @@ import math
 import os
 import statistics
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+import zlib
 
 from corexy_sim.errors import CoreXYError, short_repr
 from corexy_sim.model.params import PARAMETER_NAMES
@@ -142,16 +143,18 @@ class Axis:
             out['bounds'] = list(self.bounds)
         return out
 
-    def draw(self, seed: int, position: int, start: int, stop: int) -> np.ndarray:
+    def draw(self, seed: int, start: int, stop: int) -> np.ndarray:
         """
         Return the random values of runs start .. stop - 1, shape (stop - start,).
 
-        Run i takes uniform number i % DRAW_BLOCK of the generator seeded by
-        (seed, position, i // DRAW_BLOCK), mapped by the inverse distribution
-        function (truncated to the bounds), so its value depends on i alone.
+        Run i takes uniform number i % DRAW_BLOCK of numpy's default generator
+        seeded by (seed, CRC-32 of the axis name, i // DRAW_BLOCK), mapped by the
+        inverse distribution function (truncated to the bounds), so its value
+        depends on the seed, the axis name and i alone.
         """
         first, last = start // DRAW_BLOCK, (stop - 1) // DRAW_BLOCK
-        blocks = [np.random.default_rng([seed, position, b]).random(DRAW_BLOCK)
+        key = zlib.crc32(self.name.encode('utf-8'))
+        blocks = [np.random.default_rng([seed, key, b]).random(DRAW_BLOCK)
                   for b in range(first, last + 1)]
         u = np.concatenate(blocks)[start - first * DRAW_BLOCK:stop - first * DRAW_BLOCK]
         # random() gives k / 2**53, k = 0 .. 2**53 - 1: shift to the open interval (0, 1).
@@ -380,9 +383,9 @@ class Plan:
         else:
             for a in self.grid_axes:
                 out[a.name] = a.values[idx]
-        for position, a in enumerate(self.axes):
+        for a in self.axes:
             if a.random and stop > start:
-                out[a.name] = a.draw(self.seed, position, start, stop)
+                out[a.name] = a.draw(self.seed, start, stop)
             elif a.random:
                 out[a.name] = np.zeros(0)
         return {a.name: out[a.name] for a in self.axes}
