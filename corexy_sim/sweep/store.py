@@ -103,11 +103,13 @@ def check_resume(out: str, plan: Plan) -> None:
         raise SpecError('--resume', f'{path} cannot be read ({e}): DIR holds no sweep to '
                         'resume') from None
     yaml = require('yaml', 'reading spec.yaml')
-    # Compare through the same YAML round trip as the stored file.
+    # Compare through the same YAML round trip as the stored file, in order (the
+    # axes' order is the grid's order and the columns').
     now = yaml.safe_load(yaml.safe_dump(plan.to_dict(), sort_keys=False))
-    if stored != now:
+    if yaml.safe_dump(stored, sort_keys=False) != yaml.safe_dump(now, sort_keys=False):
         keys = [k for k in now if stored.get(k) != now.get(k)] if isinstance(stored, dict) \
             else ['(top level)']
+        keys = keys or ['the order of the axes']
         raise SpecError('--resume', f'{path} is another sweep (differs in: '
                         f'{", ".join(keys)}); resume with the spec it was started with')
 

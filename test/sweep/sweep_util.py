@@ -45,7 +45,7 @@ def write_spec(folder, spec) -> str:
     import yaml
     path = os.path.join(str(folder), 'spec.yaml')
     with open(path, 'w', encoding='utf-8') as f:
-        yaml.safe_dump(spec, f)
+        yaml.safe_dump(spec, f, sort_keys=False)
     return path
 
 
