@@ -73,13 +73,15 @@ class SpecError(CoreXYError):
     """
     A sweep spec (or the sweep's command line) is invalid.
 
+    ``name`` is the field and ``rule`` the message, as in the rest of the error family.
+
     :param field: dotted name of the offending field, e.g. ``axes.belt_tension_1``
     :param message: what is wrong with it
     """
 
     def __init__(self, field: str, message: str):
-        self.field = field
-        self.message = message
+        self.field = self.name = field
+        self.rule = message
         super().__init__(f'field {field!r}: {message}')
 
 
