@@ -400,7 +400,8 @@ def _add_sweep_parser(sub) -> None:
     sw.add_argument('--resume', action='store_true',
                     help='finish the sweep in DIR: run only the chunks it lacks')
     sw.add_argument('--chunk-size', type=int, metavar='RUNS',
-                    help='runs per task (default: about 4 tasks per worker, at most 8192); '
+                    help='runs per task (default: 2 or more tasks per worker, at most 8192 runs '
+                         'each); '
                          'the results do not depend on it')
     sw.add_argument('--connect-timeout', type=float, default=CONNECT_TIMEOUT, metavar='S',
                     help=f'seconds to wait for --scheduler (default {CONNECT_TIMEOUT:g})')

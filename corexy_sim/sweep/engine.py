@@ -68,8 +68,20 @@ class SweepResult:
 
 
 def default_chunk(runs: int, workers: int) -> int:
-    """Return the default chunk size: about four tasks per worker, at most MAX_CHUNK."""
-    return max(1, min(MAX_CHUNK, math.ceil(runs / (4 * max(1, workers)))))
+    """
+    Return the default chunk size [runs per task].
+
+    At least two tasks per worker, at most :data:`MAX_CHUNK` runs each, and a
+    number of tasks that is a multiple of the workers, so that no worker idles
+    through the last round.
+
+    :param runs: runs of the sweep
+    :param workers: worker processes (threads) that run tasks
+    """
+    workers = max(1, workers)
+    tasks = max(2 * workers, math.ceil(runs / MAX_CHUNK))
+    tasks = math.ceil(tasks / workers) * workers
+    return max(1, math.ceil(runs / tasks))
 
 
 def _stderr(msg: str) -> None:

@@ -1,0 +1,155 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Benchmark: corexy-sim sweep's device-steps per second against one direct BatchDevices call.
+
+Run ``python3 bench/sweep_throughput.py`` (100 000 runs x 1 s at T = 1 ms:
+random belt tensions and rail friction, the circle input; several minutes on a
+2-core machine) or ``--quick`` (2 000 runs x 0.2 s, for CI).  In the same
+process, one after the other:
+
+- baseline: the same parameter sets (read from the sweep's own table) in ONE
+  ``BatchDevices`` built and stepped from a Python loop with the same voltages;
+  timed with the construction (what a hand-written sweep does) and without;
+- the sweep: ``run_sweep`` on an in-process LocalCluster (one worker per core),
+  metrics final_x, final_y, path_length, breakaway_time computed in the
+  workers, Parquet parts, merge and summary included (cluster start excluded:
+  it is timed separately and reported, but stays in the main ratio).
+
+``--memory RUNS`` instead runs a sweep of RUNS runs (default 10^6) of one step
+each and prints the client process's peak resident set size (``ru_maxrss`` of
+RUSAGE_SELF: the client with the LocalCluster's scheduler, not the worker
+processes).  Prints JSON with the machine and its load; not a test.
+"""
+
+import argparse
+import json
+import os
+import resource
+import sys
+import tempfile
+import time
+
+from bench_util import machine
+from corexy_sim.batch import BatchDevices
+from corexy_sim.model.params import CoreXYParams
+from corexy_sim.sweep import from_dict, run_sweep
+import numpy as np
+
+
+def spec(runs: int, duration: float, metrics=('final_x', 'final_y', 'path_length',
+                                              'breakaway_time')) -> dict:
+    """Return the benchmark's sweep: random tensions and friction, a circle input."""
+    return {
+        'scenario': {'duration': duration,
+                     'input': {'circle': {'amplitude': 2.5, 'frequency': 1.0}}},
+        'axes': {'belt_tension_1': {'uniform': [0.5, 3.0]},
+                 'belt_tension_2': {'uniform': [0.5, 3.0]},
+                 'mu_rail_x_kinetic': {'uniform': [0.1, 0.35]}},
+        'samples': runs, 'seed': 1, 'metrics': list(metrics),
+    }
+
+
+def baseline(plan, table) -> dict:
+    """Time one BatchDevices over the sweep's parameter sets, stepped with the same inputs."""
+    axes = plan.axis_names
+    cols = {a: table.column(a).to_numpy() for a in axes}
+    t0 = time.perf_counter()
+    params = [CoreXYParams(**{a: float(cols[a][i]) for a in axes}) for i in range(plan.runs)]
+    batch = BatchDevices(params, solver=plan.scenario.solver)
+    t1 = time.perf_counter()
+    tau = plan.scenario.params.time_step
+    volts = plan.scenario.signal.sample(tau * np.arange(plan.steps))
+    n = plan.runs
+    for k in range(plan.steps):
+        batch.step(np.broadcast_to(volts[k], (n, 2)))
+    t2 = time.perf_counter()
+    final_x = table.column('final_x').to_numpy()
+    return {'build_s': t1 - t0, 'step_s': t2 - t1,
+            'same_final_x': bool(np.array_equal(batch.x.view(np.int64),
+                                                final_x.view(np.int64)))}
+
+
+def throughput(runs: int, duration: float, workers: int) -> dict:
+    """Run the sweep and the baseline; return times and device-steps per second."""
+    import distributed
+    plan = from_dict(spec(runs, duration))
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                           dashboard_address=':0')
+        cluster.close()
+        start_s = time.perf_counter() - t0
+        load_before = os.getloadavg()
+        t0 = time.perf_counter()
+        result = run_sweep(plan, os.path.join(tmp, 'out'), workers=workers, log=None)
+        sweep_s = time.perf_counter() - t0
+        import pyarrow.parquet as pq
+        table = pq.read_table(os.path.join(tmp, 'out', 'results.parquet'))
+        base = baseline(plan, table)
+    device_steps = plan.runs * plan.steps
+    base_s = base['build_s'] + base['step_s']
+    # The sweep's wall time includes starting its LocalCluster (measured apart above).
+    net = max(sweep_s - start_s, 1e-9)
+    return {
+        'runs': plan.runs, 'steps_per_run': plan.steps, 'workers': workers,
+        'status': result.status, 'load_average_before': [round(x, 2) for x in load_before],
+        'cluster_start_s': start_s, 'sweep_wall_s': sweep_s,
+        'sweep_device_steps_per_s': device_steps / sweep_s,
+        'baseline': base,
+        'baseline_device_steps_per_s': device_steps / base_s,
+        'baseline_stepping_only_device_steps_per_s': device_steps / base['step_s'],
+        'ratio': base_s / sweep_s,
+        'ratio_stepping_only': base['step_s'] / sweep_s,
+        'ratio_without_cluster_start': base_s / net,
+        'runs_per_s_per_worker': plan.runs / sweep_s / workers,
+    }
+
+
+def memory(runs: int, workers: int) -> dict:
+    """Run a sweep of ``runs`` one-step runs; return the client's peak RSS."""
+    plan = from_dict(spec(runs, 0.001, metrics=('final_x', 'final_y')))
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        result = run_sweep(plan, os.path.join(tmp, 'out'), workers=workers, log=None)
+        wall = time.perf_counter() - t0
+        size = os.path.getsize(os.path.join(tmp, 'out', 'results.parquet'))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return {'runs': plan.runs, 'workers': workers, 'wall_s': wall, 'status': result.status,
+            'results_parquet_MB': size / 1e6, 'client_peak_rss_MB': peak / 1e6}
+
+
+def main() -> None:
+    """Parse the command line and print the results as JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--quick', action='store_true', help='2 000 runs x 0.2 s')
+    parser.add_argument('--memory', type=int, nargs='?', const=10**6, metavar='RUNS',
+                        help='measure the client peak RSS over RUNS one-step runs instead')
+    parser.add_argument('--workers', type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    out = {'machine': machine()}
+    if args.memory:
+        out['sweep_memory'] = memory(args.memory, args.workers)
+    elif args.quick:
+        out['sweep_throughput'] = throughput(2000, 0.2, args.workers)
+    else:
+        out['sweep_throughput'] = throughput(100000, 1.0, args.workers)
+    out['load_average_after'] = [round(x, 2) for x in os.getloadavg()]
+    json.dump(out, sys.stdout, indent=1)
+    print()
+
+
+if __name__ == '__main__':
+    main()
