@@ -202,6 +202,8 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
     with open(os.path.join(out, SUMMARY_FILE), 'w', encoding='utf-8') as f:
         f.write(summary.markdown(wall, where))
     files = [store.RESULTS_FILE, store.SPEC_FILE, SUMMARY_FILE] + summary.heatmaps(out)
+    if os.path.exists(os.path.join(out, store.TRAJECTORIES_FILE)):
+        files.append(store.TRAJECTORIES_FILE)
     status = dict(summary.status)
     log(f'sweep: wrote {os.path.join(out, store.RESULTS_FILE)}: {plan.runs} runs ('
         + ', '.join(f'{k} {v}' for k, v in sorted(status.items())) + f') in {wall:.1f} s')

@@ -52,7 +52,9 @@ import numpy as np
 
 #: Top-level keys of a spec.
 KEYS = ('scenario', 'axes', 'combine', 'samples', 'seed', 'metrics', 'max_runs', 'reference',
-        'description')
+        'trajectories', 'description')
+#: Most runs whose trajectories one sweep keeps.
+MAX_TRAJECTORIES = 10000
 #: Ways to give an axis's values (exactly one per axis).
 GRID_KINDS = ('values', 'linspace', 'logspace')
 RANDOM_KINDS = ('uniform', 'normal', 'lognormal')
@@ -348,6 +350,9 @@ class Plan:
         self.max_runs = max_runs
         self.reference = reference
         self.description = description
+        #: Runs whose decimated trajectory is kept (sorted), and every how many steps.
+        self.trajectory_runs: Tuple[int, ...] = ()
+        self.trajectory_every = 1
         self.grid_axes = [a for a in axes if not a.random]
         self.steps = runner.step_count(scen.duration, scen.params.time_step)
         if combine == 'grid':
@@ -397,7 +402,7 @@ class Plan:
         scen = self.scenario.to_dict()
         if not scen.get('description'):
             scen.pop('description', None)
-        return {
+        out = {
             'description': self.description,
             'scenario': scen,
             'axes': {a.name: a.to_dict() for a in self.axes},
@@ -407,9 +412,12 @@ class Plan:
             'metrics': list(self.metrics),
             'max_runs': self.max_runs,
             'reference': self.reference,
-            'runs': self.runs,
-            'steps_per_run': self.steps,
         }
+        if self.trajectory_runs:
+            out['trajectories'] = {'runs': list(self.trajectory_runs),
+                                   'every': self.trajectory_every}
+        out.update(runs=self.runs, steps_per_run=self.steps)
+        return out
 
 
 def load(path: str) -> Plan:
@@ -501,6 +509,9 @@ def from_dict(data: Any, base_dir: str = '.') -> Plan:
     if not isinstance(description, str):
         raise SpecError('description', f'must be a string, got {_kind(description)}')
     plan = Plan(scen, axes, combine, samples, seed, metrics, max_runs, reference, description)
+    if data.get('trajectories') is not None:
+        plan.trajectory_runs, plan.trajectory_every = _trajectories(data['trajectories'],
+                                                                    plan.runs)
     if plan.runs > max_runs:
         raise SpecError('max_runs', f'the spec makes {plan.runs} runs, more than max_runs = '
                         f'{max_runs}' + (' (the limit of one sweep)' if 'max_runs' not in data
@@ -519,3 +530,23 @@ def _scenario(value: Any, base_dir: str):
         raise SpecError(f'scenario.{e.field}', str(e)) from None
     raise SpecError('scenario', f'must be a scenario file name or an inline mapping, got '
                     f'{_kind(value)}')
+
+
+def _trajectories(value: Any, runs: int) -> Tuple[Tuple[int, ...], int]:
+    field = 'trajectories'
+    if not isinstance(value, Mapping):
+        raise SpecError(field, f'must be a mapping {{runs: [...], every: N}}, got {_kind(value)}')
+    for key in value:
+        if key not in ('runs', 'every'):
+            raise SpecError(f'{field}.{key}', 'unknown key; known: runs, every')
+    chosen = value.get('runs')
+    if not isinstance(chosen, (list, tuple)) or not chosen:
+        raise SpecError(f'{field}.runs', f'must be a non-empty list of run indices, got '
+                        f'{_kind(chosen)}')
+    if len(chosen) > MAX_TRAJECTORIES:
+        raise SpecError(f'{field}.runs', f'lists {len(chosen)} runs: at most '
+                        f'{MAX_TRAJECTORIES} (the trajectories go through the client)')
+    picked = sorted({_integer(r, f'{field}.runs[{k}]', 0, runs - 1)
+                     for k, r in enumerate(chosen)})
+    every = _integer(value.get('every', 1), f'{field}.every', 1, 2**31)
+    return tuple(picked), every

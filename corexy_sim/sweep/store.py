@@ -37,6 +37,7 @@ import numpy as np
 #: Rows per row group of results.parquet.
 ROW_GROUP = 65536
 SPEC_FILE, RESULTS_FILE, PARTS_DIR = 'spec.yaml', 'results.parquet', 'parts'
+TRAJECTORIES_FILE = 'trajectories.parquet'
 _PART = re.compile(r'^runs-(\d{12})-(\d{12})\.parquet$')
 SWEEP_EXTRA = 'pip install ".[sweep]" in the corexy_sim source folder'
 
@@ -131,10 +132,23 @@ def write_part(out: str, plan: Plan, start: int, stop: int, cols: Dict[str, obje
     _, pq = pyarrow()
     folder = os.path.join(out, PARTS_DIR)
     os.makedirs(folder, exist_ok=True)
+    if 'trajectories' in cols:
+        # Before the runs' part: a part present means its trajectories are complete.
+        path = os.path.join(folder, 'traj-' + part_name(start, stop))
+        tmp = f'{path}.tmp-{os.getpid()}'
+        pq.write_table(_track_table(cols['trajectories']), tmp)
+        os.replace(tmp, path)
     path = os.path.join(folder, part_name(start, stop))
     tmp = f'{path}.tmp-{os.getpid()}'
     pq.write_table(to_table(plan, cols), tmp)
     os.replace(tmp, path)
+
+
+def _track_table(cols):
+    pa, _ = pyarrow()
+    arrays = [pa.array(np.asarray(cols['run'], dtype=np.int64))]
+    arrays += [pa.array(np.asarray(cols[k], dtype=float)) for k in ('t', 'x', 'y', 'vx', 'vy')]
+    return pa.Table.from_arrays(arrays, names=['run', 't', 'x', 'y', 'vx', 'vy'])
 
 
 def done_ranges(out: str, runs: int) -> List[Tuple[int, int]]:
@@ -209,9 +223,37 @@ def merge(out: str, plan: Plan, visit=None) -> None:
                                row_group_size=ROW_GROUP)
     os.replace(tmp, path)
     folder = os.path.join(out, PARTS_DIR)
+    if plan.trajectory_runs:
+        _merge_tracks(out, plan)
     for a, b in done_ranges(out, plan.runs):
         os.remove(os.path.join(folder, part_name(a, b)))
+        track = os.path.join(folder, 'traj-' + part_name(a, b))
+        if os.path.exists(track):
+            os.remove(track)
     for name in os.listdir(folder):   # stale temporaries of an interrupted write
         if '.tmp-' in name:
             os.remove(os.path.join(folder, name))
     os.rmdir(folder)
+
+
+def _merge_tracks(out: str, plan: Plan) -> None:
+    # DIR/trajectories.parquet: the kept runs' rows in run order, then time.
+    _, pq = pyarrow()
+    folder = os.path.join(out, PARTS_DIR)
+    path = os.path.join(out, TRAJECTORIES_FILE)
+    tmp = f'{path}.tmp-{os.getpid()}'
+    writer = None
+    try:
+        for a, b in done_ranges(out, plan.runs):
+            track = os.path.join(folder, 'traj-' + part_name(a, b))
+            if not os.path.exists(track):
+                continue
+            table = pq.read_table(track)
+            if writer is None:
+                writer = pq.ParquetWriter(tmp, table.schema)
+            writer.write_table(table)
+    finally:
+        if writer is not None:
+            writer.close()
+    if writer is not None:
+        os.replace(tmp, path)

@@ -41,6 +41,8 @@ import numpy as np
 VOLTAGE_BUDGET = 1 << 22
 
 STATUS_OK, STATUS_INVALID, STATUS_FAILED = 'ok', 'invalid', 'failed'
+#: Columns of DIR/trajectories.parquet: run index, time [s], position [m], velocity [m/s].
+TRACK_COLUMNS = ('run', 't', 'x', 'y', 'vx', 'vy')
 
 
 def _input_signal(shape: str, args: dict):
@@ -139,20 +141,27 @@ def run_chunk(plan: Plan, start: int, stop: int,
     results = {m: (np.zeros(n, dtype=bool) if m == 'limits_hit' else np.full(n, np.nan))
                for m in plan.metrics}
     good = np.array([i for i in range(n) if status[i] == STATUS_OK], dtype=np.intp)
+    tracks: List[Dict[str, np.ndarray]] = []
     if len(good):
         ref = reference if set(plan.metrics) & set(REFERENCE_METRICS) else None
+        record = {r - start for r in plan.trajectory_runs if start <= r < stop}
         _simulate(plan, good, params, x0, y0, signal_list, signal_of, ref, results, status,
-                  error)
+                  error, record, tracks)
     out: Dict[str, object] = {'run': np.arange(start, stop, dtype=np.int64)}
     out.update(values)
     out.update(results)
     out['status'] = status
     out['error'] = error
+    if tracks:
+        cols = {k: np.concatenate([t[k] for t in tracks]) for k in TRACK_COLUMNS}
+        cols['run'] = cols['run'] + start
+        order = np.lexsort((cols['t'], cols['run']))   # by run, then time
+        out['trajectories'] = {k: v[order] for k, v in cols.items()}
     return out
 
 
 def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, results, status,
-              error) -> None:
+              error, record=frozenset(), tracks=None) -> None:
     # Step the runs idx together; on a refused step, split (devices never
     # interact, so each half reproduces its runs' numbers) down to the run at fault.
     scen = plan.scenario
@@ -162,7 +171,8 @@ def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, resu
         acc = Accumulator(plan.metrics, x0[idx], y0[idx],
                           np.array([params[i].pulley_radius for i in idx]),
                           scen.params.time_step, reference)
-        _step_all(plan, batch, acc, idx, signal_list, signal_of)
+        kept = [k for k, i in enumerate(idx.tolist()) if i in record]
+        rows = _step_all(plan, batch, acc, idx, signal_list, signal_of, kept)
     except InputError as e:
         if len(idx) == 1:
             i = int(idx[0])
@@ -172,13 +182,23 @@ def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, resu
         half = len(idx) // 2
         for part in (idx[:half], idx[half:]):
             _simulate(plan, part, params, x0, y0, signal_list, signal_of, reference, results,
-                      status, error)
+                      status, error, record, tracks)
         return
     for m, v in acc.result().items():
         results[m][idx] = v
+    if kept and tracks is not None:
+        # Rows of a batch that completed only (a refused batch is split and re-run).
+        runs = np.asarray(idx[kept], dtype=np.int64)      # chunk-local; run_chunk adds start
+        n_rows = len(rows['t'])
+        tracks.append({'run': np.tile(runs, n_rows), 't': np.repeat(rows['t'], len(kept)),
+                       **{k: np.concatenate(rows[k]) for k in ('x', 'y', 'vx', 'vy')}})
 
 
-def _step_all(plan, batch, acc, idx, signal_list, signal_of) -> None:
+def _step_all(plan, batch, acc, idx, signal_list, signal_of, kept) -> dict:
+    # Returns the decimated rows of the devices ``kept`` (every plan.trajectory_every
+    # steps and the last one).
+    rows = {'t': [], 'x': [], 'y': [], 'vx': [], 'vy': []}
+    every = plan.trajectory_every
     tau = plan.scenario.params.time_step
     steps = plan.steps
     slots, inverse = np.unique(signal_of[idx], return_inverse=True)
@@ -201,3 +221,12 @@ def _step_all(plan, batch, acc, idx, signal_list, signal_of) -> None:
             except InputError as e:
                 raise InputError(e.name, e.value, f'{e.rule} (at t = {times[k]!r} s)') from None
             update(batch)
+            j = b0 + k + 1
+            if kept and (j % every == 0 or j == steps):
+                rows['t'].append(j * tau)
+                rows['x'].append(batch.x[kept])
+                rows['y'].append(batch.y[kept])
+                rows['vx'].append(batch.dx[kept])
+                rows['vy'].append(batch.dy[kept])
+    rows['t'] = np.array(rows['t'])
+    return rows

@@ -211,3 +211,25 @@ def test_a_one_run_sweep_ends_where_corexy_sim_run_ends(tmp_path):
     traj = runner.run(scen.device(), scen.signal, scen.duration)
     assert (row['final_x'], row['final_y']) == (traj['x'][-1], traj['y'][-1])
     assert np.isfinite(row['final_x']) and row['final_x'] != 0.0
+
+
+def test_trajectories_of_chosen_runs_are_kept_decimated(tmp_path):
+    spec = copy.deepcopy(METRIC_SPEC)
+    spec['trajectories'] = {'runs': [6, 1, 3], 'every': 10}
+    plan = from_dict(spec)
+    run_sweep(plan, str(tmp_path / 'out'), workers=0, chunk_size=3, log=None)
+    rows = read(tmp_path / 'out' / 'results.parquet').to_pylist()
+    tracks = read(tmp_path / 'out' / 'trajectories.parquet').to_pylist()
+    assert sorted({t['run'] for t in tracks}) == [1, 3, 6]
+    base = CoreXYParams(x_max=0.05)
+    for run in (1, 3, 6):
+        r = rows[run]
+        mine = [t for t in tracks if t['run'] == run]
+        dev = CoreXYDevice(base.replace(belt_tension_1=r['belt_tension_1']))
+        want = []
+        for k in range(plan.steps):
+            dev.step(r['input.constant.v1'], 0.0)
+            if (k + 1) % 10 == 0 or k + 1 == plan.steps:
+                want.append((dev.t, dev.x, dev.y, dev.dx, dev.dy))
+        assert [(t['t'], t['x'], t['y'], t['vx'], t['vy']) for t in mine] == want
+        assert mine[-1]['x'] == r['final_x']
