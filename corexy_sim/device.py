@@ -23,14 +23,18 @@ solvers' float-only functions, so a 1 kHz loop allocates no numpy arrays.
 from dataclasses import dataclass, fields
 import math
 import numbers
-from typing import Optional
+from typing import Any, Optional
 
-from corexy_sim.errors import InputError, ParameterError
+from corexy_sim.errors import InputError, ParameterError, short_repr
 from corexy_sim.model.dead_zone import article_voltage_bounds
 from corexy_sim.model.dynamics import check_derived, coefficients
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
-                                group_flags, STUCK_U, STUCK_W, STUCK_X, STUCK_Y)
+                                group_flags, load_compiled, NO_HISTORY, STUCK_U, STUCK_W,
+                                STUCK_X, STUCK_Y)
+from corexy_sim.solvers.common import coefficient_row
+from corexy_sim.solvers.drive import RECORD_CODES, STATE_ROWS
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -87,6 +91,98 @@ class DeviceState:
     voltage_bound_diff: float
 
 
+_STATE_FIELDS = tuple(f.name for f in fields(DeviceState))
+_INT_FIELDS = ('step_count',)
+_BOOL_FIELDS = tuple(f.name for f in fields(DeviceState) if f.type in (bool, 'bool'))
+
+
+class Trajectory:
+    """
+    What :meth:`CoreXYDevice.run` returns: every :class:`DeviceState` field, step by step.
+
+    One attribute per field of :class:`DeviceState`, of the same name and unit, each a
+    numpy array of shape (n,): row k is the field's value in :meth:`CoreXYDevice.snapshot`
+    after the k-th of the n steps (k = 0 is the state after the first step).  dtype
+    float64, except ``step_count`` (int64) and the flags ``saturated``, ``stuck_*`` and
+    ``at_*`` (bool).  ``len(trajectory)`` is n; :meth:`state` gives one row as a
+    :class:`DeviceState`.
+    """
+
+    __slots__ = _STATE_FIELDS
+
+    def __init__(self, **columns: np.ndarray):
+        for name in _STATE_FIELDS:
+            setattr(self, name, columns[name])
+
+    def __len__(self) -> int:
+        """Return the number of steps n."""
+        return len(self.t)
+
+    def state(self, k: int) -> DeviceState:
+        """Return row ``k`` as a :class:`DeviceState` of plain Python values."""
+        return DeviceState(**{name: getattr(self, name)[k].item() for name in _STATE_FIELDS})
+
+    def columns(self) -> dict:
+        """Return ``{field name: array of shape (n,)}`` in :class:`DeviceState` order."""
+        return {name: getattr(self, name) for name in _STATE_FIELDS}
+
+
+def real_array(name: str, value: Any) -> np.ndarray:
+    """
+    Return ``value`` as a numpy array of real numbers, as :class:`CoreXYDevice` accepts them.
+
+    Ints and floats pass (any shape); bools, complex numbers, strings and objects such
+    as an int too large for a float are refused.
+
+    :raises InputError: naming ``name`` for anything else
+    """
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as e:
+        raise InputError(name, value, f'must be an array of real numbers ({e})') from None
+    if a.dtype == object:
+        # Python objects one by one, by the device's own rule (an int beyond a float,
+        # a Fraction, a string ...).
+        flat = a.reshape(-1).tolist()
+        for k, item in enumerate(flat):
+            if isinstance(item, bool) or not isinstance(item, numbers.Real):
+                raise InputError(name, value, f'element {k} = {short_repr(item)} is not a '
+                                 'real number (as CoreXYDevice refuses it)')
+            try:
+                flat[k] = float(item)
+            except OverflowError:
+                raise InputError(name, value, f'element {k} = {short_repr(item)} is too '
+                                 'large for a float') from None
+        return np.array(flat, dtype=np.float64).reshape(a.shape)
+    if a.dtype.kind not in 'iuf':
+        raise InputError(name, value, f'must be real numbers, got dtype {a.dtype} (bool, '
+                         'complex and strings are refused, as by CoreXYDevice)')
+    return a
+
+
+def voltage_array(voltages: Any, shape_rule: str, ndim: int) -> np.ndarray:
+    """
+    Check an array of voltage commands [V] whose last axis is (v1, v2).
+
+    :param voltages: array-like of ``ndim`` dimensions, the last of length 2
+    :param shape_rule: the expected shape, for the message (e.g. ``'(n, 2)'``)
+    :returns: a C-contiguous float64 copy
+    :raises InputError: on a wrong shape or a non-finite entry (naming the first row)
+    """
+    v = real_array('voltages', voltages)
+    if v.ndim != ndim or v.shape[-1] != 2:
+        raise InputError('voltages.shape', v.shape,
+                         f'the voltages have shape {v.shape}: expected {shape_rule}')
+    v = np.array(v, dtype=np.float64, order='C')
+    bad = ~np.isfinite(v)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0][:-1])
+        raise InputError(f'voltages[{", ".join(map(str, where))}]', v[where].tolist(),
+                         f'must be finite numbers ({int(bad.sum())} non-finite entries); '
+                         'nothing was stepped')
+    return v
+
+
 class CoreXYDevice:
     """
     A single simulated machine.
@@ -103,8 +199,8 @@ class CoreXYDevice:
             raise InputError('params', params, 'must be a CoreXYParams (or None for Table 1)')
         self.params = params if params is not None else CoreXYParams()
         check_derived(self.params)
-        self.solver = solver
         self._coef = coefficients(self.params)
+        self.solver = solver
         self._bounds()
         self.reset(x, y)
 
@@ -123,9 +219,12 @@ class CoreXYDevice:
     @solver.setter
     def solver(self, name: str) -> None:
         self._check_solver(name, self.params)
-        self._step = get_solver(name).step
+        solver = get_solver(name)
+        self._solver_def = solver
+        self._step = solver.kernel
+        self._prep = solver.prepare(self._coef)
         self._solver_name = name
-        self._memory = None
+        self._memory = NO_HISTORY
 
     def check_params(self, params: CoreXYParams) -> None:
         """
@@ -164,8 +263,9 @@ class CoreXYDevice:
         self.check_params(params)
         self.params = params
         self._coef = coefficients(params)
+        self._prep = self._solver_def.prepare(self._coef)
         self._bounds()
-        self._memory = None
+        self._memory = NO_HISTORY
         self._t_base, self._steps_since_base = self.t, 0
         self._limit_flags()
 
@@ -205,7 +305,7 @@ class CoreXYDevice:
         self.friction_x = self.friction_y = 0.0
         self.saturated = False
         self.flags = group_flags(0.0, 0.0)
-        self._memory = None
+        self._memory = NO_HISTORY
         self._limit_flags()
 
     def set_time(self, t: float = 0.0) -> None:
@@ -254,7 +354,7 @@ class CoreXYDevice:
         g = c.gain
         fx, fy = g * (a1 + a2), g * (a1 - a2)
         dx0, dy0 = self.dx, self.dy
-        out, memory = self._step(c, self.x, self.y, dx0, dy0, fx, fy, self._memory)
+        out, memory = self._step(c, self._prep, self.x, self.y, dx0, dy0, fx, fy, self._memory)
         x, y, dx, dy, sx, sy, friction_x, friction_y, flags = out
         tau = c.time_step
         ax, ay = (dx - dx0) / tau, (dy - dy0) / tau
@@ -290,6 +390,106 @@ class CoreXYDevice:
         # t = t_base + n T rather than t += T, so sim time does not drift by rounding.
         self._steps_since_base += 1
         self.t = self._t_base + self._steps_since_base * tau
+
+    def run(self, voltages: Any) -> Trajectory:
+        """
+        Apply n steps of voltage commands at once and return every step's state.
+
+        Row k of the result equals, bit for bit, :meth:`snapshot` after the k-th of n
+        calls ``step(v[k, 0], v[k, 1])``, and the device ends in the same state as
+        after those calls (saturation as in :meth:`step`).
+
+        :param voltages: commands [V], array-like of shape (n, 2): column 0 is v1,
+            column 1 is v2
+        :returns: a :class:`Trajectory` of n rows
+        :raises InputError: on a wrong shape or a non-finite command, before any step
+            (nothing changes); or if the step of row k would leave a non-finite state:
+            the error names row k, and the device is left as after row k - 1 (the last
+            good step; rows before k are applied, the trajectory is not returned)
+        """
+        v = voltage_array(voltages, '(n, 2)', 2)
+        compiled = load_compiled()
+        if compiled is None or not len(v):
+            return self._run_interpreted(v)
+        n = v.shape[0]
+        c = self._coef
+        table = np.array([coefficient_row(c, self._prep)])
+        state = np.array([[self.x, self.y, self.dx, self.dy, self.theta_1, self.theta_2, self.v1,
+                           self.v2, self.friction_x, self.friction_y]]).T.copy()
+        flags = np.array([self.flags], dtype=np.int64)
+        saturated = np.array([self.saturated])
+        hist = np.array([self._memory], dtype=np.float64)
+        rec = np.empty((len(RECORD_CODES), n, 1))
+        bad = np.full(1, -1, dtype=np.int64)
+        compiled.DRIVERS[self._solver_def.index](
+            table, np.zeros(1, dtype=np.intp), v.reshape(n, 1, 2), state, flags, saturated, hist,
+            rec, np.arange(len(RECORD_CODES), dtype=np.int64), bad)
+        done = n if bad[0] < 0 else int(bad[0])
+        cols = {name: rec[k, :done, 0] for k, name in enumerate(RECORD_CODES)}
+        if done:
+            # The device takes the state after the last good step, as step() leaves it.
+            last = {name: col[-1].item() for name, col in cols.items()}
+            for name in STATE_ROWS:
+                setattr(self, name, last[name])
+            for name in ('i1', 'i2', 'ax', 'ay', 'tau_x', 'tau_y'):
+                setattr(self, name, last[name])
+            self.v1_command, self.v2_command = v[done - 1].tolist()
+            self.saturated = bool(saturated[0])
+            self.flags = int(flags[0])
+            self._memory = tuple(hist[0].tolist())
+            start = self._steps_since_base
+            first_count = self.step_count + 1
+            self.step_count += done
+            self._steps_since_base += done
+            self.t = self._t_base + self._steps_since_base * c.time_step
+        if bad[0] >= 0:
+            k = done
+            raise InputError(f'voltages[{k}]', tuple(v[k].tolist()),
+                             f'the step would leave a non-finite state at t = {self.t!r} s: '
+                             'the voltages, or the state they act on, are too large for these '
+                             f'parameters (row {k} of {n}; the device is left after row '
+                             f'{k - 1})')
+        r = c.radius
+        kt = self.params.torque_constant
+        fl = cols['flags'].astype(np.int64)
+        out = {
+            't': self._t_base + np.arange(start + 1, start + n + 1) * c.time_step,
+            'step_count': np.arange(first_count, first_count + n, dtype=np.int64),
+            'v1_command': v[:, 0].copy(), 'v2_command': v[:, 1].copy(),
+            'omega_1': (cols['dx'] + cols['dy']) / r, 'omega_2': (cols['dx'] - cols['dy']) / r,
+            'motor_torque_1': kt * cols['i1'], 'motor_torque_2': kt * cols['i2'],
+            'force_x': cols['tau_x'] / r, 'force_y': cols['tau_y'] / r,
+            'saturated': cols['saturated'] != 0.0,
+            'torque_bound_x': np.full(n, self.torque_bound_x),
+            'torque_bound_y': np.full(n, self.torque_bound_y),
+            'voltage_bound_sum': np.full(n, self.voltage_bound_sum),
+            'voltage_bound_diff': np.full(n, self.voltage_bound_diff)}
+        for bit, name in ((STUCK_X, 'stuck_x'), (STUCK_Y, 'stuck_y'), (STUCK_U, 'stuck_u'),
+                          (STUCK_W, 'stuck_w'), (AT_X_MIN, 'at_x_min'), (AT_X_MAX, 'at_x_max'),
+                          (AT_Y_MIN, 'at_y_min'), (AT_Y_MAX, 'at_y_max')):
+            out[name] = (fl & bit) != 0
+        for name in _STATE_FIELDS:
+            if name not in out:
+                out[name] = cols[name].copy()
+        return Trajectory(**out)
+
+    def _run_interpreted(self, v: np.ndarray) -> Trajectory:
+        # The reference: step() and the state after it, row by row.
+        n = v.shape[0]
+        cols = {name: np.empty(n, dtype=np.int64 if name in _INT_FIELDS else
+                               (bool if name in _BOOL_FIELDS else np.float64))
+                for name in _STATE_FIELDS}
+        rows = v.tolist()
+        for k in range(n):
+            v1, v2 = rows[k]
+            try:
+                self.step(v1, v2)
+            except InputError as e:
+                raise InputError(f'voltages[{k}]', (v1, v2), f'{e.rule} (row {k} of {n}; '
+                                 f'the device is left after row {k - 1})') from None
+            for name in _STATE_FIELDS:
+                cols[name][k] = getattr(self, name)
+        return Trajectory(**cols)
 
     def _non_finite(self, v1: float, v2: float, **values: float) -> None:
         bad = ', '.join(f'{k} = {v!r}' for k, v in values.items() if not math.isfinite(v))
@@ -346,9 +546,6 @@ class CoreXYDevice:
     def snapshot(self) -> DeviceState:
         """Return the current state as an immutable :class:`DeviceState`."""
         return DeviceState(**{name: getattr(self, name) for name in _STATE_FIELDS})
-
-
-_STATE_FIELDS = tuple(f.name for f in fields(DeviceState))
 
 
 def _finite(value) -> bool:
