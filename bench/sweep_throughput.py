@@ -21,8 +21,9 @@ random belt tensions and rail friction, the circle input; several minutes on a
 process, one after the other:
 
 - baseline: the same parameter sets (read from the sweep's own table) in ONE
-  ``BatchDevices`` built and stepped from a Python loop with the same voltages;
-  timed with the construction (what a hand-written sweep does) and without;
+  ``BatchDevices``, built and run (``BatchDevices.run`` over blocks of steps, the
+  compiled batch) with the same voltages; timed with the construction (what a
+  hand-written sweep does) and without;
 - the sweep: ``run_sweep`` on an in-process LocalCluster (one worker per core),
   metrics final_x, final_y, path_length, breakaway_time computed in the
   workers, Parquet parts, merge and summary included (cluster start excluded:
@@ -73,8 +74,12 @@ def baseline(plan, table) -> dict:
     tau = plan.scenario.params.time_step
     volts = plan.scenario.signal.sample(tau * np.arange(plan.steps))
     n = plan.runs
-    for k in range(plan.steps):
-        batch.step(np.broadcast_to(volts[k], (n, 2)))
+    # BatchDevices.run over blocks of steps (the voltages of all steps for all
+    # devices at once would not fit: 1.6 GB at 100 000 x 1000).
+    block = max(1, (1 << 22) // n)
+    for b0 in range(0, plan.steps, block):
+        b1 = min(plan.steps, b0 + block)
+        batch.run(np.broadcast_to(volts[b0:b1, None, :], (b1 - b0, n, 2)))
     t2 = time.perf_counter()
     final_x = table.column('final_x').to_numpy()
     return {'build_s': t1 - t0, 'step_s': t2 - t1,

@@ -369,7 +369,8 @@ def cmd_sweep(args) -> int:
     try:
         run_sweep(plan, args.out, scheduler=args.scheduler, workers=args.workers,
                   resume=args.resume, chunk_size=args.chunk_size,
-                  connect_timeout=args.connect_timeout, log=log)
+                  connect_timeout=args.connect_timeout, log=log,
+                  heatmaps=not args.no_heatmaps)
     except (Terminated, KeyboardInterrupt) as e:
         # The finished chunks are on disk: say how to finish, not 'nothing was written'.
         print(f'corexy-sim sweep: interrupted; the finished chunks are kept in {args.out}: '
@@ -405,6 +406,8 @@ def _add_sweep_parser(sub) -> None:
                          'the results do not depend on it')
     sw.add_argument('--connect-timeout', type=float, default=CONNECT_TIMEOUT, metavar='S',
                     help=f'seconds to wait for --scheduler (default {CONNECT_TIMEOUT:g})')
+    sw.add_argument('--no-heatmaps', action='store_true',
+                    help='skip the heatmap PNGs of a 2-D grid')
     sw.add_argument('--quiet', '-q', action='store_true', help='no progress output')
     sw.set_defaults(func=cmd_sweep)
 

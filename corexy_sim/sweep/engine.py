@@ -117,10 +117,15 @@ def _connect(scheduler: Optional[str], workers: Optional[int], timeout: float):
             raise SpecError('--scheduler', f'{scheduler} is unreachable after {timeout:g} s '
                             f'({" ".join(str(e).split())[:200]})') from None
         return client, None
-    n = workers or os.cpu_count() or 1
+    cores = os.cpu_count() or 1
+    n = workers or cores
     # A free port for the dashboard: several sweeps (or notebooks) may share the host.
+    # The compiled batch spreads a chunk over numba threads: give each worker process
+    # its share of the cores, so that n workers do not run n x cores threads.
+    threads = str(max(1, cores // n))
     cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=':0', silence_logs=logging.ERROR)
+                                       dashboard_address=':0', silence_logs=logging.ERROR,
+                                       env={'NUMBA_NUM_THREADS': threads})
     client = distributed.Client(cluster, set_as_default=False)
     return client, cluster
 
@@ -142,7 +147,7 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
               workers: Optional[int] = None, resume: bool = False,
               chunk_size: Optional[int] = None, connect_timeout: float = CONNECT_TIMEOUT,
               log: Optional[Callable[[str], None]] = _stderr,
-              progress_every: float = 2.0) -> SweepResult:
+              progress_every: float = 2.0, heatmaps: bool = True) -> SweepResult:
     """
     Run a sweep into a folder: results.parquet, spec.yaml, summary.md, heatmaps.
 
@@ -158,6 +163,7 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
     :param connect_timeout: seconds to wait for ``scheduler``
     :param log: called with each progress and status line (None: silent)
     :param progress_every: seconds between progress lines
+    :param heatmaps: draw the heatmaps of a 2-D grid (matplotlib; a second or so each)
     :raises SpecError: on a bad folder, chunk size or an unreachable scheduler
     """
     t0 = time.perf_counter()
@@ -201,7 +207,9 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
     wall = time.perf_counter() - t0
     with open(os.path.join(out, SUMMARY_FILE), 'w', encoding='utf-8') as f:
         f.write(summary.markdown(wall, where))
-    files = [store.RESULTS_FILE, store.SPEC_FILE, SUMMARY_FILE] + summary.heatmaps(out)
+    files = [store.RESULTS_FILE, store.SPEC_FILE, SUMMARY_FILE]
+    if heatmaps:
+        files += summary.heatmaps(out)
     if os.path.exists(os.path.join(out, store.TRAJECTORIES_FILE)):
         files.append(store.TRAJECTORIES_FILE)
     status = dict(summary.status)

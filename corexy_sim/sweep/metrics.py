@@ -96,38 +96,58 @@ class Accumulator:
         self._x, self._y = self.x0, self.y0
         self._dx = self._dy = np.zeros(n)
 
-    def update(self, batch) -> None:
-        """
-        Take the state after one more step.
-
-        :param batch: the :class:`~corexy_sim.batch.BatchDevices` just stepped
-        """
-        x, y = batch.x, batch.y
-        k = self.steps
-        if self._path is not None or self._energy is not None:
-            sx, sy = x - self._x, y - self._y
-            if self._path is not None:
-                self._path += np.hypot(sx, sy)
-            if self._energy is not None:
-                self._energy -= (batch.friction_x * sx + batch.friction_y * sy) / self.radius
-        if self._first is not None:
-            fresh = (self._first < 0) & ((x != self.x0) | (y != self.y0))
-            self._first[fresh] = k + 1
+    def needs(self) -> tuple:
+        """Return the per-step attributes :meth:`update_block` reads (BatchDevices.RECORDABLE)."""
+        names = ['x', 'y']
+        if self._energy is not None:
+            names += ['friction_x', 'friction_y']
         if self._stuck or self._limits is not None:
-            flags = batch.flags
+            names.append('flags')
+        return tuple(names)
+
+    def update_block(self, rec, batch) -> None:
+        """
+        Take the states after the next steps, recorded by :meth:`BatchDevices.run`.
+
+        Sums run step by step in time order (``np.add.accumulate``), so the result
+        does not depend on how the steps are cut into blocks.
+
+        :param rec: {name: array of shape (steps, N)} for the names of :meth:`needs`
+        :param batch: the batch after those steps (its final velocity is read)
+        """
+        x, y = rec['x'], rec['y']
+        steps = len(x)
+        if not steps:
+            return
+        k0 = self.steps
+        prev_x = np.concatenate([self._x[None], x[:-1]])
+        prev_y = np.concatenate([self._y[None], y[:-1]])
+        sx, sy = x - prev_x, y - prev_y
+        if self._path is not None:
+            self._path = _running_sum(self._path, np.hypot(sx, sy))
+        if self._energy is not None:
+            radius = self.radius[None]
+            self._energy = _running_sum(self._energy, (rec['friction_x'] * sx + rec[
+                'friction_y'] * sy) / radius, negate=True)
+        if self._first is not None:
+            moved = (x != self.x0[None]) | (y != self.y0[None])
+            fresh = (self._first < 0) & moved.any(axis=0)
+            self._first[fresh] = k0 + 1 + np.argmax(moved[:, fresh], axis=0)
+        if self._stuck or self._limits is not None:
+            flags = rec['flags']
             for m, bit in _STUCK.items():
                 if m in self._stuck:
-                    self._stuck[m] += (flags & bit) != 0
+                    self._stuck[m] += ((flags & bit) != 0).sum(axis=0)
             if self._limits is not None:
-                self._limits |= (flags & _LIMITS) != 0
+                self._limits |= ((flags & _LIMITS) != 0).any(axis=0)
         if self._err:
-            rx, ry = self.reference[k]
-            d2 = (x - rx) ** 2 + (y - ry) ** 2
-            np.maximum(self._max2, d2, out=self._max2)
-            self._sum2 += d2
-        self._x, self._y = x, y
-        self._dx, self._dy = batch.dx, batch.dy
-        self.steps = k + 1
+            ref = self.reference[k0:k0 + steps]
+            d2 = (x - ref[:, :1]) ** 2 + (y - ref[:, 1:]) ** 2
+            np.maximum(self._max2, d2.max(axis=0), out=self._max2)
+            self._sum2 = _running_sum(self._sum2, d2)
+        self._x, self._y = np.array(x[-1]), np.array(y[-1])
+        self._dx, self._dy = np.array(batch.dx), np.array(batch.dy)
+        self.steps = k0 + steps
 
     def result(self) -> Dict[str, np.ndarray]:
         """Return {metric: values, shape (N,)} (float64; ``limits_hit`` bool)."""
@@ -157,3 +177,10 @@ class Accumulator:
             elif m == 'rms_error':
                 out[m] = np.sqrt(self._sum2 / steps)
         return out
+
+
+def _running_sum(total: np.ndarray, terms: np.ndarray, negate: bool = False) -> np.ndarray:
+    # total + terms[0] + terms[1] + ... in that order (or minus each), per column:
+    # the sum a step-by-step loop gives, whatever the block length.
+    stacked = np.concatenate([total[None], -terms if negate else terms])
+    return np.add.accumulate(stacked, axis=0)[-1]

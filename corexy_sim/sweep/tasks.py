@@ -36,9 +36,9 @@ from corexy_sim.sweep.metrics import Accumulator, REFERENCE_METRICS
 from corexy_sim.sweep.spec import Plan
 import numpy as np
 
-#: Voltage samples one chunk holds at once [floats] (inputs swept per run are
-#: sampled a block of steps at a time).
-VOLTAGE_BUDGET = 1 << 22
+#: Floats one chunk holds at once for a block of steps: the voltages and the states
+#: recorded for the metrics (64 MB); the block is as many steps as fit.
+VOLTAGE_BUDGET = 1 << 23
 
 STATUS_OK, STATUS_INVALID, STATUS_FAILED = 'ok', 'invalid', 'failed'
 #: Columns of DIR/trajectories.parquet: run index, time [s], position [m], velocity [m/s].
@@ -57,17 +57,15 @@ def reference_path(plan: Plan) -> np.ndarray:
     """
     scen = plan.scenario
     batch = BatchDevices([scen.params], solver=scen.solver, x=scen.x0, y=scen.y0)
-    signal = scen.signal
     tau = scen.params.time_step
     out = np.empty((plan.steps, 2))
-    block = 4096
+    block = 1 << 16
     for b0 in range(0, plan.steps, block):
         b1 = min(plan.steps, b0 + block)
-        volts = signal.sample(tau * np.arange(b0, b1))
-        for k in range(b1 - b0):
-            batch.step(volts[k:k + 1])
-            out[b0 + k, 0] = batch.x[0]
-            out[b0 + k, 1] = batch.y[0]
+        volts = scen.signal.sample(tau * np.arange(b0, b1))
+        rec = batch.run(volts[:, None, :], record=('x', 'y'))
+        out[b0:b1, 0] = rec['x'][:, 0]
+        out[b0:b1, 1] = rec['y'][:, 0]
     return out
 
 
@@ -195,38 +193,41 @@ def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, resu
 
 
 def _step_all(plan, batch, acc, idx, signal_list, signal_of, kept) -> dict:
-    # Returns the decimated rows of the devices ``kept`` (every plan.trajectory_every
-    # steps and the last one).
+    # Steps the batch through the whole duration in blocks of BatchDevices.run (one
+    # compiled call per block), the metrics reading the recorded states.  Returns the
+    # decimated rows of the devices ``kept`` (every plan.trajectory_every steps and
+    # the last one).
     rows = {'t': [], 'x': [], 'y': [], 'vx': [], 'vy': []}
     every = plan.trajectory_every
     tau = plan.scenario.params.time_step
     steps = plan.steps
     slots, inverse = np.unique(signal_of[idx], return_inverse=True)
     n = len(idx)
-    block = max(1, min(steps, VOLTAGE_BUDGET // (2 * len(slots))))
-    step, update = batch.step, acc.update
+    names = acc.needs() + (('dx', 'dy') if kept else ())
+    per_step = n * (2 + len(names)) + 2 * len(slots)
+    block = max(1, min(steps, VOLTAGE_BUDGET // per_step))
     for b0 in range(0, steps, block):
         b1 = min(steps, b0 + block)
         times = tau * np.arange(b0, b1)
         # The same sampling as corexy-sim run (runner.stream): signal.sample(times).
         sampled = np.stack([np.asarray(signal_list[s].sample(times), dtype=float)
                             for s in slots.tolist()])        # (signals, steps, 2)
-        for k in range(b1 - b0):
-            if len(slots) == 1:
-                v = np.broadcast_to(sampled[0, k], (n, 2))
-            else:
-                v = sampled[inverse, k]
-            try:
-                step(v)
-            except InputError as e:
-                raise InputError(e.name, e.value, f'{e.rule} (at t = {times[k]!r} s)') from None
-            update(batch)
-            j = b0 + k + 1
-            if kept and (j % every == 0 or j == steps):
-                rows['t'].append(j * tau)
-                rows['x'].append(batch.x[kept])
-                rows['y'].append(batch.y[kept])
-                rows['vx'].append(batch.dx[kept])
-                rows['vy'].append(batch.dy[kept])
+        if len(slots) == 1:
+            volts = np.broadcast_to(sampled[0][:, None, :], (b1 - b0, n, 2))
+        else:
+            volts = sampled[inverse].transpose(1, 0, 2)
+        try:
+            rec = batch.run(volts, record=names)
+        except InputError as e:
+            raise InputError(e.name, e.value, f'{e.rule} (block from t = {times[0]!r} s)') \
+                from None
+        acc.update_block(rec, batch)
+        if kept:
+            for j in range(b0 + 1, b1 + 1):
+                if j % every == 0 or j == steps:
+                    k = j - b0 - 1
+                    rows['t'].append(j * tau)
+                    for name, key in (('x', 'x'), ('y', 'y'), ('vx', 'dx'), ('vy', 'dy')):
+                        rows[name].append(rec[key][k][kept])
     rows['t'] = np.array(rows['t'])
     return rows

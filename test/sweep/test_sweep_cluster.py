@@ -101,14 +101,16 @@ def slow_table(tmp_path_factory):
     """Run the SLOW sweep undisturbed, in this process without Dask: (spec path, table)."""
     folder = tmp_path_factory.mktemp('slow')
     spec = write_spec(folder, SLOW)
-    assert main(['sweep', spec, '--out', str(folder / 'whole'), '--workers', '0', '-q']) == 0
+    assert main(['sweep', spec, '--out', str(folder / 'whole'), '--workers', '0', '-q',
+                 '--no-heatmaps']) == 0
     return spec, read(folder / 'whole' / 'results.parquet')
 
 
 def _interrupted(spec, out, address):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.Popen([sys.executable, '-m', 'corexy_sim.cli', 'sweep', spec, '--out',
-                             str(out), '--scheduler', address, '--chunk-size', '2'],
+                             str(out), '--scheduler', address, '--chunk-size', '2',
+                             '--no-heatmaps'],
                             cwd=str(ROOT), env=env, stderr=subprocess.PIPE, text=True)
 
 
@@ -122,10 +124,11 @@ def test_scheduler_equals_in_process_default_and_direct_batch(cluster, tmp_path,
     spec = write_spec(tmp_path, SPEC)
     remote, local = tmp_path / 'remote', tmp_path / 'local'
     assert main(['sweep', spec, '--out', str(remote), '--scheduler', cluster['address'],
-                 '--chunk-size', '5']) == 0
+                 '--chunk-size', '5', '--no-heatmaps']) == 0
     err = capsys.readouterr().err
     assert 'dashboard' in err and 'runs/s' in err and 'ETA' in err
-    assert main(['sweep', spec, '--out', str(local), '-q']) == 0   # LocalCluster, own chunks
+    # The default: an in-process LocalCluster, one worker per core, its own chunk size.
+    assert main(['sweep', spec, '--out', str(local), '-q', '--no-heatmaps']) == 0
     a, b = read(remote / 'results.parquet'), read(local / 'results.parquet')
     assert_same_bits(a, b)
     assert a.num_rows == 24
@@ -159,7 +162,7 @@ def test_ctrl_c_then_resume_gives_the_same_table(cluster, slow_table, tmp_path, 
     kept = [p for p in (cut / 'parts').iterdir() if p.suffix == '.parquet']
     assert 0 < len(kept) < 12
     assert main(['sweep', spec, '--out', str(cut), '--scheduler', cluster['address'],
-                 '--resume', '--chunk-size', '3']) == 0
+                 '--resume', '--chunk-size', '3', '--no-heatmaps']) == 0
     assert f'{24 - 2 * len(kept)} to run' in capsys.readouterr().err
     assert_same_bits(whole, read(cut / 'results.parquet'))
 

@@ -117,7 +117,7 @@ def test_invalid_and_failed_runs_are_reported_per_run_and_counted(tmp_path):
     spec['metrics'] = ['final_x', 'path_length']
     plan = from_dict(spec)
     out = tmp_path / 'out'
-    run_sweep(plan, str(out), workers=0, chunk_size=5, log=None)
+    run_sweep(plan, str(out), workers=0, chunk_size=5, log=None, heatmaps=False)
     rows = read(out / 'results.parquet').to_pylist()
     assert len(rows) == 18
     for r in rows:
@@ -138,7 +138,7 @@ def test_invalid_and_failed_runs_are_reported_per_run_and_counted(tmp_path):
     clean['axes'] = {'input.constant.v1': {'values': [1.6, 3.0]},
                      'mu_belt_1_kinetic': {'values': [0.2]},
                      'initial.x': {'values': [0.0, 0.01]}}
-    run_sweep(from_dict(clean), str(tmp_path / 'clean'), workers=0, log=None)
+    run_sweep(from_dict(clean), str(tmp_path / 'clean'), workers=0, log=None, heatmaps=False)
     good = {(r['input.constant.v1'], r['initial.x']): (r['final_x'], r['path_length'])
             for r in read(tmp_path / 'clean' / 'results.parquet').to_pylist()}
     for r in rows:
@@ -157,7 +157,7 @@ def test_the_table_does_not_depend_on_the_chunk_size(tmp_path):
     files = []
     for size in (1, 7, None):
         out = tmp_path / f'chunk{size}'
-        run_sweep(plan, str(out), workers=0, chunk_size=size, log=None)
+        run_sweep(plan, str(out), workers=0, chunk_size=size, log=None, heatmaps=size == 1)
         files.append((out / 'results.parquet').read_bytes())
     assert files[0] == files[1] == files[2]
     names = sorted(os.listdir(tmp_path / 'chunk1'))
@@ -172,7 +172,8 @@ def test_the_table_does_not_depend_on_the_chunk_size(tmp_path):
 def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, capsys):
     path = write_spec(tmp_path, SPEC)
     whole = tmp_path / 'whole'
-    assert main(['sweep', path, '--out', str(whole), '--workers', '0', '-q']) == 0
+    assert main(['sweep', path, '--out', str(whole), '--workers', '0', '-q',
+                 '--no-heatmaps']) == 0
     plan = from_dict(SPEC)
     cut = tmp_path / 'cut'
     seen = []
@@ -184,7 +185,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, capsys):
 
     with pytest.raises(KeyboardInterrupt):
         run_sweep(plan, str(cut), workers=0, chunk_size=4, log=stop_after_two_chunks,
-                  progress_every=0.0)
+                  progress_every=0.0, heatmaps=False)
     assert len(os.listdir(cut / 'parts')) == 2
     # Another spec cannot resume this folder.
     (tmp_path / 'other').mkdir()
@@ -192,7 +193,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, capsys):
     assert main(['sweep', other, '--out', str(cut), '--workers', '0', '--resume']) == 2
     assert "field '--resume'" in capsys.readouterr().err
     assert main(['sweep', path, '--out', str(cut), '--workers', '0', '--resume',
-                 '--chunk-size', '5']) == 0
+                 '--chunk-size', '5', '--no-heatmaps']) == 0
     assert '16 to run' in capsys.readouterr().err
     assert_same_bits(read(whole / 'results.parquet'), read(cut / 'results.parquet'))
     assert not (cut / 'parts').exists()
