@@ -95,12 +95,13 @@ def direct_batch(table, spec) -> dict:
     # The same sampling as the signal's (circle: v0 cos(2 pi f t), v0 sin(2 pi f t)).
     a = 2.0 * np.pi * circle['frequency'] * (tau * np.arange(steps)) + 0.0
     volts = circle['amplitude'] * np.stack([np.cos(a), np.sin(a)], axis=1)
+    # One call for all the steps, keeping the positions to sum the path in time order.
+    rec = batch.run(np.repeat(volts[:, None, :], len(ok), axis=1), record=('x', 'y'))
     path = np.zeros(len(ok))
-    x, y = batch.x, batch.y
+    x, y = np.zeros(len(ok)), np.zeros(len(ok))
     for k in range(steps):
-        batch.step(np.tile(volts[k], (len(ok), 1)))
-        path += np.hypot(batch.x - x, batch.y - y)
-        x, y = batch.x, batch.y
+        path += np.hypot(rec['x'][k] - x, rec['y'][k] - y)
+        x, y = rec['x'][k], rec['y'][k]
     return {'run': [r['run'] for r in ok], 'final_x': batch.x, 'final_y': batch.y,
             'path_length': path}
 

@@ -216,3 +216,21 @@ def test_spec_error_is_in_the_error_family():
     with pytest.raises(SpecError) as e:
         from_dict({'axes': {}})
     assert isinstance(e.value, ValueError) and e.value.field == 'scenario'
+
+
+@pytest.mark.parametrize('option,value', [('--chunk-size', '0'), ('--workers', '-1')])
+def test_bad_engine_options_exit_2_naming_the_option(option, value, tmp_path, capsys):
+    path = write_spec(tmp_path, SPEC)
+    assert main(['sweep', path, '--out', str(tmp_path / 'out'), option, value]) == 2
+    err = capsys.readouterr().err.strip()
+    assert '\n' not in err and f"field '{option}'" in err, err
+
+
+def test_the_readme_documents_every_metric_and_spec_key():
+    from corexy_sim.sweep.metrics import METRICS
+    from corexy_sim.sweep.spec import KEYS
+    from sweep_util import ROOT
+    text = (ROOT / 'docs' / 'readme' / 'sweep.md').read_text(encoding='utf-8')
+    missing = [m for m in METRICS if f'`{m}`' not in text]
+    missing += [k for k in KEYS if f'| `{k}` |' not in text]
+    assert not missing, missing
