@@ -25,9 +25,11 @@ process, one after the other:
   compiled batch) with the same voltages; timed with the construction (what a
   hand-written sweep does) and without;
 - the sweep: ``run_sweep`` on an in-process LocalCluster (one worker per core),
-  metrics final_x, final_y, path_length, breakaway_time computed in the
-  workers, Parquet parts, merge and summary included (cluster start excluded:
-  it is timed separately and reported, but stays in the main ratio).
+  metrics final_x, final_y (what the baseline gives) computed in the workers,
+  Parquet parts, merge and summary included; the LocalCluster's start is timed
+  apart and reported, and stays in the main ratio.  Metrics that need every
+  step's state (path_length, breakaway_time, ...) record it and cost more:
+  ``--metrics`` names them, e.g. ``--metrics final_x,path_length``.
 
 ``--memory RUNS`` instead runs a sweep of RUNS runs (default 10^6) of one step
 each and prints the client process's peak resident set size (``ru_maxrss`` of
@@ -50,8 +52,7 @@ from corexy_sim.sweep import from_dict, run_sweep
 import numpy as np
 
 
-def spec(runs: int, duration: float, metrics=('final_x', 'final_y', 'path_length',
-                                              'breakaway_time')) -> dict:
+def spec(runs: int, duration: float, metrics=('final_x', 'final_y')) -> dict:
     """Return the benchmark's sweep: random tensions and friction, a circle input."""
     return {
         'scenario': {'duration': duration,
@@ -87,10 +88,10 @@ def baseline(plan, table) -> dict:
                                                 final_x.view(np.int64)))}
 
 
-def throughput(runs: int, duration: float, workers: int) -> dict:
+def throughput(runs: int, duration: float, workers: int, metrics) -> dict:
     """Run the sweep and the baseline; return times and device-steps per second."""
     import distributed
-    plan = from_dict(spec(runs, duration))
+    plan = from_dict(spec(runs, duration, metrics))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
@@ -110,7 +111,8 @@ def throughput(runs: int, duration: float, workers: int) -> dict:
     net = max(sweep_s - start_s, 1e-9)
     return {
         'runs': plan.runs, 'steps_per_run': plan.steps, 'workers': workers,
-        'status': result.status, 'load_average_before': [round(x, 2) for x in load_before],
+        'metrics': list(plan.metrics), 'status': result.status,
+        'load_average_before': [round(x, 2) for x in load_before],
         'cluster_start_s': start_s, 'sweep_wall_s': sweep_s,
         'sweep_device_steps_per_s': device_steps / sweep_s,
         'baseline': base,
@@ -143,14 +145,17 @@ def main() -> None:
     parser.add_argument('--memory', type=int, nargs='?', const=10**6, metavar='RUNS',
                         help='measure the client peak RSS over RUNS one-step runs instead')
     parser.add_argument('--workers', type=int, default=os.cpu_count() or 1)
+    parser.add_argument('--metrics', default='final_x,final_y',
+                        help='comma-separated metrics of the sweep (default final_x,final_y)')
     args = parser.parse_args()
     out = {'machine': machine()}
+    metrics = tuple(args.metrics.split(','))
     if args.memory:
         out['sweep_memory'] = memory(args.memory, args.workers)
     elif args.quick:
-        out['sweep_throughput'] = throughput(2000, 0.2, args.workers)
+        out['sweep_throughput'] = throughput(2000, 0.2, args.workers, metrics)
     else:
-        out['sweep_throughput'] = throughput(100000, 1.0, args.workers)
+        out['sweep_throughput'] = throughput(100000, 1.0, args.workers, metrics)
     out['load_average_after'] = [round(x, 2) for x in os.getloadavg()]
     json.dump(out, sys.stdout, indent=1)
     print()

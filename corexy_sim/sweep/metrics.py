@@ -98,7 +98,10 @@ class Accumulator:
 
     def needs(self) -> tuple:
         """Return the per-step attributes :meth:`update_block` reads (BatchDevices.RECORDABLE)."""
-        names = ['x', 'y']
+        names = []
+        if (self._path is not None or self._energy is not None or self._first is not None
+                or self._err):
+            names += ['x', 'y']
         if self._energy is not None:
             names += ['friction_x', 'friction_y']
         if self._stuck or self._limits is not None:
@@ -115,11 +118,19 @@ class Accumulator:
         :param rec: {name: array of shape (steps, N)} for the names of :meth:`needs`
         :param batch: the batch after those steps (its final velocity is read)
         """
+        k0 = self.steps
+        if 'x' not in rec:
+            # Only the final state and flag counts are asked for: nothing per step.
+            steps = len(rec['flags']) if 'flags' in rec else rec['steps']
+            self._count_flags(rec)
+            self._x, self._y = np.array(batch.x), np.array(batch.y)
+            self._dx, self._dy = np.array(batch.dx), np.array(batch.dy)
+            self.steps = k0 + steps
+            return
         x, y = rec['x'], rec['y']
         steps = len(x)
         if not steps:
             return
-        k0 = self.steps
         prev_x = np.concatenate([self._x[None], x[:-1]])
         prev_y = np.concatenate([self._y[None], y[:-1]])
         sx, sy = x - prev_x, y - prev_y
@@ -133,13 +144,7 @@ class Accumulator:
             moved = (x != self.x0[None]) | (y != self.y0[None])
             fresh = (self._first < 0) & moved.any(axis=0)
             self._first[fresh] = k0 + 1 + np.argmax(moved[:, fresh], axis=0)
-        if self._stuck or self._limits is not None:
-            flags = rec['flags']
-            for m, bit in _STUCK.items():
-                if m in self._stuck:
-                    self._stuck[m] += ((flags & bit) != 0).sum(axis=0)
-            if self._limits is not None:
-                self._limits |= ((flags & _LIMITS) != 0).any(axis=0)
+        self._count_flags(rec)
         if self._err:
             ref = self.reference[k0:k0 + steps]
             d2 = (x - ref[:, :1]) ** 2 + (y - ref[:, 1:]) ** 2
@@ -148,6 +153,15 @@ class Accumulator:
         self._x, self._y = np.array(x[-1]), np.array(y[-1])
         self._dx, self._dy = np.array(batch.dx), np.array(batch.dy)
         self.steps = k0 + steps
+
+    def _count_flags(self, rec) -> None:
+        if self._stuck or self._limits is not None:
+            flags = rec['flags']
+            for m, bit in _STUCK.items():
+                if m in self._stuck:
+                    self._stuck[m] += ((flags & bit) != 0).sum(axis=0)
+            if self._limits is not None:
+                self._limits |= ((flags & _LIMITS) != 0).any(axis=0)
 
     def result(self) -> Dict[str, np.ndarray]:
         """Return {metric: values, shape (N,)} (float64; ``limits_hit`` bool)."""

@@ -218,6 +218,7 @@ def _step_all(plan, batch, acc, idx, signal_list, signal_of, kept) -> dict:
             volts = sampled[inverse].transpose(1, 0, 2)
         try:
             rec = batch.run(volts, record=names)
+            rec['steps'] = b1 - b0
         except InputError as e:
             raise InputError(e.name, e.value, f'{e.rule} (block from t = {times[0]!r} s)') \
                 from None
