@@ -31,14 +31,16 @@ process, one after the other:
   step's state (path_length, breakaway_time, ...) record it and cost more:
   ``--metrics`` names them, e.g. ``--metrics final_x,path_length``.
 
-``--memory RUNS`` instead runs a sweep of RUNS runs (default 10^6) of one step
-each and prints the client process's peak resident set size (``ru_maxrss`` of
-RUSAGE_SELF: the client with the LocalCluster's scheduler, not the worker
-processes).  Prints JSON with the machine and its load; not a test.
+``--memory RUNS`` instead runs a sweep of about RUNS runs (default 10^6: a
+1000 x 1000 grid of initial positions, one step each, four metrics) and prints
+the client process's peak resident set size (``ru_maxrss`` of RUSAGE_SELF: the
+client with the LocalCluster's scheduler, not the worker processes).  Prints
+JSON with the machine and its load; not a test.
 """
 
 import argparse
 import json
+import math
 import os
 import resource
 import sys
@@ -127,7 +129,14 @@ def throughput(runs: int, duration: float, workers: int, metrics) -> dict:
 
 def memory(runs: int, workers: int) -> dict:
     """Run a sweep of ``runs`` one-step runs; return the client's peak RSS."""
-    plan = from_dict(spec(runs, 0.001, metrics=('final_x', 'final_y')))
+    # A grid over the initial position: one parameter set for all, so the workers
+    # are quick; the client's work (tasks, parts, merge, summary) is per run alone.
+    side = int(math.ceil(math.sqrt(runs)))
+    scen = {'duration': 0.001, 'input': {'constant': {'v1': 3.0, 'v2': 0.5}}}
+    plan = from_dict({'scenario': scen,
+                      'axes': {'initial.x': {'linspace': [-0.1, 0.1, side]},
+                               'initial.y': {'linspace': [-0.1, 0.1, side]}},
+                      'metrics': ['final_x', 'final_y', 'path_length', 'breakaway_time']})
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         result = run_sweep(plan, os.path.join(tmp, 'out'), workers=workers, log=None)
