@@ -32,6 +32,8 @@ from corexy_sim.sweep.spec import Plan
 import numpy as np
 
 SUMMARY_FILE = 'summary.md'
+#: Largest grid drawn cell by cell (pcolormesh); larger ones are drawn as an image.
+MESH_CELLS = 250000
 _NUMBER = re.compile(r'(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?')
 
 
@@ -80,11 +82,13 @@ class Summary:
                 st[0], st[1] = n, mean_a + delta * n_b / n
                 st[2] = m2_a + m2_b + delta * delta * n_a * n_b / n
                 st[3], st[4] = min(st[3], float(x.min())), max(st[4], float(x.max()))
-            if self.heat is not None:
+            if self.heat is not None and len(x):
+                # A part holds consecutive runs, so consecutive cells: add into that slice.
                 cell = run[sel] // self.plan.samples
+                c0, c1 = int(cell[0]), int(cell[-1]) + 1
                 total, count = self.heat[m]
-                total += np.bincount(cell, weights=x, minlength=len(total))
-                count += np.bincount(cell, minlength=len(count))
+                total[c0:c1] += np.bincount(cell - c0, weights=x, minlength=c1 - c0)
+                count[c0:c1] += np.bincount(cell - c0, minlength=c1 - c0)
 
     def markdown(self, wall: float, workers: str) -> str:
         """
@@ -150,7 +154,15 @@ class Summary:
                 mean = np.where(count > 0, total / np.maximum(count, 1), np.nan)
             grid = mean.reshape(self.plan.grid_shape)
             fig, axes = plt.subplots(figsize=(6.4, 4.8))
-            mesh = axes.pcolormesh(_edges(ax.values), _edges(ay.values), grid, shading='flat')
+            if grid.size <= MESH_CELLS:
+                mesh = axes.pcolormesh(_edges(ax.values), _edges(ay.values), grid,
+                                       shading='flat')
+            else:
+                # A large grid as an image (a mesh of 10^6 quads takes ~100 MB to draw);
+                # the cells are then drawn evenly spaced between the end values.
+                ex, ey = _edges(ax.values), _edges(ay.values)
+                mesh = axes.imshow(grid, origin='lower', aspect='auto', interpolation='nearest',
+                                   extent=(ex[0], ex[-1], ey[0], ey[-1]))
             unit = METRICS[m][0]
             what = 'mean over samples of ' if self.plan.samples > 1 else ''
             fig.colorbar(mesh, ax=axes, label=f'{what}{m} [{unit}]')

@@ -222,6 +222,8 @@ def merge(out: str, plan: Plan, visit=None) -> None:
             writer.write_table(pa.concat_tables(pending).combine_chunks(),
                                row_group_size=ROW_GROUP)
     os.replace(tmp, path)
+    # The merge's buffers go back to the system (pyarrow's pool would keep them).
+    pa.default_memory_pool().release_unused()
     folder = os.path.join(out, PARTS_DIR)
     if plan.trajectory_runs:
         _merge_tracks(out, plan)
