@@ -45,8 +45,11 @@ setup(
         'batch': ['numba>=0.59'],
         # The peers the benchmarks compare against (bench/run_all.py).
         'bench': ['mujoco', 'matplotlib'],
+        # corexy-sim sweep: Dask for the tasks, pyarrow for the Parquet results (the spec
+        # is YAML, the heatmaps matplotlib, the chunks the compiled batch).
+        'sweep': ['dask[distributed]', 'pyarrow', 'pyyaml', 'matplotlib', 'numba>=0.59'],
         'test': ['pytest', 'hypothesis', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib',
-                 'numba>=0.59',
+                 'dask[distributed]', 'pyarrow', 'numba>=0.59',
                  'flake8', 'flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',
                  'flake8-comprehensions', 'flake8-deprecated', 'flake8-docstrings',
                  'flake8-import-order', 'flake8-quotes', 'pydocstyle'],

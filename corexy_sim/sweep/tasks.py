@@ -1,0 +1,234 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+One chunk of a sweep: a range of runs stepped by one BatchDevices, metrics in place.
+
+This is what a Dask task runs (:func:`run_chunk`), and what the in-process path
+calls directly; it needs numpy and corexy_sim only.  A run whose values break a
+rule (a kinetic coefficient above the static one after a draw, an initial
+position beyond the travel limits, an input the signal refuses) is marked
+``invalid`` with the rule and left out of the batch; a run whose step would leave
+a non-finite state is found by splitting the batch and marked ``failed``.
+Devices never interact, so the other runs' numbers do not depend on which runs
+share their batch.
+"""
+
+from typing import Dict, List, Optional
+
+from corexy_sim.batch import BatchDevices
+from corexy_sim.errors import InputError, ParameterError
+from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.offline import signals
+from corexy_sim.solvers import get_solver
+from corexy_sim.sweep.metrics import Accumulator, REFERENCE_METRICS
+from corexy_sim.sweep.spec import Plan
+import numpy as np
+
+#: Floats one chunk holds at once for a block of steps: the voltages and the states
+#: recorded for the metrics (64 MB); the block is as many steps as fit.
+VOLTAGE_BUDGET = 1 << 23
+
+STATUS_OK, STATUS_INVALID, STATUS_FAILED = 'ok', 'invalid', 'failed'
+#: Columns of DIR/trajectories.parquet: run index, time [s], position [m], velocity [m/s].
+TRACK_COLUMNS = ('run', 't', 'x', 'y', 'vx', 'vy')
+
+
+def _input_signal(shape: str, args: dict):
+    return getattr(signals, shape)(**args)
+
+
+def reference_path(plan: Plan) -> np.ndarray:
+    """
+    Return the path of the run at the scenario's own values, shape (steps, 2) [m].
+
+    :param plan: the sweep
+    """
+    scen = plan.scenario
+    batch = BatchDevices([scen.params], solver=scen.solver, x=scen.x0, y=scen.y0)
+    tau = scen.params.time_step
+    out = np.empty((plan.steps, 2))
+    block = 1 << 16
+    for b0 in range(0, plan.steps, block):
+        b1 = min(plan.steps, b0 + block)
+        volts = scen.signal.sample(tau * np.arange(b0, b1))
+        rec = batch.run(volts[:, None, :], record=('x', 'y'))
+        out[b0:b1, 0] = rec['x'][:, 0]
+        out[b0:b1, 1] = rec['y'][:, 0]
+    return out
+
+
+def run_chunk(plan: Plan, start: int, stop: int,
+              reference: Optional[np.ndarray] = None) -> Dict[str, object]:
+    """
+    Run the sweep's runs start .. stop - 1 and return their rows as columns.
+
+    :param plan: the sweep
+    :param start: first run index
+    :param stop: one past the last
+    :param reference: :func:`reference_path` when a metric needs it
+    :returns: {``run``: int64 (n,), each axis: float64 (n,), each metric: (n,),
+        ``status``: list of n str, ``error``: list of n str}
+    """
+    n = stop - start
+    values = plan.values(start, stop)
+    scen = plan.scenario
+    status = [STATUS_OK] * n
+    error = [''] * n
+    param_axes = [a for a in plan.axis_names if a in PARAMETER_NAMES]
+    input_axes = [a for a in plan.axis_names if a.startswith('input.')]
+    shape = next(iter(scen.input_spec))
+    base_input = dict(scen.input_spec[shape])
+    x0 = values['initial.x'] if 'initial.x' in values else np.full(n, scen.x0)
+    y0 = values['initial.y'] if 'initial.y' in values else np.full(n, scen.y0)
+    check = get_solver(scen.solver).check
+    params: List[Optional[CoreXYParams]] = [None] * n
+    signal_of = np.zeros(n, dtype=np.intp)
+    signal_list = []
+    param_cache: dict = {}
+    signal_cache: dict = {}
+    cols = [values[a].tolist() for a in param_axes]
+    icols = [values[a].tolist() for a in input_axes]
+    for i in range(n):
+        key = tuple(c[i] for c in cols)
+        try:
+            p = param_cache.get(key)
+            if p is None:
+                try:
+                    p = scen.params.replace(**dict(zip(param_axes, key))) if key else scen.params
+                    if check is not None:
+                        check(p)
+                except ParameterError as e:
+                    p = e
+                param_cache[key] = p
+            if isinstance(p, ParameterError):
+                raise p
+            for name, value in (('initial.x', x0[i]), ('initial.y', y0[i])):
+                low, high = ((p.x_min, p.x_max) if name == 'initial.x' else (p.y_min, p.y_max))
+                if not low <= value <= high:
+                    raise InputError(name, float(value), f'must be within the travel limits '
+                                     f'[{low!r}, {high!r}]')
+            ikey = tuple(c[i] for c in icols)
+            slot = signal_cache.get(ikey)
+            if slot is None:
+                args = dict(base_input)
+                args.update({a.split('.')[2]: v for a, v in zip(input_axes, ikey)})
+                sig = _input_signal(shape, args) if ikey else scen.signal
+                t_peak, peak = sig.peak(scen.duration)
+                if not np.isfinite(peak):
+                    raise signals.SignalError(f'the input reaches |v| = {peak!r} V at t = '
+                                              f'{t_peak!r} s: must stay finite')
+                slot = signal_cache[ikey] = len(signal_list)
+                signal_list.append(sig)
+            params[i] = p
+            signal_of[i] = slot
+        except (ParameterError, InputError, signals.SignalError) as e:
+            status[i] = STATUS_INVALID
+            error[i] = ' '.join(str(e).split())
+    results = {m: (np.zeros(n, dtype=bool) if m == 'limits_hit' else np.full(n, np.nan))
+               for m in plan.metrics}
+    good = np.array([i for i in range(n) if status[i] == STATUS_OK], dtype=np.intp)
+    tracks: List[Dict[str, np.ndarray]] = []
+    if len(good):
+        ref = reference if set(plan.metrics) & set(REFERENCE_METRICS) else None
+        record = {r - start for r in plan.trajectory_runs if start <= r < stop}
+        _simulate(plan, good, params, x0, y0, signal_list, signal_of, ref, results, status,
+                  error, record, tracks)
+    out: Dict[str, object] = {'run': np.arange(start, stop, dtype=np.int64)}
+    out.update(values)
+    out.update(results)
+    out['status'] = status
+    out['error'] = error
+    if tracks:
+        cols = {k: np.concatenate([t[k] for t in tracks]) for k in TRACK_COLUMNS}
+        cols['run'] = cols['run'] + start
+        order = np.lexsort((cols['t'], cols['run']))   # by run, then time
+        out['trajectories'] = {k: v[order] for k, v in cols.items()}
+    return out
+
+
+def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, results, status,
+              error, record=frozenset(), tracks=None) -> None:
+    # Step the runs idx together; on a refused step, split (devices never
+    # interact, so each half reproduces its runs' numbers) down to the run at fault.
+    scen = plan.scenario
+    try:
+        batch = BatchDevices([params[i] for i in idx], solver=scen.solver, x=x0[idx],
+                             y=y0[idx])
+        acc = Accumulator(plan.metrics, x0[idx], y0[idx],
+                          np.array([params[i].pulley_radius for i in idx]),
+                          scen.params.time_step, reference)
+        kept = [k for k, i in enumerate(idx.tolist()) if i in record]
+        rows = _step_all(plan, batch, acc, idx, signal_list, signal_of, kept)
+    except InputError as e:
+        if len(idx) == 1:
+            i = int(idx[0])
+            status[i] = STATUS_FAILED
+            error[i] = ' '.join(str(e).split())
+            return
+        half = len(idx) // 2
+        for part in (idx[:half], idx[half:]):
+            _simulate(plan, part, params, x0, y0, signal_list, signal_of, reference, results,
+                      status, error, record, tracks)
+        return
+    for m, v in acc.result().items():
+        results[m][idx] = v
+    if kept and tracks is not None:
+        # Rows of a batch that completed only (a refused batch is split and re-run).
+        runs = np.asarray(idx[kept], dtype=np.int64)      # chunk-local; run_chunk adds start
+        n_rows = len(rows['t'])
+        tracks.append({'run': np.tile(runs, n_rows), 't': np.repeat(rows['t'], len(kept)),
+                       **{k: np.concatenate(rows[k]) for k in ('x', 'y', 'vx', 'vy')}})
+
+
+def _step_all(plan, batch, acc, idx, signal_list, signal_of, kept) -> dict:
+    # Steps the batch through the whole duration in blocks of BatchDevices.run (one
+    # compiled call per block), the metrics reading the recorded states.  Returns the
+    # decimated rows of the devices ``kept`` (every plan.trajectory_every steps and
+    # the last one).
+    rows = {'t': [], 'x': [], 'y': [], 'vx': [], 'vy': []}
+    every = plan.trajectory_every
+    tau = plan.scenario.params.time_step
+    steps = plan.steps
+    slots, inverse = np.unique(signal_of[idx], return_inverse=True)
+    n = len(idx)
+    names = acc.needs() + (('dx', 'dy') if kept else ())
+    per_step = n * (2 + len(names)) + 2 * len(slots)
+    block = max(1, min(steps, VOLTAGE_BUDGET // per_step))
+    for b0 in range(0, steps, block):
+        b1 = min(steps, b0 + block)
+        times = tau * np.arange(b0, b1)
+        # The same sampling as corexy-sim run (runner.stream): signal.sample(times).
+        sampled = np.stack([np.asarray(signal_list[s].sample(times), dtype=float)
+                            for s in slots.tolist()])        # (signals, steps, 2)
+        if len(slots) == 1:
+            volts = np.broadcast_to(sampled[0][:, None, :], (b1 - b0, n, 2))
+        else:
+            volts = sampled[inverse].transpose(1, 0, 2)
+        try:
+            rec = batch.run(volts, record=names)
+            rec['steps'] = b1 - b0
+        except InputError as e:
+            raise InputError(e.name, e.value, f'{e.rule} (block from t = {times[0]!r} s)') \
+                from None
+        acc.update_block(rec, batch)
+        if kept:
+            for j in range(b0 + 1, b1 + 1):
+                if j % every == 0 or j == steps:
+                    k = j - b0 - 1
+                    rows['t'].append(j * tau)
+                    for name, key in (('x', 'x'), ('y', 'y'), ('vx', 'dx'), ('vy', 'dy')):
+                        rows[name].append(rec[key][k][kept])
+    rows['t'] = np.array(rows['t'])
+    return rows
