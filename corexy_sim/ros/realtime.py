@@ -40,6 +40,8 @@ import math
 import time
 from typing import Any, Callable, Dict, Optional, Sequence
 
+from corexy_sim.ros.command_cdr import (CommandDecodeError, decode_float64_array,
+                                        decode_joint_state)
 from corexy_sim.ros.joints import joint_command_voltages
 
 #: Why a command was rejected (the node logs these, throttled).
@@ -112,6 +114,7 @@ class RealTimeStepper:
         self.ticks = 0
         self.max_steps_per_tick = 0
         self.last_reject_reason = ''
+        self.last_stamp_ns = 0
         self.pending_steps = 0
         # The command: last good [v1, v2] [V] and when it came (steady s, sim s).
         self.v1 = self.v2 = 0.0
@@ -299,6 +302,38 @@ class RealTimeStepper:
         if reason is not None:
             return self._reject(reason)
         return self.command(voltages)
+
+    def joint_command_cdr(self, data: bytes) -> Optional[str]:
+        """
+        Take a serialized sensor_msgs/JointState command (CDR bytes, as rclpy's raw take).
+
+        Decoded by :func:`corexy_sim.ros.command_cdr.decode_joint_state`, then
+        :meth:`joint_command`; bytes that do not decode are rejected (and counted)
+        with the decoder's reason.  An accepted command's header stamp [ns] is
+        left in :attr:`last_stamp_ns` (0 if unstamped).
+
+        :returns: None if accepted, else the reason
+        """
+        try:
+            msg = decode_joint_state(data)
+        except CommandDecodeError as error:
+            return self._reject(str(error))
+        reason = self.joint_command(msg)
+        if reason is None:
+            self.last_stamp_ns = msg.stamp_ns
+        return reason
+
+    def command_cdr(self, data: bytes) -> Optional[str]:
+        """
+        Take a serialized std_msgs/Float64MultiArray ``[v1, v2]`` command (CDR bytes).
+
+        :returns: None if accepted, else the reason (bytes that do not decode included)
+        """
+        try:
+            values = decode_float64_array(data)
+        except CommandDecodeError as error:
+            return self._reject(str(error))
+        return self.command(values)
 
     def _reject(self, reason: str) -> str:
         self.rejected_commands += 1
