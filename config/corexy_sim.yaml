@@ -47,6 +47,8 @@
     frame_id: corexy_base  # (read-only)
     joint_commands_topic: joint_commands  # JointState commands (read-only)
     joint_states_topic: joint_states  # JointState output, 4 joints (read-only)
+    hardware_states_rate: 0.0  # [Hz] the same JointState for a hardware interface; 0 disables
+    hardware_states_topic: hardware_joint_states  # (read-only)
     initial_x: 0.0  # [m] on start and ~/reset
     initial_y: 0.0  # [m]
     diagnostics_period: 1.0  # [s] (read-only)

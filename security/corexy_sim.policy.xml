@@ -10,6 +10,7 @@
             <topic>collar/pose</topic>
             <topic>collar/twist</topic>
             <topic>joint_states</topic>
+            <topic>hardware_joint_states</topic>
             <topic>motor_currents</topic>
             <topic>dead_zone</topic>
             <topic>/diagnostics</topic>

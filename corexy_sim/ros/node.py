@@ -49,11 +49,12 @@ from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
 from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
                                         RESULT_OK, SERVICE_NAMES, SimulationControl,
                                         STATE_NAMES)
-from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, JOINT_COMMAND, MARKERS,
-                                   PER_STEP, Qos, Topic)
+from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, HARDWARE_STATES,
+                                   JOINT_COMMAND, MARKERS, PER_STEP, Qos, Topic)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -68,6 +69,9 @@ from std_srvs.srv import SetBool, Trigger
 
 NODE_NAME = 'corexy_sim'
 COMMAND_TOPIC = COMMAND.name
+#: Most commands the stepping thread takes from one subscription in one tick (a
+#: bound on the tick's length under a flood; the queue holds COMMAND.qos.depth).
+MAX_TAKES_PER_TICK = 2000
 
 
 def qos_profile(qos: Qos) -> QoSProfile:
@@ -100,6 +104,37 @@ def rclpy_backend() -> Backend:
     return Backend(new=lambda name: _message_class(name)(),
                    float_array=lambda n: array.array('d', [0.0] * n),
                    byte=lambda k: bytes([k]))
+
+
+class CommandIntake(CallbackGroup):
+    """
+    The command subscriptions' callback group: the executor takes them only on request.
+
+    While the clock drives the steps, the stepping thread takes every waiting
+    command itself at the start of each tick (:meth:`CoreXYSimNode._take_commands`),
+    and this group keeps the subscriptions out of the executor's wait set: the
+    executor is not woken per command (a flood costs the node the decoding only),
+    and a starved executor cannot make the watchdog trip while commands wait.  In
+    lockstep or paused stepping (``executor_takes()`` true), the executor takes
+    them as they come, so that a ``step_on_command`` reply is not held for a tick.
+
+    :param executor_takes: returns True while the executor is to take the commands
+    """
+
+    def __init__(self, executor_takes: Callable[[], bool]):
+        super().__init__()
+        self._executor_takes = executor_takes
+
+    def can_execute(self, entity: Any) -> bool:
+        """Return True while the executor takes the commands (reentrant then)."""
+        return self._executor_takes()
+
+    def beginning_execution(self, entity: Any) -> bool:
+        """Return True while the executor takes the commands."""
+        return self._executor_takes()
+
+    def ending_execution(self, entity: Any) -> None:
+        """Nothing to release: the group is reentrant."""
 
 
 class CoreXYSimNode(Node):
@@ -141,12 +176,22 @@ class CoreXYSimNode(Node):
         self.frame_id = get('frame_id')
         self.messages = MessageSet(self.backend, self.frame_id)
         self._create_publishers()
-        self.create_subscription(Float64MultiArray, COMMAND.name, self._on_command,
-                                 qos_profile(COMMAND.qos))
-        # ros2_control's JointStateTopicSystem: the same validation and watchdog.
+        # Commands come serialized (raw=True: the CDR bytes) and are decoded
+        # without building a message (corexy_sim.ros.command_cdr), so a bad one
+        # costs microseconds; see CommandIntake for who takes them when.
+        intake = CommandIntake(lambda: self.stepper.on_request)
         self.joint_commands_topic = self._topic_name(JOINT_COMMAND)
-        self.create_subscription(JointState, self.joint_commands_topic,
-                                 self._on_joint_command, qos_profile(JOINT_COMMAND.qos))
+        self._reject_log_at = 0.0
+        self._rejected_unlogged = 0
+        command_sub = self.create_subscription(
+            Float64MultiArray, COMMAND.name, self._on_command, qos_profile(COMMAND.qos),
+            callback_group=intake, raw=True)
+        # ros2_control's JointStateTopicSystem: the same validation and watchdog.
+        joint_sub = self.create_subscription(
+            JointState, self.joint_commands_topic, self._on_joint_command,
+            qos_profile(JOINT_COMMAND.qos), callback_group=intake, raw=True)
+        self._intake = ((command_sub, self._take_command),
+                        (joint_sub, self._take_joint_command))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
@@ -218,6 +263,10 @@ class CoreXYSimNode(Node):
         self._markers_pub = self._publisher(MARKERS)
         self._clock_pub = None
         self.set_publish_clock(self._value('publish_clock'))
+        self._hardware_pub = None
+        self._hardware_period_ns = 0
+        self._hardware_next_ns = 0
+        self.set_hardware_states_rate(self._value('hardware_states_rate'))
 
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
@@ -249,6 +298,7 @@ class CoreXYSimNode(Node):
             wake = wake + period if wake + period > now else now + period
             try:
                 with self._lock:
+                    self._take_commands()
                     self._on_tick()
                     if now >= next_diagnostics:
                         next_diagnostics = now + self._diagnostics_period
@@ -275,36 +325,82 @@ class CoreXYSimNode(Node):
 
     def _publish_step(self) -> None:
         measured = self.measured
-        self.messages.update(self.device if measured is None else measured.update())
+        ns = self.messages.update(self.device if measured is None else measured.update())
         for publish, msg in self._per_step:
             publish(msg)
         if self._publish_clock:
             self._clock_publish(self._clock_msg)
+        if self._hardware_period_ns and (ns >= self._hardware_next_ns
+                                         or ns < self._hardware_next_ns
+                                         - self._hardware_period_ns):
+            # The first step at or after each multiple of the period (a reset that
+            # sets time back starts the grid afresh).
+            self._hardware_next_ns = (ns // self._hardware_period_ns + 1) \
+                * self._hardware_period_ns
+            self._hardware_publish(self.messages.joint_states)
 
     _publish_clock = False
 
-    def _on_joint_command(self, msg: JointState) -> None:
-        with self._lock:
-            reason = self.stepper.joint_command(msg)
-            if reason is None:
-                stamp = msg.header.stamp
-                self.latency.stamped(stamp.sec * 1_000_000_000 + stamp.nanosec)
-            self._step_pending()
-        if reason is not None:
-            self.get_logger().warning(
-                f'rejected command on {self.joint_commands_topic} '
-                f'({self.stepper.rejected_commands} so far): {reason}',
-                throttle_duration_sec=1.0)
+    def set_hardware_states_rate(self, rate: float) -> None:
+        """Publish the hardware-interface JointState at ``rate`` [Hz] of sim time; 0 stops it."""
+        if rate > 0.0 and self._hardware_pub is None:
+            self._hardware_pub = self._publisher(HARDWARE_STATES)
+            self._hardware_publish = self._hardware_pub.publish
+        self._hardware_next_ns = 0
+        self._hardware_period_ns = max(1, int(round(1e9 / rate))) if rate > 0.0 else 0
 
-    def _on_command(self, msg: Float64MultiArray) -> None:
-        with self._lock:
-            reason = self.stepper.command(msg.data)
+    # -- commands ------------------------------------------------------------------------
+
+    def _take_commands(self) -> None:
+        # Called by the stepping thread, lock held, before each tick: every waiting
+        # command is taken (in arrival order, the newest wins) before the watchdog
+        # judges, so the watchdog measures the controller, not the executor.
+        if self.stepper.on_request:
+            return  # the executor takes them (CommandIntake)
+        for sub, take in self._intake:
+            handle = sub.handle
+            with handle:
+                for _ in range(MAX_TAKES_PER_TICK):
+                    got = handle.take_message(sub.msg_type, True)
+                    if got is None:
+                        break
+                    take(got[0])
+
+    def _take_joint_command(self, data: bytes) -> None:
+        reason = self.stepper.joint_command_cdr(data)
+        if reason is None:
+            self.latency.stamped(self.stepper.last_stamp_ns)
             self._step_pending()
-        if reason is not None:
+        else:
+            self._rejected(self.joint_commands_topic, reason)
+
+    def _take_command(self, data: bytes) -> None:
+        reason = self.stepper.command_cdr(data)
+        if reason is None:
+            self._step_pending()
+        else:
+            self._rejected(COMMAND_TOPIC, reason)
+
+    def _rejected(self, topic: str, reason: str) -> None:
+        # At most one line a second, with the count since the last: a flood of bad
+        # commands must cost the node little more than their decoding.
+        self._rejected_unlogged += 1
+        now = time.monotonic()
+        if now >= self._reject_log_at:
+            self._reject_log_at = now + 1.0
             self.get_logger().warning(
-                f'rejected command on {COMMAND_TOPIC} '
-                f'({self.stepper.rejected_commands} so far): {reason}',
-                throttle_duration_sec=1.0)
+                f'rejected command on {topic} ({self._rejected_unlogged} since the last '
+                f'report, {self.stepper.rejected_commands} so far): {reason}')
+            self._rejected_unlogged = 0
+
+    def _on_joint_command(self, data: bytes) -> None:
+        # The executor's path (lockstep or paused stepping: CommandIntake).
+        with self._lock:
+            self._take_joint_command(data)
+
+    def _on_command(self, data: bytes) -> None:
+        with self._lock:
+            self._take_command(data)
 
     def _step_pending(self) -> None:
         # With step_on_command an accepted command asked for one control period:

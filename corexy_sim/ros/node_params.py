@@ -153,6 +153,17 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'joint_states_topic': NodeParameter(
         'joint_states', 'topic of the sensor_msgs/JointState output (motors and axes; '
         'the joint_states_topic of JointStateTopicSystem)', read_only=True, effect='start'),
+    'hardware_states_rate': NodeParameter(
+        0.0, 'rate of the hardware_states_topic JointState (the joint_states message, for '
+        "a ros2_control hardware interface): set it to the controller manager's update_rate "
+        'so that ros2_control_node is woken once per control cycle, not every step; the '
+        'first step at or after each multiple of 1/rate of sim time is published; 0 '
+        'disables', limits=(0.0, 100000.0), units='Hz', check=_check_finite,
+        apply='set_hardware_states_rate'),
+    'hardware_states_topic': NodeParameter(
+        'hardware_joint_states', 'topic of the hardware_states_rate JointState (the '
+        'joint_states_topic of JointStateTopicSystem under the control launch)',
+        read_only=True, effect='start'),
     'initial_x': NodeParameter(0.0, 'collar x at start and after ~/reset', effect='reset',
                                units='m', check=_check_finite),
     'initial_y': NodeParameter(0.0, 'collar y at start and after ~/reset', effect='reset',

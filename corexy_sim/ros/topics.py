@@ -69,8 +69,12 @@ PER_STEP_QOS = Qos('reliable', 1000)
 #: The slow topics (diagnostics, markers): the usual reliable, depth 10.
 SLOW_QOS = Qos('reliable', 10)
 #: Commands: a best-effort subscription matches reliable and best-effort
-#: publishers alike; a small queue, because only the newest command matters.
-COMMAND_QOS = Qos('best_effort', 5)
+#: publishers alike.  The stepping thread takes every waiting command at each
+#: tick (the newest wins), so depth costs nothing in latency; it is deep so that
+#: a flood of bad messages between two ticks cannot push a good one out.
+COMMAND_QOS = Qos('best_effort', 1000)
+#: The hardware-interface state: only the newest matters to its reader.
+HARDWARE_QOS = Qos('reliable', 10)
 
 
 class Topic(NamedTuple):
@@ -85,7 +89,8 @@ class Topic(NamedTuple):
     :param description: contents and units (README)
     :param attribute: the :class:`~corexy_sim.ros.messages.MessageSet` attribute
         holding the message of a per-step topic; None for the others
-    :param condition: the bool node parameter that switches the topic on, or ''
+    :param condition: the node parameter that switches the topic on (a bool, or a
+        rate where 0 is off), or ''
     :param name_parameter: the read-only node parameter that renames the topic
         (its default is ``name``), or ''
     """
@@ -124,6 +129,13 @@ TOPICS: Tuple[Topic, ...] = (
           '`gantry_y`, `collar_x`: y, x [m], [m/s], effort = the belt force the motors '
           'apply along the axis, (B v)/r [N] (name: parameter `joint_states_topic`)',
           attribute='joint_states', name_parameter='joint_states_topic'),
+    Topic('hardware_joint_states', JOINT_STATE_TYPE, 'out', HARDWARE_QOS,
+          '`hardware_states_rate` of sim time (off by default; the control launch: the '
+          "controller manager's `update_rate`)",
+          'the `joint_states` message, for a ros2_control hardware interface that reads '
+          'it once per control cycle (JointStateTopicSystem): the first step at or after '
+          'each multiple of 1/rate (name: parameter `hardware_states_topic`)',
+          condition='hardware_states_rate', name_parameter='hardware_states_topic'),
     Topic('motor_currents', ARRAY_TYPE, 'out', PER_STEP_QOS, 'every step',
           '[i1, i2] [A]; `layout.dim[0].label` "motor_1,motor_2"',
           attribute='motor_currents'),
@@ -147,14 +159,20 @@ TOPICS: Tuple[Topic, ...] = (
 
 #: Topics by name.
 BY_NAME = {t.name: t for t in TOPICS}
-#: The topics the node publishes.
-PUBLISHED: Tuple[Topic, ...] = tuple(t for t in TOPICS if t.direction == 'out')
+#: Topics only the live node has: an offline run has no hardware interface to feed.
+LIVE_ONLY = ('hardware_joint_states',)
+#: The topics every run publishes, live or offline (the offline bag's connections);
+#: the node has :data:`LIVE_ONLY` besides.
+PUBLISHED: Tuple[Topic, ...] = tuple(t for t in TOPICS
+                                     if t.direction == 'out' and t.name not in LIVE_ONLY)
 #: The topics published after every step unconditionally (the hot path's list).
 PER_STEP: Tuple[Topic, ...] = tuple(t for t in PUBLISHED if t.per_step and not t.condition)
 #: The topic the voltage commands arrive on.
 COMMAND = BY_NAME['motor_voltages']
 #: The topic the JointState (ros2_control) commands arrive on.
 JOINT_COMMAND = BY_NAME['joint_commands']
+#: The JointState for a hardware interface, at its control rate.
+HARDWARE_STATES = BY_NAME['hardware_joint_states']
 #: The slow and the conditional outputs, for the code that publishes them.
 DIAGNOSTICS = BY_NAME['/diagnostics']
 MARKERS = BY_NAME['markers']

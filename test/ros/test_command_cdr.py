@@ -73,9 +73,8 @@ def same_floats(a, b) -> bool:
 @given(name=names, position=arrays, velocity=arrays, effort=arrays,
        sec=st.integers(-2**31, 2**31 - 1), nanosec=st.integers(0, 999_999_999),
        frame_id=st.text(max_size=10), little_endian=st.booleans())
-def test_joint_state_fields_come_back_as_rosbags_wrote_them(name, position, velocity, effort,
-                                                             sec, nanosec, frame_id,
-                                                             little_endian):
+def test_joint_state_fields_come_back_as_rosbags_wrote_them(
+        name, position, velocity, effort, sec, nanosec, frame_id, little_endian):
     got = decode_joint_state(joint_state_bytes(name, position, velocity, effort, sec, nanosec,
                                                frame_id, little_endian))
     assert got.stamp_ns == sec * 1_000_000_000 + nanosec

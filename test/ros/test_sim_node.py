@@ -331,10 +331,10 @@ def test_encoder_quantizes_the_published_motor_angles_and_pose(harness):
 
 
 def test_publishers_offer_the_qos_of_the_topic_table(harness):
-    from corexy_sim.ros.topics import full_name, PUBLISHED
-    h = harness(publish_clock=True)
+    from corexy_sim.ros.topics import full_name, HARDWARE_STATES, PUBLISHED
+    h = harness(publish_clock=True, hardware_states_rate=250.0)
     offered = {p.topic_name: p.qos_profile for p in h.sim.publishers}
-    for t in PUBLISHED:
+    for t in PUBLISHED + (HARDWARE_STATES,):
         qos = offered[full_name(t.name)]
         assert (qos.history.name, qos.depth, qos.reliability.name, qos.durability.name) == (
             t.qos.history.upper(), t.qos.depth, t.qos.reliability.upper(),
@@ -677,3 +677,135 @@ def test_stamped_joint_commands_report_their_latency(harness):
     # From the stamp to the first tick stepping with it: at most a timer period plus
     # the delivery, here well under 0.1 s even on a loaded machine.
     assert 0.0 <= stats['command_latency_mean'] <= stats['command_latency_max'] < 0.1
+
+
+# -- command intake under load, the hardware-interface state ------------------------------
+
+
+def test_rclpy_serialized_commands_decode_field_for_field():
+    # The decoder against rclpy's own serializer (the bytes a raw subscription hands over).
+    from corexy_sim.ros.command_cdr import decode_float64_array, decode_joint_state
+    from rclpy.serialization import serialize_message
+    msg = joint_command(['motor_2', 'motor_1', 'ß'], [-0.0, 1e308, 5e-324], position=[math.nan])
+    msg.velocity = [math.inf]
+    msg.header.stamp.sec, msg.header.stamp.nanosec = -3, 999_999_999
+    msg.header.frame_id = 'base_link'
+    got = decode_joint_state(serialize_message(msg))
+    assert got.stamp_ns == -3 * 1_000_000_000 + 999_999_999
+    assert got.name == ('motor_2', 'motor_1', 'ß')
+    assert [math.copysign(1.0, v) for v in got.effort[:1]] == [-1.0]
+    assert got.effort == tuple(msg.effort) and got.velocity == (math.inf,)
+    assert len(got.position) == 1 and math.isnan(got.position[0])
+    array = Float64MultiArray(data=[2.5, -1.0, 7.0])
+    assert decode_float64_array(serialize_message(array)) == (2.5, -1.0, 7.0)
+
+
+def _paced(publish, rate, seconds):
+    """Call ``publish()`` at ``rate`` [Hz] on an absolute schedule for ``seconds``; count."""
+    start = time.monotonic()
+    n = 0
+    while True:
+        due = int((time.monotonic() - start) * rate)
+        if (time.monotonic() - start) >= seconds:
+            return n
+        while n < due:
+            publish()
+            n += 1
+        time.sleep(0.0005)
+
+
+def test_commands_are_taken_while_the_executor_is_starved(harness):
+    # Nobody spins the executor here: the stepping thread takes the commands itself,
+    # so a controller that keeps publishing never trips the watchdog, and one that
+    # stops gives 0 V within command_timeout plus one tick.
+    from sensor_msgs.msg import JointState
+    timeout = 0.05
+    h = harness(command_timeout=timeout)
+    pub = joint_command_publisher(h)
+    h.executor.remove_node(h.sim)  # the sim node's executor now never runs
+    msg = JointState(name=['motor_1', 'motor_2'], effort=OUTSIDE)
+    sent = _paced(lambda: pub.publish(msg), 250.0, 1.0)
+    assert sent >= 240
+    assert wait_for_value(lambda: h.sim.stepper.accepted_commands, sent, 1.0)
+    assert h.sim.stepper.watchdog_trips == 0 and h.sim.stepper.rejected_commands == 0
+    last = h.sim.stepper._command_wall
+    deadline = time.monotonic() + 2.0
+    while not h.sim.stepper.watchdog_tripped and time.monotonic() < deadline:
+        time.sleep(0.0005)
+    tripped = time.monotonic()
+    assert h.sim.stepper.watchdog_trips == 1
+    # One tick is timer_period; the slack covers this process's own scheduling.
+    assert timeout <= tripped - last <= timeout + h.sim.timer_period + 0.03
+    assert h.sim.device.v1 == 0.0 or h.sim.stepper.voltages == (0.0, 0.0)
+
+
+def wait_for_value(get, value, timeout):
+    deadline = time.monotonic() + timeout
+    while get() != value and time.monotonic() < deadline:
+        time.sleep(0.005)
+    return get() == value
+
+
+def test_a_flood_of_bad_commands_does_not_displace_the_good_ones(harness):
+    # 5 kHz of bogus JointState (pre-serialized, as a cheap flooder sends them) on
+    # the command topic while a controller sends 250 Hz: every good command is
+    # accepted, every bogus one rejected and counted, no trip, no dropped step.
+    import threading
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    h = harness(command_timeout=0.05)
+    good_pub = joint_command_publisher(h)
+    bogus_pub = h.tester.create_publisher(JointState, 'joint_commands', 10)
+    bogus = serialize_message(JointState(name=['bogus'], effort=[1.0]))
+    good = JointState(name=['motor_1', 'motor_2'], effort=INSIDE)
+    h.executor.remove_node(h.sim)
+    counts = {}
+    s = h.sim.stepper
+
+    def flood_between_good_commands():
+        time.sleep(0.2)
+        counts['bogus'] = _paced(lambda: bogus_pub.publish(bogus), 5000.0, 1.0)
+    flood = threading.Thread(target=flood_between_good_commands)
+    dropped0 = s.dropped_steps
+    flood.start()
+    counts['good'] = _paced(lambda: good_pub.publish(good), 250.0, 1.5)
+    assert wait_for_value(lambda: s.accepted_commands, counts['good'], 0.03), (
+        s.accepted_commands, counts)
+    trips = s.watchdog_trips  # before the watchdog sees the controller stopped
+    flood.join()
+    assert counts['bogus'] > 4000
+    assert wait_for_value(lambda: s.rejected_commands, counts['bogus'], 2.0), (
+        s.rejected_commands, counts)
+    assert trips == 0 and s.dropped_steps == dropped0
+    assert 'does not drive' in s.last_reject_reason
+
+
+def test_hardware_states_come_at_their_rate_on_the_sim_time_grid(harness):
+    from sensor_msgs.msg import JointState
+    h = harness(hardware_states_rate=250.0, hardware_states_topic='sim/hardware')
+    hardware, full = [], []
+    h.tester.create_subscription(JointState, 'sim/hardware', hardware.append, 1000)
+    h.tester.create_subscription(JointState, 'joint_states', full.append, 1000)
+    h.command(OUTSIDE)
+    assert h.wait_for(lambda: len(hardware) > 60, timeout=5.0)
+    h.spin_for(0.1)
+
+    def ns(msg):
+        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    stamps = [ns(m) for m in hardware]
+    assert all(b - a == 4_000_000 for a, b in zip(stamps, stamps[1:])), stamps[:10]
+    assert all(s % 4_000_000 == 0 for s in stamps)
+    # The same state as the every-step topic at that stamp.
+    by_stamp = {ns(m): m for m in full}
+    shared = [m for m in hardware if ns(m) in by_stamp]
+    assert len(shared) > 30
+    assert all(list(m.position) == list(by_stamp[ns(m)].position) for m in shared)
+    # Refused: a negative or NaN rate; 0 stops it.
+    for bad in (-1.0, math.nan):
+        result = h.sim.set_parameters([Parameter('hardware_states_rate', value=bad)])[0]
+        assert not result.successful and 'hardware_states_rate' in result.reason
+    assert h.sim.set_parameters([Parameter('hardware_states_rate', value=0.0)])[0].successful
+    h.spin_for(0.1)
+    seen = len(hardware)
+    h.spin_for(0.2)
+    assert len(hardware) == seen
