@@ -18,8 +18,10 @@ The virtual CoreXY machine under the standard ros2_control stack.
 ``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy] [name:=m1]
 [use_sim_time:=true] [active_controller:=joint_trajectory_controller] [rviz:=true]``
 
-Starts sim_node (its JointState output on ``sim/joint_states``, commands on
-``sim/joint_commands``, frame ``base_link``), robot_state_publisher with the
+Starts sim_node (its JointState output on ``sim/joint_states`` every step, the
+same for the hardware interface on ``sim/hardware_joint_states`` at the
+controller manager's ``update_rate``, commands on ``sim/joint_commands``, frame
+``base_link``), robot_state_publisher with the
 URDF expanded from ``urdf/corexy.urdf.xacro`` (travel limits, pulley radius and
 supply voltage from the node's parameters file), ``ros2_control_node`` with
 ``config/controllers.yaml`` (two JointStateTopicSystem hardware components) and
@@ -41,11 +43,31 @@ NODE_NAME = 'corexy_sim'
 #: The node's JointState topics under the stack (relative: they follow the namespace).
 JOINT_COMMANDS_TOPIC = 'sim/joint_commands'
 JOINT_STATES_TOPIC = 'sim/joint_states'
+#: What the hardware interface reads: the same JointState once per control cycle.
+HARDWARE_STATES_TOPIC = 'sim/hardware_joint_states'
 CONTROLLERS = ('effort_controller', 'joint_trajectory_controller')
 
 
 def _truthy(text: str) -> bool:
     return text.strip().lower() in ('true', '1', 'yes', 'on')
+
+
+def control_rate(controllers_file: str) -> float:
+    """
+    Return the controller manager's ``update_rate`` [Hz] in a controllers file.
+
+    :raises RuntimeError: if the file has no controller_manager section with a
+        positive update_rate (the node would not know how often to feed the hardware)
+    """
+    with open(controllers_file, encoding='utf-8') as f:
+        document = yaml.safe_load(f) or {}
+    for key, section in document.items():
+        if str(key).rstrip('/').endswith('controller_manager') and isinstance(section, dict):
+            rate = (section.get('ros__parameters') or {}).get('update_rate')
+            if isinstance(rate, (int, float)) and not isinstance(rate, bool) and rate > 0:
+                return float(rate)
+    raise RuntimeError(f'{controllers_file} has no controller_manager ros__parameters '
+                       'update_rate > 0 [Hz]: the node feeds the hardware interface at it')
 
 
 def _setup(context, *args, **kwargs):
@@ -71,7 +93,7 @@ def _setup(context, *args, **kwargs):
                                 'of its parameters apply; key the section /** or ' + full))
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),
-        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, JOINT_STATES_TOPIC))
+        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, HARDWARE_STATES_TOPIC))
     sim_time = {'use_sim_time': use_sim_time}
     actions = warnings + [
         Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
@@ -79,6 +101,8 @@ def _setup(context, *args, **kwargs):
              parameters=[params_file, {'frame_id': 'base_link',
                                        'joint_commands_topic': JOINT_COMMANDS_TOPIC,
                                        'joint_states_topic': JOINT_STATES_TOPIC,
+                                       'hardware_states_topic': HARDWARE_STATES_TOPIC,
+                                       'hardware_states_rate': control_rate(controllers_file),
                                        'command_timeout': float(get('command_timeout')),
                                        'publish_clock': use_sim_time}],
              arguments=['--ros-args', '--log-level', get('log_level')]),

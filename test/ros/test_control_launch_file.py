@@ -91,11 +91,24 @@ def test_the_stack_of_the_defaults():
     assert {k: _text(v) for k, v in sim.items()} == {
         'frame_id': 'base_link', 'joint_commands_topic': 'sim/joint_commands',
         'joint_states_topic': 'sim/joint_states', 'command_timeout': 0.05,
-        'publish_clock': False}
+        'hardware_states_topic': 'sim/hardware_joint_states',
+        'hardware_states_rate': 250.0, 'publish_clock': False}
     urdf = _text(parameters(found[('robot_state_publisher', 'robot_state_publisher')])[
         'robot_description'])
-    assert '<ros2_control name="corexy_motors"' in urdf and 'sim/joint_states' in urdf
+    # The hardware interface reads the state at the control rate, not every step.
+    assert '<ros2_control name="corexy_motors"' in urdf
+    assert urdf.count('<param name="joint_states_topic">sim/hardware_joint_states</param>') == 2
     assert ('controller_manager', 'ros2_control_node') in found
+
+
+def test_the_hardware_state_rate_is_the_controller_managers(tmp_path):
+    path = tmp_path / 'c.yaml'
+    path.write_text('/**/controller_manager:\n  ros__parameters:\n    update_rate: 100\n')
+    sim = parameters(nodes(setup(controllers_file=str(path)))[('corexy_sim', 'sim_node')])
+    assert _text(sim['hardware_states_rate']) == 100.0
+    path.write_text('/**/controller_manager:\n  ros__parameters:\n    foo: 1\n')
+    with pytest.raises(RuntimeError, match='update_rate'):
+        setup(controllers_file=str(path))
 
 
 def test_travel_limits_of_the_params_file_reach_the_urdf(tmp_path):
