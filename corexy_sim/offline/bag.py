@@ -15,27 +15,41 @@
 """
 rosbag2 output of an offline run: the node's topics, types and stamps, in MCAP.
 
-:class:`BagRecorder` is an observer for :func:`corexy_sim.offline.runner.run`: after
-every step it fills the messages with the same mapping layer the node uses
-(:class:`corexy_sim.ros.messages.MessageSet` with
-:func:`~corexy_sim.ros.messages.rosbags_backend`),
-serializes them as CDR with the ROS 2 Jazzy typestore and writes them with the
-message stamp (sim time) as the bag time.  Per-step topics, /clock every step,
-/diagnostics about once a second and markers about 30 times a second; each
-topic's offered QoS is the node's (:data:`corexy_sim.ros.topics.TOPICS`).
+:class:`BagRecorder` is a sink of :func:`corexy_sim.offline.runner.stream`: for every
+chunk of steps it encodes each per-step topic's messages at once with the CDR
+encoders the node uses (:func:`corexy_sim.ros.codecs.topic_codecs`: a template per
+topic, the changing fields written in place for the whole chunk) and writes them
+with the message stamp (sim time) as the bag time.  Per-step topics, /clock every
+step, /diagnostics about once a second and markers about 30 times a second (these
+two are message objects filled by :mod:`corexy_sim.ros.diagnostics` and
+:mod:`corexy_sim.ros.markers`, serialized by rosbags); each topic's offered QoS
+is the node's (:data:`corexy_sim.ros.topics.TOPICS`).
+
+The bag is written by rosbags' rosbag2 ``Writer`` (metadata.yaml, MCAP, version 9):
+the pre-encoded messages of a chunk go into its MCAP storage as one block of
+message records per call (:class:`BulkMcapWriter`) instead of one Python call per
+message, in the same order (step by step, the per-step topics then /clock, the
+slow topics after the step they belong to), with the same chunking, message
+index and statistics.  That block writer reaches into rosbags' MCAP writer
+(``rosbags.rosbag2.storage_mcap.McapWriter``, rosbags 0.11); a test reads every
+message of such a bag back with rosbags' Reader and deserializer.
 
 Needs the ``rosbags`` library (the ``offline`` extra).
 """
 
-from typing import Any, Dict, Mapping, Optional
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
+from corexy_sim.device import DeviceState
 from corexy_sim.errors import require
 from corexy_sim.model.params import CoreXYParams
+from corexy_sim.ros.codecs import stamps_ns, topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
-from corexy_sim.ros.messages import MessageSet, rosbags_backend
+from corexy_sim.ros.messages import _BASE_DEFAULTS, _NUMPY_TYPES, Backend
 from corexy_sim.ros.node_params import NODE_PARAMETERS
-from corexy_sim.ros.topics import CLOCK, DIAGNOSTICS, full_name, MARKERS, PUBLISHED, Qos
+from corexy_sim.ros.topics import (CLOCK, DIAGNOSTICS, full_name, MARKERS, PER_STEP, PUBLISHED,
+                                   Qos)
+import numpy as np
 
 #: rosbag2 metadata version (Jazzy writes and reads version 9).
 BAG_VERSION = 9
@@ -58,7 +72,7 @@ def _rosbags():
     from rosbags.interfaces import Qos as RosbagsQos
     from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)
-    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2 import StoragePlugin
     from rosbags.typesys import get_typestore, Stores
     zero = QosTime(sec=0, nsec=0)
 
@@ -69,7 +83,262 @@ def _rosbags():
             durability=QosDurability[qos.durability.upper()], deadline=zero, lifespan=zero,
             liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=zero,
             avoid_ros_namespace_conventions=False)
-    return Writer, StoragePlugin, get_typestore(Stores.ROS2_JAZZY), offered
+    return _bulk_classes()[0], StoragePlugin, get_typestore(Stores.ROS2_JAZZY), offered
+
+
+#: Bytes before a message's data in an MCAP Message record: opcode (1), record
+#: length (8), channel id (2), sequence (4), log time (8), publish time (8).
+MCAP_MESSAGE_HEAD = 31
+#: A pending MCAP chunk is closed once it exceeds this size [bytes] (rosbags' rule).
+MCAP_CHUNK_BYTES = 2 ** 20
+_CLASSES: List[Any] = []
+
+
+def _bulk_classes():
+    # Built on first use: rosbags is an optional dependency.
+    if _CLASSES:
+        return _CLASSES
+    from io import BytesIO
+
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.enums import CompressionMode
+    from rosbags.rosbag2.storage_mcap import (McapWriter, PendingChunk, write_record,
+                                              write_string, write_uint16, write_uint32,
+                                              write_uint64)
+
+    class BulkMcapWriter(McapWriter):
+        """rosbags' MCAP storage writer, plus runs of pre-encoded message records."""
+
+        def write_records(self, data: Sequence[Any], index: Mapping[int, List[Any]],
+                          count: Mapping[int, int], lo: int, hi: int) -> None:
+            """
+            Append message records to the pending chunk.
+
+            :param data: the records, buffers written one after the other
+            :param index: per channel, its (log time, offset from the first
+                record) entries, arrays of shape (m, 2) or (time, offset) pairs
+            :param count: records per channel
+            :param lo: earliest log time [ns]
+            :param hi: latest log time [ns]
+            """
+            chunk = self.chunk
+            self.message_start_time = min(lo, self.message_start_time)
+            self.message_end_time = max(hi, self.message_end_time)
+            chunk.message_start_time = min(lo, chunk.message_start_time)
+            chunk.message_end_time = max(hi, chunk.message_end_time)
+            base = chunk.bio.tell()
+            for cid, entries in index.items():
+                self.channel_stats[cid] += count[cid]
+                for entry in entries:
+                    if isinstance(entry, tuple):
+                        chunk.msgs[cid].append((entry[0], base + entry[1]))
+                    else:
+                        entry[:, 1] += np.uint64(base)
+                        chunk.msgs[cid].append(entry)
+            for part in data:
+                chunk.bio.write(part)
+
+        def close_chunk(self) -> None:
+            """Close the pending chunk (McapWriter's, its message index from arrays)."""
+            rec = BytesIO()
+            write_uint64(rec, self.chunk.message_start_time)
+            write_uint64(rec, self.chunk.message_end_time)
+            write_uint64(rec, self.chunk.bio.tell())
+            write_uint32(rec, 0)
+            compressed = self.compressor(self.chunk.bio.getvalue())
+            write_string(rec, self.compression)
+            write_uint64(rec, len(compressed))
+            rec.write(compressed)
+            chunk_start = self.bio.tell()
+            write_record(self.bio, 0x06, rec)
+            chunk_end = self.bio.tell()
+            offsets = []
+            for cid, msgs in self.chunk.msgs.items():
+                offsets.append((cid, self.bio.tell()))
+                index = np.concatenate([np.asarray(m, dtype=np.uint64).reshape(-1, 2)
+                                        for m in msgs])
+                rec = BytesIO()
+                write_uint16(rec, cid)
+                write_uint32(rec, len(index) * 16)
+                rec.write(index.astype('<u8').tobytes())
+                write_record(self.bio, 0x07, rec)
+            rec = BytesIO()
+            write_uint64(rec, self.chunk.message_start_time)
+            write_uint64(rec, self.chunk.message_end_time)
+            write_uint64(rec, chunk_start)
+            write_uint64(rec, chunk_end - chunk_start)
+            write_uint32(rec, len(offsets) * 10)
+            for cid, offset in offsets:
+                write_uint16(rec, cid)
+                write_uint64(rec, offset)
+            write_uint64(rec, self.bio.tell() - chunk_end)
+            write_string(rec, self.compression)
+            write_uint64(rec, len(compressed))
+            write_uint64(rec, self.chunk.bio.tell())
+            self.chunks.append(rec)
+            self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), type(self.chunk.msgs)(list))
+
+    class BulkWriter(Writer):
+        """rosbags' rosbag2 Writer whose MCAP storage also takes blocks of records."""
+
+        STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: BulkMcapWriter}
+
+        def write_steps(self, connections: Sequence[Any], stamps: np.ndarray,
+                        rows: Sequence[np.ndarray],
+                        extras: Sequence[Tuple[int, Any, bytes]] = ()) -> None:
+            """
+            Write n steps of messages in the node's order.
+
+            Step j writes ``rows[k][j]`` on ``connections[k]`` for every k, then
+            the ``extras`` of step j, all at time ``stamps[j]``.
+
+            :param connections: one per per-step topic, in a step's order
+            :param stamps: bag time of step j [ns], non-decreasing, shape (n,)
+            :param rows: per connection, the n encoded messages, (n, size) uint8
+            :param extras: (step j, connection, serialized message) written after
+                step j's per-step messages, in step order
+            """
+            storage = self.storage
+            n = len(stamps)
+            if not isinstance(storage, BulkMcapWriter) or (
+                    self.compression_mode != CompressionMode.NONE):
+                pending = list(extras)
+                for j, stamp in enumerate(stamps.tolist()):
+                    for conn, data in zip(connections, rows):
+                        self.write(conn, stamp, data[j].tobytes())
+                    while pending and pending[0][0] == j:
+                        self.write(pending[0][1], stamp, pending.pop(0)[2])
+                return
+            if not n:
+                return
+            block, offsets = _records(connections, stamps, rows)
+            stride = block.shape[1]
+            extra_steps = np.array([e[0] for e in extras], dtype=np.int64)
+            done = e = 0
+            while done < n:
+                # As many steps as keep the pending chunk near rosbags' 1 MiB.
+                room = MCAP_CHUNK_BYTES - storage.chunk.bio.tell()
+                end = min(n, done + max(1, room // stride + 1))
+                stop = int(np.searchsorted(extra_steps, end, 'left'))
+                data, index, count = [], {}, {}
+                # Extra bytes before each step of [done, end): the slow records.
+                shift = np.zeros(end - done, dtype=np.uint64)
+                prev, pos = done, 0
+                for j, conn, msg in extras[e:stop]:
+                    data.append(block[prev:j + 1].data)
+                    pos += (j + 1 - prev) * stride
+                    prev = j + 1
+                    ts = int(stamps[j])
+                    rec = _message_record(conn.id, ts, msg)
+                    index.setdefault(conn.id, []).append((ts, pos))
+                    count[conn.id] = count.get(conn.id, 0) + 1
+                    data.append(rec)
+                    pos += len(rec)
+                    shift[j + 1 - done:] += np.uint64(len(rec))
+                data.append(block[prev:end].data)
+                steps = np.arange(end - done, dtype=np.uint64) * np.uint64(stride) + shift
+                times = stamps[done:end].astype(np.uint64)
+                for conn, off in zip(connections, offsets):
+                    index.setdefault(conn.id, []).append(
+                        np.stack([times, steps + np.uint64(off)], axis=1))
+                    count[conn.id] = count.get(conn.id, 0) + end - done
+                storage.write_records(data, index, count, int(stamps[done]),
+                                      int(stamps[end - 1]))
+                if storage.chunk.bio.tell() > MCAP_CHUNK_BYTES:
+                    storage.close_chunk()
+                e, done = stop, end
+            for conn in connections:
+                self.counts[conn.id] += n
+            for _, conn, _ in extras:
+                self.counts[conn.id] += 1
+            self.min_timestamp = min(int(stamps[0]), self.min_timestamp)
+            self.max_timestamp = max(int(stamps[-1]), self.max_timestamp)
+
+    _CLASSES.extend([BulkWriter, BulkMcapWriter])
+    return _CLASSES
+
+
+def fast_rosbags_backend(typestore: Any) -> Backend:
+    """
+    Return :func:`~corexy_sim.ros.messages.rosbags_backend`'s messages, made faster.
+
+    The same default-valued rosbags messages, from a constructor per type
+    worked out once (the markers build about ten messages 30 times a simulated
+    second; walking the type definitions each time was most of the bag's cost).
+
+    :param typestore: e.g. ``rosbags.typesys.get_typestore(Stores.ROS2_JAZZY)``
+    """
+    makers: Dict[str, Callable[[], Any]] = {}
+
+    def maker(name: str) -> Callable[[], Any]:
+        made = makers.get(name)
+        if made is None:
+            made = makers[name] = _constructor(typestore, name, maker)
+        return made
+
+    def new(name: str) -> Any:
+        return maker(name)()
+
+    return Backend(new, lambda n: np.zeros(n, dtype=np.float64))
+
+
+def _constructor(typestore: Any, name: str, maker) -> Callable[[], Any]:
+    # The field values of messages._rosbags_default, as a list of factories.
+    cls = typestore.types[name]
+    _, fielddefs = typestore.fielddefs[name]
+    consts, makes = {}, []
+    for field, (kind, spec) in fielddefs:
+        kind = int(kind)
+        if kind == 1:  # BASE: immutable
+            consts[field] = _BASE_DEFAULTS.get(spec[0], 0)
+        elif kind == 2:  # NAME: a nested message
+            makes.append((field, (lambda sub: lambda: maker(sub)())(spec)))
+        else:  # ARRAY (3) or SEQUENCE (4)
+            (sub_kind, sub_spec), length = spec
+            size = length if kind == 3 else 0
+            if int(sub_kind) == 1 and sub_spec[0] not in ('string', 'bool'):
+                dtype = _NUMPY_TYPES[sub_spec[0]]
+                makes.append((field, (lambda n, d: lambda: np.zeros(n, dtype=d))(size, dtype)))
+            elif int(sub_kind) == 1:
+                fill = _BASE_DEFAULTS[sub_spec[0]]
+                makes.append((field, (lambda n, v: lambda: [v] * n)(size, fill)))
+            else:
+                makes.append((field, (lambda n, sub: lambda: [maker(sub)() for _ in range(n)])(
+                    size, sub_spec)))
+
+    def construct() -> Any:
+        values = dict(consts)
+        for field, make in makes:
+            values[field] = make()
+        return cls(**values)
+    return construct
+
+
+def _message_record(channel: int, stamp: int, data: bytes) -> bytes:
+    # An MCAP Message record, log and publish time the stamp, sequence 0 (as rosbags).
+    return (b'\x05' + (MCAP_MESSAGE_HEAD - 9 + len(data)).to_bytes(8, 'little')
+            + channel.to_bytes(2, 'little') + b'\x00' * 4 + stamp.to_bytes(8, 'little') * 2
+            + bytes(data))
+
+
+def _records(connections: Sequence[Any], stamps: np.ndarray,
+             rows: Sequence[np.ndarray]) -> Tuple[np.ndarray, List[int]]:
+    # Row j: step j's MCAP Message records, one per connection; and where each starts.
+    n = len(stamps)
+    sizes = [r.shape[1] for r in rows]
+    starts = np.cumsum([0] + [MCAP_MESSAGE_HEAD + size for size in sizes]).tolist()
+    head = np.zeros(starts[-1], dtype=np.uint8)
+    for conn, size, off in zip(connections, sizes, starts):
+        head[off:off + MCAP_MESSAGE_HEAD] = np.frombuffer(
+            _message_record(conn.id, 0, b'\x00' * size)[:MCAP_MESSAGE_HEAD], dtype=np.uint8)
+    block = np.empty((n, starts[-1]), dtype=np.uint8)
+    block[:] = head
+    le = stamps.astype('<u8').view(np.uint8).reshape(n, 8)
+    for data, off in zip(rows, starts):
+        block[:, off + 15:off + 23] = le
+        block[:, off + 23:off + 31] = le
+        block[:, off + MCAP_MESSAGE_HEAD:off + MCAP_MESSAGE_HEAD + data.shape[1]] = data
+    return block, starts[:-1]
 
 
 def every_n_steps(period: float, time_step: float) -> int:
@@ -84,10 +353,10 @@ def every_n_steps(period: float, time_step: float) -> int:
 
 class BagRecorder:
     """
-    Write a device's topics into a new rosbag2 (MCAP storage) as it steps.
+    Write a device's topics into a new rosbag2 (MCAP storage), a chunk of steps at a time.
 
-    Use as a context manager and pass it to :func:`corexy_sim.offline.runner.run` as an
-    observer.
+    Use as a context manager and pass it to :func:`corexy_sim.offline.runner.stream`
+    as a sink (it needs whole states: ``needs_states``).
 
     :param path: the bag directory to create (must not exist)
     :param params: the run's parameters (time step, travel limits for the markers)
@@ -96,13 +365,16 @@ class BagRecorder:
     :param stats: extra key/values for /diagnostics
     """
 
+    #: The runner hands this sink every DeviceState field.
+    needs_states = True
+
     def __init__(self, path: str, params: CoreXYParams, namespace: str = '',
                  frame_id: str = 'corexy_base', stats: Optional[Mapping[str, Any]] = None):
         writer_cls, storage, self.typestore, self._offered_qos = _rosbags()
         self.path = path
         self.writer = writer_cls(path, version=BAG_VERSION, storage_plugin=storage.MCAP)
-        self.backend = rosbags_backend(self.typestore)
-        self.messages = MessageSet(self.backend, frame_id=frame_id)
+        self.backend = fast_rosbags_backend(self.typestore)
+        self.codecs = topic_codecs(frame_id)
         self.frame_id = frame_id
         self.geometry = MachineGeometry.from_limits(params.x_min, params.x_max,
                                                     params.y_min, params.y_max)
@@ -117,6 +389,8 @@ class BagRecorder:
         self.node_name = full_name('corexy_sim', namespace)
         self.connections = {}
         self.counts: Dict[str, int] = {}
+        #: A step's messages in the node's order: the per-step topics, then /clock.
+        self._step_topics = [t.name for t in PER_STEP] + [CLOCK.name]
         self._open = False
 
     def start(self) -> 'BagRecorder':
@@ -152,22 +426,40 @@ class BagRecorder:
         self.writer.write(conn, ns, self.typestore.serialize_cdr(msg, msg_type))
         self.counts[conn.topic] += 1
 
-    def __call__(self, device: Any) -> None:
+    def __call__(self, start: int, cols: Mapping[str, np.ndarray]) -> None:
         """
-        Record the device's state after a step.
+        Record a chunk of steps.
 
-        :param device: a :class:`~corexy_sim.device.CoreXYDevice` (or a state with
-            its attributes and ``step_count``)
+        :param start: index of the chunk's first step in the run (unused: the
+            ``step_count`` column places the slow topics)
+        :param cols: every :class:`~corexy_sim.device.DeviceState` field, (n,) each
         """
-        ns = self.messages.update(device)
-        for name, msg in self.messages.per_step():
-            self._write(name, msg, ns)
-        self._write(CLOCK.name, getattr(self.messages, CLOCK.attribute), ns)
-        k = device.step_count - 1
-        if k % self.markers_every == 0:
-            self._write(MARKERS.name, fill_markers(self.backend, device, self.geometry,
-                                                   frame_id=self.frame_id), ns)
-        if k % self.diag_every == 0:
-            self._write(DIAGNOSTICS.name, fill_diagnostics(self.backend, device, self.stats,
-                                                           name=self.node_name,
-                                                           hardware_id=self.node_name), ns)
+        n = len(cols['t'])
+        if not n:
+            return
+        stamps = stamps_ns(cols['t'])
+        rows = [self.codecs[name].encode_states(cols, stamps) for name in self._step_topics]
+        k = np.asarray(cols['step_count'], dtype=np.int64) - 1
+        extras = []
+        markers, markers_type = self.connections[MARKERS.name]
+        diagnostics, diagnostics_type = self.connections[DIAGNOSTICS.name]
+        for j in np.flatnonzero((k % self.markers_every == 0)
+                                | (k % self.diag_every == 0)).tolist():
+            state = DeviceState(**{f: cols[f][j].item() for f in _STATE_NAMES})
+            if k[j] % self.markers_every == 0:
+                msg = fill_markers(self.backend, state, self.geometry, frame_id=self.frame_id)
+                extras.append((j, markers, self.typestore.serialize_cdr(msg, markers_type)))
+            if k[j] % self.diag_every == 0:
+                msg = fill_diagnostics(self.backend, state, self.stats, name=self.node_name,
+                                       hardware_id=self.node_name)
+                extras.append((j, diagnostics,
+                               self.typestore.serialize_cdr(msg, diagnostics_type)))
+        conns = [self.connections[name][0] for name in self._step_topics]
+        self.writer.write_steps(conns, stamps, rows, extras)
+        for conn in conns:
+            self.counts[conn.topic] += n
+        for _, conn, _ in extras:
+            self.counts[conn.topic] += 1
+
+
+_STATE_NAMES = tuple(DeviceState.__dataclass_fields__)
