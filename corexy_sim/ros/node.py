@@ -18,11 +18,12 @@ The ROS 2 device node ``corexy_sim``: the virtual CoreXY machine at 1 kHz.
 
 The node is thin: :class:`corexy_sim.ros.realtime.RealTimeStepper` decides how many
 fixed steps each timer tick advances and guards the command,
-:class:`corexy_sim.ros.messages.MessageSet` fills the preallocated messages, and
-this module wires both to rclpy (parameters, the stepping thread, topics,
-services).  The simulation_interfaces services (:mod:`corexy_sim.ros.sim_control`)
-are offered when that package is installed; without it the node starts all the
-same and logs what is off.
+:mod:`corexy_sim.ros.codecs` serializes the per-step messages (published as
+bytes), :mod:`corexy_sim.ros.command_cdr` decodes the commands (taken as bytes
+by the stepping thread), and this module wires them to rclpy (parameters, the
+stepping thread, topics, services).  The simulation_interfaces services
+(:mod:`corexy_sim.ros.sim_control`) are offered when that package is installed;
+without it the node starts all the same and logs what is off.
 """
 
 import array
@@ -39,9 +40,10 @@ from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
 from corexy_sim.model.measurement import MeasuredState, MeasurementParams
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.ros.codecs import topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
-from corexy_sim.ros.messages import Backend, MessageSet
+from corexy_sim.ros.messages import Backend, stamp_ns
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, README_NODE,
                                         validate)
@@ -174,7 +176,10 @@ class CoreXYSimNode(Node):
         self.measured = None if sensor.ideal else MeasuredState(self.device, sensor)
         self.backend = rclpy_backend()
         self.frame_id = get('frame_id')
-        self.messages = MessageSet(self.backend, self.frame_id)
+        # The per-step messages are published pre-serialized: one CDR encoder per
+        # topic (corexy_sim.ros.codecs, shared with the offline bag), and rclpy
+        # publishes the bytes as they are, with no message object to convert.
+        self.codecs = topic_codecs(self.frame_id)
         self._create_publishers()
         # Commands come serialized (raw=True: the CDR bytes) and are decoded
         # without building a message (corexy_sim.ros.command_cdr), so a bad one
@@ -257,8 +262,12 @@ class CoreXYSimNode(Node):
 
     def _create_publishers(self) -> None:
         # Bound methods and messages paired once, so a step only calls them.
-        self._per_step = tuple((self._publisher(t).publish, getattr(self.messages, t.attribute))
-                               for t in PER_STEP)
+        self._per_step = tuple((self._publisher(t).publish, self.codecs[t.name].encode_state)
+                               for t in PER_STEP if t.attribute != 'joint_states')
+        joint_states = next(t for t in PER_STEP if t.attribute == 'joint_states')
+        # Encoded apart: the hardware-interface topic republishes its bytes.
+        self._joint_publish = self._publisher(joint_states).publish
+        self._joint_encode = self.codecs[joint_states.name].encode_state
         self._diagnostics_pub = self._publisher(DIAGNOSTICS)
         self._markers_pub = self._publisher(MARKERS)
         self._clock_pub = None
@@ -272,7 +281,7 @@ class CoreXYSimNode(Node):
         if self._clock_pub is None:
             self._clock_pub = self._publisher(CLOCK)
         self._clock_publish = self._clock_pub.publish
-        self._clock_msg = getattr(self.messages, CLOCK.attribute)
+        self._clock_encode = self.codecs[CLOCK.name].encode
         self._publish_clock = True
 
     # -- the hot path ----------------------------------------------------------------
@@ -325,11 +334,14 @@ class CoreXYSimNode(Node):
 
     def _publish_step(self) -> None:
         measured = self.measured
-        ns = self.messages.update(self.device if measured is None else measured.update())
-        for publish, msg in self._per_step:
-            publish(msg)
+        state = self.device if measured is None else measured.update()
+        for publish, encode in self._per_step:
+            publish(encode(state))
+        joint = self._joint_encode(state)
+        self._joint_publish(joint)
+        ns = stamp_ns(state.t)
         if self._publish_clock:
-            self._clock_publish(self._clock_msg)
+            self._clock_publish(self._clock_encode(ns))
         if self._hardware_period_ns and (ns >= self._hardware_next_ns
                                          or ns < self._hardware_next_ns
                                          - self._hardware_period_ns):
@@ -337,7 +349,7 @@ class CoreXYSimNode(Node):
             # sets time back starts the grid afresh).
             self._hardware_next_ns = (ns // self._hardware_period_ns + 1) \
                 * self._hardware_period_ns
-            self._hardware_publish(self.messages.joint_states)
+            self._hardware_publish(joint)
 
     _publish_clock = False
 
@@ -477,7 +489,6 @@ class CoreXYSimNode(Node):
         elif time_too:
             self.device.set_time(0.0)
         self.stepper.restart()
-        self.messages.update(self.device)
         return None
 
     def _on_set_paused(self, request: SetBool.Request, response: SetBool.Response
