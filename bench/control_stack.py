@@ -20,12 +20,17 @@ controller manager at 250 Hz), waits for the controllers and then:
 
 ``measure``
     drives ``effort_controller/commands`` with a new voltage every 0.1 s (outside
-    the dead zone, alternating in sign) for ``--seconds`` and reports the CPU
-    share of the sim_node process (/proc/PID/stat, all threads), its dropped
-    steps and the command-to-motion latency, all from the node's /diagnostics:
-    ``command_latency_*`` is the time from the stamp JointStateTopicSystem puts
-    on each JointState command (in its ``write()``, every control cycle) to the
-    first tick of the node that steps with it.
+    the dead zone, alternating in sign) for ``--seconds`` per ``--load`` phase
+    (idle, or stress-ng CPU hogs, memory and I/O pressure, many short processes;
+    optionally under a ``--flood`` of bogus JointState commands) and reports
+    the CPU share of sim_node, ros2_control_node and robot_state_publisher
+    (/proc/PID/stat, all threads), the node's accepted and rejected commands per
+    second, watchdog trips and dropped steps and the command-to-motion latency,
+    all from the node's /diagnostics: ``command_latency_*`` is the time from the
+    stamp JointStateTopicSystem puts on each JointState command (in its
+    ``write()``, every control cycle) to the first tick of the node that steps
+    with it.  ``--kill-controller`` then kills ros2_control_node and times the
+    0 V.
 ``track``
     switches to joint_trajectory_controller, sends FollowJointTrajectory goals
     and records its ``controller_state`` (reference, feedback, error, output) and
@@ -35,6 +40,8 @@ Needs a sourced ROS 2 Jazzy with the ros2_control packages and the package
 built (see .ci/ros_tests.sh)::
 
     python3 bench/control_stack.py measure --seconds 60
+    python3 bench/control_stack.py measure --seconds 60 --load cpu vm-io procs --kill-controller
+    python3 bench/control_stack.py measure --seconds 30 --flood 5000
     python3 bench/control_stack.py track --out docs/figures/control_tracking.csv
 """
 
@@ -42,12 +49,13 @@ import argparse
 import csv
 import json
 import os
+import shutil
 import signal
 import statistics
 import subprocess
 import sys
 import time
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 from control_msgs.action import FollowJointTrajectory
 from control_msgs.msg import JointTrajectoryControllerState
@@ -56,6 +64,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.duration import Duration
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectoryPoint
@@ -173,59 +182,198 @@ class Client:
         rclpy.try_shutdown()
 
 
+#: The stress of each ``--load`` phase: a stress-ng command line, or ``forks`` (a
+#: loop starting and ending short processes).  Each runs for the phase only.
+LOADS = {
+    'idle': None,
+    'cpu': ['stress-ng', '--cpu', '4'],
+    'vm-io': ['stress-ng', '--vm', '2', '--vm-bytes', '256M', '--io', '2'],
+    'procs': ['stress-ng', '--fork', '2', '--exec', '1'],
+}
+
+FLOODER = """
+import sys, time
+import rclpy
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+rate, seconds, topic = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+rclpy.init()
+node = rclpy.create_node('corexy_flooder', start_parameter_services=False)
+# As fast a publisher as rclpy has: pre-serialized bytes, reliable depth 10.
+pub = node.create_publisher(JointState, topic, 10)
+data = serialize_message(JointState(name=['bogus'], effort=[1.0]))
+time.sleep(1.0)  # discovery
+start = time.monotonic()
+n = 0
+while True:
+    now = time.monotonic() - start
+    if now >= seconds:
+        break
+    due = int(now * rate)
+    while n < due:
+        pub.publish(data)
+        n += 1
+    time.sleep(0.0002)
+print(n, flush=True)
+"""
+
+
+class Background:
+    """A helper process in its own process group, stopped with the group."""
+
+    def __init__(self, cmd: List[str], capture: bool = False):
+        self.process = subprocess.Popen(cmd, start_new_session=True,
+                                        stdout=subprocess.PIPE if capture
+                                        else subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL, text=True)
+
+    def stop(self) -> str:
+        """SIGINT the group, SIGKILL after 10 s; return what it printed (if captured)."""
+        try:
+            os.killpg(self.process.pid, signal.SIGINT)
+        except ProcessLookupError:
+            pass
+        try:
+            out, _ = self.process.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            out, _ = self.process.communicate()
+        return out or ''
+
+
+def _loaded(name: str) -> Optional[Background]:
+    cmd = LOADS[name]
+    if cmd is None:
+        return None
+    if shutil.which(cmd[0]) is None:
+        raise RuntimeError(f'--load {name} needs {cmd[0]} (apt-get install stress-ng)')
+    return Background(cmd)
+
+
 def measure(args) -> dict:
-    """Run the stack with the effort controller; return CPU, drops and latency."""
-    stack = Stack('active_controller:=effort_controller')
+    """
+    Run the stack with the effort controller through the phases; return their figures.
+
+    Each phase (``--load`` names, ``--seconds`` each, optionally with a flood of
+    bogus JointState commands at ``--flood`` Hz) reports the CPU share of
+    sim_node, ros2_control_node and robot_state_publisher (/proc/PID/stat, all
+    threads), the node's accepted and rejected commands per second of sim time,
+    watchdog trips and dropped steps (from its /diagnostics).  With
+    ``--kill-controller``, ros2_control_node is then killed (SIGKILL) and the
+    time until the node's applied voltage reads 0 V (the motor efforts of ``sim/joint_states``) is
+    reported (as the bench sees ``sim/joint_states``, and as the node's own
+    ``watchdog_trip_age``) next to ``command_timeout`` plus one tick.
+    """
+    stack = Stack('active_controller:=effort_controller',
+                  f'command_timeout:={args.command_timeout}')
     bench = Client()
     windows: List[Dict[str, str]] = []   # one /diagnostics status per second
     bench.node.create_subscription(
         DiagnosticArray, '/diagnostics',
         lambda a: windows.extend({kv.key: kv.value for kv in s.values} for s in a.status
                                  if s.name.endswith('corexy_sim')), 10)
+    applied: Dict[str, float] = {}
+
+    def on_joint_states(msg) -> None:
+        # effort of the motors = the applied voltage [V].
+        if msg.effort[0] == 0.0 and msg.effort[1] == 0.0 and 'zero' not in applied:
+            applied['zero'] = time.monotonic()
+
     pub = bench.node.create_publisher(Float64MultiArray, 'effort_controller/commands', 10)
+    phases = []
     try:
         bench.wait_for_controllers({'joint_state_broadcaster': 'active',
                                     'effort_controller': 'active'})
         bench.spin_for(args.warmup)
-        pid = child_pid(stack.process.pid, 'sim_node')
-        d0 = bench.fresh_diagnostics()
-        windows.clear()
-        cpu0, wall0 = cpu_seconds(pid), time.monotonic()
+        pids = {name: child_pid(stack.process.pid, name)
+                for name in ('sim_node', 'ros2_control_node', 'robot_state_publisher')}
         k = 0
-        while time.monotonic() < wall0 + args.seconds:
-            # A new voltage every 0.1 s, alternating in sign, outside the dead zone
-            # (|v1 + v2| > 2.80 V): the physics keeps sliding both ways.
-            k += 1
-            v = 3.0 * (1 if (k // 5) % 2 else -1)
-            pub.publish(Float64MultiArray(data=[v, v]))
-            bench.spin_for(0.1)
-        cpu1, wall1 = cpu_seconds(pid), time.monotonic()
-        d1 = bench.fresh_diagnostics()
+        for load in args.load:
+            stress = _loaded(load)
+            flood = (Background([sys.executable, '-c', FLOODER, str(args.flood),
+                                 str(args.seconds + 2.0), 'sim/joint_commands'], capture=True)
+                     if args.flood else None)
+            try:
+                bench.spin_for(2.0 if stress or flood else 0.0)  # load up, flood discovered
+                d0 = bench.fresh_diagnostics()
+                windows.clear()
+                cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
+                wall0 = time.monotonic()
+                while time.monotonic() < wall0 + args.seconds:
+                    # A new voltage every 0.1 s, alternating in sign, outside the dead zone
+                    # (|v1 + v2| > 2.80 V): the physics keeps sliding both ways.
+                    k += 1
+                    v = 3.0 * (1 if (k // 5) % 2 else -1)
+                    pub.publish(Float64MultiArray(data=[v, v]))
+                    bench.spin_for(0.1)
+                cpu1 = {name: cpu_seconds(pid) for name, pid in pids.items()}
+                wall1 = time.monotonic()
+                d1 = bench.fresh_diagnostics()
+                load_average = os.getloadavg()
+            finally:
+                if stress is not None:
+                    stress.stop()
+                sent = flood.stop() if flood is not None else ''
+            phases.append(_phase(load, args, d0, d1, windows, cpu0, cpu1, wall1 - wall0,
+                                 load_average, sent))
+        killed = {}
+        if args.kill_controller:
+            # The newest state only (best effort, depth 1): no backlog to wait through.
+            bench.node.create_subscription(
+                JointState, 'sim/joint_states', on_joint_states,
+                QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+            bench.spin_for(0.5)
+            applied.clear()
+            trips0 = int(bench.fresh_diagnostics()['watchdog_trips'])
+            t_kill = time.monotonic()
+            os.kill(pids['ros2_control_node'], signal.SIGKILL)
+            bench.spin_until(lambda: 'zero' in applied, 5.0)
+            d = bench.fresh_diagnostics()
+            killed = {'kill_to_0V_ms': 1e3 * (applied['zero'] - t_kill)
+                      if 'zero' in applied else None,
+                      'limit_ms (command_timeout + one tick)':
+                      1e3 * (args.command_timeout + float(d['timer_period'])),
+                      'watchdog_trips': int(d['watchdog_trips']) - trips0,
+                      # The node's own figure (absent before issue 16's watchdog work).
+                      'watchdog_trip_age_ms': 1e3 * float(d.get('watchdog_trip_age', 'nan'))}
     finally:
         bench.close()
         stack.stop()
+    return {'phases': phases, 'kill_controller': killed,
+            'machine': f'{os.cpu_count()} CPUs, {_cpu_model()}'}
+
+
+def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
+           windows: List[Dict[str, str]], cpu0: Dict[str, float], cpu1: Dict[str, float],
+           span: float, load_average: tuple, sent: str) -> dict:
     counted = [w for w in windows if int(w.get('command_latency_count', '0')) > 0]
     count = sum(int(w['command_latency_count']) for w in counted)
-    mean = sum(float(w['command_latency_mean']) * int(w['command_latency_count'])
-               for w in counted) / count
     maxima = sorted(float(w['command_latency_max']) for w in counted)
-    span = wall1 - wall0
-    return {
-        'wall_s': span,
-        'cpu_percent_of_one_core': 100.0 * (cpu1 - cpu0) / span,
-        'steps': int(d1['steps']) - int(d0['steps']),
-        'sim_s': float(d1['sim_time']) - float(d0['sim_time']),
-        'dropped_steps': int(d1['dropped_steps']) - int(d0['dropped_steps']),
+    sim_s = float(d1['sim_time']) - float(d0['sim_time'])
+    cpu = {name: 100.0 * (cpu1[name] - cpu0[name]) / span for name in cpu0}
+    delta = {key: int(d1[key]) - int(d0[key])
+             for key in ('steps', 'dropped_steps', 'accepted_commands', 'rejected_commands',
+                         'watchdog_trips')}
+    result = {
+        'load': load, 'flood_hz': args.flood, 'wall_s': span, 'sim_s': sim_s,
+        'cpu_percent_of_one_core': cpu,
+        'cpu_percent_stack_total': sum(cpu.values()),
+        **delta,
+        'accepted_per_sim_s': delta['accepted_commands'] / sim_s,
+        'rejected_per_sim_s': delta['rejected_commands'] / sim_s,
         'max_steps_per_tick': int(d1['max_steps_per_tick']),
-        'rejected_commands': int(d1['rejected_commands']) - int(d0['rejected_commands']),
-        'accepted_commands': int(d1['accepted_commands']) - int(d0['accepted_commands']),
-        # The node's own measurement: JointState stamp -> first tick stepping with it.
-        'command_latency': {'commands': count, 'mean_ms': 1e3 * mean,
-                            'median_of_1s_maxima_ms': 1e3 * statistics.median(maxima),
-                            'max_ms': 1e3 * maxima[-1]},
-        'machine': f'{os.cpu_count()} CPUs, {_cpu_model()}, load average at the end '
-                   f'{os.getloadavg()[0]:.1f}',
+        'command_latency': {
+            'commands': count,
+            'mean_ms': 1e3 * sum(float(w['command_latency_mean'])
+                                 * int(w['command_latency_count']) for w in counted)
+            / count if count else None,
+            'median_of_1s_maxima_ms': 1e3 * statistics.median(maxima) if maxima else None,
+            'max_ms': 1e3 * maxima[-1] if maxima else None},
+        'load_average_1_5_15': [round(x, 2) for x in load_average],
     }
+    if sent.strip():
+        result['flood_sent'] = int(sent.split()[-1])
+    return result
 
 
 def _cpu_model() -> str:
@@ -314,8 +462,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     sub = parser.add_subparsers(dest='mode', required=True)
     m = sub.add_parser('measure', help='CPU, dropped steps and latency under the stack')
-    m.add_argument('--seconds', type=float, default=60.0)
+    m.add_argument('--seconds', type=float, default=60.0, help='per phase [s]')
     m.add_argument('--warmup', type=float, default=5.0)
+    m.add_argument('--load', nargs='+', default=['idle'], choices=list(LOADS),
+                   help='one phase per name: idle, cpu (stress-ng --cpu 4), vm-io '
+                   '(--vm 2 --io 2), procs (--fork 2 --exec 1: many short processes)')
+    m.add_argument('--flood', type=float, default=0.0,
+                   help='bogus JointState commands per second on sim/joint_commands '
+                   'during every phase (0: none)')
+    m.add_argument('--kill-controller', action='store_true',
+                   help='after the phases, SIGKILL ros2_control_node and time the 0 V')
+    m.add_argument('--command-timeout', type=float, default=0.05,
+                   help="the launch's command_timeout [s]")
     m.add_argument('--json', help='also write the numbers to this file')
     t = sub.add_parser('track', help='record trajectory goals to a CSV')
     t.add_argument('--out', default='docs/figures/control_tracking.csv')

@@ -121,6 +121,9 @@ class RealTimeStepper:
         self._command_wall: Optional[float] = None
         self._command_sim = 0.0
         self.watchdog_tripped = False
+        #: Age [s] of the last good command when the watchdog last tripped: at most
+        #: command_timeout plus one tick while the ticks keep time.
+        self.watchdog_trip_age = math.nan
         now = clock()
         self._anchor(now)
         self._window_start, self._window_steps, self._window_dropped = now, 0, 0
@@ -354,6 +357,7 @@ class RealTimeStepper:
         if age >= self.command_timeout:
             self.watchdog_tripped = True
             self.watchdog_trips += 1
+            self.watchdog_trip_age = age
 
     @property
     def voltages(self) -> tuple:
@@ -459,6 +463,7 @@ class RealTimeStepper:
             'last_reject_reason': self.last_reject_reason,
             'watchdog': self.watchdog_tripped,
             'watchdog_trips': self.watchdog_trips,
+            'watchdog_trip_age': self.watchdog_trip_age,
             'command_timeout': self.command_timeout,
             'real_time_factor': self.real_time_factor,
             'paused': self.paused,

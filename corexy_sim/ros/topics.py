@@ -147,7 +147,8 @@ TOPICS: Tuple[Topic, ...] = (
     Topic('/diagnostics', DIAGNOSTICS_TYPE, 'out', SLOW_QOS, '1 Hz (`diagnostics_period`)',
           "status named by the node's full name: step_rate [steps/s], steps, dropped_steps, "
           'dropped_steps_recent, max_steps_per_tick, accepted/rejected_commands, '
-          'last_reject_reason, watchdog, watchdog_trips, paused, lockstep, sim_time, x, y, '
+          'last_reject_reason, watchdog, watchdog_trips, watchdog_trip_age [s] (age of the '
+          'last good command when the watchdog last tripped), paused, lockstep, sim_time, x, y, '
           'v1, v2, saturated, stuck_*, at_*, command_latency_mean/max [s] and _count (stamped '
           'JointState commands of the period: stamp to the first tick stepping with it); '
           'level WARN on saturation, watchdog or recent drops'),

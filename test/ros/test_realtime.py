@@ -348,6 +348,8 @@ def test_watchdog_zeroes_voltages_after_the_timeout():
     assert s.watchdog_tripped and s.watchdog_trips == 1
     assert dev.applied[-1] == (0.0, 0.0)
     assert s.stats()['watchdog'] is True
+    # Judged at the first tick at or past the timeout: within one tick of it.
+    assert 0.5 - 1e-9 <= s.stats()['watchdog_trip_age'] < 0.5 + T
     # A new good command clears it.
     s.command([0.5, 0.5])
     clock.advance(T)

@@ -736,6 +736,8 @@ def test_commands_are_taken_while_the_executor_is_starved(harness):
     assert h.sim.stepper.watchdog_trips == 1
     # One tick is timer_period; the slack covers this process's own scheduling.
     assert timeout <= tripped - last <= timeout + h.sim.timer_period + 0.03
+    age = h.sim.stats()['watchdog_trip_age']
+    assert timeout <= age <= timeout + h.sim.timer_period + 0.03
     assert h.sim.device.v1 == 0.0 or h.sim.stepper.voltages == (0.0, 0.0)
 
 
