@@ -260,8 +260,8 @@ def measure(args) -> dict:
     threads), the node's accepted and rejected commands per second of sim time,
     watchdog trips and dropped steps (from its /diagnostics).  With
     ``--kill-controller``, ros2_control_node is then killed (SIGKILL) and the
-    time until the node's applied voltage reads 0 V (the motor efforts of ``sim/joint_states``) is
-    reported (as the bench sees ``sim/joint_states``, and as the node's own
+    time until the node's applied voltage reads 0 V is reported (as the bench
+    sees the motor efforts of ``sim/joint_states``, and as the node's own
     ``watchdog_trip_age``) next to ``command_timeout`` plus one tick.
     """
     stack = Stack('active_controller:=effort_controller',
