@@ -21,8 +21,8 @@ controller manager at 250 Hz), waits for the controllers and then:
 ``measure``
     drives ``effort_controller/commands`` with a new voltage every 0.1 s (outside
     the dead zone, alternating in sign) for ``--seconds`` per ``--load`` phase
-    (idle, or stress-ng CPU hogs, memory and I/O pressure, many short processes;
-    optionally under a ``--flood`` of bogus JointState commands) and reports
+    (idle, stress-ng CPU hogs, memory and I/O pressure, many short processes, or
+    a flood of bogus JointState commands) and reports
     the CPU share of sim_node, ros2_control_node and robot_state_publisher
     (/proc/PID/stat, all threads), the node's accepted and rejected commands per
     second, watchdog trips and dropped steps and the command-to-motion latency,
@@ -41,7 +41,7 @@ built (see .ci/ros_tests.sh)::
 
     python3 bench/control_stack.py measure --seconds 60
     python3 bench/control_stack.py measure --seconds 60 --load cpu vm-io procs --kill-controller
-    python3 bench/control_stack.py measure --seconds 30 --flood 5000
+    python3 bench/control_stack.py measure --seconds 30 --load flood --flood-rate 5000
     python3 bench/control_stack.py track --out docs/figures/control_tracking.csv
 """
 
@@ -189,6 +189,7 @@ LOADS = {
     'cpu': ['stress-ng', '--cpu', '4'],
     'vm-io': ['stress-ng', '--vm', '2', '--vm-bytes', '256M', '--io', '2'],
     'procs': ['stress-ng', '--fork', '2', '--exec', '1'],
+    'flood': None,  # the bogus-command flooder below, at --flood-rate
 }
 
 FLOODER = """
@@ -227,8 +228,17 @@ class Background:
                                         else subprocess.DEVNULL,
                                         stderr=subprocess.DEVNULL, text=True)
 
-    def stop(self) -> str:
-        """SIGINT the group, SIGKILL after 10 s; return what it printed (if captured)."""
+    def stop(self, finish: float = 0.0) -> str:
+        """
+        Stop the group; return what it printed (if captured).
+
+        :param finish: seconds to let it end by itself first (the flooder prints its
+            count when done), then SIGINT, then SIGKILL after 10 s
+        """
+        try:
+            self.process.wait(timeout=finish)
+        except subprocess.TimeoutExpired:
+            pass
         try:
             os.killpg(self.process.pid, signal.SIGINT)
         except ProcessLookupError:
@@ -254,8 +264,8 @@ def measure(args) -> dict:
     """
     Run the stack with the effort controller through the phases; return their figures.
 
-    Each phase (``--load`` names, ``--seconds`` each, optionally with a flood of
-    bogus JointState commands at ``--flood`` Hz) reports the CPU share of
+    Each phase (``--load`` names, ``--seconds`` each; ``flood`` is a flood of
+    bogus JointState commands at ``--flood-rate`` Hz) reports the CPU share of
     sim_node, ros2_control_node and robot_state_publisher (/proc/PID/stat, all
     threads), the node's accepted and rejected commands per second of sim time,
     watchdog trips and dropped steps (from its /diagnostics).  With
@@ -290,9 +300,9 @@ def measure(args) -> dict:
         k = 0
         for load in args.load:
             stress = _loaded(load)
-            flood = (Background([sys.executable, '-c', FLOODER, str(args.flood),
+            flood = (Background([sys.executable, '-c', FLOODER, str(args.flood_rate),
                                  str(args.seconds + 2.0), 'sim/joint_commands'], capture=True)
-                     if args.flood else None)
+                     if load == 'flood' else None)
             try:
                 bench.spin_for(2.0 if stress or flood else 0.0)  # load up, flood discovered
                 d0 = bench.fresh_diagnostics()
@@ -313,7 +323,7 @@ def measure(args) -> dict:
             finally:
                 if stress is not None:
                     stress.stop()
-                sent = flood.stop() if flood is not None else ''
+                sent = flood.stop(finish=10.0) if flood is not None else ''
             phases.append(_phase(load, args, d0, d1, windows, cpu0, cpu1, wall1 - wall0,
                                  load_average, sent))
         killed = {}
@@ -355,7 +365,7 @@ def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
              for key in ('steps', 'dropped_steps', 'accepted_commands', 'rejected_commands',
                          'watchdog_trips')}
     result = {
-        'load': load, 'flood_hz': args.flood, 'wall_s': span, 'sim_s': sim_s,
+        'load': load, 'wall_s': span, 'sim_s': sim_s,
         'cpu_percent_of_one_core': cpu,
         'cpu_percent_stack_total': sum(cpu.values()),
         **delta,
@@ -372,6 +382,7 @@ def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
         'load_average_1_5_15': [round(x, 2) for x in load_average],
     }
     if sent.strip():
+        result['flood_hz'] = args.flood_rate
         result['flood_sent'] = int(sent.split()[-1])
     return result
 
@@ -466,10 +477,10 @@ def main() -> int:
     m.add_argument('--warmup', type=float, default=5.0)
     m.add_argument('--load', nargs='+', default=['idle'], choices=list(LOADS),
                    help='one phase per name: idle, cpu (stress-ng --cpu 4), vm-io '
-                   '(--vm 2 --io 2), procs (--fork 2 --exec 1: many short processes)')
-    m.add_argument('--flood', type=float, default=0.0,
-                   help='bogus JointState commands per second on sim/joint_commands '
-                   'during every phase (0: none)')
+                   '(--vm 2 --io 2), procs (--fork 2 --exec 1: many short processes), '
+                   'flood (bogus JointState commands on sim/joint_commands)')
+    m.add_argument('--flood-rate', type=float, default=5000.0,
+                   help='bogus commands per second of the flood phase')
     m.add_argument('--kill-controller', action='store_true',
                    help='after the phases, SIGKILL ros2_control_node and time the 0 V')
     m.add_argument('--command-timeout', type=float, default=0.05,
