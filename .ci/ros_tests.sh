@@ -101,7 +101,7 @@ elif command -v launch_test > /dev/null; then
 else
   "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/test_control_launch.py" || status=1
 fi
-# The stack under stress-ng load (60 s) and a 5 kHz flood of bogus commands (15 s),
+# The stack under stress-ng load (60 s) and a 5 kHz flood of bogus commands (20 s),
 # then ros2_control_node killed: the short version of bench/control_stack.py measure.
 if [[ -z "$missing" ]]; then
   "$py" -m pytest -q -rs -s -p no:cacheprovider "$repo/test/ros/test_control_load.py" || status=1

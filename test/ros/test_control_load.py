@@ -18,8 +18,9 @@ The ros2_control stack under load and under a flood: the short CI version of the
 ``bench/control_stack.py measure`` starts ``control.launch.py`` (sim_node,
 robot_state_publisher, ros2_control_node with the effort controller) and runs
 phases of 20 s each under stress-ng CPU hogs, memory and I/O pressure and many
-short processes (60 s of load in all), then 15 s under a 5 kHz flood of bogus
-JointState commands on ``sim/joint_commands``, then kills ros2_control_node.
+short processes (60 s of load in all), then 20 s under a 5 kHz flood of bogus
+JointState commands on ``sim/joint_commands``, then kills ros2_control_node
+(about 2 minutes in all).
 Checked, from the node's /diagnostics: no watchdog trip while the controller
 runs, every controller command of the flood phase accepted (250/s within 1 %)
 and every bogus one rejected, no dropped step under the flood, and 0 V within
