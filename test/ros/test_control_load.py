@@ -97,7 +97,7 @@ def test_a_flood_does_not_displace_the_controller(run):
     assert phase['rejected_per_sim_s'] > 0.5 * phase['flood_hz'], phase
 
 
-def test_a_killed_controller_gives_0_V_within_the_timeout_plus_one_tick(run):
+def test_a_killed_controller_gives_zero_volts_within_the_timeout_plus_one_tick(run):
     killed = run['kill_controller']
     assert killed['watchdog_trips'] == 1, killed
     limit = killed['limit_ms (command_timeout + one tick)']
