@@ -273,6 +273,7 @@ class CoreXYSimNode(Node):
         self._clock_pub = None
         self.set_publish_clock(self._value('publish_clock'))
         self._hardware_pub = None
+        self._last_joint, self._last_ns = b'', 0
         self._hardware_period_ns = 0
         self._hardware_next_ns = 0
         self.set_hardware_states_rate(self._value('hardware_states_rate'))
@@ -322,7 +323,7 @@ class CoreXYSimNode(Node):
                                         throttle_duration_sec=1.0)
 
     def _on_tick(self) -> None:
-        if self.stepper.tick(self._publish_step) and self.latency.pending:
+        if self._tick() and self.latency.pending:
             self.latency.applied(time.time_ns())
 
     def destroy_node(self) -> None:
@@ -342,16 +343,24 @@ class CoreXYSimNode(Node):
         ns = stamp_ns(state.t)
         if self._publish_clock:
             self._clock_publish(self._clock_encode(ns))
-        if self._hardware_period_ns and (ns >= self._hardware_next_ns
-                                         or ns < self._hardware_next_ns
-                                         - self._hardware_period_ns):
-            # The first step at or after each multiple of the period (a reset that
-            # sets time back starts the grid afresh).
-            self._hardware_next_ns = (ns // self._hardware_period_ns + 1) \
-                * self._hardware_period_ns
-            self._hardware_publish(joint)
+        self._last_joint, self._last_ns = joint, ns
 
     _publish_clock = False
+
+    def _tick(self) -> int:
+        """Advance the due steps, publishing each; then the hardware state if due."""
+        done = self.stepper.tick(self._publish_step)
+        ns = self._last_ns
+        if done and self._hardware_period_ns and (
+                ns >= self._hardware_next_ns
+                or ns < self._hardware_next_ns - self._hardware_period_ns):
+            # The newest state of the first tick reaching each multiple of the period
+            # (the hardware interface reads it no staler than the every-step topic);
+            # a reset that sets time back starts the grid afresh.
+            self._hardware_next_ns = (ns // self._hardware_period_ns + 1) \
+                * self._hardware_period_ns
+            self._hardware_publish(self._last_joint)
+        return done
 
     def set_hardware_states_rate(self, rate: float) -> None:
         """Publish the hardware-interface JointState at ``rate`` [Hz] of sim time; 0 stops it."""
@@ -516,7 +525,7 @@ class CoreXYSimNode(Node):
         self.stepper.request_steps(self.stepper.lockstep_steps)
         # Step now, so the response follows the published state; a request beyond
         # max_catch_up_steps finishes on the next timer ticks.
-        done = self.stepper.tick(self._publish_step)
+        done = self._tick()
         response.success = True
         response.message = (f'advanced {done} steps to t = {self.device.t!r} s; '
                             f'{self.stepper.pending_steps} pending')
@@ -601,7 +610,7 @@ class CoreXYSimNode(Node):
                 n = min(steps - done, chunk or self.stepper.max_catch_up_steps)
                 self.stepper.request_steps(n)
                 while self.stepper.pending_steps > 0:
-                    done += self.stepper.tick(self._publish_step)
+                    done += self._tick()
         return done
 
     async def _execute_simulate_steps(self, goal: Any) -> Any:

@@ -157,8 +157,8 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
         0.0, 'rate of the hardware_states_topic JointState (the joint_states message, for '
         "a ros2_control hardware interface): set it to the controller manager's update_rate "
         'so that ros2_control_node is woken once per control cycle, not every step; the '
-        'first step at or after each multiple of 1/rate of sim time is published; 0 '
-        'disables', limits=(0.0, 100000.0), units='Hz', check=_check_finite,
+        'newest state of the first tick reaching each multiple of 1/rate of sim time is '
+        'published; 0 disables', limits=(0.0, 100000.0), units='Hz', check=_check_finite,
         apply='set_hardware_states_rate'),
     'hardware_states_topic': NodeParameter(
         'hardware_joint_states', 'topic of the hardware_states_rate JointState (the '

@@ -135,8 +135,8 @@ TOPICS: Tuple[Topic, ...] = (
           '`hardware_states_rate` of sim time (off by default; the control launch: the '
           "controller manager's `update_rate`)",
           'the `joint_states` message, for a ros2_control hardware interface that reads '
-          'it once per control cycle (JointStateTopicSystem): the first step at or after '
-          'each multiple of 1/rate (name: parameter `hardware_states_topic`)',
+          'it once per control cycle (JointStateTopicSystem): the newest state of the first '
+          'tick reaching each multiple of 1/rate (name: parameter `hardware_states_topic`)',
           condition='hardware_states_rate', name_parameter='hardware_states_topic'),
     Topic('motor_currents', ARRAY_TYPE, 'out', PER_STEP_QOS, 'every step',
           '[i1, i2] [A]; `layout.dim[0].label` "motor_1,motor_2"',
