@@ -120,6 +120,11 @@ for launch_file in test_control_launch.py test_fleet_launch.py; do
     "$py" -m pytest -q -p no:cacheprovider "$repo/test/ros/$launch_file" || status=1
   fi
 done
+# The stack under stress-ng load (60 s) and a 5 kHz flood of bogus commands (20 s),
+# then ros2_control_node killed: the short version of bench/control_stack.py measure.
+if [[ -z "$missing" ]]; then
+  "$py" -m pytest -q -rs -s -p no:cacheprovider "$repo/test/ros/test_control_load.py" || status=1
+fi
 # The ament linters, as `colcon test` runs them (from the package's source folder).
 (cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \
    test/test_copyright.py) || status=1

@@ -19,8 +19,10 @@ The virtual CoreXY machine under the standard ros2_control stack.
 [frame_prefix:=auto] [namespaced_tf:=false] [use_sim_time:=true]
 [active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]``
 
-Starts sim_node (its JointState output on ``sim/joint_states``, commands on
-``sim/joint_commands``, frame ``base_link`` or the params file's ``frame_id``),
+Starts sim_node (its JointState output on ``sim/joint_states`` every step, the
+same for the hardware interface on ``sim/hardware_joint_states`` at the
+controller manager's ``update_rate``, commands on ``sim/joint_commands``, frame
+``base_link`` or the params file's ``frame_id``),
 robot_state_publisher with the URDF expanded from ``urdf/corexy.urdf.xacro``
 (travel limits, pulley radius and supply voltage from the node's parameters
 file), ``ros2_control_node`` with ``config/controllers.yaml`` (two
@@ -55,7 +57,27 @@ NODE_NAME = 'corexy_sim'
 #: The node's JointState topics under the stack (relative: they follow the namespace).
 JOINT_COMMANDS_TOPIC = STACK_NAMES['joint_commands_topic']
 JOINT_STATES_TOPIC = STACK_NAMES['joint_states_topic']
+#: What the hardware interface reads: the same JointState once per control cycle.
+HARDWARE_STATES_TOPIC = STACK_NAMES['hardware_states_topic']
 CONTROLLERS = ('effort_controller', 'joint_trajectory_controller')
+
+
+def control_rate(controllers_file: str) -> float:
+    """
+    Return the controller manager's ``update_rate`` [Hz] in a controllers file.
+
+    :raises RuntimeError: if the file has no controller_manager section with a
+        positive update_rate (the node would not know how often to feed the hardware)
+    """
+    with open(controllers_file, encoding='utf-8') as f:
+        document = yaml.safe_load(f) or {}
+    for key, section in document.items():
+        if str(key).rstrip('/').endswith('controller_manager') and isinstance(section, dict):
+            rate = (section.get('ros__parameters') or {}).get('update_rate')
+            if isinstance(rate, (int, float)) and not isinstance(rate, bool) and rate > 0:
+                return float(rate)
+    raise RuntimeError(f'{controllers_file} has no controller_manager ros__parameters '
+                       'update_rate > 0 [Hz]: the node feeds the hardware interface at it')
 
 
 def _setup(context, *args, **kwargs):
@@ -86,7 +108,7 @@ def _setup(context, *args, **kwargs):
     remap_tf = tf_remappings(namespaced_tf)
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),
-        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, JOINT_STATES_TOPIC, base))
+        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, HARDWARE_STATES_TOPIC, base))
     sim_time = {'use_sim_time': use_sim_time}
     respawn = truthy(get('respawn'))
     # The params file first; then what the stack needs.  frame_id is the file's own
@@ -96,6 +118,9 @@ def _setup(context, *args, **kwargs):
                parameters=[params_file, {'frame_id': prefix + base,
                                          'joint_commands_topic': JOINT_COMMANDS_TOPIC,
                                          'joint_states_topic': JOINT_STATES_TOPIC,
+                                         'hardware_states_topic': HARDWARE_STATES_TOPIC,
+                                         'hardware_states_rate':
+                                         control_rate(controllers_file),
                                          'command_timeout': float(get('command_timeout')),
                                          'publish_clock': use_sim_time}],
                arguments=['--ros-args', '--log-level', get('log_level')],

@@ -18,11 +18,12 @@ The ROS 2 device node ``corexy_sim``: the virtual CoreXY machine at 1 kHz.
 
 The node is thin: :class:`corexy_sim.ros.realtime.RealTimeStepper` decides how many
 fixed steps each timer tick advances and guards the command,
-:class:`corexy_sim.ros.messages.MessageSet` fills the preallocated messages, and
-this module wires both to rclpy (parameters, the stepping thread, topics,
-services).  The simulation_interfaces services (:mod:`corexy_sim.ros.sim_control`)
-are offered when that package is installed; without it the node starts all the
-same and logs what is off.
+:mod:`corexy_sim.ros.codecs` serializes the per-step messages (published as
+bytes), :mod:`corexy_sim.ros.command_cdr` decodes the commands (taken as bytes
+by the stepping thread), and this module wires them to rclpy (parameters, the
+stepping thread, topics, services).  The simulation_interfaces services
+(:mod:`corexy_sim.ros.sim_control`) are offered when that package is installed;
+without it the node starts all the same and logs what is off.
 """
 
 import array
@@ -39,9 +40,10 @@ from corexy_sim.errors import InputError
 from corexy_sim.errors import ParameterError
 from corexy_sim.model.measurement import MeasuredState, MeasurementParams
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.ros.codecs import topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
-from corexy_sim.ros.messages import Backend, MessageSet
+from corexy_sim.ros.messages import Backend, stamp_ns
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, README_NODE,
                                         validate)
@@ -49,11 +51,12 @@ from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
 from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
                                         RESULT_OK, SERVICE_NAMES, SimulationControl,
                                         STATE_NAMES)
-from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, JOINT_COMMAND, MARKERS,
-                                   PER_STEP, Qos, Topic)
+from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, HARDWARE_STATES,
+                                   JOINT_COMMAND, MARKERS, PER_STEP, Qos, Topic)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -68,6 +71,9 @@ from std_srvs.srv import SetBool, Trigger
 
 NODE_NAME = 'corexy_sim'
 COMMAND_TOPIC = COMMAND.name
+#: Most commands the stepping thread takes from one subscription in one tick (a
+#: bound on the tick's length under a flood; the queue holds COMMAND.qos.depth).
+MAX_TAKES_PER_TICK = 2000
 
 
 def qos_profile(qos: Qos) -> QoSProfile:
@@ -100,6 +106,37 @@ def rclpy_backend() -> Backend:
     return Backend(new=lambda name: _message_class(name)(),
                    float_array=lambda n: array.array('d', [0.0] * n),
                    byte=lambda k: bytes([k]))
+
+
+class CommandIntake(CallbackGroup):
+    """
+    The command subscriptions' callback group: the executor takes them only on request.
+
+    While the clock drives the steps, the stepping thread takes every waiting
+    command itself at the start of each tick (:meth:`CoreXYSimNode._take_commands`),
+    and this group keeps the subscriptions out of the executor's wait set: the
+    executor is not woken per command (a flood costs the node the decoding only),
+    and a starved executor cannot make the watchdog trip while commands wait.  In
+    lockstep or paused stepping (``executor_takes()`` true), the executor takes
+    them as they come, so that a ``step_on_command`` reply is not held for a tick.
+
+    :param executor_takes: returns True while the executor is to take the commands
+    """
+
+    def __init__(self, executor_takes: Callable[[], bool]):
+        super().__init__()
+        self._executor_takes = executor_takes
+
+    def can_execute(self, entity: Any) -> bool:
+        """Return True while the executor takes the commands (reentrant then)."""
+        return self._executor_takes()
+
+    def beginning_execution(self, entity: Any) -> bool:
+        """Return True while the executor takes the commands."""
+        return self._executor_takes()
+
+    def ending_execution(self, entity: Any) -> None:
+        """Nothing to release: the group is reentrant."""
 
 
 class CoreXYSimNode(Node):
@@ -139,14 +176,27 @@ class CoreXYSimNode(Node):
         self.measured = None if sensor.ideal else MeasuredState(self.device, sensor)
         self.backend = rclpy_backend()
         self.frame_id = get('frame_id')
-        self.messages = MessageSet(self.backend, self.frame_id)
+        # The per-step messages are published pre-serialized: one CDR encoder per
+        # topic (corexy_sim.ros.codecs, shared with the offline bag), and rclpy
+        # publishes the bytes as they are, with no message object to convert.
+        self.codecs = topic_codecs(self.frame_id)
         self._create_publishers()
-        self.create_subscription(Float64MultiArray, COMMAND.name, self._on_command,
-                                 qos_profile(COMMAND.qos))
-        # ros2_control's JointStateTopicSystem: the same validation and watchdog.
+        # Commands come serialized (raw=True: the CDR bytes) and are decoded
+        # without building a message (corexy_sim.ros.command_cdr), so a bad one
+        # costs microseconds; see CommandIntake for who takes them when.
+        intake = CommandIntake(lambda: self.stepper.on_request)
         self.joint_commands_topic = self._topic_name(JOINT_COMMAND)
-        self.create_subscription(JointState, self.joint_commands_topic,
-                                 self._on_joint_command, qos_profile(JOINT_COMMAND.qos))
+        self._reject_log_at = 0.0
+        self._rejected_unlogged = 0
+        command_sub = self.create_subscription(
+            Float64MultiArray, COMMAND.name, self._on_command, qos_profile(COMMAND.qos),
+            callback_group=intake, raw=True)
+        # ros2_control's JointStateTopicSystem: the same validation and watchdog.
+        joint_sub = self.create_subscription(
+            JointState, self.joint_commands_topic, self._on_joint_command,
+            qos_profile(JOINT_COMMAND.qos), callback_group=intake, raw=True)
+        self._intake = ((command_sub, self._take_command),
+                        (joint_sub, self._take_joint_command))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
@@ -212,18 +262,27 @@ class CoreXYSimNode(Node):
 
     def _create_publishers(self) -> None:
         # Bound methods and messages paired once, so a step only calls them.
-        self._per_step = tuple((self._publisher(t).publish, getattr(self.messages, t.attribute))
-                               for t in PER_STEP)
+        self._per_step = tuple((self._publisher(t).publish, self.codecs[t.name].encode_state)
+                               for t in PER_STEP if t.attribute != 'joint_states')
+        joint_states = next(t for t in PER_STEP if t.attribute == 'joint_states')
+        # Encoded apart: the hardware-interface topic republishes its bytes.
+        self._joint_publish = self._publisher(joint_states).publish
+        self._joint_encode = self.codecs[joint_states.name].encode_state
         self._diagnostics_pub = self._publisher(DIAGNOSTICS)
         self._markers_pub = self._publisher(MARKERS)
         self._clock_pub = None
         self.set_publish_clock(self._value('publish_clock'))
+        self._hardware_pub = None
+        self._last_joint, self._last_ns = b'', 0
+        self._hardware_period_ns = 0
+        self._hardware_next_ns = 0
+        self.set_hardware_states_rate(self._value('hardware_states_rate'))
 
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
             self._clock_pub = self._publisher(CLOCK)
         self._clock_publish = self._clock_pub.publish
-        self._clock_msg = getattr(self.messages, CLOCK.attribute)
+        self._clock_encode = self.codecs[CLOCK.name].encode
         self._publish_clock = True
 
     # -- the hot path ----------------------------------------------------------------
@@ -249,6 +308,7 @@ class CoreXYSimNode(Node):
             wake = wake + period if wake + period > now else now + period
             try:
                 with self._lock:
+                    self._take_commands()
                     self._on_tick()
                     if now >= next_diagnostics:
                         next_diagnostics = now + self._diagnostics_period
@@ -263,7 +323,7 @@ class CoreXYSimNode(Node):
                                         throttle_duration_sec=1.0)
 
     def _on_tick(self) -> None:
-        if self.stepper.tick(self._publish_step) and self.latency.pending:
+        if self._tick() and self.latency.pending:
             self.latency.applied(time.time_ns())
 
     def destroy_node(self) -> None:
@@ -275,36 +335,93 @@ class CoreXYSimNode(Node):
 
     def _publish_step(self) -> None:
         measured = self.measured
-        self.messages.update(self.device if measured is None else measured.update())
-        for publish, msg in self._per_step:
-            publish(msg)
+        state = self.device if measured is None else measured.update()
+        for publish, encode in self._per_step:
+            publish(encode(state))
+        joint = self._joint_encode(state)
+        self._joint_publish(joint)
+        ns = stamp_ns(state.t)
         if self._publish_clock:
-            self._clock_publish(self._clock_msg)
+            self._clock_publish(self._clock_encode(ns))
+        self._last_joint, self._last_ns = joint, ns
 
     _publish_clock = False
 
-    def _on_joint_command(self, msg: JointState) -> None:
-        with self._lock:
-            reason = self.stepper.joint_command(msg)
-            if reason is None:
-                stamp = msg.header.stamp
-                self.latency.stamped(stamp.sec * 1_000_000_000 + stamp.nanosec)
-            self._step_pending()
-        if reason is not None:
-            self.get_logger().warning(
-                f'rejected command on {self.joint_commands_topic} '
-                f'({self.stepper.rejected_commands} so far): {reason}',
-                throttle_duration_sec=1.0)
+    def _tick(self) -> int:
+        """Advance the due steps, publishing each; then the hardware state if due."""
+        done = self.stepper.tick(self._publish_step)
+        ns = self._last_ns
+        if done and self._hardware_period_ns and (
+                ns >= self._hardware_next_ns
+                or ns < self._hardware_next_ns - self._hardware_period_ns):
+            # The newest state of the first tick reaching each multiple of the period
+            # (the hardware interface reads it no staler than the every-step topic);
+            # a reset that sets time back starts the grid afresh.
+            self._hardware_next_ns = (ns // self._hardware_period_ns + 1) \
+                * self._hardware_period_ns
+            self._hardware_publish(self._last_joint)
+        return done
 
-    def _on_command(self, msg: Float64MultiArray) -> None:
-        with self._lock:
-            reason = self.stepper.command(msg.data)
+    def set_hardware_states_rate(self, rate: float) -> None:
+        """Publish the hardware-interface JointState at ``rate`` [Hz] of sim time; 0 stops it."""
+        if rate > 0.0 and self._hardware_pub is None:
+            self._hardware_pub = self._publisher(HARDWARE_STATES)
+            self._hardware_publish = self._hardware_pub.publish
+        self._hardware_next_ns = 0
+        self._hardware_period_ns = max(1, int(round(1e9 / rate))) if rate > 0.0 else 0
+
+    # -- commands ------------------------------------------------------------------------
+
+    def _take_commands(self) -> None:
+        # Called by the stepping thread, lock held, before each tick: every waiting
+        # command is taken (in arrival order, the newest wins) before the watchdog
+        # judges, so the watchdog measures the controller, not the executor.
+        if self.stepper.on_request:
+            return  # the executor takes them (CommandIntake)
+        for sub, take in self._intake:
+            handle = sub.handle
+            with handle:
+                for _ in range(MAX_TAKES_PER_TICK):
+                    got = handle.take_message(sub.msg_type, True)
+                    if got is None:
+                        break
+                    take(got[0])
+
+    def _take_joint_command(self, data: bytes) -> None:
+        reason = self.stepper.joint_command_cdr(data)
+        if reason is None:
+            self.latency.stamped(self.stepper.last_stamp_ns)
             self._step_pending()
-        if reason is not None:
+        else:
+            self._rejected(self.joint_commands_topic, reason)
+
+    def _take_command(self, data: bytes) -> None:
+        reason = self.stepper.command_cdr(data)
+        if reason is None:
+            self._step_pending()
+        else:
+            self._rejected(COMMAND_TOPIC, reason)
+
+    def _rejected(self, topic: str, reason: str) -> None:
+        # At most one line a second, with the count since the last: a flood of bad
+        # commands must cost the node little more than their decoding.
+        self._rejected_unlogged += 1
+        now = time.monotonic()
+        if now >= self._reject_log_at:
+            self._reject_log_at = now + 1.0
             self.get_logger().warning(
-                f'rejected command on {COMMAND_TOPIC} '
-                f'({self.stepper.rejected_commands} so far): {reason}',
-                throttle_duration_sec=1.0)
+                f'rejected command on {topic} ({self._rejected_unlogged} since the last '
+                f'report, {self.stepper.rejected_commands} so far): {reason}')
+            self._rejected_unlogged = 0
+
+    def _on_joint_command(self, data: bytes) -> None:
+        # The executor's path (lockstep or paused stepping: CommandIntake).
+        with self._lock:
+            self._take_joint_command(data)
+
+    def _on_command(self, data: bytes) -> None:
+        with self._lock:
+            self._take_command(data)
 
     def _step_pending(self) -> None:
         # With step_on_command an accepted command asked for one control period:
@@ -381,7 +498,6 @@ class CoreXYSimNode(Node):
         elif time_too:
             self.device.set_time(0.0)
         self.stepper.restart()
-        self.messages.update(self.device)
         return None
 
     def _on_set_paused(self, request: SetBool.Request, response: SetBool.Response
@@ -409,7 +525,7 @@ class CoreXYSimNode(Node):
         self.stepper.request_steps(self.stepper.lockstep_steps)
         # Step now, so the response follows the published state; a request beyond
         # max_catch_up_steps finishes on the next timer ticks.
-        done = self.stepper.tick(self._publish_step)
+        done = self._tick()
         response.success = True
         response.message = (f'advanced {done} steps to t = {self.device.t!r} s; '
                             f'{self.stepper.pending_steps} pending')
@@ -494,7 +610,7 @@ class CoreXYSimNode(Node):
                 n = min(steps - done, chunk or self.stepper.max_catch_up_steps)
                 self.stepper.request_steps(n)
                 while self.stepper.pending_steps > 0:
-                    done += self.stepper.tick(self._publish_step)
+                    done += self._tick()
         return done
 
     async def _execute_simulate_steps(self, goal: Any) -> Any:

@@ -41,6 +41,8 @@ import time
 from typing import Any, Callable, Dict, Optional, Sequence
 
 from corexy_sim.errors import CoreXYError, SettingError
+from corexy_sim.ros.command_cdr import (CommandDecodeError, decode_float64_array,
+                                        decode_joint_state)
 from corexy_sim.ros.joints import joint_command_voltages
 
 #: Why a command was rejected (the node logs these, throttled).
@@ -113,12 +115,16 @@ class RealTimeStepper:
         self.ticks = 0
         self.max_steps_per_tick = 0
         self.last_reject_reason = ''
+        self.last_stamp_ns = 0
         self.pending_steps = 0
         # The command: last good [v1, v2] [V] and when it came (steady s, sim s).
         self.v1 = self.v2 = 0.0
         self._command_wall: Optional[float] = None
         self._command_sim = 0.0
         self.watchdog_tripped = False
+        #: Age [s] of the last good command when the watchdog last tripped: at most
+        #: command_timeout plus one tick while the ticks keep time.
+        self.watchdog_trip_age = math.nan
         now = clock()
         self._anchor(now)
         self._window_start, self._window_steps, self._window_dropped = now, 0, 0
@@ -300,6 +306,38 @@ class RealTimeStepper:
             return self._reject(reason)
         return self.command(voltages)
 
+    def joint_command_cdr(self, data: bytes) -> Optional[str]:
+        """
+        Take a serialized sensor_msgs/JointState command (CDR bytes, as rclpy's raw take).
+
+        Decoded by :func:`corexy_sim.ros.command_cdr.decode_joint_state`, then
+        :meth:`joint_command`; bytes that do not decode are rejected (and counted)
+        with the decoder's reason.  An accepted command's header stamp [ns] is
+        left in :attr:`last_stamp_ns` (0 if unstamped).
+
+        :returns: None if accepted, else the reason
+        """
+        try:
+            msg = decode_joint_state(data)
+        except CommandDecodeError as error:
+            return self._reject(str(error))
+        reason = self.joint_command(msg)
+        if reason is None:
+            self.last_stamp_ns = msg.stamp_ns
+        return reason
+
+    def command_cdr(self, data: bytes) -> Optional[str]:
+        """
+        Take a serialized std_msgs/Float64MultiArray ``[v1, v2]`` command (CDR bytes).
+
+        :returns: None if accepted, else the reason (bytes that do not decode included)
+        """
+        try:
+            values = decode_float64_array(data)
+        except CommandDecodeError as error:
+            return self._reject(str(error))
+        return self.command(values)
+
     def _reject(self, reason: str) -> str:
         self.rejected_commands += 1
         self.last_reject_reason = reason
@@ -319,6 +357,7 @@ class RealTimeStepper:
         if age >= self.command_timeout:
             self.watchdog_tripped = True
             self.watchdog_trips += 1
+            self.watchdog_trip_age = age
 
     @property
     def voltages(self) -> tuple:
@@ -424,6 +463,7 @@ class RealTimeStepper:
             'last_reject_reason': self.last_reject_reason,
             'watchdog': self.watchdog_tripped,
             'watchdog_trips': self.watchdog_trips,
+            'watchdog_trip_age': self.watchdog_trip_age,
             'command_timeout': self.command_timeout,
             'real_time_factor': self.real_time_factor,
             'paused': self.paused,
