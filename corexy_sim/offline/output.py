@@ -330,7 +330,8 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
                 sinks.insert(0, csv_sink)
                 chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
-                       progress=progress, observers=observers, chunk=chunk)
+                       progress=progress, observers=observers, chunk=chunk,
+                       measurement=scen.measurement)
         except BaseException:
             if recorder is not None:
                 recorder.close()

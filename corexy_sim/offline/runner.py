@@ -32,6 +32,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
+from corexy_sim.model.measurement import MeasuredState, MeasurementParams
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
 from corexy_sim.solvers import STUCK_U, STUCK_W, STUCK_X, STUCK_Y
 import numpy as np
@@ -210,7 +211,7 @@ def step_count(duration: float, time_step: float) -> int:
 
 def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequence[Sink] = (),
            progress: Optional[Progress] = None, observers: Sequence[Observer] = (),
-           chunk: int = 5000) -> int:
+           chunk: int = 5000, measurement: Optional[MeasurementParams] = None) -> int:
     """
     Step ``device`` through ``signal`` for ``duration`` seconds, handing rows to ``sinks``.
 
@@ -225,6 +226,10 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
     :param progress: called as ``progress(steps_done, steps_total)`` after every chunk
     :param observers: each called with the device after every step
     :param chunk: steps per chunk
+    :param measurement: a sensor model: the rows and the observers then see the
+        measured state (:class:`~corexy_sim.model.measurement.MeasuredState`:
+        quantized angles, noisy position, velocity and current) instead of the
+        exact one; None or ideal: the exact state
     :returns: the number of steps run
     :raises RunError: if the signal gives a non-finite voltage, or a step would
         leave a non-finite state (the sinks have the rows before it)
@@ -234,6 +239,11 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
     t0 = device.t
     dev = device
     step = dev.step
+    # The one place the sensor model enters: rows and observers read the measured view.
+    measure = None
+    if measurement is not None and not measurement.ideal:
+        dev = MeasuredState(device, measurement)
+        measure = dev.update
     # One C call reads the whole row in _PER_STEP order.
     read_row = operator.attrgetter(*_PER_STEP)
     observers = tuple(observers)
@@ -249,6 +259,8 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
                 step(v1, v2)
             except InputError as e:
                 raise RunError('input', f'at t = {times[j]!r} s: {e}') from None
+            if measure is not None:
+                measure()
             for obs in observers:
                 obs(dev)
             rows[j] = read_row(dev)

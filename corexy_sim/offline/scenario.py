@@ -24,6 +24,10 @@ input signal::
       belt_tension_1: 1.0
       belt_tension_2: 1.0
     initial: {x: 0.0, y: 0.0}   # [m]
+    measurement:             # optional: the node's sensor parameters, same names
+      encoder_counts: 4096   # counts/rev (0: exact angles)
+      position_noise: 2.0e-5 # [m], also velocity_noise [m/s], current_noise [A]
+      noise_seed: 1
     input:                   # exactly one of:
       circle: {amplitude: 2.0, frequency: 0.5, phase: 0.0}   # [V], [Hz], [rad]
       # csv: inputs.csv              (columns t,v1,v2; relative to this file)
@@ -31,10 +35,17 @@ input signal::
       # rectangular: {steps: [[0.0, 3.0, 0.0], [1.0, 0.0, 3.0]]}   # [t_start, v1, v2]
       # ramp: {rate: [1.0, 0.0], start: 0.0, offset: [0.0, 0.0]}   # [V/s], [s], [V]
 
+The ``measurement`` section applies the sensor model of
+:mod:`corexy_sim.model.measurement` (the node's ``encoder_counts``,
+``position_noise``, ``velocity_noise``, ``current_noise``, ``noise_seed``) to the
+measured values that the CSV and the bag hold (position, velocity, current, the
+motor angles); the applied voltages and the dead-zone status stay exact.
+
 Every mistake is a :class:`ScenarioError` naming the field (``input.circle.frequency``).
 PyYAML is needed only to read files (:func:`load`); :func:`from_dict` takes plain data.
 """
 
+import dataclasses
 import math
 import os
 import types
@@ -46,6 +57,7 @@ from corexy_sim.errors import ParameterError
 from corexy_sim.errors import require
 from corexy_sim.errors import short_repr
 from corexy_sim.model.dynamics import DERIVED_RANGE, input_gain
+from corexy_sim.model.measurement import MeasurementParams
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.offline import runner
 from corexy_sim.offline import signals
@@ -53,7 +65,7 @@ from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
 
 #: Top-level keys of a scenario, and whether each is required.
 KEYS = {'duration': True, 'solver': False, 'parameters': False, 'initial': False,
-        'input': True, 'description': False}
+        'input': True, 'description': False, 'measurement': False}
 #: Input shapes and their keys (required ones first); ``csv`` takes a file name.
 SHAPES = {
     'csv': None,
@@ -94,11 +106,14 @@ class Scenario:
     :ivar input_spec: the ``input`` mapping as given (csv path made absolute)
     :ivar description: free text
     :ivar source: the file it came from, or None
+    :ivar measurement: the sensor model of the measured outputs
+        (:class:`~corexy_sim.model.measurement.MeasurementParams`; all zero: exact)
     """
 
     def __init__(self, duration: float, solver: str, params: CoreXYParams, x0: float,
                  y0: float, signal: signals.Signal, input_spec: Dict[str, Any],
-                 description: str = '', source: Optional[str] = None):
+                 description: str = '', source: Optional[str] = None,
+                 measurement: MeasurementParams = MeasurementParams()):
         self.duration = duration
         self.solver = solver
         self.params = params
@@ -107,6 +122,7 @@ class Scenario:
         self.input_spec = input_spec
         self.description = description
         self.source = source
+        self.measurement = measurement
 
     def device(self) -> CoreXYDevice:
         """Return a new device in the scenario's initial state."""
@@ -114,7 +130,7 @@ class Scenario:
 
     def to_dict(self) -> Dict[str, Any]:
         """Return the scenario as plain data with every parameter spelled out."""
-        return {
+        data = {
             'description': self.description,
             'duration': self.duration,
             'solver': self.solver,
@@ -122,6 +138,9 @@ class Scenario:
             'initial': {'x': self.x0, 'y': self.y0},
             'input': self.input_spec,
         }
+        if not self.measurement.ideal:
+            data['measurement'] = dataclasses.asdict(self.measurement)
+        return data
 
 
 def require_yaml() -> types.ModuleType:
@@ -268,7 +287,31 @@ def from_dict(data: Any, base_dir: str = '.', source: Optional[str] = None) -> S
         raise fail(field, str(e)) from None
     signal, spec = _input(data['input'], base_dir, fail)
     _check_input_range(signal, spec, duration, params, fail)
-    return Scenario(duration, solver, params, x0, y0, signal, spec, description, source)
+    measurement = _measurement(data.get('measurement', {}), fail)
+    return Scenario(duration, solver, params, x0, y0, signal, spec, description, source,
+                    measurement)
+
+
+def _measurement(values: Any, fail) -> MeasurementParams:
+    # The node's sensor parameters, by the same names, limits and rules
+    # (corexy_sim.ros.node_params), so a scenario and a params file mean the same.
+    from corexy_sim.ros.node_params import validate
+    if values is None:
+        values = {}
+    names = [f.name for f in dataclasses.fields(MeasurementParams)]
+    if not isinstance(values, Mapping):
+        raise fail('measurement', f'must be a mapping with keys {", ".join(names)}, '
+                   f'got {_kind(values)}')
+    clean = {}
+    for name, value in values.items():
+        if name not in names:
+            raise fail(f'measurement.{name}', 'unknown key; known: ' + ', '.join(names))
+        try:
+            clean[name] = validate(name, value)
+        except ParameterError as e:
+            raise fail(f'measurement.{name}', f'= {short_repr(value)} is invalid: '
+                       f'{e.rule}') from None
+    return MeasurementParams(**clean)
 
 
 def _check_input_range(signal, spec, duration: float, params: CoreXYParams, fail) -> None:

@@ -1,0 +1,421 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Read recorded runs (rosbag2 folders, CSV files) into :class:`~.recording.Recording`.
+
+A rosbag2 folder (MCAP or sqlite3 storage, as ``ros2 bag record`` writes it) is
+read with the ``rosbags`` library, no ROS needed; the inputs are opened
+read-only.  The topics are found by message type and joint names, wherever
+they were remapped or namespaced, unless named (:class:`Topics`):
+
+- **states**: a ``sensor_msgs/msg/JointState`` topic whose messages carry
+  ``position`` for ``motor_1`` and ``motor_2`` (sim_node's ``joint_states``,
+  ``sim/joint_states`` under the control stack, a real driver's): the motor
+  angles [rad] (the encoder) and, in ``effort``, the applied voltage [V].  The
+  node fills message k with the state *after* step k and the voltage applied
+  *during* it, so the voltage applied from sample k on is the effort of
+  message k + 1.  With several candidates, the one with the most messages.
+- **pose**: a ``geometry_msgs/msg/PoseStamped`` topic (``collar/pose``): the
+  collar x, y [m], interpolated onto the samples' times.
+- **commands**, used for the voltages where the states carry no effort:
+  JointState commands (``effort`` only: ``joint_commands``),
+  ``std_msgs/msg/Float64MultiArray`` ``[v1, v2]`` on a topic called
+  ``motor_voltages`` or ``commands`` (the effort controller's).  Each command
+  holds from the time it was recorded until the next; a JointState naming one
+  motor keeps the other's voltage, as the node does.
+
+The samples are the states' (or else the pose's) messages, on their header
+stamps.  Topics without a usable stamp are put on that clock by the smallest
+difference between record time and stamp the samples show.  Gaps (dropped
+messages) are kept as they are: the time base may be irregular.
+
+A CSV file is the ``corexy-sim run`` table (``t, x, y, ..., v1, v2, ...``:
+row k the state after step k + 1, with the voltage applied during it), or any
+table with columns ``t, v1, v2`` and ``x, y`` or ``theta_1, theta_2``.
+
+Every problem is a :class:`~corexy_sim.errors.InputError` naming the
+recording, with one line saying what is wrong.
+"""
+
+import math
+import os
+from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
+
+from corexy_sim.errors import InputError, require
+from corexy_sim.identify.recording import Recording
+from corexy_sim.ros.joints import MOTOR_JOINTS
+from corexy_sim.ros.topics import ARRAY_TYPE, JOINT_STATE_TYPE, POSE_TYPE
+import numpy as np
+
+#: The shortest recording identification accepts [s].
+MIN_DURATION = 1.0
+#: Names (the last part) of Float64MultiArray topics that carry [v1, v2] commands.
+COMMAND_ARRAY_NAMES = ('motor_voltages', 'commands')
+#: A sample interval over this many times the median counts as dropped messages.
+GAP_FACTOR = 1.5
+
+
+class Topics(NamedTuple):
+    """
+    Topic names given by the user; None: found by type and joint names.
+
+    :param joint_states: the JointState states topic (motor angles, applied voltage)
+    :param pose: the PoseStamped collar pose topic
+    :param command: a command topic (JointState effort commands or Float64MultiArray
+        ``[v1, v2]``), used for the voltages when the states carry no effort
+    """
+
+    joint_states: Optional[str] = None
+    pose: Optional[str] = None
+    command: Optional[str] = None
+
+
+def read_recordings(paths: Sequence[str], topics: Topics = Topics()) -> List[Recording]:
+    """
+    Read several recordings of one machine.
+
+    :param paths: rosbag2 folders or CSV files
+    :param topics: topic names (the same for every bag), None to find them
+    :raises InputError: naming the first recording that cannot be used
+    """
+    return [read_recording(p, topics) for p in paths]
+
+
+def read_recording(path: str, topics: Topics = Topics()) -> Recording:
+    """
+    Read one recording: a rosbag2 folder or a CSV file.
+
+    :param path: the folder (with ``metadata.yaml``) or the ``.csv`` file
+    :param topics: topic names, None to find them by type and joint names
+    :raises InputError: if it cannot be read or used (one line, naming it)
+    """
+    if not isinstance(path, str) or not path:
+        raise InputError('recording', path, 'must name a rosbag2 folder or a CSV file')
+    if os.path.isdir(path):
+        return _read_bag(path, topics)
+    if os.path.isfile(path):
+        return _read_csv(path)
+    raise InputError('recording', path, 'not found (give a rosbag2 folder or a CSV file)')
+
+
+# -- checks shared by both formats ------------------------------------------------------
+
+def _check(path: str, t: np.ndarray, values: Dict[str, np.ndarray]) -> None:
+    def fail(rule: str):
+        raise InputError('recording', path, rule)
+
+    if len(t) < 2:
+        fail(f'has {len(t)} samples: at least {MIN_DURATION:g} s of them are needed')
+    for name, col in (('t', t),) + tuple(values.items()):
+        bad = ~np.isfinite(col)
+        if bad.any():
+            k = int(np.argmax(bad))
+            when = f't = {t[k]!r} s' if np.isfinite(t[k]) else f'sample {k}'
+            fail(f'{name} is {col[k]!r} at {when}: every sample must be finite')
+    back = np.nonzero(np.diff(t) <= 0.0)[0]
+    if len(back):
+        k = int(back[0])
+        fail(f'time stamps go back (or repeat): {t[k + 1]!r} s follows {t[k]!r} s '
+             f'(sample {k + 1})')
+    if t[-1] - t[0] < MIN_DURATION:
+        fail(f'lasts {t[-1] - t[0]:.6g} s: shorter than {MIN_DURATION:g} s')
+    positions = [values[k] for k in ('theta_1', 'theta_2', 'x', 'y') if k in values]
+    if not any(_moved(col) for col in positions):
+        fail('nothing moved: the measured positions stay within their noise and resolution')
+
+
+def _moved(col: np.ndarray) -> bool:
+    # Moved: the range exceeds what a still sensor shows: 20 times the noise
+    # (from the median absolute deviation of the first differences, which
+    # smooth motion hardly raises) and 3 times the resolution (the smallest step).
+    span = float(np.ptp(col))
+    d = np.diff(col)
+    noise = 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2.0)
+    steps = np.abs(d[d != 0.0])
+    quantum = float(steps.min()) if len(steps) else 0.0
+    return span > max(1e-9, 20.0 * noise, 3.0 * quantum)
+
+
+def _meta_time(t: np.ndarray) -> Dict[str, object]:
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    gaps = int(np.count_nonzero(dt > GAP_FACTOR * step))
+    return {'time_step': step, 'gaps': gaps, 'samples': int(len(t)),
+            'irregular': bool(np.ptp(dt) > 1e-6 * step)}
+
+
+def _next_applied(effort: np.ndarray) -> np.ndarray:
+    # Message k carries the voltage of the step ending at its stamp; the
+    # Recording wants the voltage applied from sample k on: message k + 1's.
+    out = np.empty_like(effort)
+    out[:-1] = effort[1:]
+    out[-1:] = effort[-1:]
+    return out
+
+
+# -- CSV --------------------------------------------------------------------------------
+
+def _read_csv(path: str) -> Recording:
+    def fail(rule: str):
+        raise InputError('recording', path, rule)
+
+    try:
+        with open(path, 'r', encoding='utf-8', newline='') as f:
+            header = f.readline().strip().split(',')
+            header = [h.strip() for h in header]
+            try:
+                data = np.loadtxt(f, delimiter=',', ndmin=2)
+            except ValueError as e:
+                fail(f'is not a table of numbers under its header: {" ".join(str(e).split())}')
+    except OSError as e:
+        fail(f'cannot be read: {e.strerror}')
+    except UnicodeDecodeError:
+        fail('is not UTF-8 text (neither a CSV file nor a rosbag2 folder)')
+    if len(set(header)) != len(header):
+        fail(f'its header names a column twice: {",".join(header)}')
+    has = set(header)
+    need = {'t', 'v1', 'v2'}
+    if not need <= has or not ({'x', 'y'} <= has or {'theta_1', 'theta_2'} <= has):
+        fail('needs the columns t, v1, v2 and x, y or theta_1, theta_2 (the corexy-sim run '
+             f'CSV); its header is: {",".join(header)[:200]}')
+    if data.shape[1] != len(header):
+        fail(f'has rows of {data.shape[1]} fields under a header of {len(header)}')
+    col = {name: np.ascontiguousarray(data[:, j], dtype=float) for j, name in enumerate(header)}
+    t = col['t']
+    values = {'v1': col['v1'], 'v2': col['v2']}
+    for name in ('theta_1', 'theta_2', 'x', 'y'):
+        if name in col:
+            values[name] = col[name]
+    _check(path, t, values)
+    meta: Dict[str, object] = {'format': 'csv', 'voltage_source': 'v1, v2 columns'}
+    meta.update(_meta_time(t))
+    return Recording(source=path, t=t, v1=_next_applied(col['v1']), v2=_next_applied(col['v2']),
+                     theta_1=col.get('theta_1'), theta_2=col.get('theta_2'),
+                     x=col.get('x'), y=col.get('y'), meta=meta)
+
+
+# -- rosbag2 ----------------------------------------------------------------------------
+
+def _rosbags():
+    require('rosbags.rosbag2', 'reading rosbag2 recordings')
+    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.errors import ReaderError
+    from rosbags.typesys import get_typestore, Stores
+    return Reader, ReaderError, get_typestore(Stores.ROS2_JAZZY)
+
+
+def _stamp(msg) -> int:
+    s = msg.header.stamp
+    return int(s.sec) * 1_000_000_000 + int(s.nanosec)
+
+
+def _read_bag(path: str, topics: Topics) -> Recording:
+    def fail(rule: str):
+        raise InputError('recording', path, rule)
+
+    Reader, ReaderError, store = _rosbags()
+    if not os.path.isfile(os.path.join(path, 'metadata.yaml')):
+        fail('is a folder without metadata.yaml: not a rosbag2 folder')
+    try:
+        with Reader(path) as reader:
+            return _from_reader(path, reader, store, topics)
+    except ReaderError as e:
+        fail(f'cannot be read as a rosbag2: {" ".join(str(e).split())}')
+    except (KeyError, ValueError, AssertionError, IndexError, TypeError) as e:
+        if isinstance(e, InputError):
+            raise
+        fail(f'holds a message that cannot be decoded: {type(e).__name__}: '
+             f'{" ".join(str(e).split())[:200]}')
+
+
+def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
+    def fail(rule: str):
+        raise InputError('recording', path, rule)
+
+    conns = {}
+    for c in reader.connections:
+        conns.setdefault(c.topic, []).append(c)
+    types = {name: cs[0].msgtype for name, cs in conns.items()}
+    listing = ', '.join(f'{n} ({types[n].split("/")[-1]})' for n in sorted(types)) or 'none'
+
+    def named(name: Optional[str], allowed: Tuple[str, ...], option: str) -> Optional[str]:
+        if name is None:
+            return None
+        full = name if name.startswith('/') else '/' + name
+        hit = full if full in types else (name if name in types else None)
+        if hit is None:
+            fail(f'has no topic {name} ({option}); its topics: {listing}')
+        if types[hit] not in allowed:
+            fail(f'topic {hit} ({option}) has type {types[hit]}, expected '
+                 f'{" or ".join(allowed)}')
+        return hit
+
+    state_name = named(topics.joint_states, (JOINT_STATE_TYPE,), '--joint-states-topic')
+    pose_name = named(topics.pose, (POSE_TYPE,), '--pose-topic')
+    command_name = named(topics.command, (JOINT_STATE_TYPE, ARRAY_TYPE), '--command-topic')
+
+    # Read every message of the candidate topics once (the bag is read in one pass).
+    wanted = [c for cs in conns.values() for c in cs
+              if c.msgtype in (JOINT_STATE_TYPE, POSE_TYPE, ARRAY_TYPE)]
+    states: Dict[str, list] = {}
+    joint_cmds: Dict[str, list] = {}
+    poses: Dict[str, list] = {}
+    arrays: Dict[str, list] = {}
+    for conn, log_ns, raw in reader.messages(connections=wanted):
+        topic, kind = conn.topic, conn.msgtype
+        if kind == POSE_TYPE:
+            if pose_name in (None, topic):
+                msg = store.deserialize_cdr(raw, kind)
+                p = msg.pose.position
+                poses.setdefault(topic, []).append((log_ns, _stamp(msg), p.x, p.y))
+        elif kind == ARRAY_TYPE:
+            if topic.rsplit('/', 1)[-1] in COMMAND_ARRAY_NAMES or topic == command_name:
+                msg = store.deserialize_cdr(raw, kind)
+                arrays.setdefault(topic, []).append((log_ns, np.asarray(msg.data, float)))
+        else:
+            msg = store.deserialize_cdr(raw, kind)
+            names = list(msg.name)
+            if not all(m in names for m in MOTOR_JOINTS) and not (
+                    any(m in names for m in MOTOR_JOINTS) and not len(msg.position)):
+                continue
+            if len(msg.position) == len(names) and all(m in names for m in MOTOR_JOINTS):
+                idx = [names.index(m) for m in MOTOR_JOINTS]
+                effort = (np.asarray(msg.effort, float)[idx] if len(msg.effort) == len(names)
+                          else None)
+                pos = np.asarray(msg.position, float)[idx]
+                states.setdefault(topic, []).append((log_ns, _stamp(msg), pos, effort))
+            elif not len(msg.position) and not len(msg.velocity):
+                pairs = {n: float(e) for n, e in zip(names, msg.effort) if n in MOTOR_JOINTS}
+                joint_cmds.setdefault(topic, []).append((log_ns, pairs))
+
+    if state_name is not None and state_name not in states:
+        fail(f'topic {state_name} (--joint-states-topic) has no message with the positions of '
+             f'{", ".join(MOTOR_JOINTS)}')
+    if pose_name is not None and pose_name not in poses:
+        fail(f'topic {pose_name} (--pose-topic) has no message')
+    state_name = state_name or _most(states)
+    pose_name = pose_name or _pick_pose(poses)
+    if state_name is None and pose_name is None:
+        fail('has no states topic (sensor_msgs/msg/JointState with the positions of motor_1, '
+             'motor_2, e.g. joint_states) nor a collar pose (geometry_msgs/msg/PoseStamped); '
+             f'its topics: {listing}')
+
+    meta: Dict[str, object] = {'format': 'rosbag2/' + _storage(path),
+                               'topics': {}}
+    if state_name is not None:
+        rows = states[state_name]
+        log = np.array([r[0] for r in rows], dtype=np.int64)
+        stamps = np.array([r[1] for r in rows], dtype=np.int64)
+        pos = np.array([r[2] for r in rows], dtype=float)
+        # The applied voltage, if every message carries effort (a driver may leave it empty).
+        effort = (None if any(r[3] is None for r in rows)
+                  else np.array([r[3] for r in rows], dtype=float))
+        meta['topics']['joint_states'] = state_name
+    else:
+        rows = poses[pose_name]
+        log = np.array([r[0] for r in rows], dtype=np.int64)
+        stamps = np.array([r[1] for r in rows], dtype=np.int64)
+        pos = effort = None
+    if not stamps.any():
+        stamps = log   # no stamps at all: the record times are all there is
+    # The samples' clock against the recorder's: the smallest lag (the fastest
+    # delivery) puts record times of unstamped topics on the stamps' clock.
+    offset = int(np.min(log - stamps))
+    t0 = int(stamps[0])
+    t = (stamps - t0) / 1e9
+
+    values: Dict[str, np.ndarray] = {}
+    theta_1 = theta_2 = x = y = None
+    if pos is not None:
+        theta_1, theta_2 = pos[:, 0].copy(), pos[:, 1].copy()
+        values.update(theta_1=theta_1, theta_2=theta_2)
+    if pose_name is not None:
+        prow = poses[pose_name]
+        pt = (np.array([r[1] for r in prow], dtype=np.int64) - t0) / 1e9
+        px = np.array([r[2] for r in prow], dtype=float)
+        py = np.array([r[3] for r in prow], dtype=float)
+        meta['topics']['pose'] = pose_name
+        if state_name is None:
+            x, y = px, py
+        elif len(pt) >= 2 and np.all(np.diff(pt) > 0):
+            # Onto the states' samples, inside the pose's time range only.
+            inside = (t >= pt[0]) & (t <= pt[-1])
+            if inside.all():
+                x, y = np.interp(t, pt, px), np.interp(t, pt, py)
+        if x is not None:
+            values.update(x=x, y=y)
+
+    # Voltages: the states' effort, else the command topics (held from each message).
+    if effort is not None and command_name is None:
+        v = _next_applied(effort)
+        meta['voltage_source'] = f'{state_name} effort (applied voltage)'
+    else:
+        events = []
+        sources = [command_name] if command_name else sorted(set(joint_cmds) | set(arrays))
+        for name in sources:
+            for log_ns, pairs in joint_cmds.get(name, ()):
+                events.append((log_ns - offset, pairs))
+            for log_ns, data in arrays.get(name, ()):
+                if len(data) == 2:
+                    events.append((log_ns - offset, dict(zip(MOTOR_JOINTS, data.tolist()))))
+        if not events:
+            fail('has no voltages: the states carry no effort and there is no command topic '
+                 '(JointState effort commands, or Float64MultiArray [v1, v2] on motor_voltages '
+                 f'or .../commands); its topics: {listing}')
+        v = _hold(events, stamps)
+        meta['voltage_source'] = ', '.join(sources) + ' (commands, held)'
+    values.update(v1=v[:, 0], v2=v[:, 1])
+    _check(path, t, values)
+    meta.update(_meta_time(t))
+    meta['start_stamp'] = t0 / 1e9
+    used = ', '.join(str(n) for n in meta['topics'].values())
+    return Recording(source=f'{path} [{used}]', t=t, v1=np.ascontiguousarray(v[:, 0]),
+                     v2=np.ascontiguousarray(v[:, 1]), theta_1=theta_1, theta_2=theta_2,
+                     x=x, y=y, meta=meta)
+
+
+def _hold(events: list, stamps: np.ndarray) -> np.ndarray:
+    # The voltages in force at each sample: the latest command at or before it
+    # (0 V before the first), a motor a JointState leaves out keeping its value.
+    events.sort(key=lambda e: e[0])
+    times = np.array([e[0] for e in events], dtype=np.int64)
+    table = np.zeros((len(events) + 1, 2))
+    current = [0.0, 0.0]
+    for k, (_, pairs) in enumerate(events):
+        for j, name in enumerate(MOTOR_JOINTS):
+            if name in pairs:
+                current[j] = pairs[name]
+        table[k + 1] = current
+    return table[np.searchsorted(times, stamps, side='right')]
+
+
+def _most(candidates: Dict[str, list]) -> Optional[str]:
+    if not candidates:
+        return None
+    # The most messages (sim_node's 1 kHz states over a broadcaster's copy); ties: shortest.
+    return sorted(candidates, key=lambda n: (-len(candidates[n]), len(n), n))[0]
+
+
+def _pick_pose(poses: Dict[str, list]) -> Optional[str]:
+    collar = {n: r for n, r in poses.items() if n.endswith('collar/pose')}
+    return _most(collar or poses)
+
+
+def _storage(path: str) -> str:
+    names = os.listdir(path)
+    kinds = [kind for kind, ext in (('mcap', '.mcap'), ('sqlite3', '.db3'))
+             if any(n.endswith(ext) for n in names)]
+    return '+'.join(kinds) or 'unknown'
