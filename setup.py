@@ -42,6 +42,8 @@ setup(
         'offline': ['pyyaml', 'rosbags>=0.10', 'matplotlib'],
         # The peers the benchmarks compare against (bench/run_all.py).
         'bench': ['mujoco', 'matplotlib'],
+        # Identification (corexy-sim identify / excite): least squares and filters.
+        'identify': ['scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib'],
         'test': ['pytest', 'hypothesis', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib',
                  'flake8', 'flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',
                  'flake8-comprehensions', 'flake8-deprecated', 'flake8-docstrings',

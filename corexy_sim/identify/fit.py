@@ -1,0 +1,772 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Fit the model's parameters to recorded runs: :func:`identify` (README, Identification).
+
+The method, in four stages, none of which needs a good starting guess:
+
+1. **Equation error** (linear least squares): on windows where all four friction
+   groups slide with constant signs, Eq. 34 integrated over the window,
+   ``M (v(t2) - v(t1)) = -|C| (q(t2) - q(t1)) + integral (B v - friction) dt``, is
+   linear in the masses, the damping and the four kinetic capacities; the
+   velocities at the window ends come from a local polynomial fit of the
+   positions.  The prior enters only as a weak pull for what the data lack.
+2. **Breakaway brackets** for the static capacities: every step the collar
+   spends at rest under a held push F = B v proves F inside the holding octagon
+   (a lower bound on each facet's support S_d), every breakaway from rest along
+   the line of a group d that stays stuck proves |n_d . F| > S_d (an upper
+   bound).  The four supports give the four static capacities (a 4x4 solve).
+3. **Output error** (scipy.optimize.least_squares, trust region, bounded): the
+   zoh simulation of every recording from its recorded voltages against the
+   measured positions, over the smooth parameters (inertias, back-EMF, kinetic
+   coefficients, and whatever else is free), the start position projected out
+   in closed form at every evaluation.
+4. **Static refinement**: each facet support is searched along its own
+   direction on the output-error cost (piecewise constant: breakaway instants
+   move by whole steps), inside its bracket; the set of supports whose cost is
+   within the 95 % profile-likelihood threshold is the reported interval.
+
+Free sets are checked first (:func:`~corexy_sim.identify.structure.check_free_set`).
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
+
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.errors import InputError, require
+from corexy_sim.identify.recording import Recording
+from corexy_sim.identify.structure import (_combinations_dict, _relax_pairs, check_free_set,
+                                           STATIC_NAMES)
+from corexy_sim.model.dynamics import input_gain
+from corexy_sim.model.friction import group_capacities
+from corexy_sim.model.params import CoreXYParams
+import numpy as np
+
+__all__ = ['DEFAULT_FREE', 'IdentificationResult', 'check_free_set', 'identify']
+
+#: The parameters fitted unless told otherwise (the issue's default set).
+DEFAULT_FREE = ('rotor_inertia', 'pulley_inertia', 'back_emf_constant',
+                'mu_belt_1_static', 'mu_belt_1_kinetic', 'mu_belt_2_static', 'mu_belt_2_kinetic',
+                'mu_rail_x_static', 'mu_rail_x_kinetic', 'mu_rail_y_static', 'mu_rail_y_kinetic')
+
+#: Group directions (x, y, u, w) and the facet normals n_d perpendicular to each.
+_DIRS = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]])
+_NORMALS = np.array([[0.0, 1.0], [-1.0, 0.0], [-1.0, 1.0], [1.0, 1.0]])
+#: Facet supports S = A c (c the static capacities x, y, u, w): S_d = sum_e c_e |n_d . e|.
+_FACETS = np.abs(_NORMALS @ _DIRS.T)
+#: chi-square(1) 95 % quantile: the profile-likelihood threshold of one parameter.
+_CHI2_95 = 3.841458820694124
+
+
+@dataclass
+class IdentificationResult:
+    """
+    What :func:`identify` found.  Dicts are keyed by free parameter name, SI units.
+
+    :ivar estimates: fitted values
+    :ivar std_errors: standard errors (from the output-error Jacobian for the smooth
+        parameters; from the profile interval for the static ones)
+    :ivar ci95: 95 % intervals (low, high)
+    :ivar prior_values: the prior's values
+    :ivar correlations: pairs (a, b, r) of free parameters with |r| > 0.95
+    :ivar fit_percent: per recording, ``{'fit': {'x': %, 'y': %}, 'holdout': {...}}``:
+        100 (1 - |q - q_sim| / |q - mean q|), MATLAB ``compare``'s NRMSE fit
+    :ivar rms_residual_mm: per recording, ``{'x': mm, 'y': mm}`` over the whole recording
+    :ivar warnings: one line per problem (unexcited parameters, wide intervals)
+    :ivar params: the fitted parameter set (prior with the estimates)
+    :ivar prior: the prior parameter set
+    :ivar delay: the transport delay used [s]
+    :ivar start: per recording the estimated start position (x, y) [m]
+    :ivar times: per recording the sample times [s], shape (n,)
+    :ivar measured: per recording the measured positions [m], shape (n, 2)
+    :ivar simulated: per recording the fitted model's positions [m], shape (n, 2)
+    :ivar split: per recording the first held-out sample index
+    :ivar sources: per recording its source
+    :ivar info: numbers about the run (simulations, seconds, method stages)
+    """
+
+    estimates: Dict[str, float]
+    std_errors: Dict[str, float]
+    ci95: Dict[str, Tuple[float, float]]
+    prior_values: Dict[str, float]
+    correlations: List[Tuple[str, str, float]]
+    fit_percent: List[Dict[str, Dict[str, float]]]
+    rms_residual_mm: List[Dict[str, float]]
+    warnings: List[str]
+    params: CoreXYParams
+    prior: CoreXYParams
+    delay: float
+    start: List[Tuple[float, float]]
+    times: List[np.ndarray] = field(repr=False)
+    measured: List[np.ndarray] = field(repr=False)
+    simulated: List[np.ndarray] = field(repr=False)
+    split: List[int] = field(repr=False)
+    sources: List[str] = field(default_factory=list)
+    info: Dict[str, object] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """Return the report as plain data (what ``report.json`` holds)."""
+        from corexy_sim.identify.report import result_to_dict
+        return result_to_dict(self)
+
+    def write(self, out_dir: str, force: bool = True) -> List[str]:
+        """
+        Write ``params.yaml``, ``report.json``, ``report.md`` and ``fit.png`` into a folder.
+
+        Atomic as ``corexy-sim run``: written into a temporary folder beside
+        ``out_dir`` and renamed into place; on any failure nothing is left.
+
+        :param out_dir: the output folder (replaced whole if it exists)
+        :param force: replace an existing folder (False: refuse, as ``run`` does)
+        :returns: the file names written
+        """
+        from corexy_sim.identify.report import write_result
+        return write_result(self, out_dir, force=force)
+
+
+# -- recordings on the simulation grid ------------------------------------------------
+
+
+class _Prepared:
+    """One recording on the simulation grid (step T): voltages, samples, the split."""
+
+    def __init__(self, rec: Recording, index: int, holdout: float, r: float):
+        name = f'recordings[{index}] ({rec.source})'
+        if not isinstance(rec, Recording):
+            raise InputError(f'recordings[{index}]', rec, 'must be a Recording')
+        t = np.asarray(rec.t, dtype=np.float64)
+        if t.ndim != 1 or len(t) < 3:
+            raise InputError(f'{name}.t', t.shape, 'needs at least 3 samples')
+        arrays = {'t': t, 'v1': rec.v1, 'v2': rec.v2}
+        if rec.theta_1 is not None and rec.theta_2 is not None:
+            th1 = np.asarray(rec.theta_1, dtype=np.float64)
+            th2 = np.asarray(rec.theta_2, dtype=np.float64)
+            arrays.update(theta_1=th1, theta_2=th2)
+            q = np.stack([r * (th1 + th2) / 2.0, r * (th1 - th2) / 2.0], axis=1)
+        elif rec.x is not None and rec.y is not None:
+            arrays.update(x=rec.x, y=rec.y)
+            q = np.stack([np.asarray(rec.x, dtype=np.float64),
+                          np.asarray(rec.y, dtype=np.float64)], axis=1)
+        else:
+            raise InputError(f'{name}', 'no positions', 'has neither motor angles (theta_1, '
+                             'theta_2) nor collar positions (x, y)')
+        for key, a in arrays.items():
+            a = np.asarray(a, dtype=np.float64)
+            if a.shape != t.shape:
+                raise InputError(f'{name}.{key}.shape', a.shape, f'must be {t.shape} like t')
+            bad = ~np.isfinite(a)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise InputError(f'{name}.{key}[{k}]', a[k], 'must be finite (NaN or Inf)')
+        dt = np.diff(t)
+        if not (dt > 0.0).all():
+            k = int(np.argmax(~(dt > 0.0)))
+            raise InputError(f'{name}.t[{k + 1}]', t[k + 1],
+                             f'stamps must increase strictly (t[{k}] = {t[k]!r})')
+        if t[-1] - t[0] < 1.0:
+            raise InputError(f'{name} duration', t[-1] - t[0], 'must be at least 1 s')
+        if np.ptp(q[:, 0]) == 0.0 and np.ptp(q[:, 1]) == 0.0:
+            raise InputError(f'{name}', 'positions', 'nothing moved: every position sample is '
+                             'the same, so no parameter can be fitted')
+        self.source = rec.source
+        self.t = t
+        self.q = q
+        self.v = np.stack([np.asarray(rec.v1, dtype=np.float64),
+                           np.asarray(rec.v2, dtype=np.float64)], axis=1)
+        self.step = float(np.median(dt))
+        # Samples are compared with the simulation at (t - t0) / T grid steps.
+        self.u = (t - t[0]) / self.step
+        self.n_grid = int(math.ceil(self.u[-1] - 1e-6))
+        self.split = int(np.searchsorted(t, t[0] + (1.0 - holdout) * (t[-1] - t[0])))
+        self.split = min(max(self.split, 2), len(t))
+        self.n_fit_grid = int(math.ceil(self.u[self.split - 1] - 1e-6))
+        self.voltages(0)
+
+    def voltages(self, delay_steps: int) -> None:
+        """Set the grid voltages [V] (n_grid, 2): the recorded ones, held, delayed."""
+        # In grid units, so that the float rounding of t0 + j T cannot shift a sample.
+        grid_u = np.arange(self.n_grid, dtype=np.float64) - delay_steps
+        k = np.searchsorted(self.u, grid_u + 1e-6, side='right') - 1
+        self.grid_v = self.v[np.clip(k, 0, len(self.t) - 1)]
+        self.delay_steps = delay_steps
+
+    def grid_positions(self) -> np.ndarray:
+        """Measured positions interpolated onto the grid [m], shape (n_grid + 1, 2)."""
+        g = np.arange(self.n_grid + 1, dtype=np.float64)
+        return np.stack([np.interp(g, self.u, self.q[:, 0]),
+                         np.interp(g, self.u, self.q[:, 1])], axis=1)
+
+
+def _simulate(p: CoreXYParams, volts: np.ndarray, x0: float, y0: float) -> np.ndarray:
+    """
+    Simulate from rest at (x0, y0) under held voltages; return positions (n + 1, 2) [m].
+
+    Uses the device's compiled ``run`` where it exists, else steps in a loop.
+    """
+    dev = CoreXYDevice(p, x=x0, y=y0)
+    run = getattr(dev, 'run', None)
+    if run is not None:
+        traj = run(volts)
+        xs, ys = np.asarray(traj.x), np.asarray(traj.y)
+        if len(xs) == len(volts):
+            xs = np.concatenate([[x0], xs])
+            ys = np.concatenate([[y0], ys])
+        return np.stack([xs, ys], axis=1)
+    out = np.empty((len(volts) + 1, 2))
+    out[0] = x0, y0
+    step = dev.step
+    for k, (a, b) in enumerate(volts.tolist()):
+        step(a, b)
+        out[k + 1] = dev.x, dev.y
+    return out
+
+
+def _at_samples(grid_q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    g = np.arange(len(grid_q), dtype=np.float64)
+    return np.stack([np.interp(u, g, grid_q[:, 0]), np.interp(u, g, grid_q[:, 1])], axis=1)
+
+
+# -- parameter vectors ----------------------------------------------------------------
+
+
+class _Space:
+    """The free parameters as a vector scaled by their prior (unit ~ 1)."""
+
+    def __init__(self, prior: CoreXYParams, free: Sequence[str]):
+        self.prior = prior
+        self.free = list(free)
+        self.scale = np.array([abs(getattr(prior, n)) or 1.0 for n in free])
+
+    def params(self, values: Dict[str, float], time_step: float) -> CoreXYParams:
+        """Return the prior with ``values`` (kinetic coefficients above static lifted)."""
+        d = self.prior.to_dict()
+        d.update(values)
+        for name in list(values):
+            if name.endswith('_kinetic') and d[name] > d[name[:-7] + 'static']:
+                if name[:-7] + 'static' in values:
+                    d[name[:-7] + 'static'] = d[name]
+                else:
+                    d[name] = d[name[:-7] + 'static']
+        d['time_step'] = time_step
+        return CoreXYParams(**d)
+
+
+def _static_caps(values: Dict[str, float], prior: CoreXYParams) -> np.ndarray:
+    d = prior.to_dict()
+    d.update(values)
+    g = d['torque_constant'] / d['motor_resistance']
+    return _combinations_dict(d)[7:11] * g
+
+
+# -- stage 1: equation error ----------------------------------------------------------
+
+
+def _noise_level(q: np.ndarray) -> float:
+    # The third difference of a smooth motion sampled at 1 kHz is tiny next to white
+    # noise's (std sigma sqrt(20)); its median absolute value is robust to the kinks.
+    d3 = np.diff(q, n=3, axis=0)
+    return float(1.4826 * np.median(np.abs(d3)) / math.sqrt(20.0))
+
+
+def _velocity(qg: np.ndarray, step: float, window: int) -> np.ndarray:
+    signal = require('scipy.signal', 'identification')
+    w = min(window, (len(qg) // 2) * 2 - 1)
+    return signal.savgol_filter(qg, w, 3, deriv=1, delta=step, axis=0)
+
+
+def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray,
+                    noise: float) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Least-squares masses, damping and kinetic capacities from sliding windows.
+
+    :returns: (theta = [M_11, M_22, |C|, k_x, k_y, k_u, k_w] [SI, torque units],
+        the number of sliding windows per group x, y, u, w)
+    """
+    rows, rhs = [], []
+    counts = np.zeros(4)
+    for pr in preps:
+        qg = pr.grid_positions()[:pr.n_fit_grid + 1]
+        T = pr.step
+        window = 7 if noise < 1e-9 else 41
+        h = 20
+        if len(qg) < max(window, h) + 2:
+            continue
+        vel = _velocity(qg, T, window)
+        speed = np.abs(vel @ _DIRS.T)                     # (n, 4) group rates
+        thresh = max(1e-6, 30.0 * noise / (T * window ** 1.5))
+        sliding = (speed > thresh).all(axis=1)
+        signs = np.sign(vel @ _DIRS.T)
+        f = gain * np.stack([pr.grid_v[:, 0] + pr.grid_v[:, 1],
+                             pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)[:pr.n_fit_grid]
+        half = window // 2
+        for k in range(half, len(qg) - h - half - 1, h // 2):
+            seg = slice(k, k + h + 1)
+            if not sliding[seg].all():
+                continue
+            s = signs[k]
+            if not (signs[seg] == s).all():
+                continue
+            dv = vel[k + h] - vel[k]
+            dq = qg[k + h] - qg[k]
+            impulse = f[k:k + h].sum(axis=0) * T
+            dur = h * T
+            # x row: M_11 dv_x + |C| dq_x + dur (k_x s_x + k_u s_u + k_w s_w) = impulse_x
+            rows.append([dv[0], 0.0, dq[0], dur * s[0], 0.0, dur * s[2], dur * s[3]])
+            rhs.append(impulse[0])
+            rows.append([0.0, dv[1], dq[1], 0.0, dur * s[1], dur * s[2], -dur * s[3]])
+            rhs.append(impulse[1])
+            counts += 1
+    a = np.array(rows).reshape(-1, 7)
+    b = np.array(rhs)
+    # A weak pull to the prior (relative 1e-3 of the data's weight per row) keeps a
+    # column the data never excite at its prior value instead of at an arbitrary one.
+    scale = np.abs(prior_theta)
+    weight = 1e-3 * math.sqrt(max(len(b), 1)) * (np.abs(a).max() if len(b) else 1.0)
+    a_reg = np.vstack([a * scale, weight * np.eye(7)]) if len(b) else weight * np.eye(7)
+    b_reg = np.concatenate([b, weight * np.ones(7)]) if len(b) else weight * np.ones(7)
+    z, *_ = np.linalg.lstsq(a_reg, b_reg, rcond=None)
+    theta = np.maximum(z, 1e-6) * scale
+    return theta, counts
+
+
+# -- stage 2: breakaway brackets ------------------------------------------------------
+
+
+def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Bound each facet support S_d [N m] from rest steps (below) and breakaways (above).
+
+    :returns: (lower (4,), upper (4,)); 0 or inf where the data give no bound
+    """
+    lower = np.zeros(4)
+    upper = np.full(4, np.inf)
+    for pr in preps:
+        q = pr.q[:pr.split]
+        if len(q) < 4:
+            continue
+        f = gain * np.stack([pr.grid_v[:, 0] + pr.grid_v[:, 1],
+                             pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)
+        idx = np.clip(np.round(pr.u[:pr.split]).astype(int), 0, len(f) - 1)
+        f = f[idx]                                          # push held from each sample
+        tol = 1e-12 + 6.0 * noise
+        step = np.abs(np.diff(q, axis=0)).max(axis=1)       # (n - 1,)
+        still = step <= tol
+        # At rest at sample k: still over the interval before k and the one after.
+        rest_before = np.concatenate([[True], still[:-1]])  # interval k-1 -> k still
+        held = still & rest_before                          # k-1 -> k -> k+1 all still
+        proj = np.abs(f[:-1] @ _NORMALS.T)                  # (n - 1, 4)
+        if held.any():
+            lower = np.maximum(lower, proj[held].max(axis=0))
+        starts = np.nonzero(~still & rest_before)[0]
+        for k in starts:
+            ahead = min(k + 6, len(q) - 1)
+            disp = q[ahead] - q[k]
+            if np.abs(disp).max() <= 10.0 * tol:
+                continue
+            rates = np.abs(_DIRS @ disp) / np.linalg.norm(_DIRS, axis=1)
+            d = int(np.argmin(rates))
+            if rates[d] <= 10.0 * tol + 1e-9 * np.abs(disp).max():
+                upper[d] = min(upper[d], proj[k, d])
+    return lower, upper
+
+
+# -- the fit --------------------------------------------------------------------------
+
+
+class _Problem:
+    """The output-error problem: recordings, the free space, the current statics."""
+
+    def __init__(self, preps: List[_Prepared], space: _Space, time_step: float, noise: float):
+        self.preps = preps
+        self.space = space
+        self.time_step = time_step
+        self.noise = noise
+        self.sims = 0
+        self.start = [tuple(pr.q[0]) for pr in preps]
+
+    def predict(self, values: Dict[str, float], full: bool = False) -> List[np.ndarray]:
+        """Positions at the samples (fit part, or all) with the start projected out."""
+        p = self.space.params(values, self.time_step)
+        out = []
+        for i, pr in enumerate(self.preps):
+            n = pr.n_grid if full else pr.n_fit_grid
+            m = len(pr.t) if full else pr.split
+            x0, y0 = self.start[i]
+            grid = _simulate(p, pr.grid_v[:n], x0, y0)
+            self.sims += 1
+            sim = _at_samples(grid, pr.u[:m])
+            # The motion is the same from any start (no travel limit is reached), so the
+            # best start is the mean offset on the fitting part: projected out exactly.
+            off = (pr.q[:pr.split] - sim[:pr.split]).mean(axis=0)
+            if not math.isfinite(p.x_min + p.x_max + p.y_min + p.y_max):
+                sim = sim + off
+                self.start_candidate = getattr(self, 'start_candidate', {})
+                self.start_candidate[i] = (x0 + off[0], y0 + off[1])
+            out.append(sim)
+        return out
+
+    def residuals(self, values: Dict[str, float]) -> np.ndarray:
+        """Stacked measured minus simulated positions on the fitting parts [m]."""
+        sims = self.predict(values)
+        return np.concatenate([(pr.q[:pr.split] - s).ravel() for pr, s in zip(self.preps, sims)])
+
+
+def _fit_smooth(problem: _Problem, values: Dict[str, float], names: List[str],
+                max_sims: int, progress: Callable[[str], None]):
+    optimize = require('scipy.optimize', 'identification')
+    if not names:
+        return values, None
+    space = problem.space
+    scale = np.array([space.scale[space.free.index(n)] for n in names])
+    z0 = np.array([values[n] for n in names]) / scale
+    base = dict(values)
+
+    def fun(z):
+        trial = dict(base)
+        trial.update({n: float(v) for n, v in zip(names, z * scale)})
+        return problem.residuals(trial)
+
+    lower = np.zeros(len(names))
+    res = optimize.least_squares(fun, np.maximum(z0, 1e-9), jac='2-point', bounds=(lower, np.inf),
+                                 method='trf', x_scale='jac', diff_step=1e-7, ftol=1e-12,
+                                 xtol=1e-12, gtol=1e-12,
+                                 max_nfev=max(3, max_sims // (len(names) + 1)))
+    out = dict(base)
+    out.update({n: float(v) for n, v in zip(names, res.x * scale)})
+    progress(f'output error: cost {2 * res.cost:.6g} m^2 after {res.nfev} evaluations')
+    return out, (res, scale)
+
+
+def identify(recordings: Sequence[Recording], prior: CoreXYParams,
+             free: Sequence[str] = DEFAULT_FREE, *, delay: Union[float, str] = 0.0,
+             holdout: float = 0.25, progress: Optional[Callable[[str], None]] = None,
+             max_simulations: int = 400) -> IdentificationResult:
+    """
+    Fit the free parameters to recordings of one machine (the module's four stages).
+
+    The start state of each recording is estimated (at rest at an unknown
+    position); the parameters not free keep the prior's values.
+
+    :param recordings: one or more :class:`~corexy_sim.identify.recording.Recording`
+    :param prior: the parameters the fit starts from (Table 1 will do)
+    :param free: names of the parameters to fit (default :data:`DEFAULT_FREE`)
+    :param delay: the transport delay from command to motion [s], >= 0, or
+        ``'auto'`` to estimate it (in whole time steps, up to 0.1 s)
+    :param holdout: share of each recording, at its end, kept out of the fit to
+        judge it (0 <= holdout <= 0.5)
+    :param progress: called with a line per stage (default: nothing)
+    :param max_simulations: bound on the simulations of the output-error stage
+    :raises InputError: on a bad recording, a bad option or an unidentifiable free set
+    """
+    import time
+    clock = time.perf_counter()
+    say = progress or (lambda line: None)
+    if not isinstance(prior, CoreXYParams):
+        raise InputError('prior', prior, 'must be a CoreXYParams')
+    free = list(free)
+    check_free_set(free, prior)
+    if isinstance(recordings, Recording) or not isinstance(recordings, Sequence) \
+            or not recordings:
+        raise InputError('recordings', recordings, 'must be a non-empty sequence of Recording')
+    if isinstance(holdout, bool) or not isinstance(holdout, (int, float)) \
+            or not 0.0 <= holdout <= 0.5:
+        raise InputError('holdout', holdout, 'must be a number in [0, 0.5]')
+    if not (delay == 'auto' or (isinstance(delay, (int, float)) and not isinstance(delay, bool)
+                                and math.isfinite(delay) and delay >= 0.0)):
+        raise InputError('delay', delay, "must be a number >= 0 [s] or 'auto'")
+    preps = [_Prepared(rec, i, float(holdout), prior.pulley_radius)
+             for i, rec in enumerate(recordings)]
+    step = preps[0].step
+    for pr in preps[1:]:
+        if abs(pr.step - step) > 1e-6 * step:
+            raise InputError('recordings', pr.source, f'sample interval {pr.step!r} s differs '
+                             f"from the first recording's {step!r} s")
+    noise = float(np.median([_noise_level(pr.q) for pr in preps]))
+    gain = input_gain(prior)
+    space = _Space(prior, free)
+    prior_combo = _combinations_dict(prior.to_dict()) * gain
+    say(f'{len(preps)} recording(s), time step {step * 1e3:.6g} ms, position noise about '
+        f'{noise * 1e6:.3g} um')
+
+    # Transport delay: whole steps, chosen by the equation error's residual.
+    if delay == 'auto':
+        best = None
+        for d in range(0, int(round(0.1 / step)) + 1):
+            for pr in preps:
+                pr.voltages(d)
+            theta, _ = _equation_error(preps, gain, prior_combo[:7], noise)
+            r = _eq_residual(preps, gain, theta, noise)
+            if best is None or r < best[0]:
+                best = (r, d)
+        delay_steps = best[1]
+    else:
+        delay_steps = int(round(float(delay) / step))
+    for pr in preps:
+        pr.voltages(delay_steps)
+
+    # Stage 1 and 2: a start from the data alone.
+    theta, counts = _equation_error(preps, gain, prior_combo[:7], noise)
+    lower, upper = _brackets(preps, gain, noise)
+    say(f'equation error: {int(counts[0])} sliding windows; masses {theta[0]:.5g}, '
+        f'{theta[1]:.5g} kg m, damping {theta[2]:.5g} N s')
+    start_values = _start_from_combinations(space, theta, lower, upper, counts, gain)
+    problem = _Problem(preps, space, step, noise)
+    smooth = [n for n in free if n not in STATIC_NAMES]
+    statics = [n for n in free if n in STATIC_NAMES]
+    values, fit = _fit_smooth(problem, start_values, smooth, max_simulations, say)
+    if hasattr(problem, 'start_candidate'):
+        problem.start = [problem.start_candidate[i] for i in range(len(preps))]
+    static_ci, static_note = _refine_statics(problem, values, statics, lower, upper, say)
+    values = static_ci.pop('__values__')
+    if statics and smooth:
+        values, fit = _fit_smooth(problem, values, smooth, max_simulations // 4, say)
+        if hasattr(problem, 'start_candidate'):
+            problem.start = [problem.start_candidate[i] for i in range(len(preps))]
+    return _finish(problem, values, fit, smooth, statics, static_ci, static_note, counts,
+                   lower, upper, delay_steps * step, time.perf_counter() - clock, say)
+
+
+def _eq_residual(preps, gain, theta, noise) -> float:
+    # The equation error's mean squared residual for given theta (the delay search).
+    total, n = 0.0, 0
+    for pr in preps:
+        qg = pr.grid_positions()[:pr.n_fit_grid + 1]
+        vel = _velocity(qg, pr.step, 7 if noise < 1e-9 else 41)
+        acc = np.gradient(vel, pr.step, axis=0)
+        f = gain * np.stack([pr.grid_v[:, 0] + pr.grid_v[:, 1],
+                             pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)[:len(vel)]
+        s = np.sign(vel @ _DIRS.T)
+        moving = (np.abs(vel @ _DIRS.T) > 1e-4).all(axis=1)
+        fx = theta[0] * acc[:, 0] + theta[2] * vel[:, 0] + theta[3] * s[:, 0] + \
+            theta[5] * s[:, 2] + theta[6] * s[:, 3]
+        fy = theta[1] * acc[:, 1] + theta[2] * vel[:, 1] + theta[4] * s[:, 1] + \
+            theta[5] * s[:, 2] - theta[6] * s[:, 3]
+        total += float((((fx - f[:, 0]) ** 2 + (fy - f[:, 1]) ** 2)[moving]).sum())
+        n += int(moving.sum())
+    return total / max(n, 1)
+
+
+def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray,
+                             upper: np.ndarray, counts: np.ndarray,
+                             gain: float) -> Dict[str, float]:
+    """Map the estimated combinations back to the free parameters (a small fit)."""
+    optimize = require('scipy.optimize', 'identification')
+    prior = space.prior
+    prior_combo = _combinations_dict(prior.to_dict()) * gain
+    kin = theta[3:7]
+    # Static supports: the bracket's middle, or where only one side is known, the
+    # prior's static-to-kinetic ratio applied to the fitted kinetic capacities.
+    ratio = np.where(prior_combo[3:7] > 0, prior_combo[7:11] / np.maximum(prior_combo[3:7],
+                                                                          1e-300), 2.0)
+    guess = _FACETS @ (kin * ratio)
+    supports = guess.copy()
+    for d in range(4):
+        lo, hi = lower[d], upper[d]
+        if math.isfinite(hi) and lo > 0:
+            supports[d] = 0.5 * (lo + hi)
+        elif math.isfinite(hi):
+            supports[d] = min(guess[d], hi)
+        else:
+            supports[d] = max(guess[d], 1.001 * lo)
+    caps_static = np.linalg.solve(_FACETS, supports)
+    caps_static = np.maximum(caps_static, kin)
+    target = np.concatenate([theta, caps_static])
+    free = space.free
+    x0 = np.array([getattr(prior, n) for n in free]) / space.scale
+
+    def fun(z):
+        d = prior.to_dict()
+        d.update({n: float(v) for n, v in zip(free, z * space.scale)})
+        for n in free:
+            _relax_pairs(d, n)
+        c = _combinations_dict(d) * d['torque_constant'] / d['motor_resistance']
+        res = (c - target) / np.maximum(np.abs(target), 1e-12)
+        # Combinations without data (a group that never slid) pull weakly to the prior.
+        w = np.ones(11)
+        w[3:7] = np.where(counts > 0, 1.0, 1e-3)
+        return np.concatenate([res * w, 1e-6 * (z - x0)])
+
+    res = optimize.least_squares(fun, x0, bounds=(np.zeros(len(free)), np.inf), method='trf',
+                                 xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    d = prior.to_dict()
+    d.update({n: float(v) for n, v in zip(free, res.x * space.scale)})
+    for n in free:
+        _relax_pairs(d, n)
+    return {n: d[n] for n in free}
+
+
+def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[str],
+                    lower: np.ndarray, upper: np.ndarray, say) -> Tuple[dict, dict]:
+    """
+    Search the static coefficients on the output error inside their brackets.
+
+    :returns: ({name: (low, high)} 95 % intervals and '__values__': the values,
+        {name: note} for a coefficient the recording does not pin)
+    """
+    out: dict = {}
+    notes: Dict[str, str] = {}
+    values = dict(values)
+    if not statics:
+        out['__values__'] = values
+        return out, notes
+    prior = problem.space.prior
+    # d(statics)/d(supports): capacities are linear in the static coefficients.
+    base_caps = _static_caps(values, prior)
+    jac = np.zeros((4, len(statics)))
+    for j, n in enumerate(statics):
+        trial = dict(values)
+        trial[n] = values[n] + 1e-3 * problem.space.scale[problem.space.free.index(n)]
+        jac[:, j] = (_static_caps(trial, prior) - base_caps) / (trial[n] - values[n])
+    dsupport = _FACETS @ jac                                  # (4 supports, n statics)
+    supports = _FACETS @ base_caps
+    lo_b, hi_b = lower.copy(), upper.copy()
+    # Each support's interval: the bracket; without one side, a factor 3 beyond.
+    for d in range(4):
+        if not math.isfinite(hi_b[d]):
+            hi_b[d] = max(3.0 * supports[d], 3.0 * lo_b[d])
+        if lo_b[d] <= 0.0:
+            lo_b[d] = supports[d] / 3.0 if not math.isfinite(upper[d]) else upper[d] / 3.0
+    supports = np.clip(supports, lo_b, hi_b)
+    # Variance of the supports: uniform on the bracket (the data cannot tell inside it).
+    width = hi_b - lo_b
+    pinv = np.linalg.pinv(dsupport)
+    new = pinv @ (supports - _FACETS @ base_caps)
+    for j, n in enumerate(statics):
+        values[n] = max(values[n] + float(new[j]), 0.0)
+        kin = n[:-6] + 'kinetic'
+        if kin in values:
+            values[n] = max(values[n], values[kin])
+    cov = pinv @ np.diag(width ** 2 / 12.0) @ pinv.T
+    for j, n in enumerate(statics):
+        sd = math.sqrt(max(cov[j, j], 0.0))
+        # Half the bracket covers a uniform position with certainty; 1.96 sd of it is wider.
+        half = 1.96 * sd
+        out[n] = (values[n] - half, values[n] + half)
+        involved = [d for d in range(4) if abs(dsupport[d, j]) > 1e-12]
+        missing = [('xyuw'[d], 'lower' if lower[d] <= 0 else 'upper') for d in involved
+                   if lower[d] <= 0 or not math.isfinite(upper[d])]
+        if missing:
+            notes[n] = ', '.join(f'no {side} bound on facet {g}' for g, side in missing)
+    say('static coefficients: facet supports ' + ', '.join(
+        f'{g} in [{a:.5g}, {b:.5g}]' for g, a, b in zip('xyuw', lo_b, hi_b)) + ' N m')
+    out['__values__'] = values
+    return out, notes
+
+
+_BREAKAWAY_HINT = {
+    'x': 'a slow ramp of v1 - v2 from rest (push along y, the x group holding)',
+    'y': 'a slow ramp of v1 + v2 from rest (push along x, the y group holding)',
+    'u': 'a slow ramp of motor 2 alone from rest (the u group holding)',
+    'w': 'a slow ramp of motor 1 alone from rest (the w group holding)',
+}
+
+
+def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_note, counts,
+            lower, upper, delay, seconds, say) -> IdentificationResult:
+    space = problem.space
+    prior = space.prior
+    preps = problem.preps
+    sims = problem.predict(values, full=True)
+    resid = np.concatenate([(pr.q[:pr.split] - s[:pr.split]).ravel()
+                            for pr, s in zip(preps, sims)])
+    n_obs = len(resid)
+    n_par = len(smooth) + 2 * len(preps)
+    sigma2 = float(resid @ resid) / max(n_obs - n_par, 1)
+    estimates = {n: float(values[n]) for n in space.free}
+    std: Dict[str, float] = {}
+    ci: Dict[str, Tuple[float, float]] = {}
+    correlations: List[Tuple[str, str, float]] = []
+    warnings: List[str] = []
+    if fit is not None:
+        res, scale = fit
+        jac = res.jac * 1.0
+        jtj = jac.T @ jac
+        try:
+            cov_z = np.linalg.pinv(jtj) * sigma2
+        except np.linalg.LinAlgError:
+            cov_z = np.full(jtj.shape, np.inf)
+        cov = cov_z * np.outer(scale, scale)
+        for j, n in enumerate(smooth):
+            sd = math.sqrt(max(cov[j, j], 0.0))
+            std[n] = sd
+            ci[n] = (estimates[n] - 1.96 * sd, estimates[n] + 1.96 * sd)
+        sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+        corr = cov / np.outer(sd, sd)
+        for a in range(len(smooth)):
+            for b in range(a + 1, len(smooth)):
+                if abs(corr[a, b]) > 0.95:
+                    correlations.append((smooth[a], smooth[b], float(corr[a, b])))
+        # A column the data do not move: the parameter was not excited.
+        colnorm = np.linalg.norm(jac, axis=0)
+        for j, n in enumerate(smooth):
+            if colnorm[j] <= 1e-9 * max(colnorm.max(), 1e-300):
+                warnings.append(f'{n}: the recording did not excite it (the simulated '
+                                'positions do not change with it); its value is the start value')
+    for n in statics:
+        lo, hi = static_ci[n]
+        ci[n] = (lo, hi)
+        std[n] = (hi - lo) / (2 * 1.96)
+        if n in static_note:
+            warnings.append(f'{n}: not pinned by the recording ({static_note[n]}); the value '
+                            'is the prior ratio to the kinetic one, its interval a guess; '
+                            'excite it with ' + '; '.join(
+                                _BREAKAWAY_HINT[g] for g in 'xyuw' if f'facet {g}' in
+                                static_note[n]))
+    for g, name in zip('xyuw', ('mu_rail_x_kinetic', 'mu_rail_y_kinetic', 'mu_belt_1_kinetic',
+                                'mu_belt_2_kinetic')):
+        if name in smooth and counts['xyuw'.index(g)] == 0:
+            warnings.append(f'{name}: friction group {g} never slid together with the others '
+                            'in the recording; the kinetic coefficient rests on the output '
+                            'error alone')
+    for n in space.free:
+        v = estimates[n]
+        if n in std and v != 0.0 and std[n] > 0.5 * abs(v):
+            warnings.append(f'{n}: poorly determined (std error {std[n]:.3g} against a value '
+                            f'of {v:.3g}); the recording hardly excites it')
+    fit_percent, rms = [], []
+    for pr, s in zip(preps, sims):
+        entry = {}
+        for part, sl in (('fit', slice(0, pr.split)), ('holdout', slice(pr.split, None))):
+            entry[part] = {}
+            for a, axis in enumerate('xy'):
+                meas = pr.q[sl, a]
+                if len(meas) < 2:
+                    entry[part][axis] = float('nan')
+                    continue
+                den = np.linalg.norm(meas - meas.mean())
+                num = np.linalg.norm(meas - s[sl, a])
+                entry[part][axis] = float(100.0 * (1.0 - num / den)) if den > 0 else float('nan')
+        fit_percent.append(entry)
+        rms.append({axis: float(np.sqrt(np.mean((pr.q[:, a] - s[:, a]) ** 2)) * 1e3)
+                    for a, axis in enumerate('xy')})
+    params = space.params(estimates, prior.time_step)
+    for w in warnings:
+        say('warning: ' + w)
+    start = [tuple(float(c) for c in s[0]) for s in sims]
+    info = {'simulations': problem.sims, 'seconds': seconds, 'noise_m': problem.noise,
+            'sigma_m': math.sqrt(sigma2), 'sliding_windows': [int(c) for c in counts],
+            'support_brackets_Nm': {g: [float(a), float(b)] for g, a, b in
+                                    zip('xyuw', lower, upper)},
+            'static_capacities_Nm': dict(zip('xyuw', group_capacities(params))),
+            'kinetic_capacities_Nm': dict(zip('xyuw', group_capacities(params, kinetic=True)))}
+    return IdentificationResult(
+        estimates=estimates, std_errors=std, ci95=ci,
+        prior_values={n: float(getattr(prior, n)) for n in space.free},
+        correlations=correlations, fit_percent=fit_percent, rms_residual_mm=rms,
+        warnings=warnings, params=params, prior=prior, delay=delay, start=start,
+        times=[pr.t for pr in preps], measured=[pr.q for pr in preps], simulated=sims,
+        split=[pr.split for pr in preps], sources=[pr.source for pr in preps], info=info)
