@@ -20,6 +20,8 @@ Commands::
     corexy-sim run SCENARIO.yaml --out DIR [--bag] [--plot] [--force]
     corexy-sim dead-zone [--params FILE] [--set NAME=VALUE ...] [--format json|text]
     corexy-sim figures --out DIR [--dpi N] [--force]
+    corexy-sim identify RECORDING... --params PRIOR.yaml --out DIR [--free NAME,...]
+    corexy-sim excite --out DIR [--duration S] [--seed N] [--params FILE]
 
 Exit status (:data:`EXIT_STATUS`): 0 on success; 1 if an optional library (the
 ``offline`` extra) is missing; 2 for any bad input (command line, scenario,
@@ -359,6 +361,127 @@ def cmd_figures(args) -> int:
     return EXIT_OK
 
 
+# -- identification (issue 17): the logic is corexy_sim.identify.workflow ---------------
+
+_IDENTIFY_HELP = """\
+Fit the model's parameters to recordings of one machine and write DIR/params.yaml
+(the node's params file: ros2 run corexy_sim sim_node --ros-args --params-file
+DIR/params.yaml), report.json, report.md and fit.png.  A RECORDING is a rosbag2
+folder (MCAP or sqlite3, as ros2 bag record writes it; joint_states and/or
+collar/pose, found by type and joint names wherever remapped) or a CSV file (the
+corexy-sim run table).  The parameters not free keep the prior's values.
+"""
+
+_EXCITE_HELP = """\
+Design an input that identifies every default free parameter (sliding in every
+group direction, slow breakaway ramps for the static coefficients, rests) for the
+machine of --params, and write DIR/scenario.yaml (for corexy-sim run),
+DIR/excitation.csv (t, v1, v2) and DIR/bag/ (a rosbag2 of command messages for
+ros2 bag play, which drives sim_node or a real machine).
+"""
+
+
+def cmd_identify(args) -> int:
+    """Fit parameters to recordings into an output folder."""
+    from corexy_sim.identify.readers import Topics
+    from corexy_sim.identify.workflow import identify_to_folder, parse_delay, parse_free
+    free = parse_free(args.free)
+    delay = parse_delay(args.delay)
+    prior = params_from_args(args)
+    topics = Topics(args.joint_states_topic, args.pose_topic, args.command_topic)
+
+    def say(line: str) -> None:
+        # The warnings are printed once, at the end, also with --quiet.
+        if not args.quiet and not line.startswith('warning:'):
+            print(f'identify: {line}', file=sys.stderr, flush=True)
+    result = identify_to_folder(args.recording, prior, args.out, free, delay=delay,
+                                holdout=args.holdout, topics=topics, force=args.force,
+                                progress=say, prior_file=args.params)
+    for line in result.warnings:
+        print(f'identify: warning: {line}', file=sys.stderr)
+    for k, fit in enumerate(result.fit_percent):
+        source = result.sources[k] if k < len(result.sources) else f'recording {k}'
+        _emit(f'{source}: ' + ', '.join(f'{part} x {v["x"]:.2f} %, y {v["y"]:.2f} %'
+                                        for part, v in fit.items()))
+    _emit(os.path.join(args.out, 'params.yaml'))
+    return EXIT_OK
+
+
+def cmd_excite(args) -> int:
+    """Write the identification input as a scenario and a command bag."""
+    from corexy_sim.identify.workflow import excite_to_folder
+    params = params_from_args(args)
+    info = excite_to_folder(args.out, params, duration=args.duration, seed=args.seed,
+                            kind=args.command, namespace=args.namespace, force=args.force,
+                            params_file=args.params)
+    if not args.quiet:
+        print(f'excite: {info["duration"]:g} s, {info["messages"]} messages on {info["topic"]}'
+              f' in {os.path.join(args.out, "bag")}', file=sys.stderr)
+    _emit(os.path.join(args.out, 'scenario.yaml'))
+    return EXIT_OK
+
+
+def _add_identify_parsers(sub) -> None:
+    from corexy_sim.identify.commands import COMMAND_KINDS
+    from corexy_sim.identify.workflow import DEFAULT_DURATION
+    fmt = argparse.RawDescriptionHelpFormatter
+    ident = sub.add_parser('identify', help='fit the parameters to recorded runs',
+                           description=_IDENTIFY_HELP, formatter_class=fmt)
+    ident.add_argument('recording', nargs='+', metavar='RECORDING',
+                       help='rosbag2 folder or CSV file (several: one machine)')
+    ident.add_argument('--params', required=True, metavar='PRIOR.yaml',
+                       help='the prior: a ROS params file or a flat mapping')
+    ident.add_argument('--node', default=DEFAULT_NODE, type=_node_name, metavar='/NS/NAME',
+                       help=f'the node whose entries of the params file apply (default '
+                            f'{DEFAULT_NODE})')
+    ident.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                       help='override one prior parameter (repeatable)')
+    ident.add_argument('--out', required=True, metavar='DIR', help='output folder')
+    ident.add_argument('--free', metavar='NAME,...',
+                       help='the parameters to fit (default: rotor_inertia, pulley_inertia, '
+                            'back_emf_constant and the eight friction coefficients)')
+    ident.add_argument('--delay', default='0', metavar='auto|S',
+                       help='transport delay from command to motion [s], or auto (default 0)')
+    ident.add_argument('--holdout', type=float, default=0.25, metavar='F',
+                       help='share of each recording, at its end, kept out of the fit '
+                            '(default 0.25, at most 0.5)')
+    ident.add_argument('--joint-states-topic', metavar='TOPIC',
+                       help='JointState topic with the motor angles (default: found)')
+    ident.add_argument('--pose-topic', metavar='TOPIC',
+                       help='PoseStamped collar pose topic (default: found)')
+    ident.add_argument('--command-topic', metavar='TOPIC',
+                       help='take the voltages from this command topic (JointState effort '
+                            "or Float64MultiArray [v1, v2]) instead of the states' effort")
+    ident.add_argument('--force', action='store_true',
+                       help='replace an existing non-empty DIR whole (never merged)')
+    ident.add_argument('--quiet', '-q', action='store_true', help='no progress output')
+    ident.set_defaults(func=cmd_identify)
+
+    exc = sub.add_parser('excite', help='write an identification input (scenario and bag)',
+                         description=_EXCITE_HELP, formatter_class=fmt)
+    exc.add_argument('--out', required=True, metavar='DIR', help='output folder')
+    exc.add_argument('--duration', type=float, default=DEFAULT_DURATION, metavar='S',
+                     help=f'length [s], at least 4 (default {DEFAULT_DURATION:g})')
+    exc.add_argument('--seed', type=int, default=0, metavar='N',
+                     help='seed of the random level sequence (default 0)')
+    exc.add_argument('--params', metavar='FILE',
+                     help='the machine it is designed for (default: Table 1)')
+    exc.add_argument('--node', default=DEFAULT_NODE, type=_node_name, metavar='/NS/NAME',
+                     help='the node whose entries of the params file apply')
+    exc.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                     help='override one parameter (repeatable)')
+    exc.add_argument('--command', choices=tuple(COMMAND_KINDS), default='joint_commands',
+                     help="the bag's command topic: joint_commands (JointState effort), "
+                          'motor_voltages or effort_controller (effort_controller/commands, '
+                          'with the control stack) (default joint_commands)')
+    exc.add_argument('--namespace', default='', metavar='NS',
+                     help='namespace of the node the bag drives (default none)')
+    exc.add_argument('--force', action='store_true',
+                     help='replace an existing non-empty DIR whole (never merged)')
+    exc.add_argument('--quiet', '-q', action='store_true', help='no progress output')
+    exc.set_defaults(func=cmd_excite)
+
+
 # -- entry point ------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -408,6 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help='replace an existing non-empty DIR whole (never merged)')
     fig.add_argument('--quiet', '-q', action='store_true', help='no progress output')
     fig.set_defaults(func=cmd_figures)
+    _add_identify_parsers(sub)
     return parser
 
 
