@@ -27,10 +27,12 @@ not at all:
 - ``bag/``: a rosbag2 (MCAP) of command messages on one topic
   (:data:`COMMAND_KINDS`): ``ros2 bag play DIR/bag`` drives sim_node or a real
   machine with them, and ``ros2 bag record`` of its states is the recording to
-  identify.  A message is written whenever the voltage changes, and at least
-  every :data:`KEEPALIVE` seconds so that the node's command watchdog never
-  trips; the bag starts with :data:`LEAD_IN` seconds of 0 V (the subscriber
-  matches meanwhile) and ends with 0 V.
+  identify.  One message per time step: the node's watchdog never trips, and
+  with ``lockstep`` and ``step_on_command`` each message advances the node by
+  exactly one step, so the node applies the excitation sample by sample
+  whatever the load (``identify.launch.py lockstep:=true``).  The bag starts
+  with :data:`LEAD_IN` seconds of 0 V (publishers and subscribers match
+  meanwhile) and ends with 0 V.
 """
 
 import os
@@ -49,40 +51,10 @@ COMMAND_KINDS: Dict[str, Tuple[str, str]] = {
     'motor_voltages': ('motor_voltages', ARRAY_TYPE),
     'effort_controller': ('effort_controller/commands', ARRAY_TYPE),
 }
-#: The longest interval between two command messages [s] (the node's watchdog is 0.5 s).
-KEEPALIVE = 0.1
 #: 0 V before the excitation starts [s]: publishers and subscribers match meanwhile.
 LEAD_IN = 1.0
 #: The files :func:`write_excitation` writes.
 FILES = ('excitation.csv', 'scenario.yaml', 'bag')
-
-
-def command_times(volts: np.ndarray, time_step: float,
-                  keepalive: float = KEEPALIVE) -> np.ndarray:
-    """
-    Return the sample indices at which a command message is sent.
-
-    Every change of voltage, the first sample, and at least one every
-    ``keepalive`` seconds.
-
-    :param volts: shape (n, 2) [V] on the time-step grid
-    :param time_step: T [s]
-    :param keepalive: the longest gap between two messages [s]
-    :returns: indices, shape (m,), ascending
-    """
-    n = len(volts)
-    change = np.ones(n, dtype=bool)
-    change[1:] = np.any(volts[1:] != volts[:-1], axis=1)
-    every = max(1, int(round(keepalive / time_step)))
-    keep = []
-    last = -every
-    for k in np.flatnonzero(change).tolist() + [n]:
-        # Fill the gap since the last message with keepalives (the same voltage).
-        keep.extend(range(last + every, k, every))
-        if k < n:
-            keep.append(k)
-            last = k
-    return np.array(sorted(set(keep)), dtype=np.int64)
 
 
 def check_voltages(volts: np.ndarray) -> np.ndarray:
@@ -165,7 +137,6 @@ def _write_bag(path: str, v: np.ndarray, tau: float, topic: str, msg_type: str,
                      avoid_ros_namespace_conventions=False)
     lead = int(round(LEAD_IN / tau))
     full = np.vstack([np.zeros((lead, 2)), v, np.zeros((1, 2))])
-    index = command_times(full, tau)
     # Bag time: the excitation's own clock from 0 (ros2 bag play keeps the spacing).
     start = 0 if start_ns is None else start_ns
     writer = Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
@@ -181,7 +152,7 @@ def _write_bag(path: str, v: np.ndarray, tau: float, topic: str, msg_type: str,
             msg.velocity = np.zeros(0)
         else:
             msg = new(ARRAY_TYPE)
-        for k in index.tolist():
+        for k in range(len(full)):
             data = np.array(full[k], dtype=np.float64)
             if msg_type == JOINT_STATE_TYPE:
                 msg.effort = data
@@ -191,4 +162,4 @@ def _write_bag(path: str, v: np.ndarray, tau: float, topic: str, msg_type: str,
             writer.write(conn, ns, store.serialize_cdr(msg, msg_type))
     finally:
         writer.close()
-    return len(index)
+    return len(full)

@@ -46,8 +46,9 @@ A CSV file is the ``corexy-sim run`` table (``t, x, y, ..., v1, v2, ...``:
 row k the state after step k + 1, with the voltage applied during it), or any
 table with columns ``t, v1, v2`` and ``x, y`` or ``theta_1, theta_2``.
 
-Every problem is a :class:`~corexy_sim.errors.InputError` naming the
-recording, with one line saying what is wrong.
+Every problem is a :class:`RecordingError` (an
+:class:`~corexy_sim.errors.InputError`) naming the recording, with one line
+saying what is wrong.
 """
 
 import math
@@ -66,6 +67,22 @@ MIN_DURATION = 1.0
 COMMAND_ARRAY_NAMES = ('motor_voltages', 'commands')
 #: A sample interval over this many times the median counts as dropped messages.
 GAP_FACTOR = 1.5
+
+
+class RecordingError(InputError):
+    """
+    A recording cannot be used: ``recording PATH: what is wrong``, on one line.
+
+    An :class:`~corexy_sim.errors.InputError` (``name`` is ``'recording'``,
+    ``value`` the path) whose message gives the path whole.
+
+    :param path: the recording as given
+    :param rule: what is wrong
+    """
+
+    def __init__(self, path: str, rule: str):
+        super().__init__('recording', path, rule)
+        self.args = (f'recording {path}: {" ".join(rule.split())}',)
 
 
 class Topics(NamedTuple):
@@ -103,19 +120,19 @@ def read_recording(path: str, topics: Topics = Topics()) -> Recording:
     :raises InputError: if it cannot be read or used (one line, naming it)
     """
     if not isinstance(path, str) or not path:
-        raise InputError('recording', path, 'must name a rosbag2 folder or a CSV file')
+        raise RecordingError(path, 'must name a rosbag2 folder or a CSV file')
     if os.path.isdir(path):
         return _read_bag(path, topics)
     if os.path.isfile(path):
         return _read_csv(path)
-    raise InputError('recording', path, 'not found (give a rosbag2 folder or a CSV file)')
+    raise RecordingError(path, 'not found (give a rosbag2 folder or a CSV file)')
 
 
 # -- checks shared by both formats ------------------------------------------------------
 
 def _check(path: str, t: np.ndarray, values: Dict[str, np.ndarray]) -> None:
     def fail(rule: str):
-        raise InputError('recording', path, rule)
+        raise RecordingError(path, rule)
 
     if len(t) < 2:
         fail(f'has {len(t)} samples: at least {MIN_DURATION:g} s of them are needed')
@@ -123,13 +140,14 @@ def _check(path: str, t: np.ndarray, values: Dict[str, np.ndarray]) -> None:
         bad = ~np.isfinite(col)
         if bad.any():
             k = int(np.argmax(bad))
-            when = f't = {t[k]!r} s' if np.isfinite(t[k]) else f'sample {k}'
-            fail(f'{name} is {col[k]!r} at {when}: every sample must be finite')
+            when = f't = {float(t[k])!r} s' if np.isfinite(t[k]) else f'sample {k}'
+            fail(f'{name} is {float(col[k])!r} at {when} (sample {k}): every sample must be '
+                 'finite')
     back = np.nonzero(np.diff(t) <= 0.0)[0]
     if len(back):
         k = int(back[0])
-        fail(f'time stamps go back (or repeat): {t[k + 1]!r} s follows {t[k]!r} s '
-             f'(sample {k + 1})')
+        fail(f'time stamps go back (or repeat): {float(t[k + 1])!r} s follows '
+             f'{float(t[k])!r} s (sample {k + 1})')
     if t[-1] - t[0] < MIN_DURATION:
         fail(f'lasts {t[-1] - t[0]:.6g} s: shorter than {MIN_DURATION:g} s')
     positions = [values[k] for k in ('theta_1', 'theta_2', 'x', 'y') if k in values]
@@ -170,12 +188,18 @@ def _next_applied(effort: np.ndarray) -> np.ndarray:
 
 def _read_csv(path: str) -> Recording:
     def fail(rule: str):
-        raise InputError('recording', path, rule)
+        raise RecordingError(path, rule)
 
     try:
         with open(path, 'r', encoding='utf-8', newline='') as f:
-            header = f.readline().strip().split(',')
-            header = [h.strip() for h in header]
+            header = [h.strip() for h in f.readline().strip().split(',')]
+            has = set(header)
+            if not {'t', 'v1', 'v2'} <= has or not ({'x', 'y'} <= has
+                                                    or {'theta_1', 'theta_2'} <= has):
+                fail('needs the columns t, v1, v2 and x, y or theta_1, theta_2 (the '
+                     f'corexy-sim run CSV); its first line is: {",".join(header)[:200]}')
+            if len(has) != len(header):
+                fail(f'its header names a column twice: {",".join(header)}')
             try:
                 data = np.loadtxt(f, delimiter=',', ndmin=2)
             except ValueError as e:
@@ -184,13 +208,6 @@ def _read_csv(path: str) -> Recording:
         fail(f'cannot be read: {e.strerror}')
     except UnicodeDecodeError:
         fail('is not UTF-8 text (neither a CSV file nor a rosbag2 folder)')
-    if len(set(header)) != len(header):
-        fail(f'its header names a column twice: {",".join(header)}')
-    has = set(header)
-    need = {'t', 'v1', 'v2'}
-    if not need <= has or not ({'x', 'y'} <= has or {'theta_1', 'theta_2'} <= has):
-        fail('needs the columns t, v1, v2 and x, y or theta_1, theta_2 (the corexy-sim run '
-             f'CSV); its header is: {",".join(header)[:200]}')
     if data.shape[1] != len(header):
         fail(f'has rows of {data.shape[1]} fields under a header of {len(header)}')
     col = {name: np.ascontiguousarray(data[:, j], dtype=float) for j, name in enumerate(header)}
@@ -224,7 +241,7 @@ def _stamp(msg) -> int:
 
 def _read_bag(path: str, topics: Topics) -> Recording:
     def fail(rule: str):
-        raise InputError('recording', path, rule)
+        raise RecordingError(path, rule)
 
     Reader, ReaderError, store = _rosbags()
     if not os.path.isfile(os.path.join(path, 'metadata.yaml')):
@@ -243,7 +260,7 @@ def _read_bag(path: str, topics: Topics) -> Recording:
 
 def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
     def fail(rule: str):
-        raise InputError('recording', path, rule)
+        raise RecordingError(path, rule)
 
     conns = {}
     for c in reader.connections:
@@ -274,7 +291,8 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
     joint_cmds: Dict[str, list] = {}
     poses: Dict[str, list] = {}
     arrays: Dict[str, list] = {}
-    for conn, log_ns, raw in reader.messages(connections=wanted):
+    # (An empty list would mean every connection to rosbags.)
+    for conn, log_ns, raw in (reader.messages(connections=wanted) if wanted else ()):
         topic, kind = conn.topic, conn.msgtype
         if kind == POSE_TYPE:
             if pose_name in (None, topic):
@@ -285,7 +303,7 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
             if topic.rsplit('/', 1)[-1] in COMMAND_ARRAY_NAMES or topic == command_name:
                 msg = store.deserialize_cdr(raw, kind)
                 arrays.setdefault(topic, []).append((log_ns, np.asarray(msg.data, float)))
-        else:
+        elif kind == JOINT_STATE_TYPE:
             msg = store.deserialize_cdr(raw, kind)
             names = list(msg.name)
             if not all(m in names for m in MOTOR_JOINTS) and not (

@@ -1,0 +1,106 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Record the virtual device under an excitation: sim_node, ``ros2 bag play``, ``ros2 bag record``.
+
+``ros2 launch corexy_sim identify.launch.py bag:=EXC/bag out:=REC [params_file:=P.yaml]``
+
+Starts sim_node with ``params_file``, ``ros2 bag record`` (MCAP, the node's
+deep per-step QoS) of the topics identification reads (``joint_states``,
+``collar/pose``, and the command topics), then after ``play_delay`` seconds
+``ros2 bag play`` of the command bag that ``corexy-sim excite`` wrote.  When
+the play ends, everything is shut down after ``tail`` seconds (the machine
+coasts to rest meanwhile) and ``REC`` is the recording for
+``corexy-sim identify REC --params PRIOR.yaml --out DIR``.  The excitation's
+namespace (``corexy-sim excite --namespace``) and ``namespace:=`` must agree.
+
+``lockstep:=true`` runs the node in lockstep with ``step_on_command``: each
+command of the bag (one per time step) advances exactly one step, so the node
+applies the excitation sample by sample however loaded the machine is (in real
+time, a busy machine applies the commands at slightly different sim times on
+every run; the recording is still exact, since identification reads the applied
+voltages, but two runs differ).
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import (DeclareLaunchArgument, EmitEvent, ExecuteProcess, OpaqueFunction,
+                            RegisterEventHandler, TimerAction)
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+#: The node's topics recorded (relative to its namespace).
+RECORDED = ('joint_states', 'collar/pose', 'joint_commands', 'motor_voltages')
+
+
+def _topic(name: str, namespace: str) -> str:
+    ns = namespace.strip('/')
+    return '/' + (ns + '/' if ns else '') + name
+
+
+def _actions(context, *args, **kwargs):
+    """Return the node, the recorder and the player, once the arguments are known."""
+    get = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
+    namespace = get('namespace')
+    share = get_package_share_directory('corexy_sim')
+    qos = os.path.join(share, 'config', 'record_qos.yaml')
+    topics = [_topic(t, namespace) for t in RECORDED]
+    if namespace.strip('/'):
+        # The shipped overrides name the root-namespace topics; the node's QoS is offered
+        # under any namespace, so the recorder without overrides matches it too.
+        qos_args = []
+    else:
+        qos_args = ['--qos-profile-overrides-path', qos]
+    record = ExecuteProcess(
+        cmd=['ros2', 'bag', 'record', '-s', 'mcap', '-o', get('out'),
+             '--disable-keyboard-controls'] + qos_args + ['--topics'] + topics,
+        output='screen', sigterm_timeout='10', sigkill_timeout='10')
+    play = ExecuteProcess(cmd=['ros2', 'bag', 'play', get('bag'), '--disable-keyboard-controls'],
+                          output='screen')
+    done = RegisterEventHandler(OnProcessExit(
+        target_action=play,
+        on_exit=[TimerAction(period=float(get('tail')),
+                             actions=[EmitEvent(event=Shutdown(reason='excitation played'))])]))
+    node_params = [get('params_file')]
+    if get('lockstep').lower() in ('true', '1', 'yes'):
+        node_params.append({'lockstep': True, 'step_on_command': True, 'lockstep_steps': 1})
+    node = Node(package='corexy_sim', executable='sim_node', name='corexy_sim',
+                namespace=namespace, output='screen', parameters=node_params)
+    return [node, record, done, TimerAction(period=float(get('play_delay')), actions=[play])]
+
+
+def generate_launch_description() -> LaunchDescription:
+    """Return the launch description: sim_node, the recorder, then the player."""
+    default_params = os.path.join(get_package_share_directory('corexy_sim'), 'config',
+                                  'corexy_sim.yaml')
+    return LaunchDescription([
+        DeclareLaunchArgument('bag', description='the command bag (corexy-sim excite: DIR/bag)'),
+        DeclareLaunchArgument('out', description='the recording to write (must not exist)'),
+        DeclareLaunchArgument('params_file', default_value=default_params,
+                              description='the parameters of the machine (keyed /**)'),
+        DeclareLaunchArgument('namespace', default_value='',
+                              description='namespace of the node and its topics'),
+        DeclareLaunchArgument('play_delay', default_value='3.0',
+                              description='seconds from start to the play (discovery) [s]'),
+        DeclareLaunchArgument('tail', default_value='1.0',
+                              description='seconds recorded after the play ends [s]'),
+        DeclareLaunchArgument('lockstep', default_value='false',
+                              description='true: one step per command (deterministic)'),
+        OpaqueFunction(function=_actions),
+    ])
