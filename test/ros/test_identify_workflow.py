@@ -121,7 +121,10 @@ def workflow(tmp_path_factory):
     hidden = _params_file(tmp / 'hidden.yaml', HIDDEN)
     _cli('excite', '--out', str(tmp / 'excitation'), '--duration', str(EXCITATION),
          '--seed', '3', '--params', str(prior), '-q')
-    rec = _record(hidden, tmp / 'excitation' / 'bag', tmp / 'rec1')
+    # Lockstep, one step per command: the node applies the designed input sample by
+    # sample even on a loaded computer (in real time it would fall behind and apply the
+    # commands compressed in sim time: still a valid recording, but not the designed one).
+    rec = _record(hidden, tmp / 'excitation' / 'bag', tmp / 'rec1', lockstep=True)
     ident = _cli('identify', str(tmp / 'rec1'), '--params', str(prior), '--out',
                  str(tmp / 'fit'), '-q')
     report = json.loads((tmp / 'fit' / 'report.json').read_text())
