@@ -71,6 +71,9 @@ status=0
   "$repo/test/ros/test_launch_files.py" "$repo/test/ros/test_security.py" \
   "$repo/test/ros/test_description.py" "$repo/test/ros/test_control_launch_file.py" \
   "$repo/test/ros/test_codecs_rclpy.py" "$repo/test/ros/test_params_file.py" || status=1
+# The identification workflow (issue 17): sim_node with a params file of its own, the
+# excitation played with ros2 bag play, ros2 bag record, corexy-sim identify, the fitted twin.
+"$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_identify_workflow.py" || status=1
 for launch_file in test_sim_node_launch.py test_namespace_launch.py; do
   if command -v launch_test > /dev/null; then
     launch_test "$repo/test/ros/$launch_file" || status=1
