@@ -31,7 +31,10 @@ command of the bag (one per time step) advances exactly one step, so the node
 applies the excitation sample by sample however loaded the machine is (in real
 time, a busy machine applies the commands at slightly different sim times on
 every run; the recording is still exact, since identification reads the applied
-voltages, but two runs differ).
+voltages, but two runs differ).  A command the node cannot take in time is
+lost (its subscription is best effort, keep last 5); on a loaded computer,
+``rate:=0.25`` plays the bag at a quarter of its speed, which in lockstep
+changes nothing but the wall time.
 """
 
 import os
@@ -71,8 +74,8 @@ def _actions(context, *args, **kwargs):
         cmd=['ros2', 'bag', 'record', '-s', 'mcap', '-o', get('out'),
              '--disable-keyboard-controls'] + qos_args + ['--topics'] + topics,
         output='screen', sigterm_timeout='10', sigkill_timeout='10')
-    play = ExecuteProcess(cmd=['ros2', 'bag', 'play', get('bag'), '--disable-keyboard-controls'],
-                          output='screen')
+    play = ExecuteProcess(cmd=['ros2', 'bag', 'play', get('bag'), '--disable-keyboard-controls',
+                               '--rate', get('rate')], output='screen')
     done = RegisterEventHandler(OnProcessExit(
         target_action=play,
         on_exit=[TimerAction(period=float(get('tail')),
@@ -102,5 +105,8 @@ def generate_launch_description() -> LaunchDescription:
                               description='seconds recorded after the play ends [s]'),
         DeclareLaunchArgument('lockstep', default_value='false',
                               description='true: one step per command (deterministic)'),
+        DeclareLaunchArgument('rate', default_value='1.0',
+                              description='ros2 bag play --rate: below 1 gives a loaded '
+                                          'computer time to take every command (lockstep)'),
         OpaqueFunction(function=_actions),
     ])

@@ -29,7 +29,9 @@ they were remapped or namespaced, unless named (:class:`Topics`):
   *during* it, so the voltage applied from sample k on is the effort of
   message k + 1.  With several candidates, the one with the most messages.
 - **pose**: a ``geometry_msgs/msg/PoseStamped`` topic (``collar/pose``): the
-  collar x, y [m], interpolated onto the samples' times.
+  collar x, y [m], interpolated onto the samples' times; read only where there
+  is no states topic or :attr:`Topics.pose` names it (the motor angles are the
+  better measurement: the encoder itself).
 - **commands**, used for the voltages where the states carry no effort:
   JointState commands (``effort`` only: ``joint_commands``),
   ``std_msgs/msg/Float64MultiArray`` ``[v1, v2]`` on a topic called
@@ -284,40 +286,37 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
     pose_name = named(topics.pose, (POSE_TYPE,), '--pose-topic')
     command_name = named(topics.command, (JOINT_STATE_TYPE, ARRAY_TYPE), '--command-topic')
 
-    # Read every message of the candidate topics once (the bag is read in one pass).
-    wanted = [c for cs in conns.values() for c in cs
-              if c.msgtype in (JOINT_STATE_TYPE, POSE_TYPE, ARRAY_TYPE)]
-    states: Dict[str, list] = {}
+    # Pass 1: the JointState topics and the command arrays; the pose only if needed.
+    def raws(kinds, keep=lambda topic: True):
+        wanted = [c for cs in conns.values() for c in cs if c.msgtype in kinds and keep(c.topic)]
+        found: Dict[str, Tuple[list, list]] = {}
+        # (An empty list would mean every connection to rosbags.)
+        for conn, log_ns, raw in (reader.messages(connections=wanted) if wanted else ()):
+            logs, data = found.setdefault(conn.topic, ([], []))
+            logs.append(log_ns)
+            data.append(raw)
+        return found
+
+    def is_command_array(topic: str) -> bool:
+        return topic.rsplit('/', 1)[-1] in COMMAND_ARRAY_NAMES or topic == command_name
+
+    states: Dict[str, tuple] = {}
     joint_cmds: Dict[str, list] = {}
-    poses: Dict[str, list] = {}
     arrays: Dict[str, list] = {}
-    # (An empty list would mean every connection to rosbags.)
-    for conn, log_ns, raw in (reader.messages(connections=wanted) if wanted else ()):
-        topic, kind = conn.topic, conn.msgtype
-        if kind == POSE_TYPE:
-            if pose_name in (None, topic):
-                msg = store.deserialize_cdr(raw, kind)
-                p = msg.pose.position
-                poses.setdefault(topic, []).append((log_ns, _stamp(msg), p.x, p.y))
-        elif kind == ARRAY_TYPE:
-            if topic.rsplit('/', 1)[-1] in COMMAND_ARRAY_NAMES or topic == command_name:
-                msg = store.deserialize_cdr(raw, kind)
-                arrays.setdefault(topic, []).append((log_ns, np.asarray(msg.data, float)))
-        elif kind == JOINT_STATE_TYPE:
-            msg = store.deserialize_cdr(raw, kind)
-            names = list(msg.name)
-            if not all(m in names for m in MOTOR_JOINTS) and not (
-                    any(m in names for m in MOTOR_JOINTS) and not len(msg.position)):
-                continue
-            if len(msg.position) == len(names) and all(m in names for m in MOTOR_JOINTS):
-                idx = [names.index(m) for m in MOTOR_JOINTS]
-                effort = (np.asarray(msg.effort, float)[idx] if len(msg.effort) == len(names)
-                          else None)
-                pos = np.asarray(msg.position, float)[idx]
-                states.setdefault(topic, []).append((log_ns, _stamp(msg), pos, effort))
-            elif not len(msg.position) and not len(msg.velocity):
-                pairs = {n: float(e) for n, e in zip(names, msg.effort) if n in MOTOR_JOINTS}
-                joint_cmds.setdefault(topic, []).append((log_ns, pairs))
+    for topic, (logs, data) in raws((JOINT_STATE_TYPE,)).items():
+        state, cmds = _joint_states(store, logs, data)
+        if state is not None:
+            states[topic] = state
+        if cmds:
+            joint_cmds[topic] = cmds
+    for topic, (logs, data) in raws((ARRAY_TYPE,), is_command_array).items():
+        arrays[topic] = [(log_ns, np.asarray(store.deserialize_cdr(raw, ARRAY_TYPE).data, float))
+                         for log_ns, raw in zip(logs, data)]
+    poses: Dict[str, tuple] = {}
+    if pose_name is not None or (state_name is None and not states):
+        for topic, (logs, data) in raws((POSE_TYPE,),
+                                        lambda t: pose_name in (None, t)).items():
+            poses[topic] = _poses(store, logs, data)
 
     if state_name is not None and state_name not in states:
         fail(f'topic {state_name} (--joint-states-topic) has no message with the positions of '
@@ -334,18 +333,10 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
     meta: Dict[str, object] = {'format': 'rosbag2/' + _storage(path),
                                'topics': {}}
     if state_name is not None:
-        rows = states[state_name]
-        log = np.array([r[0] for r in rows], dtype=np.int64)
-        stamps = np.array([r[1] for r in rows], dtype=np.int64)
-        pos = np.array([r[2] for r in rows], dtype=float)
-        # The applied voltage, if every message carries effort (a driver may leave it empty).
-        effort = (None if any(r[3] is None for r in rows)
-                  else np.array([r[3] for r in rows], dtype=float))
+        log, stamps, pos, effort = states[state_name]
         meta['topics']['joint_states'] = state_name
     else:
-        rows = poses[pose_name]
-        log = np.array([r[0] for r in rows], dtype=np.int64)
-        stamps = np.array([r[1] for r in rows], dtype=np.int64)
+        log, stamps, _, _ = poses[pose_name]
         pos = effort = None
     if not stamps.any():
         stamps = log   # no stamps at all: the record times are all there is
@@ -361,10 +352,8 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
         theta_1, theta_2 = pos[:, 0].copy(), pos[:, 1].copy()
         values.update(theta_1=theta_1, theta_2=theta_2)
     if pose_name is not None:
-        prow = poses[pose_name]
-        pt = (np.array([r[1] for r in prow], dtype=np.int64) - t0) / 1e9
-        px = np.array([r[2] for r in prow], dtype=float)
-        py = np.array([r[3] for r in prow], dtype=float)
+        _, pstamps, px, py = poses[pose_name]
+        pt = (pstamps - t0) / 1e9
         meta['topics']['pose'] = pose_name
         if state_name is None:
             x, y = px, py
@@ -405,6 +394,171 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
                      x=x, y=y, meta=meta)
 
 
+def _joint_states(store, logs: list, data: list):
+    """
+    Decode one JointState topic: the states (if it carries motor positions) and commands.
+
+    :returns: ``((log, stamps, pos (n, 2), effort (n, 2) or None) or None, commands)``,
+        commands a list of (log time [ns], {motor: voltage})
+    """
+    log = np.array(logs, dtype=np.int64)
+    fast = _fast_joint_states(store, data)
+    if fast is not None:
+        names, stamps, position, velocity, effort = fast
+        if all(m in names for m in MOTOR_JOINTS) and position.shape[1] == len(names):
+            idx = [names.index(m) for m in MOTOR_JOINTS]
+            eff = effort[:, idx] if effort.shape[1] == len(names) else None
+            return (log, stamps, position[:, idx], eff), []
+        if position.shape[1] == 0 and velocity.shape[1] == 0 and \
+                any(m in names for m in MOTOR_JOINTS) and effort.shape[1] == len(names):
+            cmds = [(int(t), {n: float(v) for n, v in zip(names, row) if n in MOTOR_JOINTS})
+                    for t, row in zip(log.tolist(), effort)]
+            return None, cmds
+        return None, []
+    rows, cmds = [], []
+    for log_ns, raw in zip(logs, data):
+        msg = store.deserialize_cdr(raw, JOINT_STATE_TYPE)
+        names = list(msg.name)
+        if len(msg.position) == len(names) and all(m in names for m in MOTOR_JOINTS):
+            idx = [names.index(m) for m in MOTOR_JOINTS]
+            effort = (np.asarray(msg.effort, float)[idx] if len(msg.effort) == len(names)
+                      else None)
+            rows.append((log_ns, _stamp(msg), np.asarray(msg.position, float)[idx], effort))
+        elif not len(msg.position) and not len(msg.velocity) and \
+                any(m in names for m in MOTOR_JOINTS):
+            cmds.append((log_ns, {n: float(e) for n, e in zip(names, msg.effort)
+                                  if n in MOTOR_JOINTS}))
+    if not rows:
+        return None, cmds
+    # The applied voltage, if every message carries effort (a driver may leave it empty).
+    effort = (None if any(r[3] is None for r in rows)
+              else np.array([r[3] for r in rows], dtype=float))
+    return (np.array([r[0] for r in rows], dtype=np.int64),
+            np.array([r[1] for r in rows], dtype=np.int64),
+            np.array([r[2] for r in rows], dtype=float), effort), cmds
+
+
+def _poses(store, logs: list, data: list):
+    """Decode one PoseStamped topic: (log, stamps, x, y), arrays of shape (n,)."""
+    log = np.array(logs, dtype=np.int64)
+    fast = _fast_poses(store, data)
+    if fast is not None:
+        return (log,) + fast
+    msgs = [store.deserialize_cdr(raw, POSE_TYPE) for raw in data]
+    return (log, np.array([_stamp(m) for m in msgs], dtype=np.int64),
+            np.array([m.pose.position.x for m in msgs], dtype=float),
+            np.array([m.pose.position.y for m in msgs], dtype=float))
+
+
+# -- the fast path: every message of a topic laid out alike -----------------------------
+# A recorder's messages of one topic are usually the same bytes but for the stamp and
+# the numbers (same names, same frame).  Then the whole topic is one byte table whose
+# columns are read with numpy instead of deserializing every message; the first and
+# last messages are checked against rosbags' deserializer, and anything else (lengths
+# or fixed bytes that differ, big-endian CDR) takes the message-by-message path.
+
+def _align(offset: int, n: int) -> int:
+    # CDR aligns relative to the end of the 4-byte encapsulation header.
+    return 4 + -(-(offset - 4) // n) * n
+
+
+def _u32(buf: bytes, offset: int) -> int:
+    return int.from_bytes(buf[offset:offset + 4], 'little')
+
+
+def _after_header(buf: bytes) -> int:
+    # stamp (int32 sec, uint32 nanosec) then frame_id (uint32 length with the NUL, bytes).
+    return 16 + _u32(buf, 12)
+
+
+def _joint_state_layout(buf: bytes):
+    if buf[:2] != b'\x00\x01':   # little-endian CDR only
+        return None
+    o = _align(_after_header(buf), 4)
+    count, o = _u32(buf, o), o + 4
+    names = []
+    for _ in range(count):
+        o = _align(o, 4)
+        length = _u32(buf, o)
+        names.append(buf[o + 4:o + 3 + length].decode('utf-8'))
+        o += 4 + length
+    arrays = {}
+    for key in ('position', 'velocity', 'effort'):
+        o = _align(o, 4)
+        n, o = _u32(buf, o), o + 4
+        if n:
+            o = _align(o, 8)
+        arrays[key] = (o, n)
+        o += 8 * n
+    return (names, arrays) if o == len(buf) else None
+
+
+def _byte_table(data: list, varying) -> Optional[np.ndarray]:
+    size = len(data[0])
+    if any(len(raw) != size for raw in data):
+        return None
+    table = np.frombuffer(b''.join(bytes(raw) for raw in data), dtype=np.uint8)
+    table = table.reshape(len(data), size)
+    fixed = np.ones(size, dtype=bool)
+    fixed[4:12] = False       # the stamp
+    for off, n in varying:
+        fixed[off:off + 8 * n] = False
+    if not np.array_equal(table[:, fixed], np.broadcast_to(table[0, fixed],
+                                                           (len(data), int(fixed.sum())))):
+        return None
+    return table
+
+
+def _stamps(table: np.ndarray) -> np.ndarray:
+    sec = np.ascontiguousarray(table[:, 4:8]).view('<i4').ravel().astype(np.int64)
+    nsec = np.ascontiguousarray(table[:, 8:12]).view('<u4').ravel().astype(np.int64)
+    return sec * 1_000_000_000 + nsec
+
+
+def _doubles(table: np.ndarray, off: int, n: int) -> np.ndarray:
+    return np.ascontiguousarray(table[:, off:off + 8 * n]).view('<f8').reshape(len(table), n)
+
+
+def _fast_joint_states(store, data: list):
+    first = bytes(data[0])
+    layout = _joint_state_layout(first)
+    if layout is None:
+        return None
+    names, arrays = layout
+    table = _byte_table(data, arrays.values())
+    if table is None:
+        return None
+    out = (names, _stamps(table)) + tuple(_doubles(table, *arrays[k])
+                                          for k in ('position', 'velocity', 'effort'))
+    for k in (0, len(data) - 1):
+        msg = store.deserialize_cdr(data[k], JOINT_STATE_TYPE)
+        if list(msg.name) != names or _stamp(msg) != out[1][k] or not all(
+                np.array_equal(np.asarray(getattr(msg, key), float), col[k])
+                for key, col in zip(('position', 'velocity', 'effort'), out[2:])):
+            return None
+    return out
+
+
+def _fast_poses(store, data: list):
+    first = bytes(data[0])
+    if first[:2] != b'\x00\x01':
+        return None
+    off = _align(_after_header(first), 8)
+    if off + 56 != len(first):
+        return None
+    table = _byte_table(data, [(off, 7)])
+    if table is None:
+        return None
+    values = _doubles(table, off, 7)
+    stamps, x, y = _stamps(table), values[:, 0].copy(), values[:, 1].copy()
+    for k in (0, len(data) - 1):
+        msg = store.deserialize_cdr(data[k], POSE_TYPE)
+        if _stamp(msg) != stamps[k] or msg.pose.position.x != x[k] \
+                or msg.pose.position.y != y[k]:
+            return None
+    return stamps, x, y
+
+
 def _hold(events: list, stamps: np.ndarray) -> np.ndarray:
     # The voltages in force at each sample: the latest command at or before it
     # (0 V before the first), a motor a JointState leaves out keeping its value.
@@ -424,7 +578,7 @@ def _most(candidates: Dict[str, list]) -> Optional[str]:
     if not candidates:
         return None
     # The most messages (sim_node's 1 kHz states over a broadcaster's copy); ties: shortest.
-    return sorted(candidates, key=lambda n: (-len(candidates[n]), len(n), n))[0]
+    return sorted(candidates, key=lambda n: (-len(candidates[n][0]), len(n), n))[0]
 
 
 def _pick_pose(poses: Dict[str, list]) -> Optional[str]:

@@ -126,7 +126,7 @@ def test_an_offline_bag_reads_with_the_applied_voltage_from_each_sample_on(noisy
     rec = read_recording(str(out / 'bag'))
     csv = read_recording(str(out / 'trajectory.csv'))
     tau = scen.params.time_step
-    assert rec.meta['topics'] == {'joint_states': '/joint_states', 'pose': '/collar/pose'}
+    assert rec.meta['topics'] == {'joint_states': '/joint_states'}
     assert len(rec.t) == len(csv.t) == 2000
     # The bag's time counts from its first sample (after the first step, t = T).
     assert np.allclose(rec.t, tau * np.arange(2000), atol=1e-12)
@@ -141,7 +141,7 @@ def test_an_offline_bag_reads_with_the_applied_voltage_from_each_sample_on(noisy
 
 def test_the_measurement_section_reaches_the_bag_and_the_csv(noisy_run):
     scen, out = noisy_run
-    rec = read_recording(str(out / 'bag'))
+    rec = read_recording(str(out / 'bag'), Topics(pose='/collar/pose'))
     csv = read_recording(str(out / 'trajectory.csv'))
     count = 2.0 * math.pi / 4096
     # Encoder angles: whole counts.
@@ -242,7 +242,9 @@ def test_the_fuller_states_topic_wins_and_an_option_names_another(tmp_path):
     rec = read_recording(path)
     assert rec.meta['topics']['joint_states'] == '/sim/joint_states' and len(rec.t) == n
     assert np.all(rec.v1 == 1.0) and np.all(rec.v2 == 2.0)
-    assert np.allclose(rec.x, 0.05 * (th1 + th2) / 2, atol=1e-15)
+    assert rec.x is None          # the pose only where asked for or without states
+    posed = read_recording(path, Topics(pose='collar/pose'))
+    assert np.allclose(posed.x, 0.05 * (th1 + th2) / 2, atol=1e-15)
     other = read_recording(path, Topics(joint_states='joint_states'))
     assert other.meta['topics']['joint_states'] == '/joint_states' and len(other.t) == n // 4
     both = read_recordings([path, path])

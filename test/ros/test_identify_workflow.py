@@ -57,7 +57,7 @@ HIDDEN = {
 #: Length of the identification input [s] (real time: the test waits for it).
 EXCITATION = 20.0
 #: Length of the second, different input [s].
-CHECK = 8.0
+CHECK = 6.0
 
 
 def _ros2():
@@ -77,15 +77,27 @@ def _cli(*args, timeout=900):
     return out
 
 
-def _record(params_file, bag, out, lockstep=False):
+def _record(params_file, bag, out, lockstep=False, rate=1.0):
     # sim_node, the recorder and the player; the launch ends itself when the play ends.
     proc = subprocess.run(['ros2', 'launch', 'corexy_sim', 'identify.launch.py',
                            f'bag:={bag}', f'out:={out}', f'params_file:={params_file}',
-                           f'lockstep:={str(lockstep).lower()}'],
-                          capture_output=True, text=True, timeout=180)
+                           f'lockstep:={str(lockstep).lower()}', f'rate:={rate}'],
+                          capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert (out / 'metadata.yaml').is_file(), proc.stdout[-3000:]
     return read_recording(str(out))
+
+
+def _record_every_command(params_file, bag, out, steps, attempts=3):
+    # In lockstep a command the node could not take in time (best effort, keep last 5)
+    # is a step less: a transport loss, not the model's.  Such a run is repeated.
+    for attempt in range(attempts):
+        where = out.with_name(f'{out.name}_{attempt}')
+        rec = _record(params_file, bag, where, lockstep=True, rate=0.25)
+        if len(rec.t) - _from_first_push(rec) >= steps:
+            return rec
+    pytest.fail(f'{params_file}: the node lost commands in {attempts} runs of {bag} '
+                '(the computer is too loaded)')
 
 
 def _params_file(path, values):
@@ -124,6 +136,7 @@ def workflow(tmp_path_factory):
     # Lockstep, one step per command: the node applies the designed input sample by
     # sample even on a loaded computer (in real time it would fall behind and apply the
     # commands compressed in sim time: still a valid recording, but not the designed one).
+    # Commands it loses only shorten the input: the recording holds what was applied.
     rec = _record(hidden, tmp / 'excitation' / 'bag', tmp / 'rec1', lockstep=True)
     ident = _cli('identify', str(tmp / 'rec1'), '--params', str(prior), '--out',
                  str(tmp / 'fit'), '-q')
@@ -180,16 +193,17 @@ def test_the_fitted_node_reproduces_a_second_recording(workflow):
     write_excitation(str(tmp / 'check'), volts, p)
     # In lockstep, one step per command: both nodes apply the same voltage sequence,
     # however loaded the machine (in real time the sim times of the commands differ).
-    truth = _record(workflow['hidden'], tmp / 'check' / 'bag', tmp / 'rec2_hidden', True)
-    twin = _record(params, tmp / 'check' / 'bag', tmp / 'rec2_fitted', True)
+    steps = len(volts)
+    truth = _record_every_command(workflow['hidden'], tmp / 'check' / 'bag',
+                                  tmp / 'rec2_hidden', steps)
+    twin = _record_every_command(params, tmp / 'check' / 'bag', tmp / 'rec2_fitted', steps)
     a, b = _from_first_push(truth), _from_first_push(twin)
-    n = min(len(truth.t) - a, len(twin.t) - b)
-    assert n * p.time_step > CHECK - 0.5
+    n = min(len(truth.t) - a, len(twin.t) - b, len(volts))
     q_truth = _positions(truth, p.pulley_radius)[a:a + n]
     q_twin = _positions(twin, p.pulley_radius)[b:b + n]
     v_truth = np.column_stack([truth.v1, truth.v2])[a:a + n]
     v_twin = np.column_stack([twin.v1, twin.v2])[b:b + n]
-    assert np.mean(np.all(v_truth == v_twin, axis=1)) > 0.99   # the same input
+    assert np.array_equal(v_truth, v_twin)      # the same input, step for step
     # Both start at rest at the origin (the node's initial state).
     fit = _fit_percent(q_truth - q_truth[0], q_twin - q_twin[0])
     assert np.all(fit >= 99.0), (fit, os.fspath(tmp))
