@@ -137,7 +137,7 @@ def workflow(tmp_path_factory):
     # sample even on a loaded computer (in real time it would fall behind and apply the
     # commands compressed in sim time: still a valid recording, but not the designed one).
     # Commands it loses only shorten the input: the recording holds what was applied.
-    rec = _record(hidden, tmp / 'excitation' / 'bag', tmp / 'rec1', lockstep=True)
+    rec = _record(hidden, tmp / 'excitation' / 'bag', tmp / 'rec1', lockstep=True, rate=0.5)
     ident = _cli('identify', str(tmp / 'rec1'), '--params', str(prior), '--out',
                  str(tmp / 'fit'), '-q')
     report = json.loads((tmp / 'fit' / 'report.json').read_text())
