@@ -82,7 +82,8 @@ def _actions(context, *args, **kwargs):
                              actions=[EmitEvent(event=Shutdown(reason='excitation played'))])]))
     node_params = [get('params_file')]
     if get('lockstep').lower() in ('true', '1', 'yes'):
-        node_params.append({'lockstep': True, 'step_on_command': True, 'lockstep_steps': 1})
+        node_params.append({'lockstep': True, 'step_on_command': True,
+                            'lockstep_steps': int(get('lockstep_steps'))})
     node = Node(package='corexy_sim', executable='sim_node', name='corexy_sim',
                 namespace=namespace, output='screen', parameters=node_params)
     return [node, record, done, TimerAction(period=float(get('play_delay')), actions=[play])]
@@ -105,6 +106,9 @@ def generate_launch_description() -> LaunchDescription:
                               description='seconds recorded after the play ends [s]'),
         DeclareLaunchArgument('lockstep', default_value='false',
                               description='true: one step per command (deterministic)'),
+        DeclareLaunchArgument('lockstep_steps', default_value='1',
+                              description='steps per command in lockstep (the bag written '
+                                          'with steps_per_command = N)'),
         DeclareLaunchArgument('rate', default_value='1.0',
                               description='ros2 bag play --rate: below 1 gives a loaded '
                                           'computer time to take every command (lockstep)'),

@@ -73,7 +73,8 @@ def check_voltages(volts: np.ndarray) -> np.ndarray:
 
 def write_excitation(out: str, volts: np.ndarray, params: CoreXYParams,
                      kind: str = 'joint_commands', namespace: str = '', force: bool = False,
-                     description: str = '', inputs: Sequence[str] = ()) -> Dict[str, object]:
+                     description: str = '', inputs: Sequence[str] = (),
+                     steps_per_command: int = 1) -> Dict[str, object]:
     """
     Write an excitation as a scenario, a CSV table and a command bag into ``out``.
 
@@ -86,6 +87,10 @@ def write_excitation(out: str, volts: np.ndarray, params: CoreXYParams,
     :param force: replace an existing non-empty ``out``
     :param description: the scenario's description
     :param inputs: files read to make it (the params file): must stay outside ``out``
+    :param steps_per_command: N: the voltage is held N steps and the bag has one command
+        every N steps (``volts[0], volts[N], ...``); for a node in lockstep with
+        ``lockstep_steps: N`` and ``step_on_command`` (fewer commands for a loaded
+        computer to take); the table and the scenario hold the same held input
     :returns: what was written: ``{'out', 'topic', 'messages', 'duration'}``
     :raises InputError: on a bad kind or voltages
     :raises corexy_sim.offline.output.OutputError: if ``out`` cannot be used
@@ -93,6 +98,11 @@ def write_excitation(out: str, volts: np.ndarray, params: CoreXYParams,
     if kind not in COMMAND_KINDS:
         raise InputError('command kind', kind, f'must be one of: {", ".join(COMMAND_KINDS)}')
     v = check_voltages(volts)
+    if isinstance(steps_per_command, bool) or not isinstance(steps_per_command, int) \
+            or steps_per_command < 1:
+        raise InputError('steps_per_command', steps_per_command, 'must be an int >= 1')
+    # Hold each N-th sample for N steps: what the node in lockstep applies.
+    v = np.repeat(v[::steps_per_command], steps_per_command, axis=0)[:len(v)]
     yaml = require('yaml', 'writing scenario.yaml')
     require('rosbags.rosbag2', 'writing the command bag')
     tau = params.time_step
@@ -114,12 +124,13 @@ def write_excitation(out: str, volts: np.ndarray, params: CoreXYParams,
         }
         with open(os.path.join(tmp, 'scenario.yaml'), 'w', encoding='utf-8') as f:
             yaml.safe_dump(scenario, f, sort_keys=False)
-        count = _write_bag(os.path.join(tmp, 'bag'), v, tau, topic, msg_type)
+        count = _write_bag(os.path.join(tmp, 'bag'), v, tau, topic, msg_type,
+                           steps_per_command)
     return {'out': real, 'topic': topic, 'messages': count, 'duration': len(v) * tau}
 
 
 def _write_bag(path: str, v: np.ndarray, tau: float, topic: str, msg_type: str,
-               start_ns: Optional[int] = None) -> int:
+               every: int = 1, start_ns: Optional[int] = None) -> int:
     from rosbags.interfaces import Qos as RosbagsQos
     from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)
@@ -135,8 +146,9 @@ def _write_bag(path: str, v: np.ndarray, tau: float, topic: str, msg_type: str,
                      durability=QosDurability.VOLATILE, deadline=zero, lifespan=zero,
                      liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=zero,
                      avoid_ros_namespace_conventions=False)
-    lead = int(round(LEAD_IN / tau))
+    lead = every * int(round(LEAD_IN / tau / every))
     full = np.vstack([np.zeros((lead, 2)), v, np.zeros((1, 2))])
+    sent = range(0, len(full), every)
     # Bag time: the excitation's own clock from 0 (ros2 bag play keeps the spacing).
     start = 0 if start_ns is None else start_ns
     writer = Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
@@ -152,7 +164,7 @@ def _write_bag(path: str, v: np.ndarray, tau: float, topic: str, msg_type: str,
             msg.velocity = np.zeros(0)
         else:
             msg = new(ARRAY_TYPE)
-        for k in range(len(full)):
+        for k in sent:
             data = np.array(full[k], dtype=np.float64)
             if msg_type == JOINT_STATE_TYPE:
                 msg.effort = data
@@ -162,4 +174,4 @@ def _write_bag(path: str, v: np.ndarray, tau: float, topic: str, msg_type: str,
             writer.write(conn, ns, store.serialize_cdr(msg, msg_type))
     finally:
         writer.close()
-    return len(full)
+    return len(sent)

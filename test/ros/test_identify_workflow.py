@@ -58,6 +58,8 @@ HIDDEN = {
 EXCITATION = 20.0
 #: Length of the second, different input [s].
 CHECK = 6.0
+#: Steps per command of the second input (held 10 ms).
+HOLD = 10
 
 
 def _ros2():
@@ -77,11 +79,12 @@ def _cli(*args, timeout=900):
     return out
 
 
-def _record(params_file, bag, out, lockstep=False, rate=1.0):
+def _record(params_file, bag, out, lockstep=False, rate=1.0, steps=1):
     # sim_node, the recorder and the player; the launch ends itself when the play ends.
     proc = subprocess.run(['ros2', 'launch', 'corexy_sim', 'identify.launch.py',
                            f'bag:={bag}', f'out:={out}', f'params_file:={params_file}',
-                           f'lockstep:={str(lockstep).lower()}', f'rate:={rate}'],
+                           f'lockstep:={str(lockstep).lower()}', f'rate:={rate}',
+                           f'lockstep_steps:={steps}'],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert (out / 'metadata.yaml').is_file(), proc.stdout[-3000:]
@@ -90,10 +93,11 @@ def _record(params_file, bag, out, lockstep=False, rate=1.0):
 
 def _record_every_command(params_file, bag, out, steps, attempts=3):
     # In lockstep a command the node could not take in time (best effort, keep last 5)
-    # is a step less: a transport loss, not the model's.  Such a run is repeated.
+    # is a step less: a transport loss, not the model's.  One command per HOLD steps at
+    # half speed makes that rare on a loaded computer; a run that lost one is repeated.
     for attempt in range(attempts):
         where = out.with_name(f'{out.name}_{attempt}')
-        rec = _record(params_file, bag, where, lockstep=True, rate=0.25)
+        rec = _record(params_file, bag, where, lockstep=True, rate=0.5, steps=HOLD)
         if len(rec.t) - _from_first_push(rec) >= steps:
             return rec
     pytest.fail(f'{params_file}: the node lost commands in {attempts} runs of {bag} '
@@ -190,7 +194,7 @@ def test_the_fitted_node_reproduces_a_second_recording(workflow):
     t = p.time_step * np.arange(int(round(CHECK / p.time_step)))
     volts = np.column_stack([3.0 * np.sin(2 * np.pi * 0.4 * t),
                              2.5 * np.sin(2 * np.pi * 0.25 * t + 1.0)])
-    write_excitation(str(tmp / 'check'), volts, p)
+    write_excitation(str(tmp / 'check'), volts, p, steps_per_command=HOLD)
     # In lockstep, one step per command: both nodes apply the same voltage sequence,
     # however loaded the machine (in real time the sim times of the commands differ).
     steps = len(volts)
