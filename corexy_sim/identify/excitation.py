@@ -39,18 +39,27 @@ from typing import List, Tuple
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
-from corexy_sim.model.dead_zone import facet_bounds
+from corexy_sim.model.dead_zone import facet_bounds, holding_extent
 from corexy_sim.model.dynamics import input_gain
 from corexy_sim.model.friction import group_capacities
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
 
 #: Share of the duration spent on the sliding part.
-SLIDING_SHARE = 0.35
+SLIDING_SHARE = 0.3
+#: Share spent sliding along one axis while the other push sweeps (see _sweeps).
+SWEEP_SHARE = 0.2
+#: Length of one sweep [s]: slow next to the mechanical time constant, so that the
+#: sliding axis' rate reaches zero while the swept push is still inside the window.
+SWEEP_SECONDS = 1.0
+_KICK = 30    # steps of the kick that starts a slide
 #: Each ramp is cut into this many pieces, each from rest.
 RAMP_PIECES = 4
 #: The ramps span this range of the prior's threshold.
 RAMP_SPAN = (0.4, 2.5)
+#: Aim points along each facet, in units of the sum of the capacities (see the ramps).
+RAMP_OFFSETS = (0.0, 0.3, -0.3)
+_DIRECTIONS = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))
 #: Facet normals n_d (x, y, u, w) in the plane of generalized force (B v).
 _NORMALS = ((0.0, 1.0), (-1.0, 0.0), (-1.0, 1.0), (1.0, 1.0))
 
@@ -69,14 +78,12 @@ def ramp_resolution(params: CoreXYParams, duration: float) -> List[float]:
     :returns: four widths (x, y, u, w): one ramp step of |n_d . F|
     """
     n = int(round(duration / params.time_step))
-    ramp_steps = (n - int(SLIDING_SHARE * n)) // 8
-    piece = ramp_steps // RAMP_PIECES - _RISE - _REST
+    ramp_steps = (n - int(SLIDING_SHARE * n) - int(SWEEP_SHARE * n)) // 4
+    piece = ramp_steps // (2 * RAMP_PIECES * len(RAMP_OFFSETS)) - _RISE - _REST
     supports = facet_bounds(group_capacities(params))
-    out = []
-    for s in supports:
-        span = (RAMP_SPAN[1] - RAMP_SPAN[0]) * s
-        out.append(span / (RAMP_PIECES * max(piece, 1)))
-    return out
+    # A piece spans levels L_j .. L_j+1 of a geometric ladder over RAMP_SPAN.
+    ratio = (RAMP_SPAN[1] / RAMP_SPAN[0]) ** (1.0 / RAMP_PIECES)
+    return [s * RAMP_SPAN[1] * (1.0 - 1.0 / ratio) / max(piece, 1) for s in supports]
 
 
 _RISE = 5     # steps of the quick rise to a piece's first level
@@ -108,30 +115,26 @@ def design_excitation(params: CoreXYParams, duration: float, seed: int) -> np.nd
     out = np.zeros((n, 2))
     g = input_gain(params)
     caps = group_capacities(params)
-    supports = facet_bounds(caps)
     dev = CoreXYDevice(params)
-    x0, y0 = dev.x, dev.y
-    center = (0.5 * (params.x_min + params.x_max) if math.isfinite(params.x_min + params.x_max)
-              else x0,
-              0.5 * (params.y_min + params.y_max) if math.isfinite(params.y_min + params.y_max)
-              else y0)
-    # -- sliding part: levels beyond the dead zone, sign toward the centre -------------
+    home = (dev.x, dev.y)
+    # -- sliding part: levels beyond the dead zone, sign toward the start ---------------
     n_slide = int(SLIDING_SHARE * n)
-    # The largest push the octagon holds, in volts: levels go 1.3x-2.5x beyond it.
-    hold = max(supports) / g
     patterns = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0), (1.0, 0.5), (0.5, -1.0))
     k = 0
     while k < n_slide:
-        length = min(int(rng.uniform(0.25, 0.6) / T), n_slide - k)
+        length = min(int(rng.uniform(0.15, 0.4) / T), n_slide - k)
         pat = patterns[rng.integers(len(patterns))]
-        level = rng.uniform(1.3, 2.5) * hold / max(abs(pat[0]) + abs(pat[1]), 1.0)
+        # Just beyond the holding set along this push (1.15x-1.8x), so the collar moves
+        # at a machine's pace and the kinetic friction is a fair share of the force.
+        fx, fy = g * (pat[0] + pat[1]), g * (pat[0] - pat[1])
+        level = rng.uniform(1.15, 1.8) * holding_extent(caps, fx, fy)
         best = None
         for sign in (1.0, -1.0):
             trial = _clone(dev)
             v = (sign * level * pat[0], sign * level * pat[1])
             for _ in range(length):
                 trial.step(v[0], v[1])
-            dist = math.hypot(trial.x - center[0], trial.y - center[1])
+            dist = math.hypot(trial.x - home[0], trial.y - home[1])
             if best is None or dist < best[0]:
                 best = (dist, v)
         v = best[1]
@@ -139,35 +142,110 @@ def design_excitation(params: CoreXYParams, duration: float, seed: int) -> np.nd
             out[k + i] = v
             dev.step(v[0], v[1])
         k += length
-        rest = min(int(rng.uniform(0.1, 0.25) / T), n_slide - k)
+        rest = min(int(rng.uniform(0.1, 0.2) / T), n_slide - k)
         for i in range(rest):
             dev.step(0.0, 0.0)
         k += rest
+    # -- sweeps: slide along one axis, sweep the other push through the stick window ------
+    n_sweep = int(SWEEP_SHARE * n)
+    k = _sweeps(params, dev, home, out, k, n_sweep)
     # -- ramps: each facet, both signs, in pieces from rest ------------------------------
-    per_ramp = (n - k) // 8
-    piece = per_ramp // RAMP_PIECES
+    per_ramp = (n - k) // 4
+    piece = per_ramp // (2 * RAMP_PIECES * len(RAMP_OFFSETS))
     slow = piece - _RISE - _REST
     if slow < 10:
         raise InputError('duration', duration, 'is too short for the breakaway ramps')
     for d in range(4):
-        nx, ny = _NORMALS[d]
-        norm2 = nx * nx + ny * ny
-        threshold = supports[d] / norm2
-        levels = np.geomspace(RAMP_SPAN[0], RAMP_SPAN[1], RAMP_PIECES + 1) * threshold
-        for sign in (1.0, -1.0):
+        # Aim at the middle of facet d (for the prior) and at points along the facet
+        # beyond it: the push leaves the octagon through facet d, so the collar breaks
+        # away along group d's line with d holding, and the breakaway bounds that
+        # facet's support alone.  The offsets matter for the short facets (y, and x
+        # when one belt's friction dominates): another machine's facet sits elsewhere.
+        mx, my = facet_middle(caps, d)
+        dx_, dy_ = _DIRECTIONS[d]
+        reach = sum(caps) / math.hypot(dx_, dy_)
+        levels = np.geomspace(RAMP_SPAN[0], RAMP_SPAN[1], RAMP_PIECES + 1)
+        for offset in RAMP_OFFSETS:
+            ax, ay = mx + offset * reach * dx_, my + offset * reach * dy_
             for j in range(RAMP_PIECES):
-                ramp = np.concatenate([np.linspace(0.0, levels[j], _RISE, endpoint=False),
-                                       np.linspace(levels[j], levels[j + 1], slow),
-                                       np.zeros(_REST)])
-                for lam in ramp:
-                    if k >= n:
-                        break
-                    v = _volts(params, sign * lam * nx, sign * lam * ny)
-                    out[k] = v
-                    dev.step(v[0], v[1])
-                    k += 1
+                # Out and back: the sign that first heads toward the start.
+                first = -1.0 if (dev.x - home[0]) * ax + (dev.y - home[1]) * ay > 0.0 else 1.0
+                for sign in (first, -first):
+                    ramp = np.concatenate([np.linspace(0.0, levels[j], _RISE, endpoint=False),
+                                           np.linspace(levels[j], levels[j + 1], slow),
+                                           np.zeros(_REST)])
+                    for lam in ramp:
+                        if k >= n:
+                            break
+                        v = _volts(params, sign * lam * ax, sign * lam * ay)
+                        out[k] = v
+                        dev.step(v[0], v[1])
+                        k += 1
     _check_travel(params, out)
     return out
+
+
+def _sweeps(p: CoreXYParams, dev: CoreXYDevice, home: Tuple[float, float], out: np.ndarray,
+            k: int, count: int) -> int:
+    # While the collar slides along x, the y group holds |s (k_u - k_w) - F_y| up to
+    # c_y: a window of F_y 2 c_y wide around s (k_u - k_w), which no push from rest
+    # finds when c_y is small next to c_u - c_w (facet y of the octagon is short).  A
+    # sweep of F_y across +-(c_u + c_w) under an F_x beyond the octagon (the collar
+    # cannot stop) passes through the window: y sticks on entering it and breaks free
+    # on leaving it, bounding c_y from both sides.  The same for x during slides along y.
+    caps = group_capacities(p)
+    kin = group_capacities(p, kinetic=True)
+    supports = facet_bounds(caps)
+    # The window's centre s (k_u - k_w) lies within +-(k_u + k_w).
+    span = 1.2 * (kin[2] + kin[3])
+    kick = _KICK
+    per = int(round(SWEEP_SECONDS / p.time_step)) + kick + _REST
+    pieces = max(count // per, 1)
+    sweep = per - _REST - kick
+    end = k + count
+    for j in range(pieces):
+        axis = j % 2                       # 0: slide along x (sweep F_y); 1: along y
+        first = 1.0 if (dev.x, dev.y)[axis] - home[axis] < 0.0 else -1.0
+        # A kick beyond the octagon's extent along the axis (S_y along x, S_x along y)
+        # starts the slide; then a push just beyond the line's kinetic friction keeps
+        # it going slowly (levels for machines with up to 2x the prior's friction).
+        extent = supports[1] if axis == 0 else supports[0]
+        line = kin[0] + kin[2] + kin[3] if axis == 0 else kin[1] + kin[2] + kin[3]
+        level = (1.2, 1.6, 2.2)[(j // 2) % 3]
+        push = first * level * line
+        other = np.linspace(-span, span, max(sweep, 2)) * (1.0 if (j // 6) % 2 == 0 else -1.0)
+        for i in range(per):
+            if k >= end or k >= len(out):
+                return k
+            if i < kick:
+                main, side = first * 1.3 * max(extent, level * line), other[0]
+            elif i < kick + sweep:
+                main, side = push, other[i - kick]
+            else:
+                main = side = 0.0
+            fx, fy = (main, side) if axis == 0 else (side, main)
+            v = _volts(p, fx, fy)
+            out[k] = v
+            dev.step(v[0], v[1])
+            k += 1
+    return k
+
+
+def facet_middle(caps: Tuple[float, float, float, float], d: int) -> Tuple[float, float]:
+    """
+    Return the middle of the holding octagon's facet d [N m] (x, y, u, w order).
+
+    The facet perpendicular to n_d is parallel to group d's direction; its middle
+    is sum over the other groups e of c_e sign(n_d . e) e.
+    """
+    nx, ny = _NORMALS[d]
+    mx = my = 0.0
+    for c, (a, b) in zip(caps, ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0))):
+        dot = nx * a + ny * b
+        sgn = (dot > 0.0) - (dot < 0.0)
+        mx += c * sgn * a
+        my += c * sgn * b
+    return mx, my
 
 
 def _clone(dev: CoreXYDevice) -> CoreXYDevice:

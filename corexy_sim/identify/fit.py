@@ -211,6 +211,10 @@ class _Prepared:
                          np.interp(g, self.u, self.q[:, 1])], axis=1)
 
 
+#: Below this many steps a loop over step() beats one call of the compiled run().
+_RUN_MIN_STEPS = 2000
+
+
 def _simulate(p: CoreXYParams, volts: np.ndarray, x0: float, y0: float) -> np.ndarray:
     """
     Simulate from rest at (x0, y0) under held voltages; return positions (n + 1, 2) [m].
@@ -219,7 +223,11 @@ def _simulate(p: CoreXYParams, volts: np.ndarray, x0: float, y0: float) -> np.nd
     """
     dev = CoreXYDevice(p, x=x0, y=y0)
     run = getattr(dev, 'run', None)
-    if run is not None:
+    if not len(volts):
+        return np.array([[x0, y0]], dtype=np.float64)
+    # The compiled run has a fixed cost per call (tens of ms on a loaded machine) next to
+    # about 20 us per interpreted step: short stretches step in a loop.
+    if run is not None and len(volts) >= _RUN_MIN_STEPS:
         traj = run(volts)
         xs, ys = np.asarray(traj.x), np.asarray(traj.y)
         if len(xs) == len(volts):
@@ -384,11 +392,95 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
     return lower, upper
 
 
+def _line_brackets(preps: List[_Prepared], gain: float, kinetic: np.ndarray,
+                   noise: float) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Bound the static capacities c_x and c_y [N m] from slides along the other axis.
+
+    While the collar slides along y with the x group stuck, that group holds
+    |s (k_u - k_w) - F_x| (s the sign of the y motion; the zoh solver's line
+    mode, independent of the speed), so every step that keeps x stuck bounds
+    c_x from below and the step where x breaks free bounds it from above; the
+    same for y during slides along x.  Needs the kinetic capacities; exact
+    positions only (noise-free recordings), else no bound.
+
+    :returns: (lower (2,), upper (2,)) for (c_x, c_y)
+    """
+    lower = np.zeros(2)
+    upper = np.full(2, np.inf)
+    if noise > 1e-9:
+        return lower, upper
+    ku_kw = kinetic[2] - kinetic[3]
+    for pr in preps:
+        q = pr.q[:pr.split]
+        if len(q) < 4:
+            continue
+        idx = np.clip(np.round(pr.u[:pr.split]).astype(int), 0, len(pr.grid_v) - 1)
+        v = pr.grid_v[idx]
+        f = gain * np.stack([v[:, 0] + v[:, 1], v[:, 0] - v[:, 1]], axis=1)[:-1]
+        dq = np.diff(q, axis=0)
+        tol = 1e-12
+        for a in (0, 1):                     # a: the stuck axis (group x or y)
+            o = 1 - a
+            stuck = np.abs(dq[:, a]) <= tol
+            moving = np.abs(dq[:, o]) > tol
+            # In the line mode at the step's start: the step before was a slide along o.
+            prev = np.concatenate([[False], stuck[:-1] & moving[:-1]])
+            sign = np.sign(np.concatenate([[0.0], dq[:-1, o]]))
+            hold = np.abs(sign * ku_kw - f[:, a])
+            keep = prev & stuck & moving & (sign == np.sign(dq[:, o]))
+            if keep.any():
+                lower[a] = max(lower[a], hold[keep].max())
+            free = prev & ~stuck & moving & (sign == np.sign(dq[:, o]))
+            if free.any():
+                upper[a] = min(upper[a], hold[free].min())
+    return lower, upper
+
+
 # -- the fit --------------------------------------------------------------------------
 
 
+def _rest_starts(q: np.ndarray, noise: float) -> np.ndarray:
+    """
+    Sample indices where the measured collar comes to rest (the start of each rest run).
+
+    A run is at least ``m`` samples whose positions stay within the noise band (exactly
+    constant for noise-free data); the collar is at rest from its first sample on.
+    """
+    w = 2 if noise < 1e-9 else 25
+    tol = 1e-12 + 8.0 * noise
+    if len(q) < w + 1:
+        return np.zeros(0, dtype=int)
+    lib = np.lib.stride_tricks.sliding_window_view(q, w, axis=0)   # (n - w + 1, 2, w)
+    spread = (lib.max(axis=2) - lib.min(axis=2)).max(axis=1)
+    still = spread <= tol
+    m = 3 if noise < 1e-9 else 1
+    starts = []
+    k = 0
+    n = len(still)
+    while k < n:
+        if still[k]:
+            j = k
+            while j < n and still[j]:
+                j += 1
+            if j - k >= m:
+                starts.append(k)
+            k = j
+        else:
+            k += 1
+    return np.array(starts, dtype=int)
+
+
 class _Problem:
-    """The output-error problem: recordings, the free space, the current statics."""
+    """
+    The output-error problem: recordings cut where the collar rests, the free space.
+
+    Where the measured collar is at rest, its future depends only on its position
+    and the voltages from then on, so the fit simulates each stretch from one rest
+    to the next from the measured rest position (multiple shooting at rests):
+    an error in one stretch does not carry into the next, which keeps the cost
+    close to quadratic far from the optimum.  The report's fit is the free run.
+    """
 
     def __init__(self, preps: List[_Prepared], space: _Space, time_step: float, noise: float):
         self.preps = preps
@@ -397,9 +489,46 @@ class _Problem:
         self.noise = noise
         self.sims = 0
         self.start = [tuple(pr.q[0]) for pr in preps]
+        self.segments = []
+        for pr in preps:
+            starts = _rest_starts(pr.q[:pr.split], noise)
+            cuts = sorted(set([0] + [int(a) for a in starts if a > 0]))
+            segs = []
+            for i, a in enumerate(cuts):
+                b = cuts[i + 1] if i + 1 < len(cuts) else pr.split
+                if b - a < 2:
+                    continue
+                # The rest position: the mean over the rest run (noise averages out).
+                if a > 0:
+                    w = 2 if noise < 1e-9 else 25
+                    x0, y0 = pr.q[a:a + w].mean(axis=0)
+                else:
+                    x0, y0 = pr.q[0]
+                segs.append((a, b, float(x0), float(y0)))
+            self.segments.append(segs)
+
+    def predict_segments(self, values: Dict[str, float]) -> List[np.ndarray]:
+        """Positions at the fit samples, each stretch simulated from its measured rest."""
+        p = self.space.params(values, self.time_step)
+        out = []
+        for pr, segs in zip(self.preps, self.segments):
+            sim = np.empty((pr.split, 2))
+            for a, b, x0, y0 in segs:
+                ja = int(round(pr.u[a]))
+                jb = int(math.ceil(pr.u[b - 1] - 1e-6))
+                grid = _simulate(p, pr.grid_v[ja:jb], x0, y0)
+                sim[a:b] = _at_samples(grid, pr.u[a:b] - ja)
+            # The first stretch starts at an unknown position: its mean offset.
+            if segs and segs[0][0] == 0 and math.isinf(p.x_max - p.x_min) \
+                    and math.isinf(p.y_max - p.y_min):
+                a, b = segs[0][0], segs[0][1]
+                sim[a:b] += (pr.q[a:b] - sim[a:b]).mean(axis=0)
+            self.sims += 1
+            out.append(sim)
+        return out
 
     def predict(self, values: Dict[str, float], full: bool = False) -> List[np.ndarray]:
-        """Positions at the samples (fit part, or all) with the start projected out."""
+        """Positions at the samples (fit part, or all) of the free run, start projected."""
         p = self.space.params(values, self.time_step)
         out = []
         for i, pr in enumerate(self.preps):
@@ -412,16 +541,15 @@ class _Problem:
             # The motion is the same from any start (no travel limit is reached), so the
             # best start is the mean offset on the fitting part: projected out exactly.
             off = (pr.q[:pr.split] - sim[:pr.split]).mean(axis=0)
-            if not math.isfinite(p.x_min + p.x_max + p.y_min + p.y_max):
+            if math.isinf(p.x_max - p.x_min) and math.isinf(p.y_max - p.y_min):
                 sim = sim + off
-                self.start_candidate = getattr(self, 'start_candidate', {})
-                self.start_candidate[i] = (x0 + off[0], y0 + off[1])
+                self.start[i] = (x0 + off[0], y0 + off[1])
             out.append(sim)
         return out
 
     def residuals(self, values: Dict[str, float]) -> np.ndarray:
         """Stacked measured minus simulated positions on the fitting parts [m]."""
-        sims = self.predict(values)
+        sims = self.predict_segments(values)
         return np.concatenate([(pr.q[:pr.split] - s).ravel() for pr, s in zip(self.preps, sims)])
 
 
@@ -443,6 +571,10 @@ def _fit_smooth(problem: _Problem, values: Dict[str, float], names: List[str],
     lower = np.zeros(len(names))
     res = optimize.least_squares(fun, np.maximum(z0, 1e-9), jac='2-point', bounds=(lower, np.inf),
                                  method='trf', x_scale='jac', diff_step=1e-7, ftol=1e-12,
+                                 # A stretch whose breakaway falls a step off (a static
+                                 # coefficient still inside its bracket) is an outlier:
+                                 # a robust loss keeps it from biasing the rest.
+                                 loss='cauchy', f_scale=max(3.0 * problem.noise, 1e-7),
                                  xtol=1e-12, gtol=1e-12,
                                  max_nfev=max(3, max_sims // (len(names) + 1)))
     out = dict(base)
@@ -527,16 +659,17 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
     problem = _Problem(preps, space, step, noise)
     smooth = [n for n in free if n not in STATIC_NAMES]
     statics = [n for n in free if n in STATIC_NAMES]
-    values, fit = _fit_smooth(problem, start_values, smooth, max_simulations, say)
-    if hasattr(problem, 'start_candidate'):
-        problem.start = [problem.start_candidate[i] for i in range(len(preps))]
-    static_ci, static_note = _refine_statics(problem, values, statics, lower, upper, say)
-    values = static_ci.pop('__values__')
+    sigma2 = max(noise, 1e-9) ** 2
+    values, rows, bounds, notes = _refine_statics(problem, start_values, statics, lower, upper,
+                                                  sigma2, say)
+    values, fit = _fit_smooth(problem, values, smooth, max_simulations, say)
     if statics and smooth:
+        # The line brackets and any search used the start's kinetic values: again.
+        values, rows, bounds, notes = _refine_statics(problem, values, statics, lower, upper,
+                                                      sigma2, say, search_loose=True)
         values, fit = _fit_smooth(problem, values, smooth, max_simulations // 4, say)
-        if hasattr(problem, 'start_candidate'):
-            problem.start = [problem.start_candidate[i] for i in range(len(preps))]
-    return _finish(problem, values, fit, smooth, statics, static_ci, static_note, counts,
+    static_ci = _static_intervals(problem, values, statics, rows, bounds)
+    return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
                    lower, upper, delay_steps * step, time.perf_counter() - clock, say)
 
 
@@ -609,62 +742,276 @@ def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray
     return {n: d[n] for n in free}
 
 
-def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[str],
-                    lower: np.ndarray, upper: np.ndarray, say) -> Tuple[dict, dict]:
-    """
-    Search the static coefficients on the output error inside their brackets.
+class _Statics:
+    """The free static coefficients seen through the four facet supports S_d [N m]."""
 
-    :returns: ({name: (low, high)} 95 % intervals and '__values__': the values,
-        {name: note} for a coefficient the recording does not pin)
+    def __init__(self, problem: _Problem, values: Dict[str, float], statics: List[str]):
+        self.problem = problem
+        self.statics = statics
+        prior = problem.space.prior
+        base = _static_caps(values, prior)
+        # Capacities are linear in the static coefficients: d S / d mu_s, exactly.
+        jac = np.zeros((4, len(statics)))
+        for j, n in enumerate(statics):
+            trial = dict(values)
+            h = 1e-3 * problem.space.scale[problem.space.free.index(n)]
+            trial[n] = values[n] + h
+            jac[:, j] = (_static_caps(trial, prior) - base) / h
+        self.dsupport = _FACETS @ jac
+        self.pinv = np.linalg.pinv(self.dsupport)
+        # Supports the free statics can move (a fixed coefficient's facet may not move).
+        self.movable = np.abs(self.dsupport).max(axis=1) > 1e-12 if statics else np.zeros(4, bool)
+
+    def supports(self, values: Dict[str, float]) -> np.ndarray:
+        """Return the four supports S_d [N m] of a value set."""
+        return _FACETS @ _static_caps(values, self.problem.space.prior)
+
+    def with_supports(self, values: Dict[str, float], target: np.ndarray) -> Dict[str, float]:
+        """Return ``values`` with the statics moved (least squares) to give ``target``."""
+        out = dict(values)
+        delta = self.pinv @ (target - self.supports(values))
+        for j, n in enumerate(self.statics):
+            out[n] = max(values[n] + float(delta[j]), 0.0)
+            kin = n[:-6] + 'kinetic'
+            out[n] = max(out[n], out.get(kin, getattr(self.problem.space.prior, kin)))
+        return out
+
+
+def _profile(problem: _Problem, make: Callable[[float], Dict[str, float]], lo: float,
+             hi: float, sigma2: float, geometric: bool = True) -> Tuple[float, float, float]:
     """
-    out: dict = {}
+    Search a scalar on the output-error cost inside [lo, hi]: ``make(t)`` gives the values.
+
+    The cost is piecewise constant in a static coefficient (breakaways move by whole
+    steps), so this is a grid followed by a bracketing search, not a derivative method.
+
+    :returns: (best t, low and high end of the set within the 95 % threshold)
+    """
+    cache: Dict[float, float] = {}
+
+    def cost(x):
+        if x not in cache:
+            r = problem.residuals(make(x))
+            cache[x] = float(r @ r)
+        return cache[x]
+
+    grid = list(np.geomspace(lo, hi, 9) if geometric else np.linspace(lo, hi, 9))
+    costs = [cost(x) for x in grid]
+    k = int(np.argmin(costs))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    # Golden-section on the bracket around the best grid point.
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(10):
+        c1 = b - ratio * (b - a)
+        c2 = a + ratio * (b - a)
+        if cost(c1) <= cost(c2):
+            b = c2
+        else:
+            a = c1
+    best = min(cache, key=cache.get)
+    limit = cache[best] * (1.0 + 1e-9) + _CHI2_95 * sigma2
+    inside = sorted(x for x, c in cache.items() if c <= limit)
+    # The set's ends: bisect toward the nearest points known to be outside.
+    ends = []
+    for edge, sign in ((inside[0], -1), (inside[-1], 1)):
+        outs = [x for x, c in cache.items() if c > limit and (x - edge) * sign > 0]
+        if not outs:
+            ends.append(lo if sign < 0 else hi)
+            continue
+        inner, outer = edge, min(outs, key=lambda x: abs(x - edge))
+        for _ in range(6):
+            mid = 0.5 * (inner + outer)
+            if cost(mid) <= limit:
+                inner = mid
+            else:
+                outer = mid
+        ends.append(0.5 * (inner + outer))
+    mid = 0.5 * (ends[0] + ends[1])
+    if cost(mid) > limit:
+        mid = best
+    return mid, ends[0], ends[1]
+
+
+def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[str],
+                    lower: np.ndarray, upper: np.ndarray, sigma2: float,
+                    say, search_loose: bool = False
+                    ) -> Tuple[Dict[str, float], np.ndarray, np.ndarray, Dict[str, str]]:
+    """
+    Place the static capacities inside every interval the data give.
+
+    Intervals on the facet supports (breakaways from rest), on c_x and c_y
+    (slides along one axis, with the current kinetic capacities) and, for a
+    facet without a bracket, the 95 % set of an output-error search of its
+    support; the statics are the weighted least-squares centre of them all.
+
+    :returns: (values, constraint rows (m, 4) on the capacities, their intervals
+        (m, 2), {static name: note})
+    """
     notes: Dict[str, str] = {}
-    values = dict(values)
     if not statics:
-        out['__values__'] = values
-        return out, notes
-    prior = problem.space.prior
-    # d(statics)/d(supports): capacities are linear in the static coefficients.
-    base_caps = _static_caps(values, prior)
-    jac = np.zeros((4, len(statics)))
-    for j, n in enumerate(statics):
-        trial = dict(values)
-        trial[n] = values[n] + 1e-3 * problem.space.scale[problem.space.free.index(n)]
-        jac[:, j] = (_static_caps(trial, prior) - base_caps) / (trial[n] - values[n])
-    dsupport = _FACETS @ jac                                  # (4 supports, n statics)
-    supports = _FACETS @ base_caps
-    lo_b, hi_b = lower.copy(), upper.copy()
-    # Each support's interval: the bracket; without one side, a factor 3 beyond.
+        return values, np.zeros((0, 4)), np.zeros((0, 2)), notes
+    st = _Statics(problem, values, statics)
+    p = problem.space.params(values, problem.time_step)
+    kin = np.array(group_capacities(p, kinetic=True))
+    line_lo, line_hi = _line_brackets(problem.preps, input_gain(p), kin, problem.noise)
+    rows, bounds = [], []
     for d in range(4):
-        if not math.isfinite(hi_b[d]):
-            hi_b[d] = max(3.0 * supports[d], 3.0 * lo_b[d])
-        if lo_b[d] <= 0.0:
-            lo_b[d] = supports[d] / 3.0 if not math.isfinite(upper[d]) else upper[d] / 3.0
-    supports = np.clip(supports, lo_b, hi_b)
-    # Variance of the supports: uniform on the bracket (the data cannot tell inside it).
-    width = hi_b - lo_b
-    pinv = np.linalg.pinv(dsupport)
-    new = pinv @ (supports - _FACETS @ base_caps)
+        if lower[d] > 0.0 and math.isfinite(upper[d]) and upper[d] >= lower[d]:
+            rows.append(_FACETS[d])
+            bounds.append((lower[d], upper[d]))
+    for a in range(2):
+        if line_lo[a] > 0.0 and math.isfinite(line_hi[a]) and line_hi[a] >= line_lo[a]:
+            e = np.zeros(4)
+            e[a] = 1.0
+            rows.append(e)
+            bounds.append((line_lo[a], line_hi[a]))
+    jac = st.dsupport          # d S / d mu; the capacities' own Jacobian:
+    capjac = np.linalg.solve(_FACETS, jac)
+    base_caps = _static_caps(values, problem.space.prior)
+
+    def rank_of(rs):
+        if not rs:
+            return 0
+        return int(np.linalg.matrix_rank(np.array(rs) @ capjac, tol=1e-9))
+
+    need = int(np.linalg.matrix_rank(capjac, tol=1e-12))
+    for d in range(4):
+        if rank_of(rows) >= need:
+            break
+        if not st.movable[d] or rank_of(rows + [_FACETS[d]]) == rank_of(rows):
+            continue
+        supports = st.supports(values)
+        lo = lower[d] if lower[d] > 0.0 else supports[d] / 4.0
+        hi = upper[d] if math.isfinite(upper[d]) else max(supports[d], lo) * 4.0
+
+        def make(x, values=values, supports=supports, d=d):
+            return st.with_supports(values, np.where(np.arange(4) == d, x, supports))
+
+        best, low, high = _profile(problem, make, lo, hi, sigma2)
+        values = make(best)
+        rows.append(_FACETS[d])
+        bounds.append((low, high))
+        say(f'static: facet {"xyuw"[d]} had no breakaway bracket; an output-error search '
+            f'puts S_{"xyuw"[d]} in [{low:.6g}, {high:.6g}] N m')
+        for j, n in enumerate(statics):
+            if abs(jac[d, j]) > 1e-12:
+                notes[n] = (f'no breakaway from rest through facet {"xyuw"[d]} bounds it; an '
+                            'output-error search does, less sharply')
+    r = np.array(rows).reshape(-1, 4)
+    bnd = np.array(bounds).reshape(-1, 2)
+    if len(r):
+        delta = _centre(r @ capjac, bnd - (r @ base_caps)[:, None])
+        values = _move_statics(problem, values, statics, delta)
+    if len(r) and search_loose:
+        # The loosest direction the intervals leave (e.g. a facet bracketed only
+        # coarsely): searched on the output error, which every other event informs.
+        base_caps = _static_caps(values, problem.space.prior)
+        a_mat = (r @ capjac) / np.maximum(0.5 * (bnd[:, 1] - bnd[:, 0]), 1e-15)[:, None]
+        _, sv, vt = np.linalg.svd(a_mat)
+        direction = vt[-1] / np.abs(vt[-1]).max()
+        proj = r @ capjac @ direction
+        now = r @ base_caps
+        t_lo, t_hi = -np.inf, np.inf
+        for i in range(len(r)):
+            if abs(proj[i]) > 1e-15:
+                ta, tb = sorted(((bnd[i, 0] - now[i]) / proj[i], (bnd[i, 1] - now[i]) / proj[i]))
+                t_lo, t_hi = max(t_lo, ta), min(t_hi, tb)
+        scale_now = np.array([max(abs(values[n]), 1e-12) for n in statics])
+        if math.isfinite(t_lo) and math.isfinite(t_hi) and t_hi > t_lo and \
+                np.max(np.abs(direction) * (t_hi - t_lo) / scale_now) > 1e-3:
+            def make(t, values=values):
+                return _move_statics(problem, values, statics, t * direction)
+            best, low, high = _profile(problem, make, t_lo, t_hi, sigma2, geometric=False)
+            values = make(best)
+            # The interval stays the brackets': the search's set is a slice through
+            # them, not their projection, so it would claim more than the data show.
+            say(f'static: searched the loosest combination on the output error: '
+                f'{(high - low) / max(t_hi - t_lo, 1e-300) * 100:.3g} % of its bracket fits')
+    fmt = '; '.join(f'[{lo:.6g}, {hi:.6g}]' for lo, hi in bnd)
+    say(f'static: {len(r)} intervals on the capacities: {fmt} N m')
+    return values, r, bnd, notes
+
+
+def _move_statics(problem: _Problem, values: Dict[str, float], statics: List[str],
+                  delta: np.ndarray) -> Dict[str, float]:
+    out = dict(values)
     for j, n in enumerate(statics):
-        values[n] = max(values[n] + float(new[j]), 0.0)
-        kin = n[:-6] + 'kinetic'
-        if kin in values:
-            values[n] = max(values[n], values[kin])
-    cov = pinv @ np.diag(width ** 2 / 12.0) @ pinv.T
-    for j, n in enumerate(statics):
-        sd = math.sqrt(max(cov[j, j], 0.0))
-        # Half the bracket covers a uniform position with certainty; 1.96 sd of it is wider.
-        half = 1.96 * sd
-        out[n] = (values[n] - half, values[n] + half)
-        involved = [d for d in range(4) if abs(dsupport[d, j]) > 1e-12]
-        missing = [('xyuw'[d], 'lower' if lower[d] <= 0 else 'upper') for d in involved
-                   if lower[d] <= 0 or not math.isfinite(upper[d])]
-        if missing:
-            notes[n] = ', '.join(f'no {side} bound on facet {g}' for g, side in missing)
-    say('static coefficients: facet supports ' + ', '.join(
-        f'{g} in [{a:.5g}, {b:.5g}]' for g, a, b in zip('xyuw', lo_b, hi_b)) + ' N m')
-    out['__values__'] = values
-    return out, notes
+        out[n] = max(values[n] + float(delta[j]), 0.0)
+        kname = n[:-6] + 'kinetic'
+        out[n] = max(out[n], out.get(kname, getattr(problem.space.prior, kname)))
+    return out
+
+
+def _centre(a: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """
+    Return x with every a_i . x inside bounds_i, as deep inside as possible.
+
+    Maximizes t with lo_i + t h_i <= a_i . x <= hi_i - t h_i (h_i the half width): the
+    point furthest from every interval's ends in units of its width, so that every
+    event the intervals come from is reproduced.  Least squares to the middles if the
+    linear program fails.
+    """
+    optimize = require('scipy.optimize', 'identification')
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    half = np.maximum(0.5 * (hi - lo), 1e-15)
+    m, n = a.shape
+    scale = np.maximum(np.abs(a).max(axis=0), 1e-300)
+    an = a / scale
+    # Variables (x, t); minimize -t.
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    upper = np.hstack([an, half[:, None]])
+    lower = np.hstack([-an, half[:, None]])
+    res = optimize.linprog(c, A_ub=np.vstack([upper, lower]), b_ub=np.concatenate([hi, -lo]),
+                           bounds=[(None, None)] * n + [(None, 1.0)], method='highs')
+    if res.status == 0:
+        return res.x[:n] / scale
+    x, *_ = np.linalg.lstsq(a / half[:, None], 0.5 * (lo + hi) / half, rcond=None)
+    return x
+
+
+def _static_intervals(problem: _Problem, values: Dict[str, float], statics: List[str],
+                      rows: np.ndarray, bounds: np.ndarray) -> Dict[str, Tuple[float, float]]:
+    """
+    Return each static coefficient's range over every value set inside all the intervals.
+
+    The intervals are certain bounds (each comes from one breakaway or one held step),
+    so the set of static coefficients consistent with them is a polytope; each
+    coefficient's interval is the polytope's extent along it (two linear programs).
+    An unbounded side is inf.
+    """
+    optimize = require('scipy.optimize', 'identification')
+    out = {}
+    if not len(rows):
+        return {n: (0.0, math.inf) for n in statics}
+    st = _Statics(problem, values, statics)
+    capjac = np.linalg.solve(_FACETS, st.dsupport)
+    a = rows @ capjac
+    now = rows @ _static_caps(values, problem.space.prior)
+    lo, hi = bounds[:, 0] - now, bounds[:, 1] - now
+    a_ub = np.vstack([a, -a])
+    b_ub = np.concatenate([hi, -lo])
+    n = len(statics)
+    # A coefficient cannot go below 0 (nor below its kinetic partner).
+    floor = []
+    for n_ in statics:
+        kname = n_[:-6] + 'kinetic'
+        floor.append(max(values.get(kname, getattr(problem.space.prior, kname)), 0.0)
+                     - values[n_])
+    box = [(f, None) for f in floor]
+    for j, name in enumerate(statics):
+        ends = []
+        for sign in (1.0, -1.0):
+            c = np.zeros(n)
+            c[j] = sign
+            res = optimize.linprog(c, A_ub=a_ub, b_ub=b_ub, bounds=box, method='highs')
+            if res.status == 0:
+                ends.append(values[name] + float(res.x[j]))
+            else:
+                ends.append(-math.inf * sign if res.status == 3 else values[name])
+        low, high = min(ends), max(ends)
+        out[name] = (max(low, 0.0), high)
+    return out
 
 
 _BREAKAWAY_HINT = {
@@ -683,9 +1030,15 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
     sims = problem.predict(values, full=True)
     resid = np.concatenate([(pr.q[:pr.split] - s[:pr.split]).ravel()
                             for pr, s in zip(preps, sims)])
-    n_obs = len(resid)
+    # The fit's robust loss sets aside stretches whose breakaway falls a step off; the
+    # noise level is that of the rest (the segmented residuals, as fitted).
+    seg = problem.residuals(values)
+    scale = max(3.0 * problem.noise, 1e-7)
+    inl = seg[np.abs(seg) <= 3.0 * scale]
     n_par = len(smooth) + 2 * len(preps)
-    sigma2 = float(resid @ resid) / max(n_obs - n_par, 1)
+    sigma2 = float(inl @ inl) / max(len(inl) - n_par, 1)
+    problem.inlier_share = len(inl) / max(len(seg), 1)
+    del resid
     estimates = {n: float(values[n]) for n in space.free}
     std: Dict[str, float] = {}
     ci: Dict[str, Tuple[float, float]] = {}
@@ -757,7 +1110,8 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
     for w in warnings:
         say('warning: ' + w)
     start = [tuple(float(c) for c in s[0]) for s in sims]
-    info = {'simulations': problem.sims, 'seconds': seconds, 'noise_m': problem.noise,
+    info = {'simulations': problem.sims, 'inlier_share': problem.inlier_share,
+            'seconds': seconds, 'noise_m': problem.noise,
             'sigma_m': math.sqrt(sigma2), 'sliding_windows': [int(c) for c in counts],
             'support_brackets_Nm': {g: [float(a), float(b)] for g, a, b in
                                     zip('xyuw', lower, upper)},
