@@ -461,7 +461,8 @@ def _add_identify_parsers(sub) -> None:
                          description=_EXCITE_HELP, formatter_class=fmt)
     exc.add_argument('--out', required=True, metavar='DIR', help='output folder')
     exc.add_argument('--duration', type=float, default=DEFAULT_DURATION, metavar='S',
-                     help=f'length [s], at least 4 (default {DEFAULT_DURATION:g})')
+                     help=f'length [s] (default {DEFAULT_DURATION:g}; the breakaway ramps '
+                          'need about 20 s at least)')
     exc.add_argument('--seed', type=int, default=0, metavar='N',
                      help='seed of the random level sequence (default 0)')
     exc.add_argument('--params', metavar='FILE',

@@ -38,6 +38,9 @@ pytest.importorskip('scipy', reason='needs scipy (the identify extra)')
 from corexy_sim.identify.commands import LEAD_IN  # noqa: E402, I100
 from corexy_sim.offline import scenario  # noqa: E402
 
+#: The excitation's length [s]: the shortest the designed input takes at Table 1.
+DURATION = 20.0
+
 
 def _run(capsys, *args):
     code = main([str(a) for a in args])
@@ -57,7 +60,7 @@ def _one_line_error(capsys, out_dir, *args, words=()):
 
 
 def _held_commands(bag, tau):
-    """The voltage in force on the time-step grid, from the bag's messages."""
+    """Return the voltage in force on the time-step grid, from the bag's messages."""
     store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
     times, values = [], []
     with rosbag2.Reader(bag) as reader:
@@ -80,16 +83,16 @@ def _held_commands(bag, tau):
 def test_excite_writes_the_scenario_and_a_bag_of_the_same_input(tmp_path, capsys, kind, topic):
     out = tmp_path / 'exc'
     ns = [] if kind == 'joint_commands' else ['--namespace', 'xy']
-    code, _, err = _run(capsys, 'excite', '--out', out, '--duration', 6, '--seed', 2,
+    code, _, err = _run(capsys, 'excite', '--out', out, '--duration', DURATION, '--seed', 2,
                         '--command', kind, *ns, '-q')
     assert code == 0, err
     assert sorted(os.listdir(out)) == ['bag', 'excitation.csv', 'scenario.yaml']
     p = CoreXYParams()
-    expected = design_excitation(p, 6.0, 2)
+    expected = design_excitation(p, DURATION, 2)
     table = np.loadtxt(out / 'excitation.csv', delimiter=',', skiprows=1)
     assert np.array_equal(table[:, 1:], expected)
     scen = scenario.load(str(out / 'scenario.yaml'))
-    assert scen.duration == pytest.approx(6.0) and scen.params == p
+    assert scen.duration == pytest.approx(DURATION) and scen.params == p
     assert np.array_equal(scen.signal.sample(table[:, 0]), expected)
     name, grid, values = _held_commands(str(out / 'bag'), p.time_step)
     assert name == topic
@@ -111,14 +114,14 @@ def test_excite_bad_input_writes_nothing(tmp_path, capsys):
 
 @pytest.fixture(scope='module')
 def recording(tmp_path_factory):
-    """A noise-free offline run of a short excitation on a machine with another back-EMF."""
+    """Run a short excitation noise-free offline on a machine with another back-EMF."""
     tmp = tmp_path_factory.mktemp('rec')
     p = CoreXYParams(back_emf_constant=0.036)
-    volts = design_excitation(CoreXYParams(), 6.0, 1)
+    volts = design_excitation(CoreXYParams(), DURATION, 1)
     t = p.time_step * np.arange(len(volts))
     (tmp / 'in.csv').write_text('t,v1,v2\n' + '\n'.join(
         f'{a:.17g},{b:.17g},{c:.17g}' for a, (b, c) in zip(t, volts)) + '\n')
-    scen = scenario.from_dict({'duration': 6.0, 'parameters': {'back_emf_constant': 0.036},
+    scen = scenario.from_dict({'duration': DURATION, 'parameters': {'back_emf_constant': 0.036},
                                'input': {'csv': 'in.csv'}}, base_dir=str(tmp))
     from corexy_sim.offline.output import run_to_folder
     run_to_folder(scen, str(tmp / 'run'), bag=True)
