@@ -48,6 +48,9 @@ setup(
         # corexy-sim sweep: Dask for the tasks, pyarrow for the Parquet results (the spec
         # is YAML, the heatmaps matplotlib, the chunks the compiled batch).
         'sweep': ['dask[distributed]', 'pyarrow', 'pyyaml', 'matplotlib', 'numba>=0.59'],
+        # Identification (corexy-sim identify / excite): least squares, bags, the compiled
+        # device for the many simulations of a fit.
+        'identify': ['scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib', 'numba>=0.59'],
         'test': ['pytest', 'hypothesis', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib',
                  'dask[distributed]', 'pyarrow', 'numba>=0.59',
                  'flake8', 'flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',

@@ -22,11 +22,13 @@ revolution (a CoreXY's position comes from its motor encoders, so the collar
 pose is computed back from the quantized angles, Eqs. 11-12), then zero-mean
 Gaussian noise from a generator the caller seeds is added to position,
 velocity and current.  Every other field is the device's own.
+:class:`ColumnSensor` applies the same model to a run's rows, a chunk of
+columns at a time (the offline runner's ``measurement:``).
 """
 
 from dataclasses import dataclass, field, fields
 import math
-from typing import Any, Optional
+from typing import Any, Dict, Optional
 
 from corexy_sim.errors import SettingError
 import numpy as np
@@ -130,3 +132,74 @@ class MeasuredState:
     def __getattr__(self, name: str) -> Any:
         # Everything not measured (time, flags, bounds, applied voltages) is the device's.
         return getattr(self._device, name)
+
+
+class ColumnSensor:
+    """
+    The sensor model applied to a run's rows, a chunk of columns at a time.
+
+    The same model as :class:`MeasuredState` (angles quantized, the collar from
+    them by Eqs. 11-12, then Gaussian noise on position, velocity and current),
+    vectorized over the rows of a chunk; the noise comes from one generator
+    seeded with ``params.noise_seed``, so a run is reproducible whatever its
+    chunk size (the draws are made per column, so the noise sequence differs
+    from the node's step-by-step one for the same seed).
+
+    :param params: the sensor model
+    :param pulley_radius: r [m]
+    :param torque_constant: Kt [N m / A], for the motor torque columns
+    """
+
+    def __init__(self, params: MeasurementParams, pulley_radius: float,
+                 torque_constant: float):
+        self.params = params
+        self.r, self.kt = float(pulley_radius), float(torque_constant)
+        self._rng = np.random.default_rng(params.noise_seed)
+
+    def __call__(self, cols: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
+        """
+        Return the chunk as measured: a new dict, the input arrays untouched.
+
+        :param cols: {name: array (n,)} with ``x``, ``y``, ``i1``, ``i2`` and the
+            velocity as ``vx``, ``vy`` and/or ``dx``, ``dy`` [SI]; ``theta_1``,
+            ``theta_2``, ``omega_*`` and ``motor_torque_*`` are replaced where present
+            (the angles are computed from x, y where absent)
+        """
+        p, r = self.params, self.r
+        out = dict(cols)
+        x, y = np.asarray(cols['x'], dtype=float), np.asarray(cols['y'], dtype=float)
+        n = len(x)
+        if 'theta_1' in cols:
+            th1 = np.asarray(cols['theta_1'], dtype=float)
+            th2 = np.asarray(cols['theta_2'], dtype=float)
+        else:
+            th1, th2 = (x + y) / r, (x - y) / r
+        if p.encoder_counts:
+            step = 2.0 * math.pi / p.encoder_counts
+            th1, th2 = np.floor(th1 / step) * step, np.floor(th2 / step) * step
+        x, y = r * (th1 + th2) / 2.0, r * (th1 - th2) / 2.0
+        vel = 'vx' if 'vx' in cols else 'dx'
+        dx = np.asarray(cols[vel], dtype=float)
+        dy = np.asarray(cols[vel.replace('x', 'y')], dtype=float)
+        i1, i2 = np.asarray(cols['i1'], dtype=float), np.asarray(cols['i2'], dtype=float)
+        normal = self._rng.normal
+        if p.position_noise:
+            x = x + normal(0.0, p.position_noise, n)
+            y = y + normal(0.0, p.position_noise, n)
+        if p.velocity_noise:
+            dx = dx + normal(0.0, p.velocity_noise, n)
+            dy = dy + normal(0.0, p.velocity_noise, n)
+        if p.current_noise:
+            i1 = i1 + normal(0.0, p.current_noise, n)
+            i2 = i2 + normal(0.0, p.current_noise, n)
+        out['x'], out['y'], out['i1'], out['i2'] = x, y, i1, i2
+        for a, b in (('vx', 'vy'), ('dx', 'dy')):
+            if a in cols:
+                out[a], out[b] = dx, dy
+        if 'theta_1' in cols:
+            out['theta_1'], out['theta_2'] = th1, th2
+        if 'omega_1' in cols:
+            out['omega_1'], out['omega_2'] = (dx + dy) / r, (dx - dy) / r
+        if 'motor_torque_1' in cols:
+            out['motor_torque_1'], out['motor_torque_2'] = self.kt * i1, self.kt * i2
+        return out

@@ -103,7 +103,7 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
                 sinks.insert(0, csv_sink)
                 chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
-                       progress=progress, chunk=chunk)
+                       progress=progress, chunk=chunk, measurement=scen.measurement)
         except BaseException:
             if recorder is not None:
                 recorder.close()

@@ -38,6 +38,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from corexy_sim.device import CoreXYDevice, DeviceState
 from corexy_sim.errors import CoreXYError, InputError
+from corexy_sim.model.measurement import ColumnSensor, MeasurementParams
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, STUCK_U, STUCK_W,
                                 STUCK_X, STUCK_Y)
@@ -250,7 +251,7 @@ def step_count(duration: float, time_step: float) -> int:
 
 def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequence[Sink] = (),
            progress: Optional[Progress] = None, observers: Sequence[Observer] = (),
-           chunk: int = 5000) -> int:
+           chunk: int = 5000, measurement: Optional[MeasurementParams] = None) -> int:
     """
     Step ``device`` through ``signal`` for ``duration`` seconds, handing rows to ``sinks``.
 
@@ -270,6 +271,10 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
     :param observers: each called with the device after every step (this makes
         the run step by step)
     :param chunk: steps per chunk
+    :param measurement: a sensor model: the sinks get the measured rows
+        (:class:`~corexy_sim.model.measurement.ColumnSensor`: quantized angles,
+        noisy position, velocity and current; the applied voltages and the
+        dead-zone status stay exact); None or ideal: the exact rows
     :returns: the number of steps run
     :raises RunError: if the signal gives a non-finite voltage, or a step would
         leave a non-finite state (the sinks have the chunks before it)
@@ -280,6 +285,11 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
     observers = tuple(observers)
     states = any(getattr(sink, 'needs_states', False) for sink in sinks)
     compiled = n >= COMPILED_MIN_STEPS
+    # The one place the sensor model enters: every sink sees the measured chunk.
+    sensor = None
+    if measurement is not None and not measurement.ideal:
+        sensor = ColumnSensor(measurement, device.params.pulley_radius,
+                              device.params.torque_constant)
     chunk = max(1, int(chunk))
     done = 0
     while done < n:
@@ -288,6 +298,8 @@ def stream(device: CoreXYDevice, signal: Signal, duration: float, sinks: Sequenc
         volts = _sample(signal, times)
         cols = step_chunk(device, volts, states=states, observers=observers, times=times,
                           compiled=compiled)
+        if sensor is not None:
+            cols = sensor(cols)
         for sink in sinks:
             sink(done, cols)
         done = end
