@@ -287,7 +287,14 @@ def _noise_level(q: np.ndarray) -> float:
     # The third difference of a smooth motion sampled at 1 kHz is tiny next to white
     # noise's (std sigma sqrt(20)); its median absolute value is robust to the kinks.
     d3 = np.diff(q, n=3, axis=0)
-    return float(1.4826 * np.median(np.abs(d3)) / math.sqrt(20.0))
+    sigma = float(1.4826 * np.median(np.abs(d3)) / math.sqrt(20.0))
+    # A clean simulated recording still shows its jerk there (about 1e-9 m at 1 kHz):
+    # below 0.1 um the positions are taken as exact, so rests are exact constancy.
+    return sigma if sigma > _EXACT_BELOW else 0.0
+
+
+#: Position noise [m] below which a recording is treated as exact (see _noise_level).
+_EXACT_BELOW = 1e-7
 
 
 def _velocity(qg: np.ndarray, step: float, window: int) -> np.ndarray:
@@ -316,28 +323,52 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
         vel = _velocity(qg, T, window)
         speed = np.abs(vel @ _DIRS.T)                     # (n, 4) group rates
         thresh = max(1e-6, 30.0 * noise / (T * window ** 1.5))
-        sliding = (speed > thresh).all(axis=1)
+        moving = speed > thresh                             # (n, 4) per group
         signs = np.sign(vel @ _DIRS.T)
         f = gain * np.stack([pr.grid_v[:, 0] + pr.grid_v[:, 1],
                              pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)[:pr.n_fit_grid]
+        rate = np.abs(np.diff(qg, axis=0) @ _DIRS.T)        # (n - 1, 4) per step
+        still = rate <= 1e-12 + 8.0 * noise
         half = window // 2
+        # The velocity fit is biased next to a voltage step (the acceleration jumps):
+        # window ends keep half a filter window away from every change of the input.
+        change = np.concatenate([[0], np.cumsum(np.any(np.diff(f, axis=0) != 0.0, axis=1))])
         for k in range(half, len(qg) - h - half - 1, h // 2):
             seg = slice(k, k + h + 1)
-            if not sliding[seg].all():
+            if change[min(k + h + half, len(change) - 1)] != change[max(k - half, 0)]:
                 continue
-            s = signs[k]
-            if not (signs[seg] == s).all():
+            slides = moving[seg].all(axis=0)
+            stuck = still[k:k + h].all(axis=0)
+            if slides.all():
+                held = None
+            elif stuck.sum() == 1 and slides[~stuck].all():
+                held = int(np.argmax(stuck))     # one group stuck: the collar on its line
+            else:
                 continue
+            s = signs[k].copy()
+            free_groups = slides if held is None else ~stuck
+            if not (signs[seg][:, free_groups] == s[free_groups]).all():
+                continue
+            if held is not None:
+                s[held] = 0.0                    # its force is the unknown holding force
             dv = vel[k + h] - vel[k]
             dq = qg[k + h] - qg[k]
             impulse = f[k:k + h].sum(axis=0) * T
             dur = h * T
             # x row: M_11 dv_x + |C| dq_x + dur (k_x s_x + k_u s_u + k_w s_w) = impulse_x
-            rows.append([dv[0], 0.0, dq[0], dur * s[0], 0.0, dur * s[2], dur * s[3]])
-            rhs.append(impulse[0])
-            rows.append([0.0, dv[1], dq[1], 0.0, dur * s[1], dur * s[2], -dur * s[3]])
-            rhs.append(impulse[1])
-            counts += 1
+            xrow = np.array([dv[0], 0.0, dq[0], dur * s[0], 0.0, dur * s[2], dur * s[3]])
+            yrow = np.array([0.0, dv[1], dq[1], 0.0, dur * s[1], dur * s[2], -dur * s[3]])
+            if held is None:
+                rows += [xrow, yrow]
+                rhs += [impulse[0], impulse[1]]
+                counts += 1
+            else:
+                # Along the line (perpendicular to the stuck group's direction) the
+                # holding force does no work: the projected equation is exact.
+                e = _NORMALS[held] / np.linalg.norm(_NORMALS[held])
+                rows.append(e[0] * xrow + e[1] * yrow)
+                rhs.append(float(e @ impulse))
+                counts += free_groups
     a = np.array(rows).reshape(-1, 7)
     b = np.array(rhs)
     # A weak pull to the prior (relative 1e-3 of the data's weight per row) keeps a
@@ -568,15 +599,22 @@ def _fit_smooth(problem: _Problem, values: Dict[str, float], names: List[str],
         trial.update({n: float(v) for n, v in zip(names, z * scale)})
         return problem.residuals(trial)
 
-    lower = np.zeros(len(names))
-    res = optimize.least_squares(fun, np.maximum(z0, 1e-9), jac='2-point', bounds=(lower, np.inf),
-                                 method='trf', x_scale='jac', diff_step=1e-7, ftol=1e-12,
-                                 # A stretch whose breakaway falls a step off (a static
-                                 # coefficient still inside its bracket) is an outlier:
-                                 # a robust loss keeps it from biasing the rest.
-                                 loss='cauchy', f_scale=max(3.0 * problem.noise, 1e-7),
-                                 xtol=1e-12, gtol=1e-12,
-                                 max_nfev=max(3, max_sims // (len(names) + 1)))
+    # Bounded away from 0 by a thousandth of the prior: at 0 a finite-difference
+    # step would not move the simulation, and the parameter would stay there.
+    lower = np.full(len(names), 1e-3)
+    z = np.maximum(z0, 2e-3)
+    budget = max(3, max_sims // (len(names) + 1))
+    # A stretch whose breakaway falls a step off (a static coefficient still inside its
+    # bracket) is an outlier: a robust loss keeps it from biasing the rest.  Far from
+    # the optimum everything would be an outlier, so the loss's scale comes down in
+    # two passes: 0.1 mm first, then the noise level.
+    for loss, f_scale, share in (('soft_l1', 1e-4, 0.4), ('cauchy',
+                                                          max(3.0 * problem.noise, 1e-7), 0.6)):
+        res = optimize.least_squares(fun, z, jac='2-point', bounds=(lower, np.inf),
+                                     method='trf', x_scale='jac', diff_step=1e-7, ftol=1e-12,
+                                     xtol=1e-12, gtol=1e-12, loss=loss, f_scale=f_scale,
+                                     max_nfev=max(3, int(share * budget)))
+        z = res.x
     out = dict(base)
     out.update({n: float(v) for n, v in zip(names, res.x * scale)})
     progress(f'output error: cost {2 * res.cost:.6g} m^2 after {res.nfev} evaluations')
@@ -736,7 +774,11 @@ def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray
     res = optimize.least_squares(fun, x0, bounds=(np.zeros(len(free)), np.inf), method='trf',
                                  xtol=1e-14, ftol=1e-14, gtol=1e-14)
     d = prior.to_dict()
-    d.update({n: float(v) for n, v in zip(free, res.x * space.scale)})
+    # A value driven to its bound (a small share of a combination that the others'
+    # errors swallow) would start the output error where its derivative vanishes:
+    # start it at the prior instead.
+    z = np.where(res.x < 0.02, 1.0, res.x)
+    d.update({n: float(v) for n, v in zip(free, z * space.scale)})
     for n in free:
         _relax_pairs(d, n)
     return {n: d[n] for n in free}

@@ -1,0 +1,151 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Identification: wall time and accuracy over random hidden parameter sets (issue 17).
+
+For each case a hidden parameter set is drawn (inertias 0.5x-2x, friction
+coefficients 0.3x-3x of Table 1, tensions 0.5-3 N, static >= kinetic), the
+shipped excitation (``design_excitation`` from Table 1) is simulated with it,
+optionally through the sensor model (4096-count encoder, 20 um position noise),
+and :func:`corexy_sim.identify.fit.identify` fits it from the Table 1 prior.
+Prints per case the relative errors, whether each 95 % interval covers the
+truth, and the wall time; then a summary (JSON with ``--json``).  The baseline
+measured in the same run is one free-running simulation of the recording
+(``CoreXYDevice.run``), so the wall time is also given as a multiple of it.
+
+Usage: ``python3 bench/identify_fit.py [--cases N] [--duration S] [--noise] [--json F]``
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import bench_util  # noqa: F401  (puts the working tree first on sys.path)
+from bench_util import machine, machine_line
+from corexy_sim.device import CoreXYDevice
+from corexy_sim.identify.excitation import design_excitation
+from corexy_sim.identify.fit import DEFAULT_FREE, identify
+from corexy_sim.identify.recording import Recording
+from corexy_sim.model.measurement import MeasurementParams, quantize_angle
+from corexy_sim.model.params import CoreXYParams
+import numpy as np
+
+
+def hidden_set(rng: np.random.Generator) -> CoreXYParams:
+    """Draw a hidden parameter set in the issue's ranges."""
+    p = CoreXYParams()
+    d = {'rotor_inertia': p.rotor_inertia * rng.uniform(0.5, 2.0),
+         'pulley_inertia': p.pulley_inertia * rng.uniform(0.5, 2.0),
+         'back_emf_constant': p.back_emf_constant * rng.uniform(0.5, 2.0),
+         'belt_tension_1': rng.uniform(0.5, 3.0), 'belt_tension_2': rng.uniform(0.5, 3.0)}
+    for part in ('belt_1', 'belt_2', 'rail_x', 'rail_y'):
+        a, b = (0.4 * rng.uniform(0.3, 3.0), 0.2 * rng.uniform(0.3, 3.0))
+        d[f'mu_{part}_static'], d[f'mu_{part}_kinetic'] = max(a, b), min(a, b)
+    return p.replace(**d)
+
+
+def record(truth: CoreXYParams, volts: np.ndarray, noise: bool, seed: int) -> Recording:
+    """Simulate the excitation with the hidden set; through the sensor model if asked."""
+    dev = CoreXYDevice(truth)
+    traj = dev.run(volts)
+    th1 = np.concatenate([[0.0], traj.theta_1])
+    th2 = np.concatenate([[0.0], traj.theta_2])
+    x = np.concatenate([[0.0], traj.x])
+    y = np.concatenate([[0.0], traj.y])
+    t = np.arange(len(volts) + 1) * truth.time_step
+    v = np.vstack([volts, volts[-1:]])
+    if not noise:
+        return Recording('hidden', t, v[:, 0], v[:, 1], x=x, y=y)
+    # The node's sensor model (corexy_sim.model.measurement): quantized angles, the
+    # collar from them, then Gaussian position noise.
+    sensor = MeasurementParams(encoder_counts=4096, position_noise=20e-6, noise_seed=seed)
+    rng = np.random.default_rng(seed)
+    q1 = np.array([quantize_angle(a, sensor.encoder_counts) for a in th1])
+    q2 = np.array([quantize_angle(a, sensor.encoder_counts) for a in th2])
+    r = truth.pulley_radius
+    xm = r * (q1 + q2) / 2.0 + sensor.position_noise * rng.standard_normal(len(t))
+    ym = r * (q1 - q2) / 2.0 + sensor.position_noise * rng.standard_normal(len(t))
+    return Recording('hidden+sensor', t, v[:, 0], v[:, 1], x=xm, y=ym)
+
+
+def main() -> int:
+    """Run the benchmark; print the table and the summary."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument('--cases', type=int, default=3)
+    ap.add_argument('--duration', type=float, default=60.0)
+    ap.add_argument('--noise', action='store_true')
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--json')
+    args = ap.parse_args()
+    m = machine()
+    print(machine_line(m))
+    prior = CoreXYParams()
+    volts = design_excitation(prior, args.duration, 1)
+    rng = np.random.default_rng(args.seed)
+    rows = []
+    for case in range(args.cases):
+        truth = hidden_set(rng)
+        rec = record(truth, volts, args.noise, args.seed * 1000 + case)
+        t0 = time.perf_counter()
+        CoreXYDevice(truth).run(volts)
+        baseline = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = identify([rec], prior)
+        wall = time.perf_counter() - t0
+        row = {'case': case, 'wall_s': wall, 'baseline_sim_s': baseline,
+               'load': list(__import__('os').getloadavg()), 'errors': {}, 'covered': {},
+               'warnings': len(res.warnings), 'fit_percent': res.fit_percent[0]}
+        for name in DEFAULT_FREE:
+            true = getattr(truth, name)
+            est = res.estimates[name]
+            lo, hi = res.ci95[name]
+            row['errors'][name] = (est - true) / true
+            row['covered'][name] = bool(lo <= true <= hi)
+        rows.append(row)
+        worst_smooth = max(abs(e) for n, e in row['errors'].items() if 'static' not in n)
+        worst_static = max(abs(e) for n, e in row['errors'].items() if 'static' in n)
+        cover = sum(row['covered'].values())
+        print(f'case {case}: {wall:6.1f} s ({wall / baseline:.0f}x one simulation), worst '
+              f'relative error smooth {worst_smooth:.2e}, static {worst_static:.2e}, '
+              f'{cover}/{len(DEFAULT_FREE)} intervals cover, {row["warnings"]} warnings',
+              flush=True)
+    covered = [c for r in rows for c in r['covered'].values()]
+    summary = {
+        'machine': m, 'duration_s': args.duration, 'noise': args.noise, 'cases': args.cases,
+        'wall_s_max': max(r['wall_s'] for r in rows),
+        'wall_s_median': float(np.median([r['wall_s'] for r in rows])),
+        'smooth_error_max': max(abs(e) for r in rows for n, e in r['errors'].items()
+                                if 'static' not in n),
+        'static_error_median': float(np.median([abs(e) for r in rows
+                                                for n, e in r['errors'].items()
+                                                if 'static' in n])),
+        'static_error_max': max(abs(e) for r in rows for n, e in r['errors'].items()
+                                if 'static' in n),
+        'coverage': sum(covered) / len(covered),
+        'rows': rows,
+    }
+    print(json.dumps({k: v for k, v in summary.items() if k not in ('rows', 'machine')},
+                     indent=1))
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as f:
+            json.dump(summary, f, indent=1, default=lambda o: None if isinstance(o, float)
+                      and not math.isfinite(o) else o)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
