@@ -25,7 +25,8 @@ truth, and the wall time; then a summary (JSON with ``--json``).  The baseline
 measured in the same run is one free-running simulation of the recording
 (``CoreXYDevice.run``), so the wall time is also given as a multiple of it.
 
-Usage: ``python3 bench/identify_fit.py [--cases N] [--duration S] [--noise] [--json F]``
+Usage: ``python3 bench/identify_fit.py [--cases N] [--duration S] [--noise]
+[--ranges issue|design] [--json F]``
 """
 
 import argparse
@@ -45,15 +46,22 @@ from corexy_sim.model.params import CoreXYParams
 import numpy as np
 
 
-def hidden_set(rng: np.random.Generator) -> CoreXYParams:
-    """Draw a hidden parameter set in the issue's ranges."""
+#: Ranges of the hidden sets: the issue's, and the band the shipped excitation is
+#: designed for (its ramps span 0.4x-2.5x of the prior's dead zone; tensions as the prior).
+RANGES = {'issue': {'friction': (0.3, 3.0), 'tension': (0.5, 3.0)},
+          'design': {'friction': (0.6, 1.6), 'tension': (1.0, 1.0)}}
+
+
+def hidden_set(rng: np.random.Generator, ranges: str = 'issue') -> CoreXYParams:
+    """Draw a hidden parameter set (inertias 0.5x-2x, friction and tensions per ranges)."""
     p = CoreXYParams()
+    fr, te = RANGES[ranges]['friction'], RANGES[ranges]['tension']
     d = {'rotor_inertia': p.rotor_inertia * rng.uniform(0.5, 2.0),
          'pulley_inertia': p.pulley_inertia * rng.uniform(0.5, 2.0),
          'back_emf_constant': p.back_emf_constant * rng.uniform(0.5, 2.0),
-         'belt_tension_1': rng.uniform(0.5, 3.0), 'belt_tension_2': rng.uniform(0.5, 3.0)}
+         'belt_tension_1': rng.uniform(*te), 'belt_tension_2': rng.uniform(*te)}
     for part in ('belt_1', 'belt_2', 'rail_x', 'rail_y'):
-        a, b = (0.4 * rng.uniform(0.3, 3.0), 0.2 * rng.uniform(0.3, 3.0))
+        a, b = (0.4 * rng.uniform(*fr), 0.2 * rng.uniform(*fr))
         d[f'mu_{part}_static'], d[f'mu_{part}_kinetic'] = max(a, b), min(a, b)
     return p.replace(**d)
 
@@ -89,6 +97,7 @@ def main() -> int:
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--noise', action='store_true')
     ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--ranges', choices=sorted(RANGES), default='issue')
     ap.add_argument('--json')
     args = ap.parse_args()
     m = machine()
@@ -98,7 +107,7 @@ def main() -> int:
     rng = np.random.default_rng(args.seed)
     rows = []
     for case in range(args.cases):
-        truth = hidden_set(rng)
+        truth = hidden_set(rng, args.ranges)
         rec = record(truth, volts, args.noise, args.seed * 1000 + case)
         t0 = time.perf_counter()
         CoreXYDevice(truth).run(volts)
@@ -125,7 +134,8 @@ def main() -> int:
               flush=True)
     covered = [c for r in rows for c in r['covered'].values()]
     summary = {
-        'machine': m, 'duration_s': args.duration, 'noise': args.noise, 'cases': args.cases,
+        'machine': m, 'duration_s': args.duration, 'ranges': args.ranges, 'noise': args.noise,
+        'cases': args.cases,
         'wall_s_max': max(r['wall_s'] for r in rows),
         'wall_s_median': float(np.median([r['wall_s'] for r in rows])),
         'smooth_error_max': max(abs(e) for r in rows for n, e in r['errors'].items()

@@ -17,5 +17,9 @@
 Identification: fit the model's parameters to recorded runs of a machine.
 
 :mod:`~corexy_sim.identify.recording` holds what a recording is once read (one
-layout for rosbag2 folders and CSV files alike).
+layout for rosbag2 folders and CSV files alike); :mod:`~corexy_sim.identify.fit`
+fits (:func:`~corexy_sim.identify.fit.identify`), after
+:mod:`~corexy_sim.identify.structure` has checked that the free set is
+identifiable; :mod:`~corexy_sim.identify.excitation` designs the input to record
+and :mod:`~corexy_sim.identify.report` writes the results.
 """
