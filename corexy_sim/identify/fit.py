@@ -674,15 +674,29 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
 
     # Transport delay: whole steps, chosen by the equation error's residual.
     if delay == 'auto':
-        best = None
-        for d in range(0, int(round(0.1 / step)) + 1):
-            for pr in preps:
-                pr.voltages(d)
-            theta, _ = _equation_error(preps, gain, prior_combo[:7], noise)
-            r = _eq_residual(preps, gain, theta, noise)
-            if best is None or r < best[0]:
-                best = (r, d)
-        delay_steps = best[1]
+        # Candidates on a coarse ladder, then the neighbours of the best: each judged by
+        # the output error of the data-only start (stages 1 and 2) at that delay.
+        cache: Dict[int, float] = {}
+
+        def judge(d: int) -> float:
+            if d not in cache:
+                for pr in preps:
+                    pr.voltages(d)
+                th, cn = _equation_error(preps, gain, prior_combo[:7], noise)
+                lo_, up_ = _brackets(preps, gain, noise)
+                start = _start_from_combinations(space, th, lo_, up_, cn, gain)
+                r = _Problem(preps, space, step, noise).residuals(start)
+                cache[d] = float(r @ r)
+            return cache[d]
+
+        top = int(round(0.1 / step))
+        ladder = sorted({min(top, int(round(x))) for x in
+                         [0, 1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 100] if x <= top})
+        best_d = min(ladder, key=judge)
+        for d in range(max(best_d - 6, 0), min(best_d + 7, top + 1)):
+            judge(d)
+        delay_steps = min(cache, key=cache.get)
+        say(f'transport delay: {delay_steps} steps ({delay_steps * step * 1e3:.4g} ms)')
     else:
         delay_steps = int(round(float(delay) / step))
     for pr in preps:
@@ -709,26 +723,6 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
     static_ci = _static_intervals(problem, values, statics, rows, bounds)
     return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
                    lower, upper, delay_steps * step, time.perf_counter() - clock, say)
-
-
-def _eq_residual(preps, gain, theta, noise) -> float:
-    # The equation error's mean squared residual for given theta (the delay search).
-    total, n = 0.0, 0
-    for pr in preps:
-        qg = pr.grid_positions()[:pr.n_fit_grid + 1]
-        vel = _velocity(qg, pr.step, 7 if noise < 1e-9 else 41)
-        acc = np.gradient(vel, pr.step, axis=0)
-        f = gain * np.stack([pr.grid_v[:, 0] + pr.grid_v[:, 1],
-                             pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)[:len(vel)]
-        s = np.sign(vel @ _DIRS.T)
-        moving = (np.abs(vel @ _DIRS.T) > 1e-4).all(axis=1)
-        fx = theta[0] * acc[:, 0] + theta[2] * vel[:, 0] + theta[3] * s[:, 0] + \
-            theta[5] * s[:, 2] + theta[6] * s[:, 3]
-        fy = theta[1] * acc[:, 1] + theta[2] * vel[:, 1] + theta[4] * s[:, 1] + \
-            theta[5] * s[:, 2] - theta[6] * s[:, 3]
-        total += float((((fx - f[:, 0]) ** 2 + (fy - f[:, 1]) ** 2)[moving]).sum())
-        n += int(moving.sum())
-    return total / max(n, 1)
 
 
 def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray,

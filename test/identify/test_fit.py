@@ -131,6 +131,19 @@ def test_a_group_that_never_slid_is_named_in_a_warning():
     assert res.estimates['rotor_inertia'] == pytest.approx(hidden.rotor_inertia, rel=1e-6)
 
 
+def test_a_transport_delay_is_found_with_delay_auto():
+    volts = levels_input(3.0, 3)
+    hidden = CoreXYParams(rotor_inertia=0.0015, mu_belt_1_kinetic=0.25)
+    # The machine answers 3 steps late: the recording holds the commands as sent.
+    late = simulate(hidden, np.vstack([np.zeros((3, 2)), volts[:-3]]))
+    sent = np.vstack([volts, volts[-1:]])
+    rec = Recording('late', late.t, sent[:, 0], sent[:, 1], x=late.x, y=late.y)
+    res = identify([rec], CoreXYParams(), free=['rotor_inertia', 'mu_belt_1_kinetic'],
+                   delay='auto')
+    assert res.delay == pytest.approx(0.003, abs=1e-9)
+    assert res.estimates['rotor_inertia'] == pytest.approx(0.0015, rel=1e-6)
+
+
 def _rec(**changes):
     n = 1500
     t = np.arange(n) * 1e-3
