@@ -91,8 +91,9 @@ def test_the_batch_check_sees_one_field_of_one_device_differ(name):
         singles[1].step(-2.0, 3.0)
     compared = assert_batch_equals_singles(batch, singles)
     assert {'t', 'step_count', 'i1', 'i2', 'flags'} <= set(compared)
-    values = getattr(batch, name).copy()
-    values[1] = not values[1] if values.dtype == bool else np.nextafter(values[1], np.inf)
-    setattr(batch, name, values)
+    # The batch's state is read-only, so the single device is the one that differs.
+    value = getattr(singles[1], name)
+    setattr(singles[1], name, (not value) if isinstance(value, (bool, np.bool_))
+            else float(np.nextafter(value, np.inf)))
     with pytest.raises(AssertionError, match=name):
         assert_batch_equals_singles(batch, singles)
