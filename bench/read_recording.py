@@ -32,7 +32,8 @@ import time
 
 from bench_util import machine, machine_line
 from corexy_sim.identify import readers
-from corexy_sim.offline import output, scenario
+from corexy_sim.offline import scenario
+from corexy_sim.offline.run_to_folder import run_to_folder
 
 
 def _time(fn, repeat: int = 2) -> float:
@@ -54,7 +55,7 @@ def main() -> None:
         scen = scenario.from_dict({
             'duration': args.seconds, 'input': {'circle': {'amplitude': 3.0, 'frequency': 0.5}},
             'measurement': {'encoder_counts': 4096, 'position_noise': 2.0e-5}})
-        output.run_to_folder(scen, os.path.join(work, 'run'), bag=True)
+        run_to_folder(scen, os.path.join(work, 'run'), bag=True)
         bag = os.path.join(work, 'run', 'bag')
         csv = os.path.join(work, 'run', 'trajectory.csv')
         fast = _time(lambda: readers.read_recording(bag))

@@ -123,7 +123,7 @@ def recording(tmp_path_factory):
         f'{a:.17g},{b:.17g},{c:.17g}' for a, (b, c) in zip(t, volts)) + '\n')
     scen = scenario.from_dict({'duration': DURATION, 'parameters': {'back_emf_constant': 0.036},
                                'input': {'csv': 'in.csv'}}, base_dir=str(tmp))
-    from corexy_sim.offline.output import run_to_folder
+    from corexy_sim.offline.run_to_folder import run_to_folder
     run_to_folder(scen, str(tmp / 'run'), bag=True)
     prior = tmp / 'prior.yaml'
     prior.write_text('/**:\n  ros__parameters:\n    back_emf_constant: 0.03\n'

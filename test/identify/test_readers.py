@@ -27,7 +27,8 @@ import os
 from corexy_sim.errors import InputError
 from corexy_sim.identify.readers import read_recording, read_recordings, Topics
 from corexy_sim.model.measurement import MeasurementParams
-from corexy_sim.offline import output, scenario
+from corexy_sim.offline import scenario
+from corexy_sim.offline.run_to_folder import run_to_folder
 import numpy as np
 import pytest
 
@@ -117,7 +118,7 @@ def noisy_run(tmp_path_factory):
     data = {'duration': 2.0, 'input': {'circle': {'amplitude': 3.0, 'frequency': 0.5}},
             'measurement': {'encoder_counts': 4096, 'position_noise': 2.0e-5, 'noise_seed': 5}}
     scen = scenario.from_dict(data)
-    output.run_to_folder(scen, str(tmp / 'out'), bag=True)
+    run_to_folder(scen, str(tmp / 'out'), bag=True)
     return scen, tmp / 'out'
 
 
@@ -161,7 +162,7 @@ def test_the_measurement_section_reaches_the_bag_and_the_csv(noisy_run):
 def test_the_measured_angles_are_the_exact_ones_floored_to_a_count(noisy_run):
     scen, out = noisy_run
     exact = scenario.from_dict({'duration': 2.0, 'input': scen.input_spec})
-    output.run_to_folder(exact, str(out.parent / 'exact'), bag=True)
+    run_to_folder(exact, str(out.parent / 'exact'), bag=True)
     ideal = read_recording(str(out.parent / 'exact' / 'bag'))
     rec = read_recording(str(out / 'bag'))
     count = 2.0 * math.pi / 4096

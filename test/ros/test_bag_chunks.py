@@ -28,7 +28,7 @@ import csv
 import math
 import struct
 
-from corexy_sim.offline import bag, output, runner, scenario
+from corexy_sim.offline import bag, run_to_folder as folder, runner, scenario
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
 from corexy_sim.ros.messages import MessageSet, rosbags_backend, stamp_ns
 from corexy_sim.ros.topics import PER_STEP
@@ -71,12 +71,12 @@ def test_bag_and_csv_of_a_chunked_run_equal_the_step_loop(tmp_path, monkeypatch,
     # compiled: device.run and the compiled CSV formatter, as for a long run.
     least = 0 if compiled else 10 ** 9
     monkeypatch.setattr(runner, 'COMPILED_MIN_STEPS', least)
-    monkeypatch.setattr(output, 'COMPILED_MIN_STEPS', least)
+    monkeypatch.setattr(folder, 'COMPILED_MIN_STEPS', least)
     scen = scenario.from_dict({'duration': STEPS * 1e-3, 'solver': 'zoh',
                                'input': {'constant': {'v1': 1.0, 'v2': 0.0}}})
     scen.signal = volts
     out = tmp_path / 'out'
-    result = output.run_to_folder(scen, str(out), bag=True, chunk=chunk)
+    result = folder.run_to_folder(scen, str(out), bag=True, chunk=chunk)
     assert result.steps == STEPS
     ref = scen.device()
     states = []
