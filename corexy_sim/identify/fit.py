@@ -1050,6 +1050,11 @@ def _static_intervals(problem: _Problem, values: Dict[str, float], statics: List
     return out
 
 
+#: The static coefficient whose breakaway each group's holding facet shows (x, y, u, w).
+STATIC_BY_GROUP = ('mu_rail_x_static', 'mu_rail_y_static', 'mu_belt_1_static',
+                   'mu_belt_2_static')
+#: Relative half-width of a static coefficient's 95 % interval beyond which it is named.
+STATIC_PRECISION = 0.02
 _BREAKAWAY_HINT = {
     'x': 'a slow ramp of v1 - v2 from rest (push along y, the x group holding)',
     'y': 'a slow ramp of v1 + v2 from rest (push along x, the y group holding)',
@@ -1115,6 +1120,18 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
                             'excite it with ' + '; '.join(
                                 _BREAKAWAY_HINT[g] for g in 'xyuw' if f'facet {g}' in
                                 static_note[n]))
+    # A static coefficient pinned only loosely (its bracket wider than STATIC_PRECISION
+    # either side) is named with the excitation that would pin it, never left as a bare
+    # number: the user cannot tell a 2 % value from a 40 % one otherwise.
+    for g, name in zip('xyuw', STATIC_BY_GROUP):
+        if name in statics and name not in static_note:
+            lo, hi = static_ci[name]
+            value, half = estimates[name], (hi - lo) / 2.0
+            if value > 0.0 and half > STATIC_PRECISION * value:
+                warnings.append(f'{name}: the recording brackets it only to '
+                                f'+-{100.0 * half / value:.1f} % (95 % interval '
+                                f'[{lo:.4g}, {hi:.4g}]); to pin it, add '
+                                f'{_BREAKAWAY_HINT[g]}, slower or longer')
     for g, name in zip('xyuw', ('mu_rail_x_kinetic', 'mu_rail_y_kinetic', 'mu_belt_1_kinetic',
                                 'mu_belt_2_kinetic')):
         if name in smooth and counts['xyuw'.index(g)] == 0:
