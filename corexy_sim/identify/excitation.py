@@ -109,8 +109,8 @@ def design_excitation(params: CoreXYParams, duration: float, seed: int) -> np.nd
         raise InputError('duration', duration, 'must be a number >= 4 [s]')
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError('seed', seed, 'must be an int >= 0')
-    T = params.time_step
-    n = int(round(duration / T))
+    tau = params.time_step
+    n = int(round(duration / tau))
     rng = np.random.default_rng(seed)
     out = np.zeros((n, 2))
     g = input_gain(params)
@@ -122,7 +122,7 @@ def design_excitation(params: CoreXYParams, duration: float, seed: int) -> np.nd
     patterns = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0), (1.0, 0.5), (0.5, -1.0))
     k = 0
     while k < n_slide:
-        length = min(int(rng.uniform(0.15, 0.4) / T), n_slide - k)
+        length = min(int(rng.uniform(0.15, 0.4) / tau), n_slide - k)
         pat = patterns[rng.integers(len(patterns))]
         # Just beyond the holding set along this push (1.15x-1.8x), so the collar moves
         # at a machine's pace and the kinetic friction is a fair share of the force.
@@ -142,7 +142,7 @@ def design_excitation(params: CoreXYParams, duration: float, seed: int) -> np.nd
             out[k + i] = v
             dev.step(v[0], v[1])
         k += length
-        rest = min(int(rng.uniform(0.1, 0.2) / T), n_slide - k)
+        rest = min(int(rng.uniform(0.1, 0.2) / tau), n_slide - k)
         for i in range(rest):
             dev.step(0.0, 0.0)
         k += rest

@@ -315,19 +315,19 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
     counts = np.zeros(4)
     for pr in preps:
         qg = pr.grid_positions()[:pr.n_fit_grid + 1]
-        T = pr.step
+        tau = pr.step
         window = 7 if noise < 1e-9 else 41
         h = 20
         if len(qg) < max(window, h) + 2:
             continue
-        vel = _velocity(qg, T, window)
-        speed = np.abs(vel @ _DIRS.T)                     # (n, 4) group rates
-        thresh = max(1e-6, 30.0 * noise / (T * window ** 1.5))
+        vel = _velocity(qg, tau, window)
+        speed = np.abs(vel @ _DIRS.T)                   # (n, 4) group rates
+        thresh = max(1e-6, 30.0 * noise / (tau * window ** 1.5))
         moving = speed > thresh                             # (n, 4) per group
         signs = np.sign(vel @ _DIRS.T)
         f = gain * np.stack([pr.grid_v[:, 0] + pr.grid_v[:, 1],
                              pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)[:pr.n_fit_grid]
-        rate = np.abs(np.diff(qg, axis=0) @ _DIRS.T)        # (n - 1, 4) per step
+        rate = np.abs(np.diff(qg, axis=0) @ _DIRS.T)      # (n - 1, 4) per step
         still = rate <= 1e-12 + 8.0 * noise
         half = window // 2
         # The velocity fit is biased next to a voltage step (the acceleration jumps):
@@ -353,8 +353,8 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
                 s[held] = 0.0                    # its force is the unknown holding force
             dv = vel[k + h] - vel[k]
             dq = qg[k + h] - qg[k]
-            impulse = f[k:k + h].sum(axis=0) * T
-            dur = h * T
+            impulse = f[k:k + h].sum(axis=0) * tau
+            dur = h * tau
             # x row: M_11 dv_x + |C| dq_x + dur (k_x s_x + k_u s_u + k_w s_w) = impulse_x
             xrow = np.array([dv[0], 0.0, dq[0], dur * s[0], 0.0, dur * s[2], dur * s[3]])
             yrow = np.array([0.0, dv[1], dq[1], 0.0, dur * s[1], dur * s[2], -dur * s[3]])

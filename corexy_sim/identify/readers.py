@@ -245,13 +245,13 @@ def _read_bag(path: str, topics: Topics) -> Recording:
     def fail(rule: str):
         raise RecordingError(path, rule)
 
-    Reader, ReaderError, store = _rosbags()
+    reader_type, reader_error, store = _rosbags()
     if not os.path.isfile(os.path.join(path, 'metadata.yaml')):
         fail('is a folder without metadata.yaml: not a rosbag2 folder')
     try:
-        with Reader(path) as reader:
+        with reader_type(path) as reader:
             return _from_reader(path, reader, store, topics)
-    except ReaderError as e:
+    except reader_error as e:
         fail(f'cannot be read as a rosbag2: {" ".join(str(e).split())}')
     except (KeyError, ValueError, AssertionError, IndexError, TypeError) as e:
         if isinstance(e, InputError):

@@ -59,13 +59,13 @@ def _tree_hash(path):
 # -- hand-made bags ---------------------------------------------------------------------
 
 def _stamp(ns):
-    Time = STORE.types['builtin_interfaces/msg/Time']
-    return Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9)
+    time_type = STORE.types['builtin_interfaces/msg/Time']
+    return time_type(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9)
 
 
 def _header(ns):
-    Header = STORE.types['std_msgs/msg/Header']
-    return Header(stamp=_stamp(ns), frame_id='')
+    header_type = STORE.types['std_msgs/msg/Header']
+    return header_type(stamp=_stamp(ns), frame_id='')
 
 
 def joint_state(ns, names, position=(), effort=()):
