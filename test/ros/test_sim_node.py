@@ -265,9 +265,16 @@ def test_pause_and_reset(harness):
 def test_reset_time_sets_sim_time_back_to_zero(harness):
     h = harness(reset_time=True)
     assert h.wait_for(lambda: h.sim.device.t > 0.05)
+    before = h.sim.device.t
+    start = time.monotonic()
     response = h.call(Trigger, 'corexy_sim/reset', Trigger.Request())
     assert response.success and 'set back to 0' in response.message
-    assert h.sim.device.t < 0.05
+    # At real_time_factor 1 the clock cannot run ahead of the wall: after the reset the
+    # sim time is at most the wall time since the call (plus one 4 ms tick), however long
+    # a loaded machine took to answer (a fixed 50 ms bound failed at 78 ms once).
+    elapsed = time.monotonic() - start
+    now = h.sim.device.t
+    assert now <= elapsed + 0.005, (now, elapsed, before)
 
 
 def test_publish_clock(harness):
