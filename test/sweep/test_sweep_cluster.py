@@ -160,7 +160,10 @@ def test_ctrl_c_then_resume_gives_the_same_table(cluster, slow_table, tmp_path, 
     assert '--resume' in err
     assert not (cut / 'results.parquet').exists()
     kept = [p for p in (cut / 'parts').iterdir() if p.suffix == '.parquet']
-    assert 0 < len(kept) < 12
+    # Usually some of the 12 chunks are still to do; on an idle machine they may all have
+    # finished before the signal was handled (the merge had not run: no results.parquet).
+    # Either way --resume must give the same table.
+    assert 0 < len(kept) <= 12
     assert main(['sweep', spec, '--out', str(cut), '--scheduler', cluster['address'],
                  '--resume', '--chunk-size', '3', '--no-heatmaps']) == 0
     assert f'{24 - 2 * len(kept)} to run' in capsys.readouterr().err
