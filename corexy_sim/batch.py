@@ -27,13 +27,16 @@ bits, about a hundred times slower.
 """
 
 import numbers
-from typing import Dict, Optional, Sequence, Union
+import types
+from typing import Dict, Mapping, Optional, Sequence, Tuple, Union
 import warnings
 
 from corexy_sim.device import real_array as _real_array, voltage_array
-from corexy_sim.errors import InputError
+from corexy_sim.errors import InputError, ParameterError
+from corexy_sim.model import dynamics
 from corexy_sim.model.dynamics import coefficients
-from corexy_sim.model.params import CoreXYParams
+from corexy_sim.model.friction import article_torque_bounds, group_capacities
+from corexy_sim.model.params import CoreXYParams, invalid_rows, PARAMETER_NAMES
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
                                 group_flags, load_compiled, NO_HISTORY, STUCK_U, STUCK_W,
                                 STUCK_X, STUCK_Y)
@@ -126,6 +129,69 @@ class BatchDevices:
         self.n = len(params)
         self.solver = solver
         self.reset(x, y)
+
+    @classmethod
+    def from_columns(cls, columns: Mapping[str, np.ndarray], n: Optional[int] = None,
+                     solver: str = DEFAULT_SOLVER, x: Union[float, np.ndarray] = 0.0,
+                     y: Union[float, np.ndarray] = 0.0,
+                     base: Optional[CoreXYParams] = None) -> 'BatchDevices':
+        """
+        Build N machines from columns of parameter values, checked column-wise.
+
+        The same devices, to the last bit, as ``BatchDevices([base.replace(**row)
+        for row in rows], ...)``, without building a :class:`CoreXYParams` per
+        device (:func:`coefficient_table`): for large sweeps, where that costs
+        as much as stepping.  ``params`` and ``distinct`` are None on such a batch.
+
+        :param columns: {parameter name: values, scalar or shape (N,)}
+        :param n: the number of devices when every column is a scalar
+        :param solver: as for the constructor
+        :param x: initial x [m], scalar or shape (N,)
+        :param y: initial y [m], scalar or shape (N,)
+        :param base: the parameters of the names not in ``columns`` (default Table 1)
+        :raises ParameterError: the error the first invalid device's parameter set
+            raises, its rule ending with the device index
+        :raises InputError: on an unknown name or a column of the wrong shape
+        """
+        table, errors = coefficient_table(columns, n, solver, base)
+        if errors:
+            k = min(errors)
+            e = errors[k]
+            raise ParameterError(e.name, e.value, f'{e.rule} (device {k})')
+        return cls.from_table(table, solver, x, y)
+
+    @classmethod
+    def from_table(cls, table: np.ndarray, solver: str = DEFAULT_SOLVER,
+                   x: Union[float, np.ndarray] = 0.0,
+                   y: Union[float, np.ndarray] = 0.0) -> 'BatchDevices':
+        """
+        Build N machines from rows of :func:`coefficient_table` (one per device).
+
+        :param table: shape (N, ROW_SIZE), the valid rows of a
+            :func:`coefficient_table` of the same ``solver`` (not checked again)
+        :param solver: the solver the table was computed for
+        :param x: initial x [m], scalar or shape (N,)
+        :param y: initial y [m], scalar or shape (N,)
+        :raises InputError: on a table of the wrong shape or with a non-finite
+            time step, or an initial position as for :meth:`reset`
+        """
+        solver_def = get_solver(solver)
+        table = np.ascontiguousarray(table, dtype=np.float64)
+        if table.ndim != 2 or table.shape[1] != ROW_SIZE or not 1 <= len(table) <= MAX_DEVICES:
+            raise InputError('table.shape', table.shape, f'must be (N, {ROW_SIZE}) with 1 <= N '
+                             f'<= {MAX_DEVICES}')
+        if not np.isfinite(table[:, COEF_INDEX['time_step']]).all():
+            raise InputError('table', 'a non-finite time step', 'rows must come from '
+                             'coefficient_table (valid rows only)')
+        self = cls.__new__(cls)
+        self._solver = solver_def
+        self._table, self._index = table, np.arange(len(table), dtype=np.intp)
+        self.distinct = None
+        self.params = None
+        self.n = len(table)
+        self.solver = solver
+        self.reset(x, y)
+        return self
 
     def _coef(self, name: str) -> np.ndarray:
         # One coefficient of every device, shape (N,).
@@ -319,6 +385,205 @@ class BatchDevices:
             'resistance')
 
 
+#: Coefficients the solvers' ``prepare`` may read in :func:`coefficient_table`'s fast
+#: path: every one but the friction capacities (a sweep over friction then prepares
+#: once); a prepare that reads more is called per device instead.
+_PREPARE_FIELDS = ('time_step', 'radius', 'resistance', 'torque_constant', 'back_emf',
+                   'mass_x', 'mass_y', 'damping', 'gain', 'supply', 'x_min', 'x_max', 'y_min',
+                   'y_max')
+
+
+def _derived_out_of_range(p, c) -> np.ndarray:
+    # Column-wise dynamics.check_derived: True where a coefficient a step computes is
+    # outside DERIVED_RANGE (the same quantities, by the same operations, as
+    # dynamics.derived_quantities; flagged rows are checked again one by one).
+    low, high = dynamics.DERIVED_RANGE
+    r_times_r = p.pulley_radius * p.motor_resistance
+
+    def quotient(num, den):
+        safe = np.where(den == 0.0, 1.0, den)
+        return np.where(den == 0.0, np.where(num == 0.0, 0.0, np.inf), num / safe)
+
+    divisors = [p.time_step, c.mass_x, c.mass_y, c.gain, 1.0 / p.motor_resistance,
+                1.0 / p.pulley_radius]
+    zero_ok = [quotient(2.0 * p.torque_constant * p.back_emf_constant, r_times_r),
+               quotient(p.back_emf_constant, r_times_r)]
+    for name in ('x_min', 'x_max', 'y_min', 'y_max'):
+        limit = getattr(p, name)
+        zero_ok.append(np.where(np.isfinite(limit), np.abs(limit) / p.pulley_radius, 0.0))
+    cx, cy, cu, cw = c.static
+    zero_ok += [cx, cy, cu, cw, cx + cu + cw, cy + cu + cw, cx + cy + 2.0 * cu,
+                cx + cy + 2.0 * cw]
+    bad = np.zeros(np.shape(p.time_step), dtype=bool)
+    for value in divisors:
+        bad |= ~(np.isfinite(value) & (low <= np.abs(value)) & (np.abs(value) <= high))
+    for value in zero_ok:
+        bad |= ~(np.isfinite(value) & (np.abs(value) <= high))
+    torque = 2.0 * c.gain * p.supply_voltage
+    finite = np.isfinite(p.supply_voltage)
+    bad |= finite & ~(np.isfinite(torque) & (low <= np.abs(torque)) & (np.abs(torque) <= high))
+    return bad
+
+
+def _column_coefficients(p) -> types.SimpleNamespace:
+    # The fields of dynamics.Coefficients, each an array (N,), computed by the same
+    # functions (plain float arithmetic, elementwise the same operations in the
+    # same order, so every value is bit for bit the scalar one).
+    c = types.SimpleNamespace()
+    c.time_step = p.time_step
+    c.radius = p.pulley_radius
+    c.resistance = p.motor_resistance
+    c.torque_constant = p.torque_constant
+    c.back_emf = p.back_emf_constant
+    c.mass_x, c.mass_y = dynamics.mass_diagonal(p)
+    c.damping = dynamics.damping_coefficient(p)
+    c.gain = dynamics.input_gain(p)
+    c.static = group_capacities(p)
+    c.kinetic = group_capacities(p, kinetic=True)
+    c.torque_bounds = article_torque_bounds(c.static)
+    c.supply = p.supply_voltage
+    c.x_min, c.x_max = p.x_min, p.x_max
+    c.y_min, c.y_max = p.y_min, p.y_max
+    return c
+
+
+class _PrepareView:
+    # The coefficients of one device that _PREPARE_FIELDS names (reading another one
+    # raises AttributeError: the prepare then runs per device).
+    __slots__ = _PREPARE_FIELDS
+
+
+def _row_view(c, k: int) -> types.SimpleNamespace:
+    # Every coefficient of device k, as Python floats (a Coefficients look-alike).
+    view = types.SimpleNamespace()
+    for name in _PREPARE_FIELDS:
+        setattr(view, name, float(getattr(c, name)[k]))
+    for name in ('static', 'kinetic', 'torque_bounds'):
+        setattr(view, name, tuple(float(v[k]) for v in getattr(c, name)))
+    return view
+
+
+def _prepare_columns(solver_def, c, n: int) -> np.ndarray:
+    # m of every device, shape (n, PREP_SIZE): prepare once per distinct set of the
+    # coefficients it may read (by their bits), or per device if it reads more.
+    keys = np.ascontiguousarray(np.stack([np.broadcast_to(getattr(c, f), (n,))
+                                          for f in _PREPARE_FIELDS], axis=1))
+    _u, first, inverse = np.unique(keys.view(np.dtype((np.void, keys.shape[1] * 8))),
+                                   return_index=True, return_inverse=True)
+    try:
+        rows = []
+        for k in first.tolist():
+            view = _PrepareView()
+            for j, f in enumerate(_PREPARE_FIELDS):
+                setattr(view, f, float(keys[k, j]))
+            rows.append(solver_def.prepare(view))
+        return np.array(rows, dtype=np.float64).reshape(len(first), -1)[inverse.reshape(-1)]
+    except AttributeError:
+        return np.array([solver_def.prepare(_row_view(c, k)) for k in range(n)],
+                        dtype=np.float64)
+
+
+def _given_columns(columns, n):
+    # The columns as float64 arrays, and N (checked).
+    given = {}
+    for name, values in columns.items():
+        if name not in PARAMETER_NAMES:
+            raise InputError(str(name), 'a column', 'unknown parameter; known: '
+                             + ', '.join(PARAMETER_NAMES))
+        a = np.asarray(values)
+        if a.dtype.kind not in 'iuf':
+            raise InputError(name, a.dtype.name, 'a column must hold real numbers')
+        given[name] = a.astype(np.float64)
+    shapes = {a.shape for a in given.values()} - {()}
+    if len(shapes) > 1 or any(len(s) != 1 for s in shapes):
+        raise InputError('columns', sorted(shapes), 'columns must be scalars or of one '
+                         'shape (N,)')
+    if shapes:
+        count = next(iter(shapes))[0]
+    elif isinstance(n, numbers.Integral) and not isinstance(n, bool):
+        count = int(n)
+    else:
+        raise InputError('n', n, 'give the number of devices when every column is a scalar')
+    if not 1 <= count <= MAX_DEVICES or (n is not None and n != count):
+        raise InputError('n', n if n is not None else count,
+                         f'must be 1 .. {MAX_DEVICES} and match the columns')
+    return given, count
+
+
+def coefficient_table(columns: Mapping[str, np.ndarray], n: Optional[int] = None,
+                      solver: str = DEFAULT_SOLVER, base: Optional[CoreXYParams] = None
+                      ) -> Tuple[np.ndarray, Dict[int, ParameterError]]:
+    """
+    Return the solver coefficient rows of N parameter sets given as columns.
+
+    Row k is bit for bit what ``BatchDevices([p_k])`` computes for
+    ``p_k = base.replace(**{name: columns[name][k]})``, but every rule
+    (:func:`corexy_sim.model.params.validate`, the derived ranges of
+    :func:`corexy_sim.model.dynamics.check_derived`) is checked and every
+    coefficient computed column-wise with numpy; only the rows that break a
+    rule (and, for solvers with a ``check``, every row) go through the
+    scalar path, which gives their error.
+
+    :param columns: {parameter name: values, scalar or shape (N,)}
+    :param n: N when every column is a scalar
+    :param solver: a name of :data:`corexy_sim.solvers.SOLVERS`
+    :param base: the parameters of the names not in ``columns`` (default Table 1)
+    :returns: (table, errors): table of shape (N, ROW_SIZE) (rows of invalid sets
+        are NaN), errors {row k: the ParameterError its set raises}
+    :raises InputError: on an unknown name, a non-numeric column or a column
+        of a shape other than () or (N,)
+    """
+    solver_def = get_solver(solver)
+    base = base if base is not None else CoreXYParams()
+    if not isinstance(base, CoreXYParams):
+        raise InputError('base', base, 'must be a CoreXYParams')
+    given, count = _given_columns(columns, n)
+    cols = {name: np.broadcast_to(given.get(name, getattr(base, name)), (count,))
+            for name in PARAMETER_NAMES}
+    p = types.SimpleNamespace(**cols)
+    with np.errstate(all='ignore'):
+        bad = invalid_rows(cols)
+        c = _column_coefficients(p)
+        bad |= _derived_out_of_range(p, c)
+    slow = np.arange(count) if solver_def.check is not None else np.flatnonzero(bad)
+    errors, fixed = _scalar_rows(solver_def, base, given, slow, bad)
+    ok = np.ones(count, dtype=bool)
+    ok[list(errors)] = False
+    table = np.full((count, ROW_SIZE), np.nan)
+    good = np.flatnonzero(ok & ~bad)
+    if len(good):
+        sub = types.SimpleNamespace(**{f: (tuple(v[good] for v in val) if isinstance(val, tuple)
+                                           else np.broadcast_to(val, (count,))[good])
+                                       for f, val in vars(c).items()})
+        m = _prepare_columns(solver_def, sub, len(good))
+        rows = coefficient_row(sub, tuple(m.T))
+        table[good] = np.stack(np.broadcast_arrays(*rows), axis=1)
+    for k, row in fixed.items():
+        table[k] = row
+    return table, errors
+
+
+def _scalar_rows(solver_def, base, given, rows, bad):
+    # The scalar path (CoreXYParams, coefficients, the solver's check) for ``rows``:
+    # returns ({row: its ParameterError}, {row flagged in ``bad`` but valid: its row}).
+    errors: Dict[int, ParameterError] = {}
+    fixed = {}
+    flat = {name: a.reshape(-1) for name, a in given.items()}
+    for k in rows.tolist():
+        try:
+            pk = base.replace(**{name: float(a[k if a.size > 1 else 0])
+                                 for name, a in flat.items()})
+            ck = coefficients(pk)
+            if solver_def.check is not None:
+                solver_def.check(pk)
+        except ParameterError as e:
+            errors[k] = e
+            continue
+        if bad[k]:      # flagged column-wise but valid: the scalar path's row
+            fixed[k] = coefficient_row(ck, solver_def.prepare(ck))
+    return errors, fixed
+
+
 _warned = []
 
 
@@ -335,5 +600,5 @@ def _drive(solver, table, index, v, state, flags, saturated, hist, rec, codes, b
                     bad)
 
 
-__all__ = ['BatchDevices', 'MAX_DEVICES', 'RECORDABLE', 'STUCK_U', 'STUCK_W', 'STUCK_X',
-           'STUCK_Y']
+__all__ = ['BatchDevices', 'coefficient_table', 'MAX_DEVICES', 'RECORDABLE', 'STUCK_U',
+           'STUCK_W', 'STUCK_X', 'STUCK_Y']

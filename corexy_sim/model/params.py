@@ -25,6 +25,7 @@ import numbers
 from typing import Any, Dict, Mapping
 
 from corexy_sim.errors import ParameterError
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -223,3 +224,37 @@ def _validate_limits(p: CoreXYParams) -> None:
         if not math.isfinite(hi - lo) and math.isfinite(lo) and math.isfinite(hi):
             raise ParameterError(high, hi, f'the travel span {high} - {low} must be finite '
                                  f'({low} = {lo!r})')
+
+
+def invalid_rows(columns: Mapping[str, np.ndarray]) -> np.ndarray:
+    """
+    Return which rows of a table of parameter sets break a rule of :func:`validate`.
+
+    The same rules, checked column-wise with numpy (for sweeps of many sets at
+    once).  It only says which rows fail: to name the parameter and the rule
+    of a failing row, build its :class:`CoreXYParams` (the one source of the
+    messages).
+
+    :param columns: {every name of :data:`PARAMETER_NAMES`: float64 array of shape (N,)}
+    :returns: bool array of shape (N,), True where :func:`validate` would raise
+    """
+    col = {name: np.asarray(columns[name], dtype=np.float64) for name in PARAMETER_NAMES}
+    bad = np.zeros(np.shape(col[PARAMETER_NAMES[0]]), dtype=bool)
+    for name in PARAMETER_NAMES:
+        v = col[name]
+        bad |= np.isnan(v)
+        if name not in _MAY_BE_INFINITE:
+            bad |= np.isinf(v)
+    for name in _POSITIVE:
+        bad |= ~(col[name] > 0.0)
+    for name in _NON_NEGATIVE:
+        bad |= ~(col[name] >= 0.0)
+    bad |= ~(col['supply_voltage'] > 0.0)
+    for static, kinetic in _FRICTION_PAIRS:
+        bad |= (col[kinetic] < 0.0) | (col[kinetic] > col[static])
+    with np.errstate(invalid='ignore', over='ignore'):
+        for low, high in _LIMIT_PAIRS:
+            lo, hi = col[low], col[high]
+            bad |= (lo == math.inf) | (hi == -math.inf) | ~(lo < hi)
+            bad |= ~np.isfinite(hi - lo) & np.isfinite(lo) & np.isfinite(hi)
+    return bad
