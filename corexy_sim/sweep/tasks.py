@@ -27,11 +27,11 @@ share their batch.
 
 from typing import Dict, List, Optional
 
-from corexy_sim.batch import BatchDevices
-from corexy_sim.errors import InputError, ParameterError
-from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
+from corexy_sim.batch import BatchDevices, coefficient_table
+from corexy_sim.errors import InputError
+from corexy_sim.model.params import PARAMETER_NAMES
 from corexy_sim.offline import signals
-from corexy_sim.solvers import get_solver
+from corexy_sim.solvers.common import COEF_INDEX
 from corexy_sim.sweep.metrics import Accumulator, REFERENCE_METRICS
 from corexy_sim.sweep.spec import Plan
 import numpy as np
@@ -74,6 +74,12 @@ def run_chunk(plan: Plan, start: int, stop: int,
     """
     Run the sweep's runs start .. stop - 1 and return their rows as columns.
 
+    The chunk's parameter sets are checked and turned into solver coefficients
+    column-wise (:func:`corexy_sim.batch.coefficient_table`: no
+    :class:`CoreXYParams` per run; an invalid run's error is the one its set
+    raises), the initial positions checked column-wise, one input signal built
+    per distinct set of input values.
+
     :param plan: the sweep
     :param start: first run index
     :param stop: one past the last
@@ -84,66 +90,27 @@ def run_chunk(plan: Plan, start: int, stop: int,
     n = stop - start
     values = plan.values(start, stop)
     scen = plan.scenario
-    status = [STATUS_OK] * n
     error = [''] * n
     param_axes = [a for a in plan.axis_names if a in PARAMETER_NAMES]
-    input_axes = [a for a in plan.axis_names if a.startswith('input.')]
-    shape = next(iter(scen.input_spec))
-    base_input = dict(scen.input_spec[shape])
     x0 = values['initial.x'] if 'initial.x' in values else np.full(n, scen.x0)
     y0 = values['initial.y'] if 'initial.y' in values else np.full(n, scen.y0)
-    check = get_solver(scen.solver).check
-    params: List[Optional[CoreXYParams]] = [None] * n
-    signal_of = np.zeros(n, dtype=np.intp)
-    signal_list = []
-    param_cache: dict = {}
-    signal_cache: dict = {}
-    cols = [values[a].tolist() for a in param_axes]
-    icols = [values[a].tolist() for a in input_axes]
-    for i in range(n):
-        key = tuple(c[i] for c in cols)
-        try:
-            p = param_cache.get(key)
-            if p is None:
-                try:
-                    p = scen.params.replace(**dict(zip(param_axes, key))) if key else scen.params
-                    if check is not None:
-                        check(p)
-                except ParameterError as e:
-                    p = e
-                param_cache[key] = p
-            if isinstance(p, ParameterError):
-                raise p
-            for name, value in (('initial.x', x0[i]), ('initial.y', y0[i])):
-                low, high = ((p.x_min, p.x_max) if name == 'initial.x' else (p.y_min, p.y_max))
-                if not low <= value <= high:
-                    raise InputError(name, float(value), f'must be within the travel limits '
-                                     f'[{low!r}, {high!r}]')
-            ikey = tuple(c[i] for c in icols)
-            slot = signal_cache.get(ikey)
-            if slot is None:
-                args = dict(base_input)
-                args.update({a.split('.')[2]: v for a, v in zip(input_axes, ikey)})
-                sig = _input_signal(shape, args) if ikey else scen.signal
-                t_peak, peak = sig.peak(scen.duration)
-                if not np.isfinite(peak):
-                    raise signals.SignalError(f'the input reaches |v| = {peak!r} V at t = '
-                                              f'{t_peak!r} s: must stay finite')
-                slot = signal_cache[ikey] = len(signal_list)
-                signal_list.append(sig)
-            params[i] = p
-            signal_of[i] = slot
-        except (ParameterError, InputError, signals.SignalError) as e:
-            status[i] = STATUS_INVALID
-            error[i] = ' '.join(str(e).split())
+    table, errors = coefficient_table({a: values[a] for a in param_axes}, n=n,
+                                      solver=scen.solver, base=scen.params)
+    invalid = np.zeros(n, dtype=bool)
+    for i, e in errors.items():
+        invalid[i] = True
+        error[i] = ' '.join(str(e).split())
+    _check_initial(table, x0, y0, invalid, error)
+    signal_list, signal_of = _signals(plan, values, invalid, error)
+    status = [STATUS_INVALID if bad else STATUS_OK for bad in invalid.tolist()]
     results = {m: (np.zeros(n, dtype=bool) if m == 'limits_hit' else np.full(n, np.nan))
                for m in plan.metrics}
-    good = np.array([i for i in range(n) if status[i] == STATUS_OK], dtype=np.intp)
+    good = np.flatnonzero(~invalid)
     tracks: List[Dict[str, np.ndarray]] = []
     if len(good):
         ref = reference if set(plan.metrics) & set(REFERENCE_METRICS) else None
         record = {r - start for r in plan.trajectory_runs if start <= r < stop}
-        _simulate(plan, good, params, x0, y0, signal_list, signal_of, ref, results, status,
+        _simulate(plan, good, table, x0, y0, signal_list, signal_of, ref, results, status,
                   error, record, tracks)
     out: Dict[str, object] = {'run': np.arange(start, stop, dtype=np.int64)}
     out.update(values)
@@ -158,16 +125,71 @@ def run_chunk(plan: Plan, start: int, stop: int,
     return out
 
 
-def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, results, status,
+def _check_initial(table, x0, y0, invalid, error) -> None:
+    # Runs whose initial position lies beyond their travel limits (the first rule a
+    # run breaks is its error: the parameters', then x, then y).
+    for name, pos, low_name, high_name in (('initial.x', x0, 'x_min', 'x_max'),
+                                           ('initial.y', y0, 'y_min', 'y_max')):
+        low, high = table[:, COEF_INDEX[low_name]], table[:, COEF_INDEX[high_name]]
+        outside = ~invalid & ~((low <= pos) & (pos <= high))
+        for i in np.flatnonzero(outside).tolist():
+            e = InputError(name, float(pos[i]), f'must be within the travel limits '
+                           f'[{float(low[i])!r}, {float(high[i])!r}]')
+            error[i] = ' '.join(str(e).split())
+        invalid |= outside
+
+
+def _signals(plan, values, invalid, error):
+    # One signal per distinct combination of the input axes' values (the scenario's
+    # own without input axes); returns (signals, run -> signal index (n,)).
+    scen = plan.scenario
+    n = len(invalid)
+    input_axes = [a for a in plan.axis_names if a.startswith('input.')]
+    signal_of = np.zeros(n, dtype=np.intp)
+    if not input_axes:
+        combos, first, inverse = [()], np.zeros(1, dtype=np.intp), np.zeros(n, dtype=np.intp)
+    else:
+        keys = np.ascontiguousarray(np.stack([values[a] for a in input_axes], axis=1))
+        _u, first, inverse = np.unique(keys.view(np.dtype((np.void, 8 * len(input_axes)))),
+                                       return_index=True, return_inverse=True)
+        combos = [tuple(keys[k].tolist()) for k in first.tolist()]
+        inverse = inverse.reshape(-1)
+    shape = next(iter(scen.input_spec))
+    base_input = dict(scen.input_spec[shape])
+    signal_list = []
+    slot_of = np.full(len(combos), -1, dtype=np.intp)
+    for u, key in enumerate(combos):
+        runs = np.flatnonzero((inverse == u) & ~invalid)
+        if not len(runs):
+            continue
+        try:
+            args = dict(base_input)
+            args.update({a.split('.')[2]: v for a, v in zip(input_axes, key)})
+            sig = _input_signal(shape, args) if key else scen.signal
+            t_peak, peak = sig.peak(scen.duration)
+            if not np.isfinite(peak):
+                raise signals.SignalError(f'the input reaches |v| = {peak!r} V at t = '
+                                          f'{t_peak!r} s: must stay finite')
+        except (InputError, signals.SignalError) as e:
+            text = ' '.join(str(e).split())
+            for i in runs.tolist():
+                error[i] = text
+            invalid[runs] = True
+            continue
+        slot_of[u] = len(signal_list)
+        signal_list.append(sig)
+    signal_of[:] = np.maximum(slot_of[inverse], 0)
+    return signal_list, signal_of
+
+
+def _simulate(plan, idx, table, x0, y0, signal_list, signal_of, reference, results, status,
               error, record=frozenset(), tracks=None) -> None:
     # Step the runs idx together; on a refused step, split (devices never
     # interact, so each half reproduces its runs' numbers) down to the run at fault.
     scen = plan.scenario
     try:
-        batch = BatchDevices([params[i] for i in idx], solver=scen.solver, x=x0[idx],
-                             y=y0[idx])
-        acc = Accumulator(plan.metrics, x0[idx], y0[idx],
-                          np.array([params[i].pulley_radius for i in idx]),
+        batch = BatchDevices.from_table(table[idx], solver=scen.solver, x=x0[idx], y=y0[idx])
+        acc = Accumulator(plan.metrics, x0[idx], y0[idx], table[idx, COEF_INDEX['radius']],
                           scen.params.time_step, reference)
         kept = [k for k, i in enumerate(idx.tolist()) if i in record]
         rows = _step_all(plan, batch, acc, idx, signal_list, signal_of, kept)
@@ -179,7 +201,7 @@ def _simulate(plan, idx, params, x0, y0, signal_list, signal_of, reference, resu
             return
         half = len(idx) // 2
         for part in (idx[:half], idx[half:]):
-            _simulate(plan, part, params, x0, y0, signal_list, signal_of, reference, results,
+            _simulate(plan, part, table, x0, y0, signal_list, signal_of, reference, results,
                       status, error, record, tracks)
         return
     for m, v in acc.result().items():
