@@ -20,16 +20,21 @@ random belt tensions and rail friction, the circle input; several minutes on a
 2-core machine) or ``--quick`` (2 000 runs x 0.2 s, for CI).  In the same
 process, one after the other:
 
+- the sweep: ``run_sweep`` on its own in-process LocalCluster (one worker per
+  core; its start and stop included), metrics final_x, final_y (what the
+  baseline gives) computed in the workers, Parquet parts, merge and summary
+  included; then the same sweep on a LocalCluster already running (given by
+  address, as ``--scheduler``), whose start is timed apart;
 - baseline: the same parameter sets (read from the sweep's own table) in ONE
-  ``BatchDevices``, built and run (``BatchDevices.run`` over blocks of steps, the
-  compiled batch) with the same voltages; timed with the construction (what a
-  hand-written sweep does) and without;
-- the sweep: ``run_sweep`` on an in-process LocalCluster (one worker per core),
-  metrics final_x, final_y (what the baseline gives) computed in the workers,
-  Parquet parts, merge and summary included; the LocalCluster's start is timed
-  apart and reported, and stays in the main ratio.  Metrics that need every
-  step's state (path_length, breakaway_time, ...) record it and cost more:
-  ``--metrics`` names them, e.g. ``--metrics final_x,path_length``.
+  ``BatchDevices``, built two ways (a CoreXYParams per set and
+  ``BatchDevices(list)``, as a hand-written sweep does; and
+  ``BatchDevices.from_columns``) and run (``BatchDevices.run`` over blocks of
+  steps, the compiled batch, one numba thread per core) with the same voltages.
+
+The strict ratio is ``ratio_stepping_only``: the baseline's stepping alone
+(the parameter sets in hand) over the whole sweep.  Metrics that need every
+step's state (path_length, breakaway_time, ...) record it and cost more:
+``--metrics`` names them, e.g. ``--metrics final_x,path_length``.
 
 ``--memory RUNS`` instead runs a sweep of about RUNS runs (default 10^6: a
 1000 x 1000 grid of initial positions, one step each, four metrics) and prints
@@ -67,62 +72,93 @@ def spec(runs: int, duration: float, metrics=('final_x', 'final_y')) -> dict:
 
 
 def baseline(plan, table) -> dict:
-    """Time one BatchDevices over the sweep's parameter sets, stepped with the same inputs."""
+    """
+    Time one BatchDevices over the sweep's parameter sets, stepped with the same inputs.
+
+    Two constructions of the same batch: a CoreXYParams per set then
+    ``BatchDevices(list)`` (what a hand-written loop does), and
+    ``BatchDevices.from_columns`` (the sets checked column-wise); their
+    coefficient tables must be equal bit for bit, so only the second is stepped.
+    """
     axes = plan.axis_names
     cols = {a: table.column(a).to_numpy() for a in axes}
+    # Load the compiled kernels first (the workers did that in the sweep's time).
+    BatchDevices(n=1, solver=plan.scenario.solver).run(np.zeros((1, 1, 2)))
     t0 = time.perf_counter()
     params = [CoreXYParams(**{a: float(cols[a][i]) for a in axes}) for i in range(plan.runs)]
-    batch = BatchDevices(params, solver=plan.scenario.solver)
+    listed = BatchDevices(params, solver=plan.scenario.solver)
     t1 = time.perf_counter()
+    batch = BatchDevices.from_columns(cols, solver=plan.scenario.solver)
+    t2 = time.perf_counter()
+    same_table = bool(np.array_equal(listed._table[listed._index].view(np.int64),
+                                     batch._table.view(np.int64)))
+    del listed, params
     tau = plan.scenario.params.time_step
     volts = plan.scenario.signal.sample(tau * np.arange(plan.steps))
     n = plan.runs
     # BatchDevices.run over blocks of steps (the voltages of all steps for all
     # devices at once would not fit: 1.6 GB at 100 000 x 1000).
     block = max(1, (1 << 22) // n)
+    t3 = time.perf_counter()
     for b0 in range(0, plan.steps, block):
         b1 = min(plan.steps, b0 + block)
         batch.run(np.broadcast_to(volts[b0:b1, None, :], (b1 - b0, n, 2)))
-    t2 = time.perf_counter()
+    t4 = time.perf_counter()
     final_x = table.column('final_x').to_numpy()
-    return {'build_s': t1 - t0, 'step_s': t2 - t1,
+    return {'build_list_s': t1 - t0, 'build_columns_s': t2 - t1, 'step_s': t4 - t3,
+            'same_table': same_table,
             'same_final_x': bool(np.array_equal(batch.x.view(np.int64),
                                                 final_x.view(np.int64)))}
+
+
+def _sweep(plan, tmp, name, **kwargs):
+    t0 = time.perf_counter()
+    result = run_sweep(plan, os.path.join(tmp, name), log=None, **kwargs)
+    return result, time.perf_counter() - t0
 
 
 def throughput(runs: int, duration: float, workers: int, metrics) -> dict:
     """Run the sweep and the baseline; return times and device-steps per second."""
     import distributed
+    import pyarrow.parquet as pq
     plan = from_dict(spec(runs, duration, metrics))
+    env = {'NUMBA_NUM_THREADS': str(max(1, (os.cpu_count() or 1) // workers))}
     with tempfile.TemporaryDirectory() as tmp:
+        load_before = os.getloadavg()
+        # 1. the default: run_sweep starts (and stops) its own LocalCluster.
+        result, sweep_s = _sweep(plan, tmp, 'own', workers=workers)
+        # 2. the same sweep on a cluster already running (as with --scheduler): the
+        # engine's cost without the cluster's start, which is per sweep, not per run.
         t0 = time.perf_counter()
         cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           dashboard_address=':0')
-        cluster.close()
+                                           dashboard_address=':0', env=env)
         start_s = time.perf_counter() - t0
-        load_before = os.getloadavg()
-        t0 = time.perf_counter()
-        result = run_sweep(plan, os.path.join(tmp, 'out'), workers=workers, log=None)
-        sweep_s = time.perf_counter() - t0
-        import pyarrow.parquet as pq
-        table = pq.read_table(os.path.join(tmp, 'out', 'results.parquet'))
+        try:
+            _r, running_s = _sweep(plan, tmp, 'running', scheduler=cluster.scheduler_address)
+        finally:
+            cluster.close()
+        table = pq.read_table(os.path.join(tmp, 'own', 'results.parquet'))
+        same_tables = table.equals(pq.read_table(os.path.join(tmp, 'running',
+                                                              'results.parquet')))
         base = baseline(plan, table)
     device_steps = plan.runs * plan.steps
-    base_s = base['build_s'] + base['step_s']
-    # The sweep's wall time includes starting its LocalCluster (measured apart above).
-    net = max(sweep_s - start_s, 1e-9)
+    built_s = base['build_columns_s'] + base['step_s']
     return {
         'runs': plan.runs, 'steps_per_run': plan.steps, 'workers': workers,
         'metrics': list(plan.metrics), 'status': result.status,
         'load_average_before': [round(x, 2) for x in load_before],
-        'cluster_start_s': start_s, 'sweep_wall_s': sweep_s,
+        'sweep_wall_s': sweep_s, 'sweep_on_running_cluster_s': running_s,
+        'cluster_start_s': start_s, 'same_tables': same_tables,
         'sweep_device_steps_per_s': device_steps / sweep_s,
         'baseline': base,
-        'baseline_device_steps_per_s': device_steps / base_s,
+        'baseline_list_built_device_steps_per_s':
+            device_steps / (base['build_list_s'] + base['step_s']),
+        'baseline_columns_built_device_steps_per_s': device_steps / built_s,
         'baseline_stepping_only_device_steps_per_s': device_steps / base['step_s'],
-        'ratio': base_s / sweep_s,
         'ratio_stepping_only': base['step_s'] / sweep_s,
-        'ratio_without_cluster_start': base_s / net,
+        'ratio_stepping_only_running_cluster': base['step_s'] / running_s,
+        'ratio_columns_built': built_s / sweep_s,
+        'ratio_list_built': (base['build_list_s'] + base['step_s']) / sweep_s,
         'runs_per_s_per_worker': plan.runs / sweep_s / workers,
     }
 
