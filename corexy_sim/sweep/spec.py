@@ -51,8 +51,8 @@ from corexy_sim.offline import scenario as scenario_mod
 import numpy as np
 
 #: Top-level keys of a spec.
-KEYS = ('scenario', 'axes', 'combine', 'samples', 'seed', 'metrics', 'max_runs', 'reference',
-        'trajectories', 'description')
+KEYS = ('scenario', 'params_file', 'axes', 'combine', 'samples', 'seed', 'metrics', 'max_runs',
+        'reference', 'trajectories', 'description')
 #: Most runs whose trajectories one sweep keeps.
 MAX_TRAJECTORIES = 10000
 #: Ways to give an axis's values (exactly one per axis).
@@ -64,9 +64,14 @@ MAX_RUNS = 10**8
 DRAW_BLOCK = 1024
 #: Parameters that cannot be swept: every run of a chunk is stepped together.
 FIXED_PARAMETERS = ('time_step',)
-#: Input numbers that can be swept, per input shape of the scenario.
-INPUT_AXES = {'constant': ('v1', 'v2'), 'ramp': ('start',),
+#: Input numbers that can be swept, per input shape of the scenario (``rate.1`` is
+#: the first number of the pair ``rate``; a rectangular input's are per step K,
+#: counted from 1: ``steps.K.t``, ``steps.K.v1``, ``steps.K.v2``).
+INPUT_AXES = {'constant': ('v1', 'v2'),
+              'ramp': ('start', 'rate.1', 'rate.2', 'offset.1', 'offset.2'),
               'circle': ('amplitude', 'frequency', 'phase'), 'csv': (), 'rectangular': ()}
+#: The columns of a rectangular input's step, in ``steps.K.COLUMN``.
+STEP_COLUMNS = ('t', 'v1', 'v2')
 #: The smallest probability the bounds of a distribution may hold.
 MIN_MASS = 1e-12
 
@@ -214,11 +219,11 @@ def _truncated_normal(u: np.ndarray, z_lo: float, z_hi: float) -> np.ndarray:
     return -z if flip else z
 
 
-def _parse_axis(name: Any, body: Any, input_shape: str) -> Axis:
+def _parse_axis(name: Any, body: Any, input_spec: Mapping[str, Any]) -> Axis:
     field = f'axes.{name}'
     if not isinstance(name, str):
         raise SpecError(f'axes.{short_repr(name)}', 'axis names must be strings')
-    _check_axis_name(name, input_shape)
+    _check_axis_name(name, input_spec)
     kinds = GRID_KINDS + RANDOM_KINDS
     if not isinstance(body, Mapping):
         raise SpecError(field, f'must be a mapping with one of {", ".join(kinds)}, '
@@ -232,38 +237,46 @@ def _parse_axis(name: Any, body: Any, input_shape: str) -> Axis:
         raise SpecError(field, f'needs exactly one of {", ".join(kinds)}, got '
                         f'{", ".join(given) or "none"}')
     kind = given[0]
-    arg = body[kind]
-    sub = f'{field}.{kind}'
     if 'bounds' in body and kind not in ('normal', 'lognormal'):
         raise SpecError(f'{field}.bounds', f'is for normal and lognormal only ({kind} '
                         'has its own range)')
+    if kind in GRID_KINDS:
+        return Axis(name, 'values', _grid_values(kind, body[kind], f'{field}.{kind}'))
+    return _distribution(name, kind, body)
+
+
+def _grid_values(kind: str, arg: Any, sub: str) -> np.ndarray:
+    # The values of a values / linspace / logspace axis, shape (n,).
     if kind == 'values':
         if not isinstance(arg, (list, tuple)):
             raise SpecError(sub, f'must be a list of numbers, got {_kind(arg)}')
         if not arg:
             raise SpecError(sub, 'is empty: an axis needs at least one value')
-        values = np.array([_number(v, f'{sub}[{k}]') for k, v in enumerate(arg)])
-        return Axis(name, 'values', values)
-    if kind in ('linspace', 'logspace'):
-        if not isinstance(arg, (list, tuple)) or len(arg) != 3:
-            raise SpecError(sub, f'must be [start, stop, count], got {_kind(arg)}')
-        start, stop = _number(arg[0], f'{sub}[0]'), _number(arg[1], f'{sub}[1]')
-        count = arg[2]
-        if isinstance(count, bool) or not isinstance(count, int):
-            raise SpecError(f'{sub}[2]', f'the count must be an integer, got {_kind(count)}')
-        if count < 1:
-            raise SpecError(f'{sub}[2]', f'= {count} is empty: an axis needs at least one '
-                            'value')
-        if count > MAX_RUNS:
-            raise SpecError(f'{sub}[2]', f'= {short_repr(count)} is more than {MAX_RUNS}')
-        if kind == 'linspace':
-            values = np.linspace(start, stop, count)
-        else:
-            if not (start > 0.0 and stop > 0.0):
-                raise SpecError(sub, f'start and stop must be > 0 (they are the end values, '
-                                f'as numpy.geomspace), got [{start!r}, {stop!r}]')
-            values = np.geomspace(start, stop, count)
-        return Axis(name, 'values', values)
+        return np.array([_number(v, f'{sub}[{k}]') for k, v in enumerate(arg)])
+    if not isinstance(arg, (list, tuple)) or len(arg) != 3:
+        raise SpecError(sub, f'must be [start, stop, count], got {_kind(arg)}')
+    start, stop = _number(arg[0], f'{sub}[0]'), _number(arg[1], f'{sub}[1]')
+    count = arg[2]
+    if isinstance(count, bool) or not isinstance(count, int):
+        raise SpecError(f'{sub}[2]', f'the count must be an integer, got {_kind(count)}')
+    if count < 1:
+        raise SpecError(f'{sub}[2]', f'= {count} is empty: an axis needs at least one '
+                        'value')
+    if count > MAX_RUNS:
+        raise SpecError(f'{sub}[2]', f'= {short_repr(count)} is more than {MAX_RUNS}')
+    if kind == 'linspace':
+        return np.linspace(start, stop, count)
+    if not (start > 0.0 and stop > 0.0):
+        raise SpecError(sub, f'start and stop must be > 0 (they are the end values, '
+                        f'as numpy.geomspace), got [{start!r}, {stop!r}]')
+    return np.geomspace(start, stop, count)
+
+
+def _distribution(name: str, kind: str, body: Mapping) -> Axis:
+    # A random axis: uniform [low, high), normal / lognormal (mean, spread) and bounds.
+    field = f'axes.{name}'
+    sub = f'{field}.{kind}'
+    arg = body[kind]
     if not isinstance(arg, (list, tuple)) or len(arg) != 2:
         what = {'uniform': '[low, high]', 'normal': '[mean, std]',
                 'lognormal': '[mean, sigma] of the logarithm'}[kind]
@@ -275,14 +288,7 @@ def _parse_axis(name: Any, body: Any, input_shape: str) -> Axis:
         return Axis(name, kind, args=(a, b), bounds=(a, b))
     if not b > 0.0:
         raise SpecError(f'{sub}[1]', f'= {b!r}: the spread must be > 0')
-    bounds = body.get('bounds', [-math.inf, math.inf])
-    if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
-        raise SpecError(f'{field}.bounds', f'must be [low, high], got {_kind(bounds)}')
-    lo = _number(bounds[0], f'{field}.bounds[0]', finite=False)
-    hi = _number(bounds[1], f'{field}.bounds[1]', finite=False)
-    if not lo < hi:
-        raise SpecError(f'{field}.bounds', f'impossible bounds [{lo!r}, {hi!r}]: low must '
-                        'be < high')
+    lo, hi = _bounds(body.get('bounds', [-math.inf, math.inf]), f'{field}.bounds')
     if kind == 'lognormal':
         if not hi > 0.0:
             raise SpecError(f'{field}.bounds', f'impossible bounds [{lo!r}, {hi!r}]: a '
@@ -299,24 +305,78 @@ def _parse_axis(name: Any, body: Any, input_shape: str) -> Axis:
     return Axis(name, kind, args=(a, b), bounds=(lo, hi))
 
 
-def _check_axis_name(name: str, input_shape: str) -> None:
+def _bounds(bounds: Any, field: str) -> Tuple[float, float]:
+    if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+        raise SpecError(field, f'must be [low, high], got {_kind(bounds)}')
+    lo = _number(bounds[0], f'{field}[0]', finite=False)
+    hi = _number(bounds[1], f'{field}[1]', finite=False)
+    if not lo < hi:
+        raise SpecError(field, f'impossible bounds [{lo!r}, {hi!r}]: low must be < high')
+    return lo, hi
+
+
+def input_axes(input_spec: Mapping[str, Any]) -> Tuple[str, ...]:
+    """
+    Return the input axes a scenario's input has (``input.ramp.rate.1``, ...).
+
+    :param input_spec: the scenario's ``input_spec`` ({shape: its numbers})
+    """
+    (shape, args), = input_spec.items()
+    keys = list(INPUT_AXES.get(shape, ()))
+    if shape == 'rectangular':
+        keys = [f'steps.{k}.{c}' for k in range(1, len(args['steps']) + 1)
+                for c in STEP_COLUMNS]
+    return tuple(f'input.{shape}.{key}' for key in keys)
+
+
+def input_arguments(input_spec: Mapping[str, Any], changes: Mapping[str, float]
+                    ) -> Dict[str, Any]:
+    """
+    Return the input's arguments with some numbers replaced by swept values.
+
+    :param input_spec: the scenario's ``input_spec`` ({shape: its numbers})
+    :param changes: {input axis name (:func:`input_axes`): value}
+    :returns: the keyword arguments of the ``signals`` function of the shape
+    """
+    (shape, base), = input_spec.items()
+    args = {k: ([list(r) for r in v] if k == 'steps' else list(v)
+                if isinstance(v, (list, tuple)) else v) for k, v in base.items()}
+    for name, value in changes.items():
+        key = name.split('.', 2)[2]
+        if key.startswith('steps.'):
+            _, k, column = key.split('.')
+            args['steps'][int(k) - 1][STEP_COLUMNS.index(column)] = value
+        elif '.' in key:
+            pair, k = key.split('.')
+            args.setdefault(pair, [0.0, 0.0])[int(k) - 1] = value
+        else:
+            args[key] = value
+    return args
+
+
+def _check_axis_name(name: str, input_spec: Mapping[str, Any]) -> None:
     field = f'axes.{name}'
     if name in PARAMETER_NAMES:
         if name in FIXED_PARAMETERS:
-            raise SpecError(field, 'cannot be swept: every run of a sweep is stepped together '
-                            'with the one time_step of the scenario (sweep it by running one '
-                            'sweep per value)')
+            raise SpecError(field, 'cannot be swept: the runs of a chunk are one BatchDevices '
+                            'stepped with the one time_step of the scenario, and T also sets '
+                            'the steps per run, the reference path of max_error / rms_error '
+                            "and the trajectories' time base; run one sweep per time step")
         return
     if name in ('initial.x', 'initial.y'):
         return
     if name.startswith('input.'):
-        parts = name.split('.')
-        keys = INPUT_AXES.get(input_shape, ())
-        if len(parts) == 3 and parts[1] == input_shape and parts[2] in keys:
+        known = input_axes(input_spec)
+        if name in known:
             return
-        known = ', '.join(f'input.{input_shape}.{k}' for k in keys) or 'none'
-        raise SpecError(field, f"unknown input axis: the scenario's input is {input_shape}; "
-                        f'its axes are: {known}')
+        shape = next(iter(input_spec))
+        if shape == 'csv':
+            raise SpecError(field, 'cannot be swept: the csv input has no numbers in the '
+                            'spec (they are in its file); to compare input files, run one '
+                            'sweep per file, or give the table inline as a rectangular input, '
+                            'whose steps.K.t, steps.K.v1, steps.K.v2 are axes')
+        raise SpecError(field, f"unknown input axis: the scenario's input is {shape}; "
+                        f'its axes are: {", ".join(known) or "none"}')
     raise SpecError(field, 'unknown parameter or axis; known: the CoreXYParams names ('
                     + ', '.join(n for n in PARAMETER_NAMES if n not in FIXED_PARAMETERS)
                     + "), initial.x, initial.y and input.SHAPE.KEY of the scenario's input")
@@ -441,10 +501,43 @@ def from_dict(data: Any, base_dir: str = '.') -> Plan:
     Check spec data (the parsed YAML) and expand it.
 
     :param data: a mapping with the :data:`KEYS`
-    :param base_dir: folder that a relative scenario path is resolved against
+    :param base_dir: folder that a relative scenario or params_file path is resolved
+        against
     :raises SpecError: naming the first invalid field
     """
-    from corexy_sim.sweep.metrics import DEFAULT_METRICS, METRICS
+    _check_top_level(data)
+    base_params = _params_file(data.get('params_file'), base_dir)
+    scen = _scenario(data['scenario'], base_dir, base_params)
+    axes_data = data['axes']
+    if not isinstance(axes_data, Mapping) or not axes_data:
+        raise SpecError('axes', f'must be a non-empty mapping of axis names to values or '
+                        f'distributions, got {_kind(axes_data)}')
+    axes = [_parse_axis(name, body, scen.input_spec) for name, body in axes_data.items()]
+    combine = data.get('combine', 'grid')
+    if combine not in ('grid', 'zip'):
+        raise SpecError('combine', f'= {short_repr(combine)} must be grid or zip')
+    samples, seed = _samples_and_seed(data, axes, combine)
+    metrics = _metrics(data, axes)
+    max_runs = _integer(data.get('max_runs', MAX_RUNS), 'max_runs', 1, MAX_RUNS)
+    reference = data.get('reference', 'base')
+    if reference != 'base':
+        raise SpecError('reference', f'= {short_repr(reference)}: only base (the run at the '
+                        "scenario's own values) is supported")
+    description = data.get('description', '') or ''
+    if not isinstance(description, str):
+        raise SpecError('description', f'must be a string, got {_kind(description)}')
+    plan = Plan(scen, axes, combine, samples, seed, metrics, max_runs, reference, description)
+    if data.get('trajectories') is not None:
+        plan.trajectory_runs, plan.trajectory_every = _trajectories(data['trajectories'],
+                                                                    plan.runs)
+    if plan.runs > max_runs:
+        raise SpecError('max_runs', f'the spec makes {plan.runs} runs, more than max_runs = '
+                        f'{max_runs}' + (' (the limit of one sweep)' if 'max_runs' not in data
+                                         else ''))
+    return plan
+
+
+def _check_top_level(data: Any) -> None:
     if not isinstance(data, Mapping):
         raise SpecError('(top level)', f'must be a mapping with keys {", ".join(KEYS)}, got '
                         f'{_kind(data)}')
@@ -454,16 +547,9 @@ def from_dict(data: Any, base_dir: str = '.') -> Plan:
     for key in ('scenario', 'axes'):
         if key not in data:
             raise SpecError(key, 'is required')
-    scen = _scenario(data['scenario'], base_dir)
-    axes_data = data['axes']
-    if not isinstance(axes_data, Mapping) or not axes_data:
-        raise SpecError('axes', f'must be a non-empty mapping of axis names to values or '
-                        f'distributions, got {_kind(axes_data)}')
-    shape = next(iter(scen.input_spec))
-    axes = [_parse_axis(name, body, shape) for name, body in axes_data.items()]
-    combine = data.get('combine', 'grid')
-    if combine not in ('grid', 'zip'):
-        raise SpecError('combine', f'= {short_repr(combine)} must be grid or zip')
+
+
+def _samples_and_seed(data: Mapping, axes: List[Axis], combine: str) -> Tuple[int, int]:
     random_axes = [a for a in axes if a.random]
     grid_axes = [a for a in axes if not a.random]
     if 'samples' in data:
@@ -488,6 +574,11 @@ def from_dict(data: Any, base_dir: str = '.') -> Plan:
         if 'samples' in data and samples != len(grid_axes[0].values):
             raise SpecError('samples', f"= {samples} differs from the zipped axes' length "
                             f'{len(grid_axes[0].values)} (leave it out with zip)')
+    return samples, seed
+
+
+def _metrics(data: Mapping, axes: List[Axis]) -> List[str]:
+    from corexy_sim.sweep.metrics import DEFAULT_METRICS, METRICS
     metrics = data.get('metrics', list(DEFAULT_METRICS))
     if not isinstance(metrics, (list, tuple)) or not metrics:
         raise SpecError('metrics', f'must be a non-empty list of names, got {_kind(metrics)}')
@@ -500,32 +591,73 @@ def from_dict(data: Any, base_dir: str = '.') -> Plan:
     clash = set(metrics) & {a.name for a in axes} | set(metrics) & {'run', 'status', 'error'}
     if clash:
         raise SpecError('metrics', f'{sorted(clash)[0]!r} is also an axis or column name')
-    max_runs = _integer(data.get('max_runs', MAX_RUNS), 'max_runs', 1, MAX_RUNS)
-    reference = data.get('reference', 'base')
-    if reference != 'base':
-        raise SpecError('reference', f'= {short_repr(reference)}: only base (the run at the '
-                        "scenario's own values) is supported")
-    description = data.get('description', '') or ''
-    if not isinstance(description, str):
-        raise SpecError('description', f'must be a string, got {_kind(description)}')
-    plan = Plan(scen, axes, combine, samples, seed, metrics, max_runs, reference, description)
-    if data.get('trajectories') is not None:
-        plan.trajectory_runs, plan.trajectory_every = _trajectories(data['trajectories'],
-                                                                    plan.runs)
-    if plan.runs > max_runs:
-        raise SpecError('max_runs', f'the spec makes {plan.runs} runs, more than max_runs = '
-                        f'{max_runs}' + (' (the limit of one sweep)' if 'max_runs' not in data
-                                         else ''))
-    return plan
+    return list(metrics)
 
 
-def _scenario(value: Any, base_dir: str):
+def _params_file(value: Any, base_dir: str) -> Dict[str, Any]:
+    # The physical parameters a node named corexy_sim (or the given node) gets from
+    # a ROS 2 parameters file, by rcl's rule (the one reader, ros/params_file.py).
+    if value is None:
+        return {}
+    from corexy_sim.errors import ParamsFileError
+    from corexy_sim.ros import params_file
+    from corexy_sim.ros.node_params import NODE_PARAMETERS
+    field = 'params_file'
+    if isinstance(value, str):
+        value = {'path': value}
+    if not isinstance(value, Mapping) or not isinstance(value.get('path'), str):
+        raise SpecError(field, f'must be a file name or {{path: FILE, node: /NS/NAME}}, got '
+                        f'{_kind(value)}')
+    for key in value:
+        if key not in ('path', 'node'):
+            raise SpecError(f'{field}.{key}', 'unknown key; known: path, node')
+    node = value.get('node', '/corexy_sim')
+    if not isinstance(node, str):
+        raise SpecError(f'{field}.node', f'must be a node name /NS/NAME, got {_kind(node)}')
+    path = value['path']
+    path = path if os.path.isabs(path) else os.path.join(base_dir, path)
+    namespace, _, name = node.strip().rpartition('/')
+    try:
+        document = params_file.load_document(path)
+        if not params_file.is_params_file(document):
+            raise SpecError(field, f'{path}: not a ROS 2 parameters file (NODE: '
+                            '{ros__parameters: {...}})')
+        if not params_file.keys_for_node(document, name, namespace):
+            raise SpecError(field, f'{path}: none of its entries reaches the node '
+                            f'{params_file.full_name(name, namespace)} by the rule of rcl '
+                            '(key an entry /** or the node, or give params_file.node)')
+        values = params_file.parameters_for_node(document, name, namespace)
+    except OSError as e:
+        raise SpecError(field, f'{path}: cannot read: {e.strerror}') from None
+    except (ParamsFileError, CoreXYError) as e:
+        if isinstance(e, SpecError):
+            raise
+        raise SpecError(field, f'{path}: {e}') from None
+    # The node's own settings (solver, timer_period, ...) are not physical: skipped.
+    return {k: v for k, v in values.items() if k in PARAMETER_NAMES
+            or (k not in NODE_PARAMETERS and k not in ('use_sim_time', 'qos_overrides'))}
+
+
+def _scenario(value: Any, base_dir: str, base_params: Mapping[str, Any]):
+    # The scenario, its parameters over those of the params file (the spec wins).
+    source = None
     try:
         if isinstance(value, str):
-            path = value if os.path.isabs(value) else os.path.join(base_dir, value)
-            return scenario_mod.load(path)
+            source = value if os.path.isabs(value) else os.path.join(base_dir, value)
+            try:
+                value = scenario_mod.read_yaml(source, 'scenario')
+            except OSError as e:
+                raise scenario_mod.ScenarioError('file', f'cannot read scenario: '
+                                                 f'{e.strerror}', source) from None
+            except ValueError as e:
+                raise scenario_mod.ScenarioError('file', str(e), source) from None
+            base_dir = os.path.dirname(os.path.abspath(source))
         if isinstance(value, Mapping):
-            return scenario_mod.from_dict(value, base_dir=base_dir)
+            if base_params:
+                given = value.get('parameters') or {}
+                if isinstance(given, Mapping):
+                    value = dict(value, parameters={**base_params, **given})
+            return scenario_mod.from_dict(value, base_dir=base_dir, source=source)
     except scenario_mod.ScenarioError as e:
         raise SpecError(f'scenario.{e.field}', str(e)) from None
     raise SpecError('scenario', f'must be a scenario file name or an inline mapping, got '

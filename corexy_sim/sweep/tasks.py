@@ -33,7 +33,7 @@ from corexy_sim.model.params import PARAMETER_NAMES
 from corexy_sim.offline import signals
 from corexy_sim.solvers.common import COEF_INDEX
 from corexy_sim.sweep.metrics import Accumulator, REFERENCE_METRICS
-from corexy_sim.sweep.spec import Plan
+from corexy_sim.sweep.spec import input_arguments, Plan
 import numpy as np
 
 #: Floats one chunk holds at once for a block of steps: the voltages and the states
@@ -155,7 +155,6 @@ def _signals(plan, values, invalid, error):
         combos = [tuple(keys[k].tolist()) for k in first.tolist()]
         inverse = inverse.reshape(-1)
     shape = next(iter(scen.input_spec))
-    base_input = dict(scen.input_spec[shape])
     signal_list = []
     slot_of = np.full(len(combos), -1, dtype=np.intp)
     for u, key in enumerate(combos):
@@ -163,8 +162,7 @@ def _signals(plan, values, invalid, error):
         if not len(runs):
             continue
         try:
-            args = dict(base_input)
-            args.update({a.split('.')[2]: v for a, v in zip(input_axes, key)})
+            args = input_arguments(scen.input_spec, dict(zip(input_axes, key)))
             sig = _input_signal(shape, args) if key else scen.signal
             t_peak, peak = sig.peak(scen.duration)
             if not np.isfinite(peak):
