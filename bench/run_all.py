@@ -41,6 +41,7 @@ import device_run
 import mujoco_model
 import realtime_loop
 import single_step
+import sweep_throughput
 import time_step
 
 FIGURE = 'docs/figures/performance.png'
@@ -251,7 +252,24 @@ def goals(results):
                      f'{fmt(r["wall_s"])} s', ok))
     else:
         rows.append(('real-time loop', rt.get('skipped', 'not measured'), None))
+    rows.append(sweep_goal(results.get('sweep', {})))
     return rows
+
+
+def sweep_goal(sw):
+    """Return the sweep throughput goal row (bench/sweep_throughput.py)."""
+    goal = ('sweep of 100 000 runs x 1 s at least 0.8 of the device-steps/s of one direct '
+            "BatchDevices' stepping alone")
+    if 'ratio_stepping_only' not in sw:
+        return goal, sw.get('skipped', 'not measured'), None
+    measured = (f'{sw["runs"]} runs x {sw["steps_per_run"]} steps: '
+                f'{fmt(sw["ratio_stepping_only"])} with the start of its LocalCluster, '
+                f'{fmt(sw["ratio_stepping_only_running_cluster"])} on a running cluster; '
+                f'{fmt(sw["ratio_columns_built"])} of from_columns + run, '
+                f'{fmt(sw["ratio_list_built"])} of a CoreXYParams list + run '
+                f'(load {fmt(sw["load_average_before"][0])})')
+    full = sw['runs'] >= 100000
+    return goal, measured, (sw['ratio_stepping_only'] >= 0.8) if full else None
 
 
 #: Why a goal can be missed on this machine (shown only for goals the run missed).
@@ -269,6 +287,10 @@ WHY = {
         'constraint solver of mj_step) and, at small N, by the call and thread-pool cost, '
         'which on this shared, oversubscribed machine (load average far above nproc) dominates '
         'short runs.'),
+    'sweep of 100 000 runs': (
+        'sweep: its two worker processes share the two cores with the other sessions, while '
+        'the direct call runs two numba threads in one process; the LocalCluster start '
+        "(seconds) is in the sweep's time."),
     'device.run': (
         'device.run: the compiled loop costs tens of ns per step; a call also builds the '
         'Trajectory (39 arrays of n) and on this oversubscribed machine waits for a core, '
@@ -432,7 +454,7 @@ def main(argv=None) -> int:
     for key, module in (('single_step', single_step), ('batch', batch_throughput),
                         ('device_run', device_run), ('compile_time', compile_time),
                         ('time_step', time_step), ('realtime', realtime_loop),
-                        ('accuracy', accuracy)):
+                        ('accuracy', accuracy), ('sweep', sweep_throughput)):
         t = time.time()
         results[key] = module.run(args.quick)
         print(f'{key}: {time.time() - t:.1f} s', file=sys.stderr)

@@ -183,6 +183,23 @@ def memory(runs: int, workers: int) -> dict:
             'results_parquet_MB': size / 1e6, 'client_peak_rss_MB': peak / 1e6}
 
 
+def run(quick: bool) -> dict:
+    """
+    Return the throughput measurement for bench/run_all.py (quick: 2 000 runs x 0.2 s).
+
+    :param quick: the CI smoke test instead of 100 000 runs x 1 s
+    """
+    try:
+        import distributed  # noqa: F401  (the sweep extra)
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return {'skipped': 'the sweep extra (dask distributed, pyarrow) is not installed'}
+    workers = os.cpu_count() or 1
+    if quick:
+        return throughput(2000, 0.2, workers, ('final_x', 'final_y'))
+    return throughput(100000, 1.0, workers, ('final_x', 'final_y'))
+
+
 def main() -> None:
     """Parse the command line and print the results as JSON."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
