@@ -56,6 +56,7 @@ from bench_util import machine
 from corexy_sim.batch import BatchDevices
 from corexy_sim.model.params import CoreXYParams
 from corexy_sim.sweep import from_dict, run_sweep
+from corexy_sim.sweep.engine import WORKER_ENV
 import numpy as np
 
 
@@ -122,7 +123,7 @@ def throughput(runs: int, duration: float, workers: int, metrics) -> dict:
     import distributed
     import pyarrow.parquet as pq
     plan = from_dict(spec(runs, duration, metrics))
-    env = {'NUMBA_NUM_THREADS': str(max(1, (os.cpu_count() or 1) // workers))}
+    env = {'NUMBA_NUM_THREADS': str(max(1, (os.cpu_count() or 1) // workers)), **WORKER_ENV}
     with tempfile.TemporaryDirectory() as tmp:
         load_before = os.getloadavg()
         # 1. the default: run_sweep starts (and stops) its own LocalCluster.

@@ -48,6 +48,12 @@ from corexy_sim.sweep.tasks import reference_path, run_chunk
 MAX_CHUNK = 8192
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
+#: Environment of the LocalCluster's worker processes.  Dask's statistical profiler
+#: samples every worker thread's stack each 10 ms; against a chunk (one long
+#: compiled call) it made a worker about 1.5x slower than the same chunk in a
+#: plain process (bench/sweep_throughput.py, 2026-12-17), so it is off; the
+#: dashboard's profile page stays empty.  Give it to ``dask worker`` too.
+WORKER_ENV = {'DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED': 'False'}
 
 
 class SweepResult:
@@ -125,7 +131,7 @@ def _connect(scheduler: Optional[str], workers: Optional[int], timeout: float):
     threads = str(max(1, cores // n))
     cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                        dashboard_address=':0', silence_logs=logging.ERROR,
-                                       env={'NUMBA_NUM_THREADS': threads})
+                                       env={'NUMBA_NUM_THREADS': threads, **WORKER_ENV})
     client = distributed.Client(cluster, set_as_default=False)
     return client, cluster
 
