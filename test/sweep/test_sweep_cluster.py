@@ -63,7 +63,8 @@ def cluster(tmp_path_factory):
     """Start a dask scheduler and two workers on 127.0.0.1 (free ports); yield the address."""
     folder = tmp_path_factory.mktemp('dask')
     sched_file = folder / 'scheduler.json'
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    from corexy_sim.sweep.engine import WORKER_ENV
+    env = dict(os.environ, PYTHONPATH=str(ROOT), **WORKER_ENV)
     bin_dir = os.path.dirname(sys.executable)
     dask = os.path.join(bin_dir, 'dask') if os.path.exists(os.path.join(bin_dir, 'dask')) \
         else 'dask'
