@@ -153,3 +153,22 @@ def test_a_bad_params_file_names_the_field(tmp_path, text, field, needle):
                    'axes': {'belt_tension_1': {'values': [1.0]}}}, base_dir=str(tmp_path))
     assert info.value.field == field
     assert needle in str(info.value)
+
+
+def test_a_derived_coefficient_out_of_range_is_an_invalid_run_with_its_rule(tmp_path):
+    # 1/r = 1e70 passes CoreXYParams' own rules but not the derived range
+    # (dynamics.check_derived): the run is invalid with that rule, the others run.
+    plan = from_dict({
+        'scenario': {'duration': 0.02, 'input': {'constant': {'v1': 3.0, 'v2': 0.0}}},
+        'axes': {'pulley_radius': {'values': [0.05, 1e-70, 0.04]}},
+        'metrics': ['final_x']})
+    result, rows = _rows(plan, tmp_path)
+    assert result.status == {'ok': 2, 'invalid': 1}
+    from corexy_sim.batch import BatchDevices
+    from corexy_sim.errors import ParameterError
+    with pytest.raises(ParameterError) as info:
+        BatchDevices([CoreXYParams(pulley_radius=1e-70)])
+    assert rows[1]['status'] == 'invalid'
+    assert rows[1]['error'] == ' '.join(str(info.value).split())
+    assert rows[2]['final_x'] == _final(CoreXYParams(pulley_radius=0.04),
+                                        signals.constant(3.0, 0.0), 0.02)[0]
