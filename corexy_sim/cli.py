@@ -541,13 +541,37 @@ def _add_identify_parsers(sub) -> None:
 
 # -- entry point ------------------------------------------------------------------------
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the argument parser of ``corexy-sim``."""
+#: The commands, in the order of ``corexy-sim --help``.
+COMMANDS = ('run', 'dead-zone', 'figures', 'sweep', 'identify', 'excite')
+
+
+def build_parser(only: Optional[str] = None) -> argparse.ArgumentParser:
+    """
+    Return the argument parser of ``corexy-sim``.
+
+    :param only: build that command's parser alone (what ``corexy-sim ONLY ...``
+        parses, the same way): the sweep and identify parsers import their
+        packages for their defaults, which ``run`` need not pay (about 0.04 s)
+    """
     parser = argparse.ArgumentParser(
         prog='corexy-sim', description=_DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
 
+    if only in (None, 'run'):
+        _add_run_parser(sub)
+    if only in (None, 'dead-zone'):
+        _add_dead_zone_parser(sub)
+    if only in (None, 'figures'):
+        _add_figures_parser(sub)
+    if only in (None, 'sweep'):
+        _add_sweep_parser(sub)
+    if only in (None, 'identify', 'excite'):
+        _add_identify_parsers(sub)
+    return parser
+
+
+def _add_run_parser(sub) -> None:
     run = sub.add_parser('run', help='simulate a scenario file', description=_RUN_HELP,
                          formatter_class=argparse.RawDescriptionHelpFormatter)
     run.add_argument('scenario', metavar='SCENARIO.yaml', help='the scenario file')
@@ -560,6 +584,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--quiet', '-q', action='store_true', help='no progress output')
     run.set_defaults(func=cmd_run)
 
+
+def _add_dead_zone_parser(sub) -> None:
     names = ', '.join(f'{n} [{PARAMETER_UNITS[n]}]' for n in PARAMETER_NAMES)
     dz = sub.add_parser(
         'dead-zone', help='print the dead zone of a parameter set',
@@ -578,6 +604,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help='json (machine-readable) or text (a table; default)')
     dz.set_defaults(func=cmd_dead_zone)
 
+
+def _add_figures_parser(sub) -> None:
     fig = sub.add_parser('figures', help="make the article's figures (Figs. 4-10) as PNGs",
                          description="Run every experiment the article's Figs. 4-10 describe "
                                      'and write one PNG each into DIR (takes about a minute).')
@@ -588,9 +616,6 @@ def build_parser() -> argparse.ArgumentParser:
                      help='replace an existing non-empty DIR whole (never merged)')
     fig.add_argument('--quiet', '-q', action='store_true', help='no progress output')
     fig.set_defaults(func=cmd_figures)
-    _add_sweep_parser(sub)
-    _add_identify_parsers(sub)
-    return parser
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -600,7 +625,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     :param argv: arguments without the program name (default: ``sys.argv[1:]``)
     :returns: the exit status (see :data:`EXIT_STATUS`)
     """
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # A known command builds its own parser alone (its parsing is the same).
+    parser = build_parser(only=argv[0]) if argv and argv[0] in COMMANDS else build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)

@@ -30,6 +30,7 @@ step-by-step loop).
 """
 
 from dataclasses import fields as _dataclass_fields
+from itertools import chain
 import math
 import operator
 import os
@@ -84,8 +85,11 @@ _LIMIT_BITS = {'at_x_min': AT_X_MIN, 'at_x_max': AT_X_MAX, 'at_y_min': AT_Y_MIN,
 STATE_FIELDS = tuple(f.name for f in _dataclass_fields(DeviceState))
 #: Fields read off the device every step when a sink needs whole states (flags
 #: decode into stuck_* and at_*; the bounds are per run).
+#: Derived fields of a whole state, computed for the chunk at once from the fields
+#: read (the device's properties, the same operations on the same floats).
+_DERIVED = ('omega_1', 'omega_2', 'motor_torque_1', 'motor_torque_2', 'force_x', 'force_y')
 _PER_STEP_FULL = tuple(f for f in STATE_FIELDS if f not in _FLAG_BITS and f not in _LIMIT_BITS
-                       and f not in _PER_RUN) + ('flags',)
+                       and f not in _PER_RUN and f not in _DERIVED) + ('flags',)
 _RENAME = {'dx': 'vx', 'dy': 'vy'}
 
 Signal = Callable[[float], Sequence[float]]
@@ -424,10 +428,9 @@ def _available_memory() -> Optional[int]:
 
 def _columns(rows, dev, names=_PER_STEP) -> Dict[str, np.ndarray]:
     n = len(rows)
-    if n:
-        table = np.array(rows, dtype=float)
-    else:
-        table = np.zeros((0, len(names)))
+    # One pass over the flattened rows: half the time of np.array(rows).
+    table = np.fromiter(chain.from_iterable(rows), dtype=float,
+                        count=n * len(names)).reshape(n, len(names))
     cols = {}
     for j, name in enumerate(names):
         cols[_RENAME.get(name, name)] = table[:, j]
@@ -443,4 +446,14 @@ def _columns(rows, dev, names=_PER_STEP) -> Dict[str, np.ndarray]:
             cols[name] = (flags & bit) != 0
         cols['step_count'] = cols['step_count'].astype(np.int64)
         cols['dx'], cols['dy'] = cols['vx'], cols['vy']
+        cols.update(_derived(cols, dev))
     return cols
+
+
+def _derived(cols: Dict[str, np.ndarray], dev: Any) -> Dict[str, np.ndarray]:
+    # CoreXYDevice's properties (omega_1 = (dx + dy) / r, ...), for a chunk at once.
+    r = dev.params.pulley_radius if dev is not None else 1.0
+    kt = dev.params.torque_constant if dev is not None else 1.0
+    return {'omega_1': (cols['dx'] + cols['dy']) / r, 'omega_2': (cols['dx'] - cols['dy']) / r,
+            'motor_torque_1': kt * cols['i1'], 'motor_torque_2': kt * cols['i2'],
+            'force_x': cols['tau_x'] / r, 'force_y': cols['tau_y'] / r}
