@@ -144,6 +144,10 @@ def _compiled():
 
 
 def _build(numba):
+    # The helpers compile where the two loops call them (numba's register_jitable:
+    # the module's functions stay plain Python, nothing is compiled at import).
+    for helper in _HELPERS:
+        numba.extending.register_jitable(helper)
     njit = numba.njit(cache=True, nogil=True)
     digits_of = njit(_digits_of)
     write_rows = njit(_write_rows)
@@ -163,50 +167,59 @@ def _digits_of(table):
             x = table[i, j]
             if math.copysign(1.0, x) < 0.0:
                 expo[i, j] = 1 << 20  # the sign, taken back out in _write_rows
-            if x != x:
-                special[i, j] = 2
-                continue
-            a = abs(x)
-            if a == 0.0:
-                special[i, j] = 1
-                continue
-            if a == math.inf:
-                special[i, j] = 3
-                continue
-            if a < 1e-33 or a > 1e55:
-                special[i, j] = 4
-                continue
-            e = int(math.floor(math.log10(a)))
-            ok = False
-            scaled = 0.0
-            for _ in range(3):
-                p = 11 - e
-                if p > 22:
-                    scaled = a * 1e22 * 10.0 ** (p - 22)
-                elif p >= 0:
-                    scaled = a * 10.0 ** p
-                elif p >= -22:
-                    scaled = a / 10.0 ** (-p)
-                else:
-                    scaled = a / 1e22 / 10.0 ** (-p - 22)
-                if scaled < 1e11:
-                    e -= 1
-                elif scaled >= 1e12:
-                    e += 1
-                else:
-                    ok = True
-                    break
-            frac = scaled - math.floor(scaled)
-            if not ok or abs(frac - 0.5) < TIE_MARGIN:
-                special[i, j] = 4
-                continue
-            m = int(math.floor(scaled + 0.5))
-            if m >= 1000000000000:
-                m //= 10
-                e += 1
-            mant[i, j] = m
-            expo[i, j] += e
+            code, m, e = _value_digits(x)
+            special[i, j] = code
+            if code == 0:
+                mant[i, j] = m
+                expo[i, j] += e
     return mant, expo, special
+
+
+def _value_digits(x):
+    # (code, mantissa, exponent) of one value, as _digits_of describes them.
+    if x != x:
+        return 2, 0, 0
+    a = abs(x)
+    if a == 0.0:
+        return 1, 0, 0
+    if a == math.inf:
+        return 3, 0, 0
+    if a < 1e-33 or a > 1e55:
+        return 4, 0, 0
+    ok, scaled, e = _scale_to_digits(a)
+    frac = scaled - math.floor(scaled)
+    if not ok or abs(frac - 0.5) < TIE_MARGIN:
+        return 4, 0, 0
+    m = int(math.floor(scaled + 0.5))
+    if m >= 1000000000000:
+        m //= 10
+        e += 1
+    return 0, m, e
+
+
+def _scale_to_digits(a):
+    # (ok, a * 10**(11 - e), e) with the scaled value in [1e11, 1e12): e is
+    # floor(log10(a)), corrected at most twice where log10 rounds across a power
+    # of ten; ok is False if it still is not in range.
+    e = int(math.floor(math.log10(a)))
+    scaled = 0.0
+    for _ in range(3):
+        p = 11 - e
+        if p > 22:
+            scaled = a * 1e22 * 10.0 ** (p - 22)
+        elif p >= 0:
+            scaled = a * 10.0 ** p
+        elif p >= -22:
+            scaled = a / 10.0 ** (-p)
+        else:
+            scaled = a / 1e22 / 10.0 ** (-p - 22)
+        if scaled < 1e11:
+            e -= 1
+        elif scaled >= 1e12:
+            e += 1
+        else:
+            return True, scaled, e
+    return False, scaled, e
 
 
 def _write_rows(mant, expo, special, fallback, lengths, kinds, const_bytes, const_len,
@@ -229,94 +242,95 @@ def _write_rows(mant, expo, special, fallback, lengths, kinds, const_bytes, cons
                 pos += 1
             kind = kinds[c]
             if kind == 2:
-                for q in range(const_len[c]):
-                    out[pos] = const_bytes[const_start[c] + q]
-                    pos += 1
-                continue
-            if kind == 1:
+                pos = _put_bytes(out, pos, const_bytes, const_start[c], const_len[c])
+            elif kind == 1:
                 out[pos] = 49 if bools[i, b] else 48
                 pos += 1
                 b += 1
-                continue
-            code = special[i, f]
-            m = mant[i, f]
-            e = expo[i, f]
-            f += 1
-            if code == 4:
-                for q in range(lengths[fb]):
-                    out[pos] = fallback[fb_pos + q]
-                    pos += 1
+            elif special[i, f] == 4:
+                pos = _put_bytes(out, pos, fallback, fb_pos, lengths[fb])
                 fb_pos += lengths[fb]
                 fb += 1
-                continue
-            negative = e >= (1 << 19)
-            if negative:
-                e -= 1 << 20
-                if code != 2:
-                    out[pos] = 45  # '-'
-                    pos += 1
-            if code == 2:
-                out[pos] = 110
-                out[pos + 1] = 97
-                out[pos + 2] = 110  # 'nan', unsigned as Python writes it
-                pos += 3
-                continue
-            if code == 3:
-                out[pos] = 105
-                out[pos + 1] = 110
-                out[pos + 2] = 102  # 'inf'
-                pos += 3
-                continue
-            if code == 1:
-                out[pos] = 48  # '0'
-                pos += 1
-                continue
-            m = abs(m)
-            for q in range(11, -1, -1):
-                digits[q] = 48 + m % 10
-                m //= 10
-            last = 11
-            while last > 0 and digits[last] == 48:
-                last -= 1
-            if e < -4 or e >= 12:
-                out[pos] = digits[0]
-                pos += 1
-                if last > 0:
-                    out[pos] = 46  # '.'
-                    pos += 1
-                    for q in range(1, last + 1):
-                        out[pos] = digits[q]
-                        pos += 1
-                out[pos] = 101  # 'e'
-                out[pos + 1] = 45 if e < 0 else 43
-                pos += 2
-                ae = abs(e)
-                if ae >= 100:
-                    out[pos] = 48 + ae // 100
-                    pos += 1
-                out[pos] = 48 + (ae // 10) % 10
-                out[pos + 1] = 48 + ae % 10
-                pos += 2
-            elif e >= 0:
-                for q in range(e + 1):
-                    out[pos] = digits[q]
-                    pos += 1
-                if last > e:
-                    out[pos] = 46
-                    pos += 1
-                    for q in range(e + 1, last + 1):
-                        out[pos] = digits[q]
-                        pos += 1
+                f += 1
             else:
-                out[pos] = 48
-                out[pos + 1] = 46  # '0.'
-                pos += 2
-                for q in range(-e - 1):
-                    out[pos] = 48
-                    pos += 1
-                for q in range(last + 1):
-                    out[pos] = digits[q]
-                    pos += 1
+                pos = _put_float(out, pos, digits, special[i, f], mant[i, f], expo[i, f])
+                f += 1
         out[pos] = 10  # '\n'
         pos += 1
     return out[:pos]
+
+
+def _put_bytes(out, pos, source, start, length):
+    # Copy source[start:start + length] to out[pos:]; return the position after it.
+    for q in range(length):
+        out[pos] = source[start + q]
+        pos += 1
+    return pos
+
+
+def _put_float(out, pos, digits, code, m, e):
+    # Write one float cell of _digits_of's (code, m, e); return the position after it.
+    negative = e >= (1 << 19)
+    if negative:
+        e -= 1 << 20
+        if code != 2:
+            out[pos] = 45  # '-'
+            pos += 1
+    if code == 2:
+        out[pos] = 110
+        out[pos + 1] = 97
+        out[pos + 2] = 110  # 'nan', unsigned as Python writes it
+        return pos + 3
+    if code == 3:
+        out[pos] = 105
+        out[pos + 1] = 110
+        out[pos + 2] = 102  # 'inf'
+        return pos + 3
+    if code == 1:
+        out[pos] = 48  # '0'
+        return pos + 1
+    m = abs(m)
+    for q in range(11, -1, -1):
+        digits[q] = 48 + m % 10
+        m //= 10
+    last = 11
+    while last > 0 and digits[last] == 48:
+        last -= 1
+    if e < -4 or e >= 12:
+        return _put_exponential(out, pos, digits, last, e)
+    if e >= 0:
+        pos = _put_bytes(out, pos, digits, 0, e + 1)
+        if last > e:
+            out[pos] = 46  # '.'
+            pos = _put_bytes(out, pos + 1, digits, e + 1, last - e)
+        return pos
+    out[pos] = 48
+    out[pos + 1] = 46  # '0.'
+    pos += 2
+    for q in range(-e - 1):
+        out[pos] = 48
+        pos += 1
+    return _put_bytes(out, pos, digits, 0, last + 1)
+
+
+def _put_exponential(out, pos, digits, last, e):
+    # d.ddde+XX of %g: the digits up to the last nonzero one, two or three exponent digits.
+    out[pos] = digits[0]
+    pos += 1
+    if last > 0:
+        out[pos] = 46  # '.'
+        pos = _put_bytes(out, pos + 1, digits, 1, last)
+    out[pos] = 101  # 'e'
+    out[pos + 1] = 45 if e < 0 else 43
+    pos += 2
+    ae = abs(e)
+    if ae >= 100:
+        out[pos] = 48 + ae // 100
+        pos += 1
+    out[pos] = 48 + (ae // 10) % 10
+    out[pos + 1] = 48 + ae % 10
+    return pos + 2
+
+
+#: The helpers the compiled loops call (compiled with them).
+_HELPERS = (_value_digits, _scale_to_digits, _put_bytes, _put_float, _put_exponential)
