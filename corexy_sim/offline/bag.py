@@ -199,56 +199,15 @@ def _bulk_classes():
                 step j's per-step messages, in step order
             """
             storage = self.storage
-            n = len(stamps)
             if not isinstance(storage, BulkMcapWriter) or (
                     self.compression_mode != CompressionMode.NONE):
-                pending = list(extras)
-                for j, stamp in enumerate(stamps.tolist()):
-                    for conn, data in zip(connections, rows):
-                        self.write(conn, stamp, data[j].tobytes())
-                    while pending and pending[0][0] == j:
-                        self.write(pending[0][1], stamp, pending.pop(0)[2])
+                _write_each(self, connections, stamps, rows, extras)
                 return
-            if not n:
+            if not len(stamps):
                 return
-            block, offsets = _records(connections, stamps, rows)
-            stride = block.shape[1]
-            extra_steps = np.array([e[0] for e in extras], dtype=np.int64)
-            done = e = 0
-            while done < n:
-                # As many steps as keep the pending chunk near rosbags' 1 MiB.
-                room = MCAP_CHUNK_BYTES - storage.chunk.bio.tell()
-                end = min(n, done + max(1, room // stride + 1))
-                stop = int(np.searchsorted(extra_steps, end, 'left'))
-                data, index, count = [], {}, {}
-                # Extra bytes before each step of [done, end): the slow records.
-                shift = np.zeros(end - done, dtype=np.uint64)
-                prev, pos = done, 0
-                for j, conn, msg in extras[e:stop]:
-                    data.append(block[prev:j + 1].data)
-                    pos += (j + 1 - prev) * stride
-                    prev = j + 1
-                    ts = int(stamps[j])
-                    rec = _message_record(conn.id, ts, msg)
-                    index.setdefault(conn.id, []).append((ts, pos))
-                    count[conn.id] = count.get(conn.id, 0) + 1
-                    data.append(rec)
-                    pos += len(rec)
-                    shift[j + 1 - done:] += np.uint64(len(rec))
-                data.append(block[prev:end].data)
-                steps = np.arange(end - done, dtype=np.uint64) * np.uint64(stride) + shift
-                times = stamps[done:end].astype(np.uint64)
-                for conn, off in zip(connections, offsets):
-                    index.setdefault(conn.id, []).append(
-                        np.stack([times, steps + np.uint64(off)], axis=1))
-                    count[conn.id] = count.get(conn.id, 0) + end - done
-                storage.write_records(data, index, count, int(stamps[done]),
-                                      int(stamps[end - 1]))
-                if storage.chunk.bio.tell() > MCAP_CHUNK_BYTES:
-                    storage.close_chunk()
-                e, done = stop, end
+            _write_blocks(storage, connections, stamps, rows, extras)
             for conn in connections:
-                self.counts[conn.id] += n
+                self.counts[conn.id] += len(stamps)
             for _, conn, _ in extras:
                 self.counts[conn.id] += 1
             self.min_timestamp = min(int(stamps[0]), self.min_timestamp)
@@ -256,6 +215,69 @@ def _bulk_classes():
 
     _CLASSES.extend([BulkWriter, BulkMcapWriter])
     return _CLASSES
+
+
+def _write_each(writer: Any, connections: Sequence[Any], stamps: np.ndarray,
+                rows: Sequence[np.ndarray], extras: Sequence[Tuple[int, Any, bytes]]) -> None:
+    # BulkWriter.write_steps one message at a time (another storage, or compression).
+    pending = list(extras)
+    for j, stamp in enumerate(stamps.tolist()):
+        for conn, data in zip(connections, rows):
+            writer.write(conn, stamp, data[j].tobytes())
+        while pending and pending[0][0] == j:
+            writer.write(pending[0][1], stamp, pending.pop(0)[2])
+
+
+def _write_blocks(storage: Any, connections: Sequence[Any], stamps: np.ndarray,
+                  rows: Sequence[np.ndarray], extras: Sequence[Tuple[int, Any, bytes]]) -> None:
+    # BulkWriter.write_steps into a BulkMcapWriter: blocks of steps that keep the
+    # pending chunk near rosbags' 1 MiB, each closed as rosbags would.
+    n = len(stamps)
+    block, offsets = _records(connections, stamps, rows)
+    stride = block.shape[1]
+    extra_steps = np.array([e[0] for e in extras], dtype=np.int64)
+    done = e = 0
+    while done < n:
+        room = MCAP_CHUNK_BYTES - storage.chunk.bio.tell()
+        end = min(n, done + max(1, room // stride + 1))
+        stop = int(np.searchsorted(extra_steps, end, 'left'))
+        data, index, count = _block_records(block, stamps, done, end, extras[e:stop],
+                                            connections, offsets)
+        storage.write_records(data, index, count, int(stamps[done]), int(stamps[end - 1]))
+        if storage.chunk.bio.tell() > MCAP_CHUNK_BYTES:
+            storage.close_chunk()
+        e, done = stop, end
+
+
+def _block_records(block: np.ndarray, stamps: np.ndarray, done: int, end: int,
+                   extras: Sequence[Tuple[int, Any, bytes]], connections: Sequence[Any],
+                   offsets: Sequence[int]) -> Tuple[List[Any], Dict[int, List[Any]],
+                                                    Dict[int, int]]:
+    # The records of steps [done, end) (rows of block) with the slow topics' records
+    # after their steps; each channel's (log time, offset) index and record count.
+    stride = block.shape[1]
+    data, index, count = [], {}, {}
+    # Extra bytes before each step of [done, end): the slow records.
+    shift = np.zeros(end - done, dtype=np.uint64)
+    prev, pos = done, 0
+    for j, conn, msg in extras:
+        data.append(block[prev:j + 1].data)
+        pos += (j + 1 - prev) * stride
+        prev = j + 1
+        ts = int(stamps[j])
+        rec = _message_record(conn.id, ts, msg)
+        index.setdefault(conn.id, []).append((ts, pos))
+        count[conn.id] = count.get(conn.id, 0) + 1
+        data.append(rec)
+        pos += len(rec)
+        shift[j + 1 - done:] += np.uint64(len(rec))
+    data.append(block[prev:end].data)
+    steps = np.arange(end - done, dtype=np.uint64) * np.uint64(stride) + shift
+    times = stamps[done:end].astype(np.uint64)
+    for conn, off in zip(connections, offsets):
+        index.setdefault(conn.id, []).append(np.stack([times, steps + np.uint64(off)], axis=1))
+        count[conn.id] = count.get(conn.id, 0) + end - done
+    return data, index, count
 
 
 def fast_rosbags_backend(typestore: Any) -> Backend:
