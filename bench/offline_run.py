@@ -24,7 +24,8 @@ the baseline (``--baseline REV``, default ``main``, extracted with
 ``git archive`` into a temporary folder; ``--baseline none`` skips it; not run
 for the 1 h case), warm cache: the 60 s cases run once untimed first, then
 ``--repeat`` times interleaved (this tree, baseline, ...), the longer ones
-once; the best wall time counts.  Prints per case the wall time, the CPU time
+once (numba's cache of each tree filled first by an untimed 120 s run); the best
+wall time counts.  Prints per case the wall time, the CPU time
 (user + sys of the child, from ``wait4``), the peak RSS, the speed as a
 multiple of real time and the ratio to the baseline, and the machine with its
 load average.  ``--cold`` also times a 200 s run (long enough for the compiled
@@ -54,6 +55,8 @@ LONG = ((3600.0, True, 120.0),)
 QUICK = ((2.0, False, None), (2.0, True, None))
 #: The newcomer's case (--cold): 200 000 steps, past the runner's compiled threshold.
 COLD_DURATION = 200.0
+#: The untimed run that fills numba's cache of each tree first (compiled path).
+WARM_DURATION = 120.0
 
 
 def extract(rev: str, work: str) -> str:
@@ -111,6 +114,13 @@ def main() -> None:
         if args.baseline != 'none':
             trees[f'baseline {args.baseline}'] = extract(args.baseline, work)
         out = os.path.join(work, 'out')
+        # Warm numba's cache (a fresh tree compiles on its first long run): one run
+        # of each tree past the compiled threshold before anything is timed.
+        path = os.path.join(work, 'warm.yaml')
+        with open(path, 'w', encoding='utf-8') as f:
+            yaml.safe_dump(dict(SCENARIO, duration=WARM_DURATION), f)
+        for tree in trees.values():
+            run_once(tree, path, out, False)
         for duration, bag, goal in cases:
             path = os.path.join(work, f'{duration:g}.yaml')
             with open(path, 'w', encoding='utf-8') as f:
