@@ -38,6 +38,10 @@ DIGITS = 12
 #: A scaled fraction this close to a half is formatted by Python (possible tie).
 TIE_MARGIN = 2e-3
 _FLOAT, _BOOL, _CONST = 0, 1, 2
+#: The ASCII digits of 00, 01, ..., 99, two bytes each.
+_PAIRS = np.frombuffer(''.join('%02d' % q for q in range(100)).encode('ascii'), dtype=np.uint8)
+#: 10.0 ** q for q = 0 ... 22, every one exact in float64.
+_POW10 = np.array([10.0 ** q for q in range(23)])
 
 Cell = Union[np.ndarray, str]
 
@@ -147,7 +151,7 @@ def _build(numba):
     # The helpers compile where the two loops call them (numba's register_jitable:
     # the module's functions stay plain Python, nothing is compiled at import).
     for helper in _HELPERS:
-        numba.extending.register_jitable(helper)
+        numba.extending.register_jitable(inline=_INLINE.get(helper.__name__, 'never'))(helper)
     njit = numba.njit(cache=True, nogil=True)
     digits_of = njit(_digits_of)
     write_rows = njit(_write_rows)
@@ -204,15 +208,16 @@ def _scale_to_digits(a):
     e = int(math.floor(math.log10(a)))
     scaled = 0.0
     for _ in range(3):
+        # _POW10[q] is 10.0 ** q, exact for q <= 22 (a table: no pow() per value).
         p = 11 - e
         if p > 22:
-            scaled = a * 1e22 * 10.0 ** (p - 22)
+            scaled = a * 1e22 * _POW10[p - 22]
         elif p >= 0:
-            scaled = a * 10.0 ** p
+            scaled = a * _POW10[p]
         elif p >= -22:
-            scaled = a / 10.0 ** (-p)
+            scaled = a / _POW10[-p]
         else:
-            scaled = a / 1e22 / 10.0 ** (-p - 22)
+            scaled = a / 1e22 / _POW10[-p - 22]
         if scaled < 1e11:
             e -= 1
         elif scaled >= 1e12:
@@ -289,20 +294,38 @@ def _put_float(out, pos, digits, code, m, e):
     if code == 1:
         out[pos] = 48  # '0'
         return pos + 1
-    m = abs(m)
-    for q in range(11, -1, -1):
-        digits[q] = 48 + m % 10
-        m //= 10
+    last = _mantissa_digits(digits, abs(m))
+    if e < -4 or e >= 12:
+        return _put_exponential(out, pos, digits, last, e)
+    return _put_fixed(out, pos, digits, last, e)
+
+
+def _mantissa_digits(digits, m):
+    # The 12 ASCII digits of m into digits; return the index of the last nonzero one.
+    # Two digits per division (a table of '00' ... '99'): half the divisions.
+    for q in range(10, -1, -2):
+        r = 2 * (m % 100)
+        digits[q] = _PAIRS[r]
+        digits[q + 1] = _PAIRS[r + 1]
+        m //= 100
     last = 11
     while last > 0 and digits[last] == 48:
         last -= 1
-    if e < -4 or e >= 12:
-        return _put_exponential(out, pos, digits, last, e)
+    return last
+
+
+def _put_fixed(out, pos, digits, last, e):
+    # ddd.ddd or 0.000ddd of %g (-4 <= e < 12), up to the last nonzero digit.
     if e >= 0:
-        pos = _put_bytes(out, pos, digits, 0, e + 1)
+        for q in range(e + 1):
+            out[pos] = digits[q]
+            pos += 1
         if last > e:
             out[pos] = 46  # '.'
-            pos = _put_bytes(out, pos + 1, digits, e + 1, last - e)
+            pos += 1
+            for q in range(e + 1, last + 1):
+                out[pos] = digits[q]
+                pos += 1
         return pos
     out[pos] = 48
     out[pos + 1] = 46  # '0.'
@@ -310,7 +333,10 @@ def _put_float(out, pos, digits, code, m, e):
     for q in range(-e - 1):
         out[pos] = 48
         pos += 1
-    return _put_bytes(out, pos, digits, 0, last + 1)
+    for q in range(last + 1):
+        out[pos] = digits[q]
+        pos += 1
+    return pos
 
 
 def _put_exponential(out, pos, digits, last, e):
@@ -319,7 +345,10 @@ def _put_exponential(out, pos, digits, last, e):
     pos += 1
     if last > 0:
         out[pos] = 46  # '.'
-        pos = _put_bytes(out, pos + 1, digits, 1, last)
+        pos += 1
+        for q in range(1, last + 1):
+            out[pos] = digits[q]
+            pos += 1
     out[pos] = 101  # 'e'
     out[pos + 1] = 45 if e < 0 else 43
     pos += 2
@@ -333,4 +362,9 @@ def _put_exponential(out, pos, digits, last, e):
 
 
 #: The helpers the compiled loops call (compiled with them).
-_HELPERS = (_value_digits, _scale_to_digits, _put_bytes, _put_float, _put_exponential)
+_HELPERS = (_value_digits, _scale_to_digits, _put_bytes, _put_float, _mantissa_digits,
+            _put_fixed, _put_exponential)
+#: Inlined into the loops (numba's IR inliner): a call per value costs a reference
+#: count of each array argument, a fifth of the formatting time.
+_INLINE = dict.fromkeys(('_value_digits', '_scale_to_digits', '_put_float', '_mantissa_digits',
+                         '_put_fixed', '_put_exponential'), 'always')
