@@ -30,7 +30,9 @@ wall time counts.  Prints per case the wall time, the CPU time
 multiple of real time and the ratio to the baseline, and the machine with its
 load average.  ``--cold`` also times a 200 s run (long enough for the compiled
 path) with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder) and again
-with that cache filled: what a newcomer's first call costs.  ``--json FILE``
+with that cache filled: what a newcomer's first call costs.  ``--bounds`` times
+what bounds a short run, by CPU time: interpreter start, each import, 60 000
+interpreted steps, the CSV rows by ``%`` and by the compiled formatter.  ``--json FILE``
 writes the results.  Not a test: the numbers depend on the machine and its load.
 """
 
@@ -94,6 +96,77 @@ def run_once(tree: str, scenario: str, out: str, bag: bool, env_extra=None) -> d
             'peak_rss_mb': usage.ru_maxrss / 1024.0}
 
 
+#: What bounds a short run (--bounds): child processes timed whole, best of --repeat.
+BOUND_PROCESSES = (
+    ('interpreter start (python3 -c pass)', 'pass'),
+    ('+ import numpy', 'import numpy'),
+    ('+ import corexy_sim.cli (run path: cli, runner, scenario)',
+     'import corexy_sim.cli, corexy_sim.offline.scenario'),
+    ('+ import rosbags and its Jazzy typestore (--bag)',
+     'import corexy_sim.cli; from corexy_sim.offline import bag; bag._rosbags()'),
+    ('import numba (the compiled path)', 'import numba'),
+    ('import numba + load the cached zoh run kernel and the CSV formatter',
+     'import numpy as np; from corexy_sim import CoreXYDevice, CoreXYParams; '
+     'from corexy_sim.offline import csvformat; CoreXYDevice(CoreXYParams()).run('
+     'np.zeros((1, 2))); csvformat._compiled()'),
+)
+#: In one process (--bounds): the work of a 60 s run, 60 000 steps, by part.
+BOUND_WORK = """
+import time, numpy as np
+from corexy_sim import CoreXYDevice, CoreXYParams
+from corexy_sim.offline import csvformat, runner
+n = 60000
+t = 1e-3 * np.arange(n)
+v = 3.0 * np.stack([np.cos(np.pi * t), np.sin(np.pi * t)], axis=1)
+dev = CoreXYDevice(CoreXYParams())
+c0 = time.process_time()
+for a, b in v.tolist():
+    dev.step(a, b)
+c1 = time.process_time()
+cols = runner.step_chunk(CoreXYDevice(CoreXYParams()), v, compiled=False)
+c2 = time.process_time()
+sink = runner.CsvSink('/dev/null', compiled=False)
+sink(0, cols)
+c3 = time.process_time()
+sink = runner.CsvSink('/dev/null', compiled=True)
+sink(0, cols)
+c4 = time.process_time()
+sink(0, cols)
+c5 = time.process_time()
+print(c1 - c0, c2 - c1, c3 - c2, c5 - c4)
+"""
+BOUND_WORK_NAMES = ('60 000 device.step() calls alone', 'the same stepped by the runner, '
+                    'rows read into columns', "the 60 000 CSV rows by '%' (the short path)",
+                    'the 60 000 CSV rows by the compiled formatter (loaded)')
+
+
+def cpu_of(argv, env) -> float:
+    """Return the CPU time [s] (user + sys) of a child process running ``argv``."""
+    child = subprocess.Popen(argv, env=env)
+    _, status, usage = os.wait4(child.pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f'{argv} failed')
+    return usage.ru_utime + usage.ru_stime
+
+
+def bounds(repeat: int) -> dict:
+    """Time what bounds a short run: start, imports, stepping, formatting (CPU seconds)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = {}
+    for label, code in BOUND_PROCESSES:
+        out[label] = min(cpu_of([sys.executable, '-c', code], env) for _ in range(repeat))
+    best = None
+    for _ in range(repeat):
+        text = subprocess.run([sys.executable, '-c', BOUND_WORK], env=env, check=True,
+                              capture_output=True, text=True).stdout
+        got = [float(x) for x in text.split()]
+        best = got if best is None else [min(a, b) for a, b in zip(best, got)]
+    out.update(zip(BOUND_WORK_NAMES, best))
+    for label, cpu in out.items():
+        print(f'bound: {label:72s} {cpu:6.3f} s CPU', flush=True)
+    return out
+
+
 def main() -> None:
     """Time every case for this tree and the baseline; print the table."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -103,6 +176,8 @@ def main() -> None:
     parser.add_argument('--repeat', type=int, default=3, help='timed runs per case (best)')
     parser.add_argument('--cold', action='store_true', help='also a run with an empty numba '
                         'cache')
+    parser.add_argument('--bounds', action='store_true', help='also time what bounds a '
+                        'short run (start, imports, stepping, formatting), CPU seconds')
     parser.add_argument('--json', help='write the results to this file')
     args = parser.parse_args()
     cases = QUICK if args.quick else CASES + (LONG if args.long else ())
@@ -168,6 +243,8 @@ def main() -> None:
                   f'CPU '
                   f'{cold["cpu_s"]:.2f} s; the next run (cache filled): wall '
                   f'{warm["wall_s"]:.2f} s, CPU {warm["cpu_s"]:.2f} s', flush=True)
+    if args.bounds:
+        results['bounds'] = bounds(args.repeat)
     print('load average at the end: ' + str(tuple(round(x, 2) for x in os.getloadavg())))
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as f:
