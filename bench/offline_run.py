@@ -22,7 +22,8 @@ Run ``python3 bench/offline_run.py`` (60 s and 600 s of a circle input, 3 V,
 process (interpreter start and imports included) of this working tree and of
 the baseline (``--baseline REV``, default ``main``, extracted with
 ``git archive`` into a temporary folder; ``--baseline none`` skips it; not run
-for the 1 h case), warm cache: the 60 s cases run once untimed first, then
+for the 1 h case), warm caches (Python's bytecode written, as an installed package
+has it, whatever PYTHONDONTWRITEBYTECODE says): the 60 s cases run once untimed first, then
 ``--repeat`` times interleaved (this tree, baseline, ...), the longer ones
 once (numba's cache of each tree filled first by an untimed 120 s run); the best
 wall time counts.  Prints per case the wall time, the CPU time
@@ -84,6 +85,9 @@ def run_once(tree: str, scenario: str, out: str, bag: bool, env_extra=None) -> d
     argv = [sys.executable, '-m', 'corexy_sim.cli', 'run', scenario, '--out', out, '-q',
             '--force'] + (['--bag'] if bag else [])
     env = dict(os.environ, PYTHONPATH=tree, **(env_extra or {}))
+    # An installed package has its bytecode compiled (pip does it); a tree run with
+    # PYTHONDONTWRITEBYTECODE would recompile every module in every timed process.
+    env.pop('PYTHONDONTWRITEBYTECODE', None)
     start = time.perf_counter()
     child = subprocess.Popen(argv, env=env, cwd=tree)
     _, status, usage = os.wait4(child.pid, 0)
