@@ -25,8 +25,14 @@ truth, and the wall time; then a summary (JSON with ``--json``).  The baseline
 measured in the same run is one free-running simulation of the recording
 (``CoreXYDevice.run``), so the wall time is also given as a multiple of it.
 
+With ``--passes 2`` each case is the two-pass workflow: the first fit's facet
+brackets and parameters design a second excitation (``design_excitation(fit,
+--refine-duration, brackets=...)``, fine ramps across each bracket), the hidden
+set is recorded again under it, and both recordings are fitted together from the
+Table 1 prior; the wall time is then both fits'.
+
 Usage: ``python3 bench/identify_fit.py [--cases N] [--duration S] [--noise]
-[--ranges issue|design] [--json F]``
+[--ranges issue|design] [--passes 1|2] [--refine-duration S] [--json F]``
 """
 
 import argparse
@@ -98,6 +104,10 @@ def main() -> int:
     ap.add_argument('--noise', action='store_true')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--ranges', choices=sorted(RANGES), default='issue')
+    ap.add_argument('--passes', type=int, choices=(1, 2), default=1)
+    ap.add_argument('--refine-duration', type=float, default=30.0)
+    ap.add_argument('--first-case', type=int, default=0,
+                    help='skip the cases before this one (their draws still happen)')
     ap.add_argument('--json')
     args = ap.parse_args()
     m = machine()
@@ -108,6 +118,8 @@ def main() -> int:
     rows = []
     for case in range(args.cases):
         truth = hidden_set(rng, args.ranges)
+        if case < args.first_case:
+            continue
         rec = record(truth, volts, args.noise, args.seed * 1000 + case)
         t0 = time.perf_counter()
         CoreXYDevice(truth).run(volts)
@@ -115,9 +127,20 @@ def main() -> int:
         t0 = time.perf_counter()
         res = identify([rec], prior)
         wall = time.perf_counter() - t0
+        first = None
+        if args.passes == 2:
+            first = {n: (res.estimates[n] - getattr(truth, n)) / getattr(truth, n)
+                     for n in DEFAULT_FREE}
+            brackets = [res.info['support_brackets_Nm'][g] for g in 'xyuw']
+            volts2 = design_excitation(res.params, args.refine_duration, 2, brackets=brackets)
+            rec2 = record(truth, volts2, args.noise, args.seed * 1000 + case + 500)
+            t0 = time.perf_counter()
+            res = identify([rec, rec2], prior)
+            wall += time.perf_counter() - t0
         row = {'case': case, 'wall_s': wall, 'baseline_sim_s': baseline,
                'load': list(__import__('os').getloadavg()), 'errors': {}, 'covered': {},
-               'warnings': len(res.warnings), 'fit_percent': res.fit_percent[0]}
+               'warnings': len(res.warnings), 'warned': [w.split(':')[0] for w in res.warnings],
+               'fit_percent': res.fit_percent[0], 'first_pass_errors': first}
         for name in DEFAULT_FREE:
             true = getattr(truth, name)
             est = res.estimates[name]
@@ -132,9 +155,14 @@ def main() -> int:
               f'relative error smooth {worst_smooth:.2e}, static {worst_static:.2e}, '
               f'{cover}/{len(DEFAULT_FREE)} intervals cover, {row["warnings"]} warnings',
               flush=True)
+        print('   statics: ' + ', '.join(
+            f'{n[3:-7]} {row["errors"][n]:+.2e}{"" if row["covered"][n] else " (outside)"}'
+            f'{" (warned)" if n in row["warned"] else ""}'
+            for n in DEFAULT_FREE if 'static' in n), flush=True)
     covered = [c for r in rows for c in r['covered'].values()]
     summary = {
         'machine': m, 'duration_s': args.duration, 'ranges': args.ranges, 'noise': args.noise,
+        'passes': args.passes, 'refine_duration_s': args.refine_duration,
         'cases': args.cases,
         'wall_s_max': max(r['wall_s'] for r in rows),
         'wall_s_median': float(np.median([r['wall_s'] for r in rows])),
@@ -146,6 +174,11 @@ def main() -> int:
         'static_error_max': max(abs(e) for r in rows for n, e in r['errors'].items()
                                 if 'static' in n),
         'coverage': sum(covered) / len(covered),
+        'static_coverage': float(np.mean([c for r in rows for n, c in r['covered'].items()
+                                          if 'static' in n])),
+        'static_within_0.5%': float(np.mean([abs(e) <= 5e-3 for r in rows
+                                             for n, e in r['errors'].items()
+                                             if 'static' in n])),
         'rows': rows,
     }
     print(json.dumps({k: v for k, v in summary.items() if k not in ('rows', 'machine')},

@@ -332,7 +332,11 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
         half = window // 2
         # The velocity fit is biased next to a voltage step (the acceleration jumps):
         # window ends keep half a filter window away from every change of the input.
-        change = np.concatenate([[0], np.cumsum(np.any(np.diff(f, axis=0) != 0.0, axis=1))])
+        # A ramp's or a sweep's small steps (under 2 % of the push) bias it little and
+        # are where a machine with a dead zone far beyond the prior's slides at all.
+        jump = np.abs(np.diff(f, axis=0)).max(axis=1)
+        big = jump > 0.02 * np.maximum(np.abs(f[1:]).max(axis=1), 0.05)
+        change = np.concatenate([[0], np.cumsum(big)])
         for k in range(half, len(qg) - h - half - 1, h // 2):
             seg = slice(k, k + h + 1)
             if change[min(k + h + half, len(change) - 1)] != change[max(k - half, 0)]:
@@ -389,10 +393,19 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
     """
     Bound each facet support S_d [N m] from rest steps (below) and breakaways (above).
 
+    A step held at rest under a push F proves F inside the holding octagon:
+    |n_d . F| <= S_d for every facet d (the lower bounds).  A breakaway from rest
+    proves F outside it, |n_d . F| > S_d for *some* d, which bounds one facet only
+    when every other facet e is excluded by a proved lower bound (|n_e . F| <=
+    S_e): then d is the facet crossed and S_d < |n_d . F| for certain.  The
+    direction the collar then moves does not tell the facet (the slide that
+    follows is decided with the kinetic capacities), so it is not used.
+
     :returns: (lower (4,), upper (4,)); 0 or inf where the data give no bound
     """
     lower = np.zeros(4)
     upper = np.full(4, np.inf)
+    events = []
     for pr in preps:
         q = pr.q[:pr.split]
         if len(q) < 4:
@@ -410,16 +423,15 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
         proj = np.abs(f[:-1] @ _NORMALS.T)                  # (n - 1, 4)
         if held.any():
             lower = np.maximum(lower, proj[held].max(axis=0))
-        starts = np.nonzero(~still & rest_before)[0]
-        for k in starts:
+        for k in np.nonzero(~still & rest_before)[0]:
             ahead = min(k + 6, len(q) - 1)
-            disp = q[ahead] - q[k]
-            if np.abs(disp).max() <= 10.0 * tol:
-                continue
-            rates = np.abs(_DIRS @ disp) / np.linalg.norm(_DIRS, axis=1)
-            d = int(np.argmin(rates))
-            if rates[d] <= 10.0 * tol + 1e-9 * np.abs(disp).max():
-                upper[d] = min(upper[d], proj[k, d])
+            if np.abs(q[ahead] - q[k]).max() > 10.0 * tol:
+                events.append(proj[k])
+    for pk in events:
+        crossed = pk > lower
+        if crossed.sum() == 1:
+            d = int(np.argmax(crossed))
+            upper[d] = min(upper[d], pk[d])
     return lower, upper
 
 
@@ -720,9 +732,42 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
         values, rows, bounds, notes = _refine_statics(problem, values, statics, lower, upper,
                                                       sigma2, say, search_loose=True)
         values, fit = _fit_smooth(problem, values, smooth, max_simulations // 4, say)
-    static_ci = _static_intervals(problem, values, statics, rows, bounds)
+    hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
+                   and upper[d] >= lower[d]))
+    static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
     return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
                    lower, upper, delay_steps * step, time.perf_counter() - clock, say)
+
+
+def _caps_from_brackets(kin: np.ndarray, guess: np.ndarray, lower: np.ndarray,
+                        upper: np.ndarray) -> np.ndarray:
+    """
+    Return static capacities (x, y, u, w) [N m] through the bracketed facets' middles.
+
+    The bracketed supports are met (heavily weighted rows); the directions they leave
+    open (a facet without a breakaway) take the capacities of ``guess`` (the kinetic
+    ones times the prior's static-to-kinetic ratio): a guess of a capacity, not of a
+    support, since inverting a guessed support through the 4x4 map would spread its
+    error over every capacity.  Capacities stay >= the kinetic ones.
+    """
+    optimize = require('scipy.optimize', 'identification')
+    rows, rhs = [], []
+    scale = max(float(np.max(guess)), 1e-12)
+    for d in range(4):
+        lo, hi = lower[d], upper[d]
+        if math.isfinite(hi) and lo > 0.0:
+            rows.append(1e3 * _FACETS[d] / scale)
+            rhs.append(1e3 * 0.5 * (lo + hi) / scale)
+    rows += list(np.eye(4) / scale)
+    rhs += list(guess / scale)
+    hi_bound = np.maximum(np.full(4, np.inf), kin)
+    res = optimize.lsq_linear(np.array(rows), np.array(rhs), bounds=(kin, hi_bound + 1e-300))
+    caps = np.maximum(res.x, kin)
+    # A facet known from below only: its support at least that bound.
+    for d in range(4):
+        if lower[d] > 0.0 and not math.isfinite(upper[d]) and _FACETS[d] @ caps < lower[d]:
+            caps = caps * (1.001 * lower[d] / max(_FACETS[d] @ caps, 1e-300))
+    return caps
 
 
 def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray,
@@ -737,18 +782,7 @@ def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray
     # prior's static-to-kinetic ratio applied to the fitted kinetic capacities.
     ratio = np.where(prior_combo[3:7] > 0, prior_combo[7:11] / np.maximum(prior_combo[3:7],
                                                                           1e-300), 2.0)
-    guess = _FACETS @ (kin * ratio)
-    supports = guess.copy()
-    for d in range(4):
-        lo, hi = lower[d], upper[d]
-        if math.isfinite(hi) and lo > 0:
-            supports[d] = 0.5 * (lo + hi)
-        elif math.isfinite(hi):
-            supports[d] = min(guess[d], hi)
-        else:
-            supports[d] = max(guess[d], 1.001 * lo)
-    caps_static = np.linalg.solve(_FACETS, supports)
-    caps_static = np.maximum(caps_static, kin)
+    caps_static = _caps_from_brackets(kin, kin * ratio, lower, upper)
     target = np.concatenate([theta, caps_static])
     free = space.free
     x0 = np.array([getattr(prior, n) for n in free]) / space.scale
@@ -1007,46 +1041,74 @@ def _centre(a: np.ndarray, bounds: np.ndarray) -> np.ndarray:
 
 
 def _static_intervals(problem: _Problem, values: Dict[str, float], statics: List[str],
-                      rows: np.ndarray, bounds: np.ndarray) -> Dict[str, Tuple[float, float]]:
+                      rows: np.ndarray, bounds: np.ndarray, hard: int = 0,
+                      notes: Optional[Dict[str, str]] = None
+                      ) -> Dict[str, Tuple[float, float]]:
     """
     Return each static coefficient's range over every value set inside all the intervals.
 
-    The intervals are certain bounds (each comes from one breakaway or one held step),
-    so the set of static coefficients consistent with them is a polytope; each
-    coefficient's interval is the polytope's extent along it (two linear programs).
-    An unbounded side is inf.
+    The facet brackets (the first ``hard`` rows) are certain bounds (each comes
+    from one breakaway or one held step, with nothing fitted in them), so the set
+    of static coefficients consistent with them is a polytope; each coefficient's
+    interval is the polytope's extent along it (two linear programs).  The other
+    rows (c_x, c_y from slides, which use the fitted kinetic capacities; searches
+    on the output error) narrow it; if together they leave no consistent set, the
+    interval is the hard rows' alone, and if even those conflict (the data are not
+    what the model makes: noise, a wrong fixed parameter) the side is unbounded and
+    the coefficient is named in ``notes``.  An unbounded side is inf.
     """
-    optimize = require('scipy.optimize', 'identification')
     out = {}
     if not len(rows):
         return {n: (0.0, math.inf) for n in statics}
     st = _Statics(problem, values, statics)
     capjac = np.linalg.solve(_FACETS, st.dsupport)
-    a = rows @ capjac
-    now = rows @ _static_caps(values, problem.space.prior)
-    lo, hi = bounds[:, 0] - now, bounds[:, 1] - now
-    a_ub = np.vstack([a, -a])
-    b_ub = np.concatenate([hi, -lo])
-    n = len(statics)
-    # A coefficient cannot go below 0 (nor below its kinetic partner).
     floor = []
     for n_ in statics:
         kname = n_[:-6] + 'kinetic'
         floor.append(max(values.get(kname, getattr(problem.space.prior, kname)), 0.0)
                      - values[n_])
+    caps_now = _static_caps(values, problem.space.prior)
+    for use in (len(rows), hard):
+        if use == 0:
+            break
+        shifted = bounds[:use] - (rows[:use] @ caps_now)[:, None]
+        ends = _polytope_extent(rows[:use] @ capjac, shifted, floor)
+        if ends is not None:
+            return {n: (max(values[n] + lo, 0.0), values[n] + hi)
+                    for n, (lo, hi) in zip(statics, ends)}
+    for n in statics:
+        out[n] = (0.0, math.inf)
+        if notes is not None and n not in notes:
+            notes[n] = ('the breakaways through facet x, facet y, facet u and facet w contradict '
+                        "each other (noise, or a fixed parameter that is not the machine's)")
+    return out
+
+
+def _polytope_extent(a: np.ndarray, bounds: np.ndarray,
+                     floor: Sequence[float]) -> Optional[List[Tuple[float, float]]]:
+    """
+    Return the extent (low, high) of {x : bounds_i0 <= a_i . x <= bounds_i1, x >= floor}.
+
+    Along each axis (two linear programs each); None if the set is empty.
+    """
+    optimize = require('scipy.optimize', 'identification')
+    a_ub = np.vstack([a, -a])
+    b_ub = np.concatenate([bounds[:, 1], -bounds[:, 0]])
     box = [(f, None) for f in floor]
-    for j, name in enumerate(statics):
+    out = []
+    for j in range(a.shape[1]):
         ends = []
         for sign in (1.0, -1.0):
-            c = np.zeros(n)
+            c = np.zeros(a.shape[1])
             c[j] = sign
             res = optimize.linprog(c, A_ub=a_ub, b_ub=b_ub, bounds=box, method='highs')
+            if res.status == 2:
+                return None
             if res.status == 0:
-                ends.append(values[name] + float(res.x[j]))
+                ends.append(float(res.x[j]))
             else:
-                ends.append(-math.inf * sign if res.status == 3 else values[name])
-        low, high = min(ends), max(ends)
-        out[name] = (max(low, 0.0), high)
+                ends.append(-math.inf * sign)
+        out.append((min(ends), max(ends)))
     return out
 
 
