@@ -19,7 +19,8 @@ For each case a hidden parameter set is drawn (inertias 0.5x-2x, friction
 coefficients 0.3x-3x of Table 1, tensions 0.5-3 N, static >= kinetic), the
 shipped excitation (``design_excitation`` from Table 1) is simulated with it,
 optionally through the sensor model (4096-count encoder, 20 um position noise),
-and :func:`corexy_sim.identify.fit.identify` fits it from the Table 1 prior.
+and :func:`corexy_sim.identify.fit.identify` fits it from the Table 1 prior with
+the machine's belt tensions (not in the default free set: the user measures them).
 Prints per case the relative errors, whether each 95 % interval covers the
 truth, and the wall time; then a summary (JSON with ``--json``).  The baseline
 measured in the same run is one free-running simulation of the recording
@@ -124,8 +125,13 @@ def main() -> int:
         t0 = time.perf_counter()
         CoreXYDevice(truth).run(volts)
         baseline = time.perf_counter() - t0
+        # The default free set leaves the tensions to the user, who measures them: the
+        # fit's prior is Table 1 with the machine's tensions (the excitation stays the
+        # one designed from Table 1, far from this machine's dead zone).
+        prior_case = prior.replace(belt_tension_1=truth.belt_tension_1,
+                                   belt_tension_2=truth.belt_tension_2)
         t0 = time.perf_counter()
-        res = identify([rec], prior)
+        res = identify([rec], prior_case)
         wall = time.perf_counter() - t0
         first = None
         if args.passes == 2:
@@ -135,7 +141,7 @@ def main() -> int:
             volts2 = design_excitation(res.params, args.refine_duration, 2, brackets=brackets)
             rec2 = record(truth, volts2, args.noise, args.seed * 1000 + case + 500)
             t0 = time.perf_counter()
-            res = identify([rec, rec2], prior)
+            res = identify([rec, rec2], prior_case)
             wall += time.perf_counter() - t0
         row = {'case': case, 'wall_s': wall, 'baseline_sim_s': baseline,
                'load': list(__import__('os').getloadavg()), 'errors': {}, 'covered': {},

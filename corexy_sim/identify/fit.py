@@ -924,6 +924,27 @@ def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[s
     p = problem.space.params(values, problem.time_step)
     kin = np.array(group_capacities(p, kinetic=True))
     line_lo, line_hi = _line_brackets(problem.preps, input_gain(p), kin, problem.noise)
+    rows, bounds = _interval_rows(lower, upper, line_lo, line_hi)
+    # d S / d mu, then the capacities' own Jacobian.
+    capjac = np.linalg.solve(_FACETS, st.dsupport)
+    values = _search_unbracketed(problem, st, values, capjac, rows, bounds, lower, upper,
+                                 sigma2, notes, say)
+    r = np.array(rows).reshape(-1, 4)
+    bnd = np.array(bounds).reshape(-1, 2)
+    if len(r):
+        base_caps = _static_caps(values, problem.space.prior)
+        delta = _centre(r @ capjac, bnd - (r @ base_caps)[:, None])
+        values = _move_statics(problem, values, statics, delta)
+    if len(r) and search_loose:
+        values = _search_loosest(problem, values, statics, capjac, r, bnd, sigma2, say)
+    fmt = '; '.join(f'[{lo:.6g}, {hi:.6g}]' for lo, hi in bnd)
+    say(f'static: {len(r)} intervals on the capacities: {fmt} N m')
+    return values, r, bnd, notes
+
+
+def _interval_rows(lower: np.ndarray, upper: np.ndarray, line_lo: np.ndarray,
+                   line_hi: np.ndarray) -> Tuple[List[np.ndarray], List[Tuple[float, float]]]:
+    """Return the rows on the capacities (facets first, then c_x, c_y) and their intervals."""
     rows, bounds = [], []
     for d in range(4):
         if lower[d] > 0.0 and math.isfinite(upper[d]) and upper[d] >= lower[d]:
@@ -935,10 +956,14 @@ def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[s
             e[a] = 1.0
             rows.append(e)
             bounds.append((line_lo[a], line_hi[a]))
-    jac = st.dsupport          # d S / d mu; the capacities' own Jacobian:
-    capjac = np.linalg.solve(_FACETS, jac)
-    base_caps = _static_caps(values, problem.space.prior)
+    return rows, bounds
 
+
+def _search_unbracketed(problem: _Problem, st: '_Statics', values: Dict[str, float],
+                        capjac: np.ndarray, rows: list, bounds: list, lower: np.ndarray,
+                        upper: np.ndarray, sigma2: float, notes: Dict[str, str],
+                        say) -> Dict[str, float]:
+    """Search, on the output error, each facet the rows leave undetermined (appends rows)."""
     def rank_of(rs):
         if not rs:
             return 0
@@ -963,43 +988,43 @@ def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[s
         bounds.append((low, high))
         say(f'static: facet {"xyuw"[d]} had no breakaway bracket; an output-error search '
             f'puts S_{"xyuw"[d]} in [{low:.6g}, {high:.6g}] N m')
-        for j, n in enumerate(statics):
-            if abs(jac[d, j]) > 1e-12:
+        for j, n in enumerate(st.statics):
+            if abs(st.dsupport[d, j]) > 1e-12:
                 notes[n] = (f'no breakaway from rest through facet {"xyuw"[d]} bounds it; an '
                             'output-error search does, less sharply')
-    r = np.array(rows).reshape(-1, 4)
-    bnd = np.array(bounds).reshape(-1, 2)
-    if len(r):
-        delta = _centre(r @ capjac, bnd - (r @ base_caps)[:, None])
-        values = _move_statics(problem, values, statics, delta)
-    if len(r) and search_loose:
-        # The loosest direction the intervals leave (e.g. a facet bracketed only
-        # coarsely): searched on the output error, which every other event informs.
-        base_caps = _static_caps(values, problem.space.prior)
-        a_mat = (r @ capjac) / np.maximum(0.5 * (bnd[:, 1] - bnd[:, 0]), 1e-15)[:, None]
-        _, sv, vt = np.linalg.svd(a_mat)
-        direction = vt[-1] / np.abs(vt[-1]).max()
-        proj = r @ capjac @ direction
-        now = r @ base_caps
-        t_lo, t_hi = -np.inf, np.inf
-        for i in range(len(r)):
-            if abs(proj[i]) > 1e-15:
-                ta, tb = sorted(((bnd[i, 0] - now[i]) / proj[i], (bnd[i, 1] - now[i]) / proj[i]))
-                t_lo, t_hi = max(t_lo, ta), min(t_hi, tb)
-        scale_now = np.array([max(abs(values[n]), 1e-12) for n in statics])
-        if math.isfinite(t_lo) and math.isfinite(t_hi) and t_hi > t_lo and \
-                np.max(np.abs(direction) * (t_hi - t_lo) / scale_now) > 1e-3:
-            def make(t, values=values):
-                return _move_statics(problem, values, statics, t * direction)
-            best, low, high = _profile(problem, make, t_lo, t_hi, sigma2, geometric=False)
-            values = make(best)
-            # The interval stays the brackets': the search's set is a slice through
-            # them, not their projection, so it would claim more than the data show.
-            say(f'static: searched the loosest combination on the output error: '
-                f'{(high - low) / max(t_hi - t_lo, 1e-300) * 100:.3g} % of its bracket fits')
-    fmt = '; '.join(f'[{lo:.6g}, {hi:.6g}]' for lo, hi in bnd)
-    say(f'static: {len(r)} intervals on the capacities: {fmt} N m')
-    return values, r, bnd, notes
+    return values
+
+
+def _search_loosest(problem: _Problem, values: Dict[str, float], statics: List[str],
+                    capjac: np.ndarray, r: np.ndarray, bnd: np.ndarray, sigma2: float,
+                    say) -> Dict[str, float]:
+    """Search the loosest combination the intervals leave on the output error."""
+    # (e.g. a facet bracketed only coarsely): every other event informs the cost.
+    base_caps = _static_caps(values, problem.space.prior)
+    a_mat = (r @ capjac) / np.maximum(0.5 * (bnd[:, 1] - bnd[:, 0]), 1e-15)[:, None]
+    _, sv, vt = np.linalg.svd(a_mat)
+    direction = vt[-1] / np.abs(vt[-1]).max()
+    proj = r @ capjac @ direction
+    now = r @ base_caps
+    t_lo, t_hi = -np.inf, np.inf
+    for i in range(len(r)):
+        if abs(proj[i]) > 1e-15:
+            ta, tb = sorted(((bnd[i, 0] - now[i]) / proj[i], (bnd[i, 1] - now[i]) / proj[i]))
+            t_lo, t_hi = max(t_lo, ta), min(t_hi, tb)
+    scale_now = np.array([max(abs(values[n]), 1e-12) for n in statics])
+    if not (math.isfinite(t_lo) and math.isfinite(t_hi) and t_hi > t_lo and
+            np.max(np.abs(direction) * (t_hi - t_lo) / scale_now) > 1e-3):
+        return values
+
+    def make(t, values=values):
+        return _move_statics(problem, values, statics, t * direction)
+
+    best, low, high = _profile(problem, make, t_lo, t_hi, sigma2, geometric=False)
+    # The interval stays the brackets': the search's set is a slice through
+    # them, not their projection, so it would claim more than the data show.
+    say(f'static: searched the loosest combination on the output error: '
+        f'{(high - low) / max(t_hi - t_lo, 1e-300) * 100:.3g} % of its bracket fits')
+    return make(best)
 
 
 def _move_statics(problem: _Problem, values: Dict[str, float], statics: List[str],
@@ -1125,53 +1150,46 @@ _BREAKAWAY_HINT = {
 }
 
 
-def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_note, counts,
-            lower, upper, delay, seconds, say) -> IdentificationResult:
-    space = problem.space
-    prior = space.prior
-    preps = problem.preps
-    sims = problem.predict(values, full=True)
-    resid = np.concatenate([(pr.q[:pr.split] - s[:pr.split]).ravel()
-                            for pr, s in zip(preps, sims)])
-    # The fit's robust loss sets aside stretches whose breakaway falls a step off; the
-    # noise level is that of the rest (the segmented residuals, as fitted).
-    seg = problem.residuals(values)
-    scale = max(3.0 * problem.noise, 1e-7)
-    inl = seg[np.abs(seg) <= 3.0 * scale]
-    n_par = len(smooth) + 2 * len(preps)
-    sigma2 = float(inl @ inl) / max(len(inl) - n_par, 1)
-    problem.inlier_share = len(inl) / max(len(seg), 1)
-    del resid
-    estimates = {n: float(values[n]) for n in space.free}
+def _smooth_uncertainty(fit, smooth: List[str], estimates: Dict[str, float], sigma2: float):
+    """Return (std, ci95, correlations, warnings) of the smooth parameters (Jacobian)."""
     std: Dict[str, float] = {}
     ci: Dict[str, Tuple[float, float]] = {}
     correlations: List[Tuple[str, str, float]] = []
     warnings: List[str] = []
-    if fit is not None:
-        res, scale = fit
-        jac = res.jac * 1.0
-        jtj = jac.T @ jac
-        try:
-            cov_z = np.linalg.pinv(jtj) * sigma2
-        except np.linalg.LinAlgError:
-            cov_z = np.full(jtj.shape, np.inf)
-        cov = cov_z * np.outer(scale, scale)
-        for j, n in enumerate(smooth):
-            sd = math.sqrt(max(cov[j, j], 0.0))
-            std[n] = sd
-            ci[n] = (estimates[n] - 1.96 * sd, estimates[n] + 1.96 * sd)
-        sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
-        corr = cov / np.outer(sd, sd)
-        for a in range(len(smooth)):
-            for b in range(a + 1, len(smooth)):
-                if abs(corr[a, b]) > 0.95:
-                    correlations.append((smooth[a], smooth[b], float(corr[a, b])))
-        # A column the data do not move: the parameter was not excited.
-        colnorm = np.linalg.norm(jac, axis=0)
-        for j, n in enumerate(smooth):
-            if colnorm[j] <= 1e-9 * max(colnorm.max(), 1e-300):
-                warnings.append(f'{n}: the recording did not excite it (the simulated '
-                                'positions do not change with it); its value is the start value')
+    if fit is None:
+        return std, ci, correlations, warnings
+    res, scale = fit
+    jac = res.jac * 1.0
+    jtj = jac.T @ jac
+    try:
+        cov_z = np.linalg.pinv(jtj) * sigma2
+    except np.linalg.LinAlgError:
+        cov_z = np.full(jtj.shape, np.inf)
+    cov = cov_z * np.outer(scale, scale)
+    for j, n in enumerate(smooth):
+        sd = math.sqrt(max(cov[j, j], 0.0))
+        std[n] = sd
+        ci[n] = (estimates[n] - 1.96 * sd, estimates[n] + 1.96 * sd)
+    sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+    corr = cov / np.outer(sd, sd)
+    for a in range(len(smooth)):
+        for b in range(a + 1, len(smooth)):
+            if abs(corr[a, b]) > 0.95:
+                correlations.append((smooth[a], smooth[b], float(corr[a, b])))
+    # A column the data do not move: the parameter was not excited.
+    colnorm = np.linalg.norm(jac, axis=0)
+    for j, n in enumerate(smooth):
+        if colnorm[j] <= 1e-9 * max(colnorm.max(), 1e-300):
+            warnings.append(f'{n}: the recording did not excite it (the simulated '
+                            'positions do not change with it); its value is the start value')
+    return std, ci, correlations, warnings
+
+
+def _static_report(statics: List[str], static_ci, static_note: Dict[str, str],
+                   estimates: Dict[str, float], std: Dict[str, float],
+                   ci: Dict[str, Tuple[float, float]]) -> List[str]:
+    """Fill the statics' intervals and std errors; return their warnings."""
+    warnings = []
     for n in statics:
         lo, hi = static_ci[n]
         ci[n] = (lo, hi)
@@ -1194,17 +1212,29 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
                                 f'+-{100.0 * half / value:.1f} % (95 % interval '
                                 f'[{lo:.4g}, {hi:.4g}]); to pin it, add '
                                 f'{_BREAKAWAY_HINT[g]}, slower or longer')
+    return warnings
+
+
+def _other_warnings(free: List[str], smooth: List[str], counts, estimates: Dict[str, float],
+                    std: Dict[str, float]) -> List[str]:
+    """Return the warnings on groups that never slid and on poorly determined values."""
+    warnings = []
     for g, name in zip('xyuw', ('mu_rail_x_kinetic', 'mu_rail_y_kinetic', 'mu_belt_1_kinetic',
                                 'mu_belt_2_kinetic')):
         if name in smooth and counts['xyuw'.index(g)] == 0:
             warnings.append(f'{name}: friction group {g} never slid together with the others '
                             'in the recording; the kinetic coefficient rests on the output '
                             'error alone')
-    for n in space.free:
+    for n in free:
         v = estimates[n]
         if n in std and v != 0.0 and std[n] > 0.5 * abs(v):
             warnings.append(f'{n}: poorly determined (std error {std[n]:.3g} against a value '
                             f'of {v:.3g}); the recording hardly excites it')
+    return warnings
+
+
+def _fit_figures(preps: List[_Prepared], sims: List[np.ndarray]):
+    """Return per recording the fit in percent (fitting, held out) and the RMS in mm."""
     fit_percent, rms = [], []
     for pr, s in zip(preps, sims):
         entry = {}
@@ -1221,6 +1251,31 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
         fit_percent.append(entry)
         rms.append({axis: float(np.sqrt(np.mean((pr.q[:, a] - s[:, a]) ** 2)) * 1e3)
                     for a, axis in enumerate('xy')})
+    return fit_percent, rms
+
+
+def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_note, counts,
+            lower, upper, delay, seconds, say) -> IdentificationResult:
+    space = problem.space
+    prior = space.prior
+    preps = problem.preps
+    sims = problem.predict(values, full=True)
+    resid = np.concatenate([(pr.q[:pr.split] - s[:pr.split]).ravel()
+                            for pr, s in zip(preps, sims)])
+    # The fit's robust loss sets aside stretches whose breakaway falls a step off; the
+    # noise level is that of the rest (the segmented residuals, as fitted).
+    seg = problem.residuals(values)
+    scale = max(3.0 * problem.noise, 1e-7)
+    inl = seg[np.abs(seg) <= 3.0 * scale]
+    n_par = len(smooth) + 2 * len(preps)
+    sigma2 = float(inl @ inl) / max(len(inl) - n_par, 1)
+    problem.inlier_share = len(inl) / max(len(seg), 1)
+    del resid
+    estimates = {n: float(values[n]) for n in space.free}
+    std, ci, correlations, warnings = _smooth_uncertainty(fit, smooth, estimates, sigma2)
+    warnings += _static_report(statics, static_ci, static_note, estimates, std, ci)
+    warnings += _other_warnings(space.free, smooth, counts, estimates, std)
+    fit_percent, rms = _fit_figures(preps, sims)
     params = space.params(estimates, prior.time_step)
     for w in warnings:
         say('warning: ' + w)

@@ -271,21 +271,91 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
     listing = ', '.join(f'{n} ({types[n].split("/")[-1]})' for n in sorted(types)) or 'none'
 
     def named(name: Optional[str], allowed: Tuple[str, ...], option: str) -> Optional[str]:
-        if name is None:
-            return None
-        full = name if name.startswith('/') else '/' + name
-        hit = full if full in types else (name if name in types else None)
-        if hit is None:
-            fail(f'has no topic {name} ({option}); its topics: {listing}')
-        if types[hit] not in allowed:
-            fail(f'topic {hit} ({option}) has type {types[hit]}, expected '
-                 f'{" or ".join(allowed)}')
-        return hit
+        return _named_topic(path, types, listing, name, allowed, option)
 
     state_name = named(topics.joint_states, (JOINT_STATE_TYPE,), '--joint-states-topic')
     pose_name = named(topics.pose, (POSE_TYPE,), '--pose-topic')
     command_name = named(topics.command, (JOINT_STATE_TYPE, ARRAY_TYPE), '--command-topic')
+    states, joint_cmds, arrays, poses = _read_topics(reader, store, conns, state_name,
+                                                     pose_name, command_name)
+    if state_name is not None and state_name not in states:
+        fail(f'topic {state_name} (--joint-states-topic) has no message with the positions of '
+             f'{", ".join(MOTOR_JOINTS)}')
+    if pose_name is not None and pose_name not in poses:
+        fail(f'topic {pose_name} (--pose-topic) has no message')
+    state_name = state_name or _most(states)
+    pose_name = pose_name or _pick_pose(poses)
+    if state_name is None and pose_name is None:
+        fail('has no states topic (sensor_msgs/msg/JointState with the positions of motor_1, '
+             'motor_2, e.g. joint_states) nor a collar pose (geometry_msgs/msg/PoseStamped); '
+             f'its topics: {listing}')
 
+    meta: Dict[str, object] = {'format': 'rosbag2/' + _storage(path),
+                               'topics': {}}
+    if state_name is not None:
+        log, stamps, pos, effort = states[state_name]
+        meta['topics']['joint_states'] = state_name
+    else:
+        log, stamps, _, _ = poses[pose_name]
+        pos = effort = None
+    if not stamps.any():
+        stamps = log   # no stamps at all: the record times are all there is
+    # The samples' clock against the recorder's: the smallest lag (the fastest
+    # delivery) puts record times of unstamped topics on the stamps' clock.
+    offset = int(np.min(log - stamps))
+    t0 = int(stamps[0])
+    t = (stamps - t0) / 1e9
+
+    values: Dict[str, np.ndarray] = {}
+    theta_1 = theta_2 = None
+    if pos is not None:
+        theta_1, theta_2 = pos[:, 0].copy(), pos[:, 1].copy()
+        values.update(theta_1=theta_1, theta_2=theta_2)
+    x, y = _collar(poses, pose_name, state_name, t, t0, meta)
+    if x is not None:
+        values.update(x=x, y=y)
+
+    # Voltages: the states' effort, else the command topics (held from each message).
+    if effort is not None and command_name is None:
+        v = _next_applied(effort)
+        meta['voltage_source'] = f'{state_name} effort (applied voltage)'
+    else:
+        sources = [command_name] if command_name else sorted(set(joint_cmds) | set(arrays))
+        events = _command_events(sources, joint_cmds, arrays, offset)
+        if not events:
+            fail('has no voltages: the states carry no effort and there is no command topic '
+                 '(JointState effort commands, or Float64MultiArray [v1, v2] on motor_voltages '
+                 f'or .../commands); its topics: {listing}')
+        v = _hold(events, stamps)
+        meta['voltage_source'] = ', '.join(sources) + ' (commands, held)'
+    values.update(v1=v[:, 0], v2=v[:, 1])
+    _check(path, t, values)
+    meta.update(_meta_time(t))
+    meta['start_stamp'] = t0 / 1e9
+    used = ', '.join(str(n) for n in meta['topics'].values())
+    return Recording(source=f'{path} [{used}]', t=t, v1=np.ascontiguousarray(v[:, 0]),
+                     v2=np.ascontiguousarray(v[:, 1]), theta_1=theta_1, theta_2=theta_2,
+                     x=x, y=y, meta=meta)
+
+
+def _named_topic(path: str, types: Dict[str, str], listing: str, name: Optional[str],
+                 allowed: Tuple[str, ...], option: str) -> Optional[str]:
+    """Return the recorded topic an option names (with or without the leading /)."""
+    if name is None:
+        return None
+    full = name if name.startswith('/') else '/' + name
+    hit = full if full in types else (name if name in types else None)
+    if hit is None:
+        raise RecordingError(path, f'has no topic {name} ({option}); its topics: {listing}')
+    if types[hit] not in allowed:
+        raise RecordingError(path, f'topic {hit} ({option}) has type {types[hit]}, expected '
+                             f'{" or ".join(allowed)}')
+    return hit
+
+
+def _read_topics(reader, store, conns: dict, state_name: Optional[str],
+                 pose_name: Optional[str], command_name: Optional[str]):
+    """Return (states, joint commands, command arrays, poses) per topic, in one pass each."""
     # Pass 1: the JointState topics and the command arrays; the pose only if needed.
     def raws(kinds, keep=lambda topic: True):
         wanted = [c for cs in conns.values() for c in cs if c.msgtype in kinds and keep(c.topic)]
@@ -317,81 +387,37 @@ def _from_reader(path: str, reader, store, topics: Topics) -> Recording:
         for topic, (logs, data) in raws((POSE_TYPE,),
                                         lambda t: pose_name in (None, t)).items():
             poses[topic] = _poses(store, logs, data)
+    return states, joint_cmds, arrays, poses
 
-    if state_name is not None and state_name not in states:
-        fail(f'topic {state_name} (--joint-states-topic) has no message with the positions of '
-             f'{", ".join(MOTOR_JOINTS)}')
-    if pose_name is not None and pose_name not in poses:
-        fail(f'topic {pose_name} (--pose-topic) has no message')
-    state_name = state_name or _most(states)
-    pose_name = pose_name or _pick_pose(poses)
-    if state_name is None and pose_name is None:
-        fail('has no states topic (sensor_msgs/msg/JointState with the positions of motor_1, '
-             'motor_2, e.g. joint_states) nor a collar pose (geometry_msgs/msg/PoseStamped); '
-             f'its topics: {listing}')
 
-    meta: Dict[str, object] = {'format': 'rosbag2/' + _storage(path),
-                               'topics': {}}
-    if state_name is not None:
-        log, stamps, pos, effort = states[state_name]
-        meta['topics']['joint_states'] = state_name
-    else:
-        log, stamps, _, _ = poses[pose_name]
-        pos = effort = None
-    if not stamps.any():
-        stamps = log   # no stamps at all: the record times are all there is
-    # The samples' clock against the recorder's: the smallest lag (the fastest
-    # delivery) puts record times of unstamped topics on the stamps' clock.
-    offset = int(np.min(log - stamps))
-    t0 = int(stamps[0])
-    t = (stamps - t0) / 1e9
+def _collar(poses: dict, pose_name: Optional[str], state_name: Optional[str], t: np.ndarray,
+            t0: int, meta: dict) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+    """Return the collar x, y [m] on the samples from the pose topic (None, None if none)."""
+    if pose_name is None:
+        return None, None
+    _, pstamps, px, py = poses[pose_name]
+    pt = (pstamps - t0) / 1e9
+    meta['topics']['pose'] = pose_name
+    if state_name is None:
+        return px, py
+    if len(pt) >= 2 and np.all(np.diff(pt) > 0):
+        # Onto the states' samples, inside the pose's time range only.
+        inside = (t >= pt[0]) & (t <= pt[-1])
+        if inside.all():
+            return np.interp(t, pt, px), np.interp(t, pt, py)
+    return None, None
 
-    values: Dict[str, np.ndarray] = {}
-    theta_1 = theta_2 = x = y = None
-    if pos is not None:
-        theta_1, theta_2 = pos[:, 0].copy(), pos[:, 1].copy()
-        values.update(theta_1=theta_1, theta_2=theta_2)
-    if pose_name is not None:
-        _, pstamps, px, py = poses[pose_name]
-        pt = (pstamps - t0) / 1e9
-        meta['topics']['pose'] = pose_name
-        if state_name is None:
-            x, y = px, py
-        elif len(pt) >= 2 and np.all(np.diff(pt) > 0):
-            # Onto the states' samples, inside the pose's time range only.
-            inside = (t >= pt[0]) & (t <= pt[-1])
-            if inside.all():
-                x, y = np.interp(t, pt, px), np.interp(t, pt, py)
-        if x is not None:
-            values.update(x=x, y=y)
 
-    # Voltages: the states' effort, else the command topics (held from each message).
-    if effort is not None and command_name is None:
-        v = _next_applied(effort)
-        meta['voltage_source'] = f'{state_name} effort (applied voltage)'
-    else:
-        events = []
-        sources = [command_name] if command_name else sorted(set(joint_cmds) | set(arrays))
-        for name in sources:
-            for log_ns, pairs in joint_cmds.get(name, ()):
-                events.append((log_ns - offset, pairs))
-            for log_ns, data in arrays.get(name, ()):
-                if len(data) == 2:
-                    events.append((log_ns - offset, dict(zip(MOTOR_JOINTS, data.tolist()))))
-        if not events:
-            fail('has no voltages: the states carry no effort and there is no command topic '
-                 '(JointState effort commands, or Float64MultiArray [v1, v2] on motor_voltages '
-                 f'or .../commands); its topics: {listing}')
-        v = _hold(events, stamps)
-        meta['voltage_source'] = ', '.join(sources) + ' (commands, held)'
-    values.update(v1=v[:, 0], v2=v[:, 1])
-    _check(path, t, values)
-    meta.update(_meta_time(t))
-    meta['start_stamp'] = t0 / 1e9
-    used = ', '.join(str(n) for n in meta['topics'].values())
-    return Recording(source=f'{path} [{used}]', t=t, v1=np.ascontiguousarray(v[:, 0]),
-                     v2=np.ascontiguousarray(v[:, 1]), theta_1=theta_1, theta_2=theta_2,
-                     x=x, y=y, meta=meta)
+def _command_events(sources: List[str], joint_cmds: dict, arrays: dict, offset: int) -> list:
+    """Return the command messages as (time on the stamps' clock [ns], {joint: V})."""
+    events = []
+    for name in sources:
+        for log_ns, pairs in joint_cmds.get(name, ()):
+            events.append((log_ns - offset, pairs))
+        for log_ns, data in arrays.get(name, ()):
+            if len(data) == 2:
+                events.append((log_ns - offset, dict(zip(MOTOR_JOINTS, data.tolist()))))
+    return events
 
 
 def _joint_states(store, logs: list, data: list):
