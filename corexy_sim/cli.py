@@ -469,7 +469,7 @@ def cmd_excite(args) -> int:
     params = params_from_args(args)
     info = excite_to_folder(args.out, params, duration=args.duration, seed=args.seed,
                             kind=args.command, namespace=args.namespace, force=args.force,
-                            params_file=args.params)
+                            params_file=args.params, refine=args.refine)
     if not args.quiet:
         print(f'excite: {info["duration"]:g} s, {info["messages"]} messages on {info["topic"]}'
               f' in {os.path.join(args.out, "bag")}', file=sys.stderr)
@@ -533,6 +533,10 @@ def _add_identify_parsers(sub) -> None:
                           'with the control stack) (default joint_commands)')
     exc.add_argument('--namespace', default='', metavar='NS',
                      help='namespace of the node the bag drives (default none)')
+    exc.add_argument('--refine', metavar='FIT',
+                     help='a second pass: fine breakaway ramps across the facet brackets of '
+                          'a first fit (FIT: its report.json or folder; give its params.yaml '
+                          'as --params)')
     exc.add_argument('--force', action='store_true',
                      help='replace an existing non-empty DIR whole (never merged)')
     exc.add_argument('--quiet', '-q', action='store_true', help='no progress output')

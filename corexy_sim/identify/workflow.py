@@ -122,8 +122,8 @@ def identify_to_folder(paths: Sequence[str], prior: CoreXYParams, out: str,
 
 def excite_to_folder(out: str, params: CoreXYParams, duration: float = DEFAULT_DURATION,
                      seed: int = 0, kind: str = 'joint_commands', namespace: str = '',
-                     force: bool = False, params_file: Optional[str] = None
-                     ) -> Dict[str, object]:
+                     force: bool = False, params_file: Optional[str] = None,
+                     refine: Optional[str] = None) -> Dict[str, object]:
     """
     Design the identification input and write it as a scenario and a command bag.
 
@@ -135,6 +135,9 @@ def excite_to_folder(out: str, params: CoreXYParams, duration: float = DEFAULT_D
     :param namespace: the namespace of the node it drives
     :param force: replace a non-empty ``out`` whole
     :param params_file: the file the parameters came from (kept outside ``out``)
+    :param refine: a first fit's ``report.json`` (or the folder holding it): design a
+        second pass of fine ramps across its facet brackets (``params`` should then
+        be that fit's ``params.yaml``)
     :returns: what :func:`corexy_sim.identify.commands.write_excitation` returns
     :raises InputError: on a bad option (nothing written)
     """
@@ -143,9 +146,32 @@ def excite_to_folder(out: str, params: CoreXYParams, duration: float = DEFAULT_D
         raise InputError('--command', kind, 'must be one of: '
                          + ', '.join(commands.COMMAND_KINDS))
     inputs: List[str] = [params_file] if params_file else []
+    brackets = None
+    if refine is not None:
+        refine, brackets = _fit_brackets(refine, params)
+        inputs.append(refine)
     check_out(out, force=force, inputs=inputs)
-    volts = design_excitation(params, duration, seed)
+    volts = design_excitation(params, duration, seed, brackets=brackets)
     return commands.write_excitation(
         out, volts, params, kind=kind, namespace=namespace, force=force, inputs=inputs,
-        description=f'identification excitation, {duration:g} s, seed {seed} '
-                    '(corexy-sim excite)')
+        description=f'identification excitation, {duration:g} s, seed {seed}'
+                    + (f', second pass from {refine}' if refine else '') + ' (corexy-sim excite)')
+
+
+def _fit_brackets(path: str, params: CoreXYParams) -> Tuple[str, list]:
+    """Read a first fit's facet brackets from its report.json; return (path, brackets)."""
+    import json
+    import os
+    from corexy_sim.identify.excitation import refinement_brackets
+    if os.path.isdir(path):
+        path = os.path.join(path, 'report.json')
+    try:
+        with open(path, encoding='utf-8') as f:
+            report = json.load(f)
+        raw = report['info']['support_brackets_Nm']
+        lower = [float(raw[g][0]) for g in 'xyuw']
+        upper = [math.inf if raw[g][1] is None else float(raw[g][1]) for g in 'xyuw']
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as exc:
+        raise InputError('--refine', path, 'must be a report.json written by corexy-sim '
+                         f'identify (with info.support_brackets_Nm): {exc}')
+    return path, refinement_brackets(params, lower, upper)

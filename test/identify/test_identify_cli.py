@@ -21,6 +21,7 @@ leave the output folder unwritten and the inputs untouched.
 """
 
 import hashlib
+import json
 import math
 import os
 
@@ -182,3 +183,33 @@ def test_identify_bad_input_is_exit_2_one_line_nothing_written(recording, tmp_pa
     # An input inside the output folder would be replaced by the outputs.
     _one_line_error(capsys, recording / 'run' / 'x', 'identify', bag, '--params', prior,
                     '--out', recording / 'run', '--force', words=['contains an input'])
+
+
+def test_excite_refine_designs_a_second_pass_from_a_fit(recording, tmp_path, capsys):
+    # A first fit (only back-EMF free: quick), then excite --refine from its report.
+    bag, prior = recording / 'run' / 'bag', recording / 'prior.yaml'
+    fit = tmp_path / 'fit'
+    code, _, err = _run(capsys, 'identify', bag, '--params', prior, '--out', fit,
+                        '--free', 'back_emf_constant', '-q')
+    assert code == 0, err
+    report = json.loads((fit / 'report.json').read_text())
+    raw = report['info']['support_brackets_Nm']
+    out = tmp_path / 'exc2'
+    code, _, err = _run(capsys, 'excite', '--out', out, '--duration', 30, '--seed', 3,
+                        '--params', fit / 'params.yaml', '--refine', fit, '-q')
+    assert code == 0, err
+    from corexy_sim.identify.excitation import refinement_brackets
+    # The machine it was designed for, as the scenario keeps it: the fitted one.
+    params = scenario.load(str(out / 'scenario.yaml')).params
+    assert params.back_emf_constant == pytest.approx(
+        report['free']['back_emf_constant']['value'], rel=1e-12)
+    brackets = refinement_brackets(params, [raw[g][0] for g in 'xyuw'],
+                                   [math.inf if raw[g][1] is None else raw[g][1]
+                                    for g in 'xyuw'])
+    expected = design_excitation(params, 30.0, 3, brackets=brackets)
+    table = np.loadtxt(out / 'excitation.csv', delimiter=',', skiprows=1)
+    assert np.array_equal(table[:, 1:], expected)
+    # A report that is not one: exit 2, nothing written.
+    (tmp_path / 'bad.json').write_text('{}')
+    _one_line_error(capsys, tmp_path / 'exc3', 'excite', '--out', tmp_path / 'exc3',
+                    '--refine', tmp_path / 'bad.json', words=['--refine'])
