@@ -21,9 +21,11 @@ draws): the shipped 60 s excitation (designed from Table 1) is simulated, its
 facet brackets read from the recording (``fit._brackets``, nothing fitted);
 a second pass is designed (``design_excitation(first, --refine-duration,
 brackets=refinement_brackets(...))``) from a stand-in for the first fit: the
-hidden set with every static coefficient 2 % off (``--first-error``; a real
-first fit's statics are within the first pass's 0.5 % facet brackets or its
-output-error search); simulated, bracketed again over both recordings.  Each
+hidden set with every static coefficient 2 % high (``--first-error``: the dead
+zone's scale off, its shape as the first pass's facet brackets pin it: a first
+fit's c_u - c_w is (S_w - S_u) / 2 to the 0.5 % of those brackets, while a
+facet without a breakaway leaves the scale to an output-error search, a few per
+cent off in the runs seen); simulated, bracketed again over both recordings.  Each
 static coefficient's interval is then the extent of the set of static
 coefficients consistent with the hard facet brackets (two linear programs each,
 the kinetic coefficients and tensions at their true values: the smooth fit
@@ -109,9 +111,11 @@ def main() -> int:
         truth = hidden_set(rng, 'issue')
         rec = _record(truth, volts)
         lo1, hi1 = _brackets([_Prepared(rec, 0, 0.25, prior.pulley_radius)], gain, 0.0)
-        signs = (1.0, -1.0, -1.0, 1.0)
-        first = truth.replace(**{n: getattr(truth, n) * (1.0 + s * args.first_error)
-                                 for n, s in zip(STATICS, signs)})
+        # Every static coefficient off by the same share: the dead zone's scale off
+        # (the direction the first pass leaves open when a short facet had no
+        # breakaway), its shape as the first pass's brackets pin it.
+        first = truth.replace(**{n: getattr(truth, n) * (1.0 + args.first_error)
+                                 for n in STATICS})
         volts2 = design_excitation(first, args.refine_duration, 2,
                                    brackets=refinement_brackets(first, lo1, hi1))
         rec2 = _record(truth, volts2)

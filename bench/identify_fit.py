@@ -161,6 +161,9 @@ def main() -> int:
               f'relative error smooth {worst_smooth:.2e}, static {worst_static:.2e}, '
               f'{cover}/{len(DEFAULT_FREE)} intervals cover, {row["warnings"]} warnings',
               flush=True)
+        if first is not None:
+            print('   first pass alone: ' + ', '.join(f'{n} {e:+.1e}' for n, e in first.items()),
+                  flush=True)
         print('   statics: ' + ', '.join(
             f'{n[3:-7]} {row["errors"][n]:+.2e}{"" if row["covered"][n] else " (outside)"}'
             f'{" (warned)" if n in row["warned"] else ""}'

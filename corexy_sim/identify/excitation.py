@@ -72,7 +72,7 @@ RAMP_SPAN = (0.13, 10.0)
 REFINE_MARGIN = 0.5
 #: A second pass aims at points spread over this share of a facet's support along a
 #: short facet (see _fine_aims), at most FINE_MAX_AIMS + 1 of them.
-FINE_AIM_SPREAD = 0.01
+FINE_AIM_SPREAD = 0.02
 FINE_MAX_AIMS = 8
 #: Aim points along each facet, in units of the sum of the capacities (see the ramps).
 RAMP_OFFSETS = (0.0, 0.3, -0.3)
