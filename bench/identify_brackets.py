@@ -97,7 +97,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--cases', type=int, default=20)
     ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--refine-duration', type=float, default=40.0)
+    ap.add_argument('--refine-duration', type=float, default=80.0)
     ap.add_argument('--first-error', type=float, default=0.02)
     ap.add_argument('--json')
     args = ap.parse_args()

@@ -106,7 +106,7 @@ def main() -> int:
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--ranges', choices=sorted(RANGES), default='issue')
     ap.add_argument('--passes', type=int, choices=(1, 2), default=1)
-    ap.add_argument('--refine-duration', type=float, default=30.0)
+    ap.add_argument('--refine-duration', type=float, default=80.0)
     ap.add_argument('--first-case', type=int, default=0,
                     help='skip the cases before this one (their draws still happen)')
     ap.add_argument('--json')
