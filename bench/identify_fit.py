@@ -19,14 +19,21 @@ For each case a hidden parameter set is drawn (inertias 0.5x-2x, friction
 coefficients 0.3x-3x of Table 1, tensions 0.5-3 N, static >= kinetic), the
 shipped excitation (``design_excitation`` from Table 1) is simulated with it,
 optionally through the sensor model (4096-count encoder, 20 um position noise),
-and :func:`corexy_sim.identify.fit.identify` fits it from the Table 1 prior.
+and :func:`corexy_sim.identify.fit.identify` fits it from the Table 1 prior with
+the machine's belt tensions (not in the default free set: the user measures them).
 Prints per case the relative errors, whether each 95 % interval covers the
 truth, and the wall time; then a summary (JSON with ``--json``).  The baseline
 measured in the same run is one free-running simulation of the recording
 (``CoreXYDevice.run``), so the wall time is also given as a multiple of it.
 
+With ``--passes 2`` each case is the two-pass workflow: the first fit's facet
+brackets and parameters design a second excitation (``design_excitation(fit,
+--refine-duration, brackets=...)``, fine ramps across each bracket), the hidden
+set is recorded again under it, and both recordings are fitted together from the
+Table 1 prior; the wall time is then both fits'.
+
 Usage: ``python3 bench/identify_fit.py [--cases N] [--duration S] [--noise]
-[--ranges issue|design] [--json F]``
+[--ranges issue|design] [--passes 1|2] [--refine-duration S] [--json F]``
 """
 
 import argparse
@@ -98,6 +105,10 @@ def main() -> int:
     ap.add_argument('--noise', action='store_true')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--ranges', choices=sorted(RANGES), default='issue')
+    ap.add_argument('--passes', type=int, choices=(1, 2), default=1)
+    ap.add_argument('--refine-duration', type=float, default=80.0)
+    ap.add_argument('--first-case', type=int, default=0,
+                    help='skip the cases before this one (their draws still happen)')
     ap.add_argument('--json')
     args = ap.parse_args()
     m = machine()
@@ -108,16 +119,34 @@ def main() -> int:
     rows = []
     for case in range(args.cases):
         truth = hidden_set(rng, args.ranges)
+        if case < args.first_case:
+            continue
         rec = record(truth, volts, args.noise, args.seed * 1000 + case)
         t0 = time.perf_counter()
         CoreXYDevice(truth).run(volts)
         baseline = time.perf_counter() - t0
+        # The default free set leaves the tensions to the user, who measures them: the
+        # fit's prior is Table 1 with the machine's tensions (the excitation stays the
+        # one designed from Table 1, far from this machine's dead zone).
+        prior_case = prior.replace(belt_tension_1=truth.belt_tension_1,
+                                   belt_tension_2=truth.belt_tension_2)
         t0 = time.perf_counter()
-        res = identify([rec], prior)
+        res = identify([rec], prior_case)
         wall = time.perf_counter() - t0
+        first = None
+        if args.passes == 2:
+            first = {n: (res.estimates[n] - getattr(truth, n)) / getattr(truth, n)
+                     for n in DEFAULT_FREE}
+            brackets = [res.info['support_brackets_Nm'][g] for g in 'xyuw']
+            volts2 = design_excitation(res.params, args.refine_duration, 2, brackets=brackets)
+            rec2 = record(truth, volts2, args.noise, args.seed * 1000 + case + 500)
+            t0 = time.perf_counter()
+            res = identify([rec, rec2], prior_case)
+            wall += time.perf_counter() - t0
         row = {'case': case, 'wall_s': wall, 'baseline_sim_s': baseline,
                'load': list(__import__('os').getloadavg()), 'errors': {}, 'covered': {},
-               'warnings': len(res.warnings), 'fit_percent': res.fit_percent[0]}
+               'warnings': len(res.warnings), 'warned': [w.split(':')[0] for w in res.warnings],
+               'fit_percent': res.fit_percent[0], 'first_pass_errors': first}
         for name in DEFAULT_FREE:
             true = getattr(truth, name)
             est = res.estimates[name]
@@ -132,9 +161,17 @@ def main() -> int:
               f'relative error smooth {worst_smooth:.2e}, static {worst_static:.2e}, '
               f'{cover}/{len(DEFAULT_FREE)} intervals cover, {row["warnings"]} warnings',
               flush=True)
+        if first is not None:
+            print('   first pass alone: ' + ', '.join(f'{n} {e:+.1e}' for n, e in first.items()),
+                  flush=True)
+        print('   statics: ' + ', '.join(
+            f'{n[3:-7]} {row["errors"][n]:+.2e}{"" if row["covered"][n] else " (outside)"}'
+            f'{" (warned)" if n in row["warned"] else ""}'
+            for n in DEFAULT_FREE if 'static' in n), flush=True)
     covered = [c for r in rows for c in r['covered'].values()]
     summary = {
         'machine': m, 'duration_s': args.duration, 'ranges': args.ranges, 'noise': args.noise,
+        'passes': args.passes, 'refine_duration_s': args.refine_duration,
         'cases': args.cases,
         'wall_s_max': max(r['wall_s'] for r in rows),
         'wall_s_median': float(np.median([r['wall_s'] for r in rows])),
@@ -146,6 +183,11 @@ def main() -> int:
         'static_error_max': max(abs(e) for r in rows for n, e in r['errors'].items()
                                 if 'static' in n),
         'coverage': sum(covered) / len(covered),
+        'static_coverage': float(np.mean([c for r in rows for n, c in r['covered'].items()
+                                          if 'static' in n])),
+        'static_within_0.5%': float(np.mean([abs(e) <= 5e-3 for r in rows
+                                             for n, e in r['errors'].items()
+                                             if 'static' in n])),
         'rows': rows,
     }
     print(json.dumps({k: v for k, v in summary.items() if k not in ('rows', 'machine')},

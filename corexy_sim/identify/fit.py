@@ -332,7 +332,11 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
         half = window // 2
         # The velocity fit is biased next to a voltage step (the acceleration jumps):
         # window ends keep half a filter window away from every change of the input.
-        change = np.concatenate([[0], np.cumsum(np.any(np.diff(f, axis=0) != 0.0, axis=1))])
+        # A ramp's or a sweep's small steps (under 2 % of the push) bias it little and
+        # are where a machine with a dead zone far beyond the prior's slides at all.
+        jump = np.abs(np.diff(f, axis=0)).max(axis=1)
+        big = jump > 0.02 * np.maximum(np.abs(f[1:]).max(axis=1), 0.05)
+        change = np.concatenate([[0], np.cumsum(big)])
         for k in range(half, len(qg) - h - half - 1, h // 2):
             seg = slice(k, k + h + 1)
             if change[min(k + h + half, len(change) - 1)] != change[max(k - half, 0)]:
@@ -389,10 +393,19 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
     """
     Bound each facet support S_d [N m] from rest steps (below) and breakaways (above).
 
+    A step held at rest under a push F proves F inside the holding octagon:
+    |n_d . F| <= S_d for every facet d (the lower bounds).  A breakaway from rest
+    proves F outside it, |n_d . F| > S_d for *some* d, which bounds one facet only
+    when every other facet e is excluded by a proved lower bound (|n_e . F| <=
+    S_e): then d is the facet crossed and S_d < |n_d . F| for certain.  The
+    direction the collar then moves does not tell the facet (the slide that
+    follows is decided with the kinetic capacities), so it is not used.
+
     :returns: (lower (4,), upper (4,)); 0 or inf where the data give no bound
     """
     lower = np.zeros(4)
     upper = np.full(4, np.inf)
+    events = []
     for pr in preps:
         q = pr.q[:pr.split]
         if len(q) < 4:
@@ -410,16 +423,15 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
         proj = np.abs(f[:-1] @ _NORMALS.T)                  # (n - 1, 4)
         if held.any():
             lower = np.maximum(lower, proj[held].max(axis=0))
-        starts = np.nonzero(~still & rest_before)[0]
-        for k in starts:
+        for k in np.nonzero(~still & rest_before)[0]:
             ahead = min(k + 6, len(q) - 1)
-            disp = q[ahead] - q[k]
-            if np.abs(disp).max() <= 10.0 * tol:
-                continue
-            rates = np.abs(_DIRS @ disp) / np.linalg.norm(_DIRS, axis=1)
-            d = int(np.argmin(rates))
-            if rates[d] <= 10.0 * tol + 1e-9 * np.abs(disp).max():
-                upper[d] = min(upper[d], proj[k, d])
+            if np.abs(q[ahead] - q[k]).max() > 10.0 * tol:
+                events.append(proj[k])
+    for pk in events:
+        crossed = pk > lower
+        if crossed.sum() == 1:
+            d = int(np.argmax(crossed))
+            upper[d] = min(upper[d], pk[d])
     return lower, upper
 
 
@@ -720,9 +732,42 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
         values, rows, bounds, notes = _refine_statics(problem, values, statics, lower, upper,
                                                       sigma2, say, search_loose=True)
         values, fit = _fit_smooth(problem, values, smooth, max_simulations // 4, say)
-    static_ci = _static_intervals(problem, values, statics, rows, bounds)
+    hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
+                   and upper[d] >= lower[d]))
+    static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
     return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
                    lower, upper, delay_steps * step, time.perf_counter() - clock, say)
+
+
+def _caps_from_brackets(kin: np.ndarray, guess: np.ndarray, lower: np.ndarray,
+                        upper: np.ndarray) -> np.ndarray:
+    """
+    Return static capacities (x, y, u, w) [N m] through the bracketed facets' middles.
+
+    The bracketed supports are met (heavily weighted rows); the directions they leave
+    open (a facet without a breakaway) take the capacities of ``guess`` (the kinetic
+    ones times the prior's static-to-kinetic ratio): a guess of a capacity, not of a
+    support, since inverting a guessed support through the 4x4 map would spread its
+    error over every capacity.  Capacities stay >= the kinetic ones.
+    """
+    optimize = require('scipy.optimize', 'identification')
+    rows, rhs = [], []
+    scale = max(float(np.max(guess)), 1e-12)
+    for d in range(4):
+        lo, hi = lower[d], upper[d]
+        if math.isfinite(hi) and lo > 0.0:
+            rows.append(1e3 * _FACETS[d] / scale)
+            rhs.append(1e3 * 0.5 * (lo + hi) / scale)
+    rows += list(np.eye(4) / scale)
+    rhs += list(guess / scale)
+    hi_bound = np.maximum(np.full(4, np.inf), kin)
+    res = optimize.lsq_linear(np.array(rows), np.array(rhs), bounds=(kin, hi_bound + 1e-300))
+    caps = np.maximum(res.x, kin)
+    # A facet known from below only: its support at least that bound.
+    for d in range(4):
+        if lower[d] > 0.0 and not math.isfinite(upper[d]) and _FACETS[d] @ caps < lower[d]:
+            caps = caps * (1.001 * lower[d] / max(_FACETS[d] @ caps, 1e-300))
+    return caps
 
 
 def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray,
@@ -737,18 +782,7 @@ def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray
     # prior's static-to-kinetic ratio applied to the fitted kinetic capacities.
     ratio = np.where(prior_combo[3:7] > 0, prior_combo[7:11] / np.maximum(prior_combo[3:7],
                                                                           1e-300), 2.0)
-    guess = _FACETS @ (kin * ratio)
-    supports = guess.copy()
-    for d in range(4):
-        lo, hi = lower[d], upper[d]
-        if math.isfinite(hi) and lo > 0:
-            supports[d] = 0.5 * (lo + hi)
-        elif math.isfinite(hi):
-            supports[d] = min(guess[d], hi)
-        else:
-            supports[d] = max(guess[d], 1.001 * lo)
-    caps_static = np.linalg.solve(_FACETS, supports)
-    caps_static = np.maximum(caps_static, kin)
+    caps_static = _caps_from_brackets(kin, kin * ratio, lower, upper)
     target = np.concatenate([theta, caps_static])
     free = space.free
     x0 = np.array([getattr(prior, n) for n in free]) / space.scale
@@ -890,6 +924,27 @@ def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[s
     p = problem.space.params(values, problem.time_step)
     kin = np.array(group_capacities(p, kinetic=True))
     line_lo, line_hi = _line_brackets(problem.preps, input_gain(p), kin, problem.noise)
+    rows, bounds = _interval_rows(lower, upper, line_lo, line_hi)
+    # d S / d mu, then the capacities' own Jacobian.
+    capjac = np.linalg.solve(_FACETS, st.dsupport)
+    values = _search_unbracketed(problem, st, values, capjac, rows, bounds, lower, upper,
+                                 sigma2, notes, say)
+    r = np.array(rows).reshape(-1, 4)
+    bnd = np.array(bounds).reshape(-1, 2)
+    if len(r):
+        base_caps = _static_caps(values, problem.space.prior)
+        delta = _centre(r @ capjac, bnd - (r @ base_caps)[:, None])
+        values = _move_statics(problem, values, statics, delta)
+    if len(r) and search_loose:
+        values = _search_loosest(problem, values, statics, capjac, r, bnd, sigma2, say)
+    fmt = '; '.join(f'[{lo:.6g}, {hi:.6g}]' for lo, hi in bnd)
+    say(f'static: {len(r)} intervals on the capacities: {fmt} N m')
+    return values, r, bnd, notes
+
+
+def _interval_rows(lower: np.ndarray, upper: np.ndarray, line_lo: np.ndarray,
+                   line_hi: np.ndarray) -> Tuple[List[np.ndarray], List[Tuple[float, float]]]:
+    """Return the rows on the capacities (facets first, then c_x, c_y) and their intervals."""
     rows, bounds = [], []
     for d in range(4):
         if lower[d] > 0.0 and math.isfinite(upper[d]) and upper[d] >= lower[d]:
@@ -901,10 +956,14 @@ def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[s
             e[a] = 1.0
             rows.append(e)
             bounds.append((line_lo[a], line_hi[a]))
-    jac = st.dsupport          # d S / d mu; the capacities' own Jacobian:
-    capjac = np.linalg.solve(_FACETS, jac)
-    base_caps = _static_caps(values, problem.space.prior)
+    return rows, bounds
 
+
+def _search_unbracketed(problem: _Problem, st: '_Statics', values: Dict[str, float],
+                        capjac: np.ndarray, rows: list, bounds: list, lower: np.ndarray,
+                        upper: np.ndarray, sigma2: float, notes: Dict[str, str],
+                        say) -> Dict[str, float]:
+    """Search, on the output error, each facet the rows leave undetermined (appends rows)."""
     def rank_of(rs):
         if not rs:
             return 0
@@ -929,43 +988,43 @@ def _refine_statics(problem: _Problem, values: Dict[str, float], statics: List[s
         bounds.append((low, high))
         say(f'static: facet {"xyuw"[d]} had no breakaway bracket; an output-error search '
             f'puts S_{"xyuw"[d]} in [{low:.6g}, {high:.6g}] N m')
-        for j, n in enumerate(statics):
-            if abs(jac[d, j]) > 1e-12:
+        for j, n in enumerate(st.statics):
+            if abs(st.dsupport[d, j]) > 1e-12:
                 notes[n] = (f'no breakaway from rest through facet {"xyuw"[d]} bounds it; an '
                             'output-error search does, less sharply')
-    r = np.array(rows).reshape(-1, 4)
-    bnd = np.array(bounds).reshape(-1, 2)
-    if len(r):
-        delta = _centre(r @ capjac, bnd - (r @ base_caps)[:, None])
-        values = _move_statics(problem, values, statics, delta)
-    if len(r) and search_loose:
-        # The loosest direction the intervals leave (e.g. a facet bracketed only
-        # coarsely): searched on the output error, which every other event informs.
-        base_caps = _static_caps(values, problem.space.prior)
-        a_mat = (r @ capjac) / np.maximum(0.5 * (bnd[:, 1] - bnd[:, 0]), 1e-15)[:, None]
-        _, sv, vt = np.linalg.svd(a_mat)
-        direction = vt[-1] / np.abs(vt[-1]).max()
-        proj = r @ capjac @ direction
-        now = r @ base_caps
-        t_lo, t_hi = -np.inf, np.inf
-        for i in range(len(r)):
-            if abs(proj[i]) > 1e-15:
-                ta, tb = sorted(((bnd[i, 0] - now[i]) / proj[i], (bnd[i, 1] - now[i]) / proj[i]))
-                t_lo, t_hi = max(t_lo, ta), min(t_hi, tb)
-        scale_now = np.array([max(abs(values[n]), 1e-12) for n in statics])
-        if math.isfinite(t_lo) and math.isfinite(t_hi) and t_hi > t_lo and \
-                np.max(np.abs(direction) * (t_hi - t_lo) / scale_now) > 1e-3:
-            def make(t, values=values):
-                return _move_statics(problem, values, statics, t * direction)
-            best, low, high = _profile(problem, make, t_lo, t_hi, sigma2, geometric=False)
-            values = make(best)
-            # The interval stays the brackets': the search's set is a slice through
-            # them, not their projection, so it would claim more than the data show.
-            say(f'static: searched the loosest combination on the output error: '
-                f'{(high - low) / max(t_hi - t_lo, 1e-300) * 100:.3g} % of its bracket fits')
-    fmt = '; '.join(f'[{lo:.6g}, {hi:.6g}]' for lo, hi in bnd)
-    say(f'static: {len(r)} intervals on the capacities: {fmt} N m')
-    return values, r, bnd, notes
+    return values
+
+
+def _search_loosest(problem: _Problem, values: Dict[str, float], statics: List[str],
+                    capjac: np.ndarray, r: np.ndarray, bnd: np.ndarray, sigma2: float,
+                    say) -> Dict[str, float]:
+    """Search the loosest combination the intervals leave on the output error."""
+    # (e.g. a facet bracketed only coarsely): every other event informs the cost.
+    base_caps = _static_caps(values, problem.space.prior)
+    a_mat = (r @ capjac) / np.maximum(0.5 * (bnd[:, 1] - bnd[:, 0]), 1e-15)[:, None]
+    _, sv, vt = np.linalg.svd(a_mat)
+    direction = vt[-1] / np.abs(vt[-1]).max()
+    proj = r @ capjac @ direction
+    now = r @ base_caps
+    t_lo, t_hi = -np.inf, np.inf
+    for i in range(len(r)):
+        if abs(proj[i]) > 1e-15:
+            ta, tb = sorted(((bnd[i, 0] - now[i]) / proj[i], (bnd[i, 1] - now[i]) / proj[i]))
+            t_lo, t_hi = max(t_lo, ta), min(t_hi, tb)
+    scale_now = np.array([max(abs(values[n]), 1e-12) for n in statics])
+    if not (math.isfinite(t_lo) and math.isfinite(t_hi) and t_hi > t_lo and
+            np.max(np.abs(direction) * (t_hi - t_lo) / scale_now) > 1e-3):
+        return values
+
+    def make(t, values=values):
+        return _move_statics(problem, values, statics, t * direction)
+
+    best, low, high = _profile(problem, make, t_lo, t_hi, sigma2, geometric=False)
+    # The interval stays the brackets': the search's set is a slice through
+    # them, not their projection, so it would claim more than the data show.
+    say(f'static: searched the loosest combination on the output error: '
+        f'{(high - low) / max(t_hi - t_lo, 1e-300) * 100:.3g} % of its bracket fits')
+    return make(best)
 
 
 def _move_statics(problem: _Problem, values: Dict[str, float], statics: List[str],
@@ -1007,46 +1066,74 @@ def _centre(a: np.ndarray, bounds: np.ndarray) -> np.ndarray:
 
 
 def _static_intervals(problem: _Problem, values: Dict[str, float], statics: List[str],
-                      rows: np.ndarray, bounds: np.ndarray) -> Dict[str, Tuple[float, float]]:
+                      rows: np.ndarray, bounds: np.ndarray, hard: int = 0,
+                      notes: Optional[Dict[str, str]] = None
+                      ) -> Dict[str, Tuple[float, float]]:
     """
     Return each static coefficient's range over every value set inside all the intervals.
 
-    The intervals are certain bounds (each comes from one breakaway or one held step),
-    so the set of static coefficients consistent with them is a polytope; each
-    coefficient's interval is the polytope's extent along it (two linear programs).
-    An unbounded side is inf.
+    The facet brackets (the first ``hard`` rows) are certain bounds (each comes
+    from one breakaway or one held step, with nothing fitted in them), so the set
+    of static coefficients consistent with them is a polytope; each coefficient's
+    interval is the polytope's extent along it (two linear programs).  The other
+    rows (c_x, c_y from slides, which use the fitted kinetic capacities; searches
+    on the output error) narrow it; if together they leave no consistent set, the
+    interval is the hard rows' alone, and if even those conflict (the data are not
+    what the model makes: noise, a wrong fixed parameter) the side is unbounded and
+    the coefficient is named in ``notes``.  An unbounded side is inf.
     """
-    optimize = require('scipy.optimize', 'identification')
     out = {}
     if not len(rows):
         return {n: (0.0, math.inf) for n in statics}
     st = _Statics(problem, values, statics)
     capjac = np.linalg.solve(_FACETS, st.dsupport)
-    a = rows @ capjac
-    now = rows @ _static_caps(values, problem.space.prior)
-    lo, hi = bounds[:, 0] - now, bounds[:, 1] - now
-    a_ub = np.vstack([a, -a])
-    b_ub = np.concatenate([hi, -lo])
-    n = len(statics)
-    # A coefficient cannot go below 0 (nor below its kinetic partner).
     floor = []
     for n_ in statics:
         kname = n_[:-6] + 'kinetic'
         floor.append(max(values.get(kname, getattr(problem.space.prior, kname)), 0.0)
                      - values[n_])
+    caps_now = _static_caps(values, problem.space.prior)
+    for use in (len(rows), hard):
+        if use == 0:
+            break
+        shifted = bounds[:use] - (rows[:use] @ caps_now)[:, None]
+        ends = _polytope_extent(rows[:use] @ capjac, shifted, floor)
+        if ends is not None:
+            return {n: (max(values[n] + lo, 0.0), values[n] + hi)
+                    for n, (lo, hi) in zip(statics, ends)}
+    for n in statics:
+        out[n] = (0.0, math.inf)
+        if notes is not None and n not in notes:
+            notes[n] = ('the breakaways through facet x, facet y, facet u and facet w contradict '
+                        "each other (noise, or a fixed parameter that is not the machine's)")
+    return out
+
+
+def _polytope_extent(a: np.ndarray, bounds: np.ndarray,
+                     floor: Sequence[float]) -> Optional[List[Tuple[float, float]]]:
+    """
+    Return the extent (low, high) of {x : bounds_i0 <= a_i . x <= bounds_i1, x >= floor}.
+
+    Along each axis (two linear programs each); None if the set is empty.
+    """
+    optimize = require('scipy.optimize', 'identification')
+    a_ub = np.vstack([a, -a])
+    b_ub = np.concatenate([bounds[:, 1], -bounds[:, 0]])
     box = [(f, None) for f in floor]
-    for j, name in enumerate(statics):
+    out = []
+    for j in range(a.shape[1]):
         ends = []
         for sign in (1.0, -1.0):
-            c = np.zeros(n)
+            c = np.zeros(a.shape[1])
             c[j] = sign
             res = optimize.linprog(c, A_ub=a_ub, b_ub=b_ub, bounds=box, method='highs')
+            if res.status == 2:
+                return None
             if res.status == 0:
-                ends.append(values[name] + float(res.x[j]))
+                ends.append(float(res.x[j]))
             else:
-                ends.append(-math.inf * sign if res.status == 3 else values[name])
-        low, high = min(ends), max(ends)
-        out[name] = (max(low, 0.0), high)
+                ends.append(-math.inf * sign)
+        out.append((min(ends), max(ends)))
     return out
 
 
@@ -1063,53 +1150,46 @@ _BREAKAWAY_HINT = {
 }
 
 
-def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_note, counts,
-            lower, upper, delay, seconds, say) -> IdentificationResult:
-    space = problem.space
-    prior = space.prior
-    preps = problem.preps
-    sims = problem.predict(values, full=True)
-    resid = np.concatenate([(pr.q[:pr.split] - s[:pr.split]).ravel()
-                            for pr, s in zip(preps, sims)])
-    # The fit's robust loss sets aside stretches whose breakaway falls a step off; the
-    # noise level is that of the rest (the segmented residuals, as fitted).
-    seg = problem.residuals(values)
-    scale = max(3.0 * problem.noise, 1e-7)
-    inl = seg[np.abs(seg) <= 3.0 * scale]
-    n_par = len(smooth) + 2 * len(preps)
-    sigma2 = float(inl @ inl) / max(len(inl) - n_par, 1)
-    problem.inlier_share = len(inl) / max(len(seg), 1)
-    del resid
-    estimates = {n: float(values[n]) for n in space.free}
+def _smooth_uncertainty(fit, smooth: List[str], estimates: Dict[str, float], sigma2: float):
+    """Return (std, ci95, correlations, warnings) of the smooth parameters (Jacobian)."""
     std: Dict[str, float] = {}
     ci: Dict[str, Tuple[float, float]] = {}
     correlations: List[Tuple[str, str, float]] = []
     warnings: List[str] = []
-    if fit is not None:
-        res, scale = fit
-        jac = res.jac * 1.0
-        jtj = jac.T @ jac
-        try:
-            cov_z = np.linalg.pinv(jtj) * sigma2
-        except np.linalg.LinAlgError:
-            cov_z = np.full(jtj.shape, np.inf)
-        cov = cov_z * np.outer(scale, scale)
-        for j, n in enumerate(smooth):
-            sd = math.sqrt(max(cov[j, j], 0.0))
-            std[n] = sd
-            ci[n] = (estimates[n] - 1.96 * sd, estimates[n] + 1.96 * sd)
-        sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
-        corr = cov / np.outer(sd, sd)
-        for a in range(len(smooth)):
-            for b in range(a + 1, len(smooth)):
-                if abs(corr[a, b]) > 0.95:
-                    correlations.append((smooth[a], smooth[b], float(corr[a, b])))
-        # A column the data do not move: the parameter was not excited.
-        colnorm = np.linalg.norm(jac, axis=0)
-        for j, n in enumerate(smooth):
-            if colnorm[j] <= 1e-9 * max(colnorm.max(), 1e-300):
-                warnings.append(f'{n}: the recording did not excite it (the simulated '
-                                'positions do not change with it); its value is the start value')
+    if fit is None:
+        return std, ci, correlations, warnings
+    res, scale = fit
+    jac = res.jac * 1.0
+    jtj = jac.T @ jac
+    try:
+        cov_z = np.linalg.pinv(jtj) * sigma2
+    except np.linalg.LinAlgError:
+        cov_z = np.full(jtj.shape, np.inf)
+    cov = cov_z * np.outer(scale, scale)
+    for j, n in enumerate(smooth):
+        sd = math.sqrt(max(cov[j, j], 0.0))
+        std[n] = sd
+        ci[n] = (estimates[n] - 1.96 * sd, estimates[n] + 1.96 * sd)
+    sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+    corr = cov / np.outer(sd, sd)
+    for a in range(len(smooth)):
+        for b in range(a + 1, len(smooth)):
+            if abs(corr[a, b]) > 0.95:
+                correlations.append((smooth[a], smooth[b], float(corr[a, b])))
+    # A column the data do not move: the parameter was not excited.
+    colnorm = np.linalg.norm(jac, axis=0)
+    for j, n in enumerate(smooth):
+        if colnorm[j] <= 1e-9 * max(colnorm.max(), 1e-300):
+            warnings.append(f'{n}: the recording did not excite it (the simulated '
+                            'positions do not change with it); its value is the start value')
+    return std, ci, correlations, warnings
+
+
+def _static_report(statics: List[str], static_ci, static_note: Dict[str, str],
+                   estimates: Dict[str, float], std: Dict[str, float],
+                   ci: Dict[str, Tuple[float, float]]) -> List[str]:
+    """Fill the statics' intervals and std errors; return their warnings."""
+    warnings = []
     for n in statics:
         lo, hi = static_ci[n]
         ci[n] = (lo, hi)
@@ -1132,17 +1212,29 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
                                 f'+-{100.0 * half / value:.1f} % (95 % interval '
                                 f'[{lo:.4g}, {hi:.4g}]); to pin it, add '
                                 f'{_BREAKAWAY_HINT[g]}, slower or longer')
+    return warnings
+
+
+def _other_warnings(free: List[str], smooth: List[str], counts, estimates: Dict[str, float],
+                    std: Dict[str, float]) -> List[str]:
+    """Return the warnings on groups that never slid and on poorly determined values."""
+    warnings = []
     for g, name in zip('xyuw', ('mu_rail_x_kinetic', 'mu_rail_y_kinetic', 'mu_belt_1_kinetic',
                                 'mu_belt_2_kinetic')):
         if name in smooth and counts['xyuw'.index(g)] == 0:
             warnings.append(f'{name}: friction group {g} never slid together with the others '
                             'in the recording; the kinetic coefficient rests on the output '
                             'error alone')
-    for n in space.free:
+    for n in free:
         v = estimates[n]
         if n in std and v != 0.0 and std[n] > 0.5 * abs(v):
             warnings.append(f'{n}: poorly determined (std error {std[n]:.3g} against a value '
                             f'of {v:.3g}); the recording hardly excites it')
+    return warnings
+
+
+def _fit_figures(preps: List[_Prepared], sims: List[np.ndarray]):
+    """Return per recording the fit in percent (fitting, held out) and the RMS in mm."""
     fit_percent, rms = [], []
     for pr, s in zip(preps, sims):
         entry = {}
@@ -1159,6 +1251,31 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
         fit_percent.append(entry)
         rms.append({axis: float(np.sqrt(np.mean((pr.q[:, a] - s[:, a]) ** 2)) * 1e3)
                     for a, axis in enumerate('xy')})
+    return fit_percent, rms
+
+
+def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_note, counts,
+            lower, upper, delay, seconds, say) -> IdentificationResult:
+    space = problem.space
+    prior = space.prior
+    preps = problem.preps
+    sims = problem.predict(values, full=True)
+    resid = np.concatenate([(pr.q[:pr.split] - s[:pr.split]).ravel()
+                            for pr, s in zip(preps, sims)])
+    # The fit's robust loss sets aside stretches whose breakaway falls a step off; the
+    # noise level is that of the rest (the segmented residuals, as fitted).
+    seg = problem.residuals(values)
+    scale = max(3.0 * problem.noise, 1e-7)
+    inl = seg[np.abs(seg) <= 3.0 * scale]
+    n_par = len(smooth) + 2 * len(preps)
+    sigma2 = float(inl @ inl) / max(len(inl) - n_par, 1)
+    problem.inlier_share = len(inl) / max(len(seg), 1)
+    del resid
+    estimates = {n: float(values[n]) for n in space.free}
+    std, ci, correlations, warnings = _smooth_uncertainty(fit, smooth, estimates, sigma2)
+    warnings += _static_report(statics, static_ci, static_note, estimates, std, ci)
+    warnings += _other_warnings(space.free, smooth, counts, estimates, std)
+    fit_percent, rms = _fit_figures(preps, sims)
     params = space.params(estimates, prior.time_step)
     for w in warnings:
         say('warning: ' + w)
