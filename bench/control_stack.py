@@ -219,6 +219,65 @@ print(n, flush=True)
 """
 
 
+#: The stall detector: a separate process (SCHED_FIFO when permitted, so that the
+#: other processes' CPU load does not delay it) sleeping 1 ms at a time on the
+#: steady clock and printing, at the end, every gap longer than ``threshold`` [s]
+#: as ``start_monotonic length steal_s``: a gap in it is a stall of the whole
+#: machine (the VM not run by its host: /proc/stat steal time, or the kernel), not
+#: one process starved.  ``steal_s`` is the steal time of all CPUs read around the gap
+#: (from the last read before it, at most 0.1 s earlier, to right after it).
+STALL_SAMPLER = """
+import os, sys, time
+seconds, threshold = float(sys.argv[1]), float(sys.argv[2])
+try:
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    policy = 'SCHED_FIFO'
+except OSError:
+    policy = 'SCHED_OTHER'
+hz = os.sysconf('SC_CLK_TCK')
+def steal():
+    with open('/proc/stat') as f:
+        return int(f.readline().split()[8]) / hz
+gaps, last_steal, last_read = [], steal(), time.monotonic()
+start = last = time.monotonic()
+largest = 0.0
+try:
+    while last - start < seconds:
+        time.sleep(0.001)
+        now = time.monotonic()
+        gap = now - last
+        largest = max(largest, gap)
+        if gap > threshold:
+            s = steal()
+            gaps.append((last, gap, s - last_steal))
+            last_steal, last_read = s, now
+        elif now - last_read >= 0.1:
+            last_steal, last_read = steal(), now
+        last = now
+except KeyboardInterrupt:  # the bench stops it with SIGINT at the end of the phase
+    pass
+print(policy, largest, flush=True)
+for g in gaps:
+    print(*g, flush=True)
+"""
+
+
+def _proc_stat_cpu() -> List[int]:
+    """Return the all-CPU line of /proc/stat (user nice system idle iowait irq softirq steal)."""
+    with open('/proc/stat') as f:
+        return [int(x) for x in f.readline().split()[1:9]]
+
+
+def _stalls(out: str, t0: float, t1: float) -> dict:
+    """Parse the stall sampler's output; keep the gaps that started in [t0, t1]."""
+    lines = out.split('\n')
+    head = lines[0].split() if lines and lines[0].strip() else ['unknown', 'nan']
+    gaps = [tuple(float(x) for x in line.split()) for line in lines[1:] if line.strip()]
+    gaps = [g for g in gaps if t0 <= g[0] <= t1]
+    return {'policy': head[0], 'largest_gap_ms': 1e3 * float(head[1]),
+            'gaps': [{'t': g[0], 'ms': 1e3 * g[1], 'steal_ms': 1e3 * g[2]} for g in gaps]}
+
+
 class Background:
     """A helper process in its own process group, stopped with the group."""
 
@@ -278,10 +337,14 @@ def measure(args) -> dict:
                   f'command_timeout:={args.command_timeout}')
     bench = Client()
     windows: List[Dict[str, str]] = []   # one /diagnostics status per second
-    bench.node.create_subscription(
-        DiagnosticArray, '/diagnostics',
-        lambda a: windows.extend({kv.key: kv.value for kv in s.values} for s in a.status
-                                 if s.name.endswith('corexy_sim')), 10)
+
+    def on_diagnostics(array) -> None:
+        # Each status with the bench's steady time of arrival (to set trips against stalls).
+        arrived = time.monotonic()
+        windows.extend({'_t': arrived, **{kv.key: kv.value for kv in s.values}}
+                       for s in array.status if s.name.endswith('corexy_sim'))
+
+    bench.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     applied: Dict[str, float] = {}
 
     def on_joint_states(msg) -> None:
@@ -303,11 +366,16 @@ def measure(args) -> dict:
             flood = (Background([sys.executable, '-c', FLOODER, str(args.flood_rate),
                                  str(args.seconds + 2.0), 'sim/joint_commands'], capture=True)
                      if load == 'flood' else None)
+            sampler = Background([sys.executable, '-c', STALL_SAMPLER,
+                                  str(args.seconds + 15.0),
+                                  str(getattr(args, 'stall_threshold', 0.01))],
+                                 capture=True)
             try:
                 bench.spin_for(2.0 if stress or flood else 0.0)  # load up, flood discovered
                 d0 = bench.fresh_diagnostics()
                 windows.clear()
                 cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
+                stat0 = _proc_stat_cpu()
                 wall0 = time.monotonic()
                 while time.monotonic() < wall0 + args.seconds:
                     # A new voltage every 0.1 s, alternating in sign, outside the dead zone
@@ -318,14 +386,18 @@ def measure(args) -> dict:
                     bench.spin_for(0.1)
                 cpu1 = {name: cpu_seconds(pid) for name, pid in pids.items()}
                 wall1 = time.monotonic()
+                stat1 = _proc_stat_cpu()
                 d1 = bench.fresh_diagnostics()
                 load_average = os.getloadavg()
             finally:
                 if stress is not None:
                     stress.stop()
                 sent = flood.stop(finish=10.0) if flood is not None else ''
+                stalls = _stalls(sampler.stop(), wall0 - 1.0, time.monotonic())
+            steal = [b - a for a, b in zip(stat0, stat1)]
+            stalls['steal_percent_of_all_cpus'] = 100.0 * steal[7] / max(1, sum(steal))
             phases.append(_phase(load, args, d0, d1, windows, cpu0, cpu1, wall1 - wall0,
-                                 load_average, sent))
+                                 load_average, sent, stalls))
         killed = {}
         if args.kill_controller:
             # The newest state only (best effort, depth 1): no backlog to wait through.
@@ -355,7 +427,7 @@ def measure(args) -> dict:
 
 def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
            windows: List[Dict[str, str]], cpu0: Dict[str, float], cpu1: Dict[str, float],
-           span: float, load_average: tuple, sent: str) -> dict:
+           span: float, load_average: tuple, sent: str, stalls: dict) -> dict:
     counted = [w for w in windows if int(w.get('command_latency_count', '0')) > 0]
     count = sum(int(w['command_latency_count']) for w in counted)
     maxima = sorted(float(w['command_latency_max']) for w in counted)
@@ -381,10 +453,39 @@ def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
             'max_ms': 1e3 * maxima[-1] if maxima else None},
         'load_average_1_5_15': [round(x, 2) for x in load_average],
     }
+    result['machine_stalls'] = stalls
+    result['trips'] = _trips(d0, windows, stalls['gaps'], args.command_timeout)
     if sent.strip():
         result['flood_hz'] = args.flood_rate
         result['flood_sent'] = int(sent.split()[-1])
     return result
+
+
+def _trips(d0: Dict[str, str], windows: List[Dict[str, str]], gaps: List[dict],
+           command_timeout: float) -> List[dict]:
+    """
+    Return each diagnostics window in which the watchdog tripped, with the stalls near it.
+
+    A window is one /diagnostics status (about 1 s of the node); ``age_ms`` is the
+    node's ``watchdog_trip_age`` (of the last trip in the window), ``dropped`` the
+    window's ``dropped_steps_recent``.  ``machine_stall_ms`` is the longest gap of
+    the stall sampler in the 2 s before the status arrived: a trip with a machine
+    stall of at least ``command_timeout`` there is the machine's, not the node's.
+    """
+    trips, before = [], int(d0['watchdog_trips'])
+    for w in windows:
+        now = int(w.get('watchdog_trips', before))
+        if now > before:
+            near = [g['ms'] for g in gaps if w['_t'] - 2.0 <= g['t'] <= w['_t']]
+            longest = max(near, default=0.0)
+            trips.append({'t': w['_t'], 'trips': now - before,
+                          'age_ms': 1e3 * float(w.get('watchdog_trip_age', 'nan')),
+                          'dropped': int(w.get('dropped_steps_recent', 0)),
+                          'latency_max_ms': 1e3 * float(w.get('command_latency_max', 'nan')),
+                          'machine_stall_ms': longest,
+                          'machine_stall': longest >= 1e3 * command_timeout})
+        before = max(before, now)
+    return trips
 
 
 def _cpu_model() -> str:
@@ -485,6 +586,8 @@ def main() -> int:
                    help='after the phases, SIGKILL ros2_control_node and time the 0 V')
     m.add_argument('--command-timeout', type=float, default=0.05,
                    help="the launch's command_timeout [s]")
+    m.add_argument('--stall-threshold', type=float, default=0.01,
+                   help='report gaps of the stall sampler longer than this [s]')
     m.add_argument('--json', help='also write the numbers to this file')
     t = sub.add_parser('track', help='record trajectory goals to a CSV')
     t.add_argument('--out', default='docs/figures/control_tracking.csv')
