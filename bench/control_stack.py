@@ -54,6 +54,7 @@ import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from typing import Dict, List, Optional
 
@@ -99,6 +100,36 @@ def child_pid(parent: int, needle: str) -> int:
                     return child
             todo.append(child)
     raise RuntimeError(f'no process {needle!r} under pid {parent}')
+
+
+def thread_policies(pid: int) -> Dict[str, int]:
+    """Return how many threads of a process run under each policy (``FIFO 50``, ``OTHER``)."""
+    names = {0: 'OTHER', 1: 'FIFO', 2: 'RR', 3: 'BATCH', 5: 'IDLE', 6: 'DEADLINE'}
+    counts: Dict[str, int] = {}
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        policy, priority = int(fields[38]), int(fields[37])
+        key = names.get(policy, str(policy)) + (f' {priority}' if policy in (1, 2) else '')
+        counts[key] = counts.get(key, 0) + 1
+    return counts
+
+
+def _scheduling_params(args) -> List[str]:
+    """Return ``params_file:=`` for the node's scheduling parameters, if any is asked."""
+    priority = getattr(args, 'thread_priority', 0)
+    interval = getattr(args, 'switch_interval', 0.0)
+    if not priority and not interval:
+        return []
+    path = os.path.join(tempfile.mkdtemp(prefix='corexy_bench_'), 'scheduling.yaml')
+    with open(path, 'w') as f:
+        # Every other parameter keeps its default (the shipped file lists the defaults).
+        f.write(f'/**:\n  ros__parameters:\n    thread_priority: {int(priority)}\n'
+                f'    switch_interval: {float(interval)}\n')
+    return [f'params_file:={path}']
 
 
 class Stack:
@@ -334,7 +365,7 @@ def measure(args) -> dict:
     ``watchdog_trip_age``) next to ``command_timeout`` plus one tick.
     """
     stack = Stack('active_controller:=effort_controller',
-                  f'command_timeout:={args.command_timeout}')
+                  f'command_timeout:={args.command_timeout}', *_scheduling_params(args))
     bench = Client()
     windows: List[Dict[str, str]] = []   # one /diagnostics status per second
 
@@ -353,13 +384,14 @@ def measure(args) -> dict:
             applied['zero'] = time.monotonic()
 
     pub = bench.node.create_publisher(Float64MultiArray, 'effort_controller/commands', 10)
-    phases = []
+    phases, policies = [], {}
     try:
         bench.wait_for_controllers({'joint_state_broadcaster': 'active',
                                     'effort_controller': 'active'})
         bench.spin_for(args.warmup)
         pids = {name: child_pid(stack.process.pid, name)
                 for name in ('sim_node', 'ros2_control_node', 'robot_state_publisher')}
+        policies = {name: thread_policies(pid) for name, pid in pids.items()}
         k = 0
         for load in args.load:
             stress = _loaded(load)
@@ -421,7 +453,9 @@ def measure(args) -> dict:
     finally:
         bench.close()
         stack.stop()
-    return {'phases': phases, 'kill_controller': killed,
+    return {'phases': phases, 'kill_controller': killed, 'thread_policies': policies,
+            'node_scheduling': {'thread_priority': getattr(args, 'thread_priority', 0),
+                                'switch_interval': getattr(args, 'switch_interval', 0.0)},
             'machine': f'{os.cpu_count()} CPUs, {_cpu_model()}'}
 
 
@@ -586,6 +620,10 @@ def main() -> int:
                    help='after the phases, SIGKILL ros2_control_node and time the 0 V')
     m.add_argument('--command-timeout', type=float, default=0.05,
                    help="the launch's command_timeout [s]")
+    m.add_argument('--thread-priority', type=int, default=0,
+                   help="the node's thread_priority (SCHED_FIFO 1-99; 0: normal scheduling)")
+    m.add_argument('--switch-interval', type=float, default=0.0,
+                   help="the node's switch_interval [s] (the GIL hand-off; 0: Python's)")
     m.add_argument('--stall-threshold', type=float, default=0.01,
                    help='report gaps of the stall sampler longer than this [s]')
     m.add_argument('--json', help='also write the numbers to this file')

@@ -53,6 +53,8 @@
     initial_y: 0.0  # [m]
     diagnostics_period: 1.0  # [s] (read-only)
     marker_period: 0.03333333333333333  # [s] 0 disables (read-only)
+    thread_priority: 0  # SCHED_FIFO priority of the node's threads, 0: normal (read-only)
+    switch_interval: 0.0  # [s] Python's GIL switch interval, 0: Python's 5 ms (read-only)
     # Sensor model of the published state (read-only); all zero is an ideal sensor.
     encoder_counts: 0  # [counts/rev] motor encoders; the pose is computed from them; 0 disables
     position_noise: 0.0  # [m] std of the collar position noise

@@ -48,6 +48,7 @@ from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NO
                                         NodeParameter, READ_ONLY_CORE, README_NODE,
                                         validate)
 from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
+from corexy_sim.ros.scheduling import apply_switch_interval, apply_thread_priority
 from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
                                         RESULT_OK, SERVICE_NAMES, SimulationControl,
                                         STATE_NAMES)
@@ -218,6 +219,15 @@ class CoreXYSimNode(Node):
             f'stepping T = {params.time_step} s every {self.timer_period} s, '
             f"solver {solver}, real_time_factor {get('real_time_factor')}, "
             f"lockstep {get('lockstep')}, as_fast_as_possible {get('as_fast_as_possible')}")
+        # Opt-in real-time scheduling: every thread there is now (the executor's, the
+        # middleware's), and the stepping thread inherits it when it starts.
+        apply_switch_interval(get('switch_interval'))
+        scheduling = apply_thread_priority(get('thread_priority'))
+        if scheduling.warning:
+            self.get_logger().warning(scheduling.warning)
+        elif scheduling.threads:
+            self.get_logger().info(f'SCHED_FIFO priority {scheduling.priority} on '
+                                   f'{scheduling.threads} threads')
         self.stepper.resync()
         self._thread.start()
 

@@ -175,6 +175,18 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
     'marker_period': NodeParameter(
         1.0 / 30.0, 'period of the RViz markers; 0 disables', read_only=True,
         limits=(0.0, 10.0), effect='start', units='s'),
+    # Scheduling (corexy_sim.ros.scheduling), applied once before the stepping thread starts.
+    'thread_priority': NodeParameter(
+        0, "SCHED_FIFO priority of every thread of the node's process (as controller_manager's "
+        'thread_priority): the stepping thread and the middleware take commands and step on '
+        'time however busy the machine; when not permitted a warning is logged and the node '
+        'runs with normal scheduling; 0: normal scheduling; not with as_fast_as_possible',
+        read_only=True, limits=(0, 99), effect='start'),
+    'switch_interval': NodeParameter(
+        0.0, "Python's GIL switch interval (sys.setswitchinterval) for the node's process: "
+        'how long the stepping thread may wait for the executor thread to hand over the GIL; '
+        "0: Python's (5 ms)", read_only=True, limits=(0.0, 0.1), effect='start', units='s',
+        check=_check_finite),
     # The sensor model of the published state: the fields of MeasurementParams.
     'encoder_counts': NodeParameter(
         0, 'motor encoder counts per revolution: joint_states angles are quantized and the '
