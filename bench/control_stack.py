@@ -488,15 +488,15 @@ def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
         'load_average_1_5_15': [round(x, 2) for x in load_average],
     }
     result['machine_stalls'] = stalls
-    result['trips'] = _trips(d0, windows, stalls['gaps'], args.command_timeout)
+    result['trips'] = _trips(d0, d1, windows, stalls['gaps'], args.command_timeout)
     if sent.strip():
         result['flood_hz'] = args.flood_rate
         result['flood_sent'] = int(sent.split()[-1])
     return result
 
 
-def _trips(d0: Dict[str, str], windows: List[Dict[str, str]], gaps: List[dict],
-           command_timeout: float) -> List[dict]:
+def _trips(d0: Dict[str, str], d1: Dict[str, str], windows: List[Dict[str, str]],
+           gaps: List[dict], command_timeout: float) -> List[dict]:
     """
     Return each diagnostics window in which the watchdog tripped, with the stalls near it.
 
@@ -506,9 +506,10 @@ def _trips(d0: Dict[str, str], windows: List[Dict[str, str]], gaps: List[dict],
     the stall sampler in the 2 s before the status arrived: a trip with a machine
     stall of at least ``command_timeout`` there is the machine's, not the node's.
     """
-    trips, before = [], int(d0['watchdog_trips'])
+    trips, before, end = [], int(d0['watchdog_trips']), int(d1['watchdog_trips'])
     for w in windows:
-        now = int(w.get('watchdog_trips', before))
+        # The phase ends with d1: a status arriving after it is not the phase's.
+        now = min(end, int(w.get('watchdog_trips', before)))
         if now > before:
             near = [g['ms'] for g in gaps if w['_t'] - 2.0 <= g['t'] <= w['_t']]
             longest = max(near, default=0.0)

@@ -22,7 +22,8 @@ short processes (60 s of load in all), then 20 s under a 5 kHz flood of bogus
 JointState commands on ``sim/joint_commands``, then kills ros2_control_node
 (about 2 minutes in all).
 Checked, from the node's /diagnostics: no watchdog trip while the controller
-runs, every controller command of the flood phase accepted (250/s within 1 %)
+runs but those a stall of the machine explains (dropped steps, or a gap in the
+bench's stall sampler), every controller command of the flood phase accepted (250/s within 1 %)
 and every bogus one rejected, no dropped step under the flood, and 0 V within
 ``command_timeout`` plus one tick of the controller's last command.  The
 10-minute runs are the bench's (README, "The node under load").
@@ -72,6 +73,15 @@ def run():
                               kill_controller=True, command_timeout=COMMAND_TIMEOUT)
     result = _bench().measure(args)
     print(result)
+    for phase in result['phases']:
+        # One line per phase for the CI log: what to look at first when a check fails.
+        stalls = phase['machine_stalls']
+        print(f"{phase['load']}: trips {phase['watchdog_trips']} {phase['trips']}, dropped "
+              f"{phase['dropped_steps']}, accepted/s {phase['accepted_per_sim_s']:.1f}, "
+              f"latency max {phase['command_latency']['max_ms']} ms, machine stalls > 10 ms "
+              f"{len(stalls['gaps'])} (largest {stalls['largest_gap_ms']:.1f} ms, "
+              f"{stalls['policy']}), steal {stalls['steal_percent_of_all_cpus']:.2f} %, "
+              f"load {phase['load_average_1_5_15']}")
     return result
 
 
@@ -82,10 +92,13 @@ def _phase(run, load):
 @pytest.mark.parametrize('load', ['cpu', 'vm-io', 'procs'])
 def test_no_watchdog_trip_while_the_controller_runs_under_load(run, load):
     phase = _phase(run, load)
-    # A stall of the node's own process beyond max_catch_up_steps (dropped steps)
-    # is the machine, not the watchdog: the node cannot hear a controller then.
-    if phase['dropped_steps'] == 0:
-        assert phase['watchdog_trips'] == 0, phase
+    # Every trip must be the machine's, not the watchdog's: the node cannot hear a
+    # controller through a stall of its own process beyond max_catch_up_steps (dropped
+    # steps in the trip's diagnostics window) nor through a stall of the whole machine
+    # of command_timeout or more just before it (the bench's SCHED_FIFO sampler).
+    assert sum(t['trips'] for t in phase['trips']) == phase['watchdog_trips'], phase
+    unexplained = [t for t in phase['trips'] if not t['dropped'] and not t['machine_stall']]
+    assert not unexplained, phase
     assert phase['accepted_commands'] > 0.9 * CONTROL_RATE * phase['sim_s'], phase
 
 
