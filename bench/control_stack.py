@@ -293,6 +293,56 @@ for g in gaps:
 """
 
 
+#: The command sniffer (``--sniff-commands``): a second subscriber of the controller's
+#: commands (``sim/joint_commands``, raw bytes, best effort), SCHED_FIFO when permitted,
+#: printing at the end every gap longer than ``threshold`` [s] between two arrivals as
+#: ``start_monotonic length``.  A watchdog trip of the node with no such gap here was
+#: sent on time by the controller and reached the machine: the node did not hear it.
+SNIFFER = """
+import os, sys, time
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+seconds, threshold, topic = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+try:
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    policy = 'SCHED_FIFO'
+except OSError:
+    policy = 'SCHED_OTHER'
+rclpy.init()  # its threads inherit the policy
+node = rclpy.create_node('corexy_command_sniffer', start_parameter_services=False)
+gaps, state = [], {'last': None, 'count': 0}
+def on_command(data):
+    now = time.monotonic()
+    last = state['last']
+    if last is not None and now - last > threshold:
+        gaps.append((last, now - last))
+    state['last'] = now
+    state['count'] += 1
+node.create_subscription(JointState, topic, on_command,
+                         QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT),
+                         raw=True)
+end = time.monotonic() + seconds
+try:
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.1)
+except KeyboardInterrupt:  # the bench stops it with SIGINT at the end of the phase
+    pass
+print(policy, state['count'], flush=True)
+for g in gaps:
+    print(*g, flush=True)
+"""
+
+
+def _sniffed(out: str, t0: float, t1: float) -> dict:
+    """Parse the command sniffer's output; keep the gaps that started in [t0, t1]."""
+    lines = out.split('\n')
+    head = lines[0].split() if lines and lines[0].strip() else ['unknown', '0']
+    gaps = [tuple(float(x) for x in line.split()) for line in lines[1:] if line.strip()]
+    return {'policy': head[0], 'commands': int(head[1]),
+            'gaps': [{'t': g[0], 'ms': 1e3 * g[1]} for g in gaps if t0 <= g[0] <= t1]}
+
+
 def _proc_stat_cpu() -> List[int]:
     """Return the all-CPU line of /proc/stat (user nice system idle iowait irq softirq steal)."""
     with open('/proc/stat') as f:
@@ -402,8 +452,12 @@ def measure(args) -> dict:
                                   str(args.seconds + 15.0),
                                   str(getattr(args, 'stall_threshold', 0.01))],
                                  capture=True)
+            sniffer = (Background([sys.executable, '-c', SNIFFER, str(args.seconds + 15.0),
+                                   '0.02', 'sim/joint_commands'], capture=True)
+                       if getattr(args, 'sniff_commands', False) else None)
             try:
-                bench.spin_for(2.0 if stress or flood else 0.0)  # load up, flood discovered
+                # Load up; the flood and the sniffer discovered.
+                bench.spin_for(2.0 if stress or flood or sniffer else 0.0)
                 d0 = bench.fresh_diagnostics()
                 windows.clear()
                 cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
@@ -426,6 +480,9 @@ def measure(args) -> dict:
                     stress.stop()
                 sent = flood.stop(finish=10.0) if flood is not None else ''
                 stalls = _stalls(sampler.stop(), wall0 - 1.0, time.monotonic())
+                if sniffer is not None:
+                    stalls['commands'] = _sniffed(sniffer.stop(), wall0 - 1.0,
+                                                  time.monotonic())
             steal = [b - a for a, b in zip(stat0, stat1)]
             stalls['steal_percent_of_all_cpus'] = 100.0 * steal[7] / max(1, sum(steal))
             phases.append(_phase(load, args, d0, d1, windows, cpu0, cpu1, wall1 - wall0,
@@ -488,7 +545,8 @@ def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
         'load_average_1_5_15': [round(x, 2) for x in load_average],
     }
     result['machine_stalls'] = stalls
-    result['trips'] = _trips(d0, d1, windows, stalls['gaps'], args.command_timeout)
+    result['trips'] = _trips(d0, d1, windows, stalls['gaps'], args.command_timeout,
+                             stalls['commands']['gaps'] if 'commands' in stalls else None)
     if sent.strip():
         result['flood_hz'] = args.flood_rate
         result['flood_sent'] = int(sent.split()[-1])
@@ -496,7 +554,8 @@ def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
 
 
 def _trips(d0: Dict[str, str], d1: Dict[str, str], windows: List[Dict[str, str]],
-           gaps: List[dict], command_timeout: float) -> List[dict]:
+           gaps: List[dict], command_timeout: float,
+           sent_gaps: Optional[List[dict]] = None) -> List[dict]:
     """
     Return each diagnostics window in which the watchdog tripped, with the stalls near it.
 
@@ -505,6 +564,8 @@ def _trips(d0: Dict[str, str], d1: Dict[str, str], windows: List[Dict[str, str]]
     window's ``dropped_steps_recent``.  ``machine_stall_ms`` is the longest gap of
     the stall sampler in the 2 s before the status arrived: a trip with a machine
     stall of at least ``command_timeout`` there is the machine's, not the node's.
+    With the sniffer's ``sent_gaps``, ``command_gap_ms`` is the longest gap between
+    two commands it saw in those 2 s (0: none over 20 ms, the controller was on time).
     """
     trips, before, end = [], int(d0['watchdog_trips']), int(d1['watchdog_trips'])
     for w in windows:
@@ -513,12 +574,15 @@ def _trips(d0: Dict[str, str], d1: Dict[str, str], windows: List[Dict[str, str]]
         if now > before:
             near = [g['ms'] for g in gaps if w['_t'] - 2.0 <= g['t'] <= w['_t']]
             longest = max(near, default=0.0)
+            sent = [g['ms'] for g in sent_gaps or () if w['_t'] - 2.0 <= g['t'] <= w['_t']]
             trips.append({'t': w['_t'], 'trips': now - before,
                           'age_ms': 1e3 * float(w.get('watchdog_trip_age', 'nan')),
                           'dropped': int(w.get('dropped_steps_recent', 0)),
                           'latency_max_ms': 1e3 * float(w.get('command_latency_max', 'nan')),
                           'machine_stall_ms': longest,
-                          'machine_stall': longest >= 1e3 * command_timeout})
+                          'machine_stall': longest >= 1e3 * command_timeout,
+                          **({'command_gap_ms': max(sent, default=0.0)}
+                             if sent_gaps is not None else {})})
         before = max(before, now)
     return trips
 
@@ -625,6 +689,9 @@ def main() -> int:
                    help="the node's thread_priority (SCHED_FIFO 1-99; 0: normal scheduling)")
     m.add_argument('--switch-interval', type=float, default=0.0,
                    help="the node's switch_interval [s] (the GIL hand-off; 0: Python's)")
+    m.add_argument('--sniff-commands', action='store_true',
+                   help='a second, SCHED_FIFO subscriber of sim/joint_commands times the '
+                   "controller's commands (to tell a late controller from a deaf node)")
     m.add_argument('--stall-threshold', type=float, default=0.01,
                    help='report gaps of the stall sampler longer than this [s]')
     m.add_argument('--json', help='also write the numbers to this file')
