@@ -21,12 +21,14 @@ phases of 20 s each under stress-ng CPU hogs, memory and I/O pressure and many
 short processes (60 s of load in all), then 20 s under a 5 kHz flood of bogus
 JointState commands on ``sim/joint_commands``, then kills ros2_control_node
 (about 2 minutes in all).
+The node runs with ``thread_priority`` 50 (SCHED_FIFO where permitted, checked).
 Checked, from the node's /diagnostics: no watchdog trip while the controller
-runs but those a stall of the machine explains (dropped steps, or a gap in the
-bench's stall sampler), every controller command of the flood phase accepted (250/s within 1 %)
-and every bogus one rejected, no dropped step under the flood, and 0 V within
+runs but those a stall of the machine or of the controller explains (dropped
+steps, a gap in the bench's stall sampler, or in the commands its sniffer saw),
+every controller command of the flood phase accepted (250/s within 1 %) and
+every bogus one rejected, no dropped step under the flood, and 0 V within
 ``command_timeout`` plus one tick of the controller's last command.  The
-10-minute runs are the bench's (README, "The node under load").
+10-minute runs are the bench's (README, "Ten minutes under load").
 
 Run by .ci/ros_tests.sh after the package is built and sourced; skips with the
 reason without the ros2_control stack or stress-ng.
@@ -36,6 +38,7 @@ import argparse
 import importlib.util
 import os
 import pathlib
+import resource
 import shutil
 
 import pytest
@@ -55,6 +58,14 @@ if shutil.which('ros2') is None:
 #: The launch's watchdog [s] and the controller manager's rate [Hz] (config/controllers.yaml).
 COMMAND_TIMEOUT = 0.05
 CONTROL_RATE = 250.0
+#: The node's thread_priority here (controller_manager's default thread_priority).
+THREAD_PRIORITY = 50
+
+
+def _may_use_fifo() -> bool:
+    # root, or an rtprio limit high enough (what ros2_control's install notes set up).
+    return os.geteuid() == 0 or \
+        resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= THREAD_PRIORITY
 
 
 def _bench():
@@ -68,9 +79,14 @@ def _bench():
 @pytest.fixture(scope='module')
 def run():
     seconds = float(os.environ.get('COREXY_LOAD_TEST_SECONDS', '20'))
+    # The node as the README recommends it on a busy machine: SCHED_FIFO where permitted
+    # (else it logs a warning and runs as before), and the 1 ms GIL hand-off.  The sniffer
+    # tells, for any trip, whether the controller's commands were late.
     args = argparse.Namespace(seconds=seconds, warmup=3.0, flood_rate=5000.0,
                               load=['cpu', 'vm-io', 'procs', 'flood'],
-                              kill_controller=True, command_timeout=COMMAND_TIMEOUT)
+                              kill_controller=True, command_timeout=COMMAND_TIMEOUT,
+                              thread_priority=THREAD_PRIORITY, switch_interval=0.001,
+                              sniff_commands=True)
     result = _bench().measure(args)
     print(result)
     for phase in result['phases']:
@@ -92,12 +108,16 @@ def _phase(run, load):
 @pytest.mark.parametrize('load', ['cpu', 'vm-io', 'procs'])
 def test_no_watchdog_trip_while_the_controller_runs_under_load(run, load):
     phase = _phase(run, load)
-    # Every trip must be the machine's, not the watchdog's: the node cannot hear a
-    # controller through a stall of its own process beyond max_catch_up_steps (dropped
-    # steps in the trip's diagnostics window) nor through a stall of the whole machine
-    # of command_timeout or more just before it (the bench's SCHED_FIFO sampler).
+    # Every trip must be the machine's or the controller's, not the node's: the node
+    # cannot hear a controller through a stall of its own process beyond
+    # max_catch_up_steps (dropped steps in the trip's diagnostics window) nor through a
+    # stall of the whole machine of command_timeout or more just before it (the bench's
+    # SCHED_FIFO sampler), and a controller whose commands stopped for command_timeout
+    # (seen by the bench's SCHED_FIFO sniffer) is what the watchdog is for.
     assert sum(t['trips'] for t in phase['trips']) == phase['watchdog_trips'], phase
-    unexplained = [t for t in phase['trips'] if not t['dropped'] and not t['machine_stall']]
+    timeout_ms = 1e3 * COMMAND_TIMEOUT
+    unexplained = [t for t in phase['trips'] if not t['dropped'] and not t['machine_stall']
+                   and t['command_gap_ms'] < timeout_ms]
     assert not unexplained, phase
     assert phase['accepted_commands'] > 0.9 * CONTROL_RATE * phase['sim_s'], phase
 
@@ -117,3 +137,13 @@ def test_a_killed_controller_gives_zero_volts_within_the_timeout_plus_one_tick(r
     # The node's own figure: the last command's age at the tripping tick.  10 ms of
     # slack for a late tick on a loaded CI machine (the bench reports the raw value).
     assert 1e3 * COMMAND_TIMEOUT <= killed['watchdog_trip_age_ms'] <= limit + 10.0, killed
+
+
+def test_the_node_runs_sched_fifo_where_permitted(run):
+    # Every thread of sim_node's process (the kernel's view, /proc/PID/task/*/stat), as
+    # the stack ran: all at the priority, or (not permitted) none, with the warning.
+    policies = run['thread_policies']['sim_node']
+    if _may_use_fifo():
+        assert list(policies) == [f'FIFO {THREAD_PRIORITY}'], policies
+    else:
+        assert all(not key.startswith('FIFO') for key in policies), policies
