@@ -237,15 +237,20 @@ data = serialize_message(JointState(name=['bogus'], effort=[1.0]))
 time.sleep(1.0)  # discovery
 start = time.monotonic()
 n = 0
-while True:
-    now = time.monotonic() - start
-    if now >= seconds:
-        break
-    due = int(now * rate)
-    while n < due:
-        pub.publish(data)
-        n += 1
-    time.sleep(0.0002)
+try:
+    while True:
+        now = time.monotonic() - start
+        if now >= seconds:
+            break
+        # At most 0.1 s of catch-up per pass: a flooder that falls behind on a busy
+        # machine still stops on time (and prints its count).
+        due = min(int(now * rate), n + max(1, int(rate / 10)))
+        while n < due:
+            pub.publish(data)
+            n += 1
+        time.sleep(0.0002)
+except KeyboardInterrupt:
+    pass
 print(n, flush=True)
 """
 
@@ -454,7 +459,10 @@ def measure(args) -> dict:
                                  capture=True)
             sniffer = (Background([sys.executable, '-c', SNIFFER, str(args.seconds + 15.0),
                                    '0.02', 'sim/joint_commands'], capture=True)
-                       if getattr(args, 'sniff_commands', False) else None)
+                       # Not under the flood: 5000 bogus messages a second would make
+                       # it a busy real-time process that starves the others.
+                       if getattr(args, 'sniff_commands', False) and load != 'flood'
+                       else None)
             try:
                 # Load up; the flood and the sniffer discovered.
                 bench.spin_for(2.0 if stress or flood or sniffer else 0.0)

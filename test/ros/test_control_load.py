@@ -117,7 +117,7 @@ def test_no_watchdog_trip_while_the_controller_runs_under_load(run, load):
     assert sum(t['trips'] for t in phase['trips']) == phase['watchdog_trips'], phase
     timeout_ms = 1e3 * COMMAND_TIMEOUT
     unexplained = [t for t in phase['trips'] if not t['dropped'] and not t['machine_stall']
-                   and t['command_gap_ms'] < timeout_ms]
+                   and t.get('command_gap_ms', 0.0) < timeout_ms]
     assert not unexplained, phase
     assert phase['accepted_commands'] > 0.9 * CONTROL_RATE * phase['sim_s'], phase
 
