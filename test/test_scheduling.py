@@ -27,10 +27,9 @@ import resource
 import subprocess
 import sys
 
-import pytest
-
 from corexy_sim.errors import CoreXYError
 from corexy_sim.ros.scheduling import apply_switch_interval, apply_thread_priority
+import pytest
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith('linux'), reason='Linux scheduling')
 
