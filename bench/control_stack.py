@@ -54,6 +54,7 @@ import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from typing import Dict, List, Optional
 
@@ -99,6 +100,36 @@ def child_pid(parent: int, needle: str) -> int:
                     return child
             todo.append(child)
     raise RuntimeError(f'no process {needle!r} under pid {parent}')
+
+
+def thread_policies(pid: int) -> Dict[str, int]:
+    """Return how many threads of a process run under each policy (``FIFO 50``, ``OTHER``)."""
+    names = {0: 'OTHER', 1: 'FIFO', 2: 'RR', 3: 'BATCH', 5: 'IDLE', 6: 'DEADLINE'}
+    counts: Dict[str, int] = {}
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        policy, priority = int(fields[38]), int(fields[37])
+        key = names.get(policy, str(policy)) + (f' {priority}' if policy in (1, 2) else '')
+        counts[key] = counts.get(key, 0) + 1
+    return counts
+
+
+def _scheduling_params(args) -> List[str]:
+    """Return ``params_file:=`` for the node's scheduling parameters, if any is asked."""
+    priority = getattr(args, 'thread_priority', 0)
+    interval = getattr(args, 'switch_interval', 0.0)
+    if not priority and not interval:
+        return []
+    path = os.path.join(tempfile.mkdtemp(prefix='corexy_bench_'), 'scheduling.yaml')
+    with open(path, 'w') as f:
+        # Every other parameter keeps its default (the shipped file lists the defaults).
+        f.write(f'/**:\n  ros__parameters:\n    thread_priority: {int(priority)}\n'
+                f'    switch_interval: {float(interval)}\n')
+    return [f'params_file:={path}']
 
 
 class Stack:
@@ -206,17 +237,131 @@ data = serialize_message(JointState(name=['bogus'], effort=[1.0]))
 time.sleep(1.0)  # discovery
 start = time.monotonic()
 n = 0
-while True:
-    now = time.monotonic() - start
-    if now >= seconds:
-        break
-    due = int(now * rate)
-    while n < due:
-        pub.publish(data)
-        n += 1
-    time.sleep(0.0002)
+try:
+    while True:
+        now = time.monotonic() - start
+        if now >= seconds:
+            break
+        # At most 0.1 s of catch-up per pass: a flooder that falls behind on a busy
+        # machine still stops on time (and prints its count).
+        due = min(int(now * rate), n + max(1, int(rate / 10)))
+        while n < due:
+            pub.publish(data)
+            n += 1
+        time.sleep(0.0002)
+except KeyboardInterrupt:
+    pass
 print(n, flush=True)
 """
+
+
+#: The stall detector: a separate process (SCHED_FIFO when permitted, so that the
+#: other processes' CPU load does not delay it) sleeping 1 ms at a time on the
+#: steady clock and printing, at the end, every gap longer than ``threshold`` [s]
+#: as ``start_monotonic length steal_s``: a gap in it is a stall of the whole
+#: machine (the VM not run by its host: /proc/stat steal time, or the kernel), not
+#: one process starved.  ``steal_s`` is the steal time of all CPUs read around the gap
+#: (from the last read before it, at most 0.1 s earlier, to right after it).
+STALL_SAMPLER = """
+import os, sys, time
+seconds, threshold = float(sys.argv[1]), float(sys.argv[2])
+try:
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    policy = 'SCHED_FIFO'
+except OSError:
+    policy = 'SCHED_OTHER'
+hz = os.sysconf('SC_CLK_TCK')
+def steal():
+    with open('/proc/stat') as f:
+        return int(f.readline().split()[8]) / hz
+gaps, last_steal, last_read = [], steal(), time.monotonic()
+start = last = time.monotonic()
+largest = 0.0
+try:
+    while last - start < seconds:
+        time.sleep(0.001)
+        now = time.monotonic()
+        gap = now - last
+        largest = max(largest, gap)
+        if gap > threshold:
+            s = steal()
+            gaps.append((last, gap, s - last_steal))
+            last_steal, last_read = s, now
+        elif now - last_read >= 0.1:
+            last_steal, last_read = steal(), now
+        last = now
+except KeyboardInterrupt:  # the bench stops it with SIGINT at the end of the phase
+    pass
+print(policy, largest, flush=True)
+for g in gaps:
+    print(*g, flush=True)
+"""
+
+
+#: The command sniffer (``--sniff-commands``): a second subscriber of the controller's
+#: commands (``sim/joint_commands``, raw bytes, best effort), SCHED_FIFO when permitted,
+#: printing at the end every gap longer than ``threshold`` [s] between two arrivals as
+#: ``start_monotonic length``.  A watchdog trip of the node with no such gap here was
+#: sent on time by the controller and reached the machine: the node did not hear it.
+SNIFFER = """
+import os, sys, time
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+seconds, threshold, topic = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+try:
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    policy = 'SCHED_FIFO'
+except OSError:
+    policy = 'SCHED_OTHER'
+rclpy.init()  # its threads inherit the policy
+node = rclpy.create_node('corexy_command_sniffer', start_parameter_services=False)
+gaps, state = [], {'last': None, 'count': 0}
+def on_command(data):
+    now = time.monotonic()
+    last = state['last']
+    if last is not None and now - last > threshold:
+        gaps.append((last, now - last))
+    state['last'] = now
+    state['count'] += 1
+node.create_subscription(JointState, topic, on_command,
+                         QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT),
+                         raw=True)
+end = time.monotonic() + seconds
+try:
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.1)
+except KeyboardInterrupt:  # the bench stops it with SIGINT at the end of the phase
+    pass
+print(policy, state['count'], flush=True)
+for g in gaps:
+    print(*g, flush=True)
+"""
+
+
+def _sniffed(out: str, t0: float, t1: float) -> dict:
+    """Parse the command sniffer's output; keep the gaps that started in [t0, t1]."""
+    lines = out.split('\n')
+    head = lines[0].split() if lines and lines[0].strip() else ['unknown', '0']
+    gaps = [tuple(float(x) for x in line.split()) for line in lines[1:] if line.strip()]
+    return {'policy': head[0], 'commands': int(head[1]),
+            'gaps': [{'t': g[0], 'ms': 1e3 * g[1]} for g in gaps if t0 <= g[0] <= t1]}
+
+
+def _proc_stat_cpu() -> List[int]:
+    """Return the all-CPU line of /proc/stat (user nice system idle iowait irq softirq steal)."""
+    with open('/proc/stat') as f:
+        return [int(x) for x in f.readline().split()[1:9]]
+
+
+def _stalls(out: str, t0: float, t1: float) -> dict:
+    """Parse the stall sampler's output; keep the gaps that started in [t0, t1]."""
+    lines = out.split('\n')
+    head = lines[0].split() if lines and lines[0].strip() else ['unknown', 'nan']
+    gaps = [tuple(float(x) for x in line.split()) for line in lines[1:] if line.strip()]
+    gaps = [g for g in gaps if t0 <= g[0] <= t1]
+    return {'policy': head[0], 'largest_gap_ms': 1e3 * float(head[1]),
+            'gaps': [{'t': g[0], 'ms': 1e3 * g[1], 'steal_ms': 1e3 * g[2]} for g in gaps]}
 
 
 class Background:
@@ -275,13 +420,17 @@ def measure(args) -> dict:
     ``watchdog_trip_age``) next to ``command_timeout`` plus one tick.
     """
     stack = Stack('active_controller:=effort_controller',
-                  f'command_timeout:={args.command_timeout}')
+                  f'command_timeout:={args.command_timeout}', *_scheduling_params(args))
     bench = Client()
     windows: List[Dict[str, str]] = []   # one /diagnostics status per second
-    bench.node.create_subscription(
-        DiagnosticArray, '/diagnostics',
-        lambda a: windows.extend({kv.key: kv.value for kv in s.values} for s in a.status
-                                 if s.name.endswith('corexy_sim')), 10)
+
+    def on_diagnostics(array) -> None:
+        # Each status with the bench's steady time of arrival (to set trips against stalls).
+        arrived = time.monotonic()
+        windows.extend({'_t': arrived, **{kv.key: kv.value for kv in s.values}}
+                       for s in array.status if s.name.endswith('corexy_sim'))
+
+    bench.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     applied: Dict[str, float] = {}
 
     def on_joint_states(msg) -> None:
@@ -290,24 +439,37 @@ def measure(args) -> dict:
             applied['zero'] = time.monotonic()
 
     pub = bench.node.create_publisher(Float64MultiArray, 'effort_controller/commands', 10)
-    phases = []
+    phases, policies = [], {}
     try:
         bench.wait_for_controllers({'joint_state_broadcaster': 'active',
                                     'effort_controller': 'active'})
         bench.spin_for(args.warmup)
         pids = {name: child_pid(stack.process.pid, name)
                 for name in ('sim_node', 'ros2_control_node', 'robot_state_publisher')}
+        policies = {name: thread_policies(pid) for name, pid in pids.items()}
         k = 0
         for load in args.load:
             stress = _loaded(load)
             flood = (Background([sys.executable, '-c', FLOODER, str(args.flood_rate),
                                  str(args.seconds + 2.0), 'sim/joint_commands'], capture=True)
                      if load == 'flood' else None)
+            sampler = Background([sys.executable, '-c', STALL_SAMPLER,
+                                  str(args.seconds + 15.0),
+                                  str(getattr(args, 'stall_threshold', 0.01))],
+                                 capture=True)
+            sniffer = (Background([sys.executable, '-c', SNIFFER, str(args.seconds + 15.0),
+                                   '0.02', 'sim/joint_commands'], capture=True)
+                       # Not under the flood: 5000 bogus messages a second would make
+                       # it a busy real-time process that starves the others.
+                       if getattr(args, 'sniff_commands', False) and load != 'flood'
+                       else None)
             try:
-                bench.spin_for(2.0 if stress or flood else 0.0)  # load up, flood discovered
+                # Load up; the flood and the sniffer discovered.
+                bench.spin_for(2.0 if stress or flood or sniffer else 0.0)
                 d0 = bench.fresh_diagnostics()
                 windows.clear()
                 cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
+                stat0 = _proc_stat_cpu()
                 wall0 = time.monotonic()
                 while time.monotonic() < wall0 + args.seconds:
                     # A new voltage every 0.1 s, alternating in sign, outside the dead zone
@@ -318,14 +480,21 @@ def measure(args) -> dict:
                     bench.spin_for(0.1)
                 cpu1 = {name: cpu_seconds(pid) for name, pid in pids.items()}
                 wall1 = time.monotonic()
+                stat1 = _proc_stat_cpu()
                 d1 = bench.fresh_diagnostics()
                 load_average = os.getloadavg()
             finally:
                 if stress is not None:
                     stress.stop()
                 sent = flood.stop(finish=10.0) if flood is not None else ''
+                stalls = _stalls(sampler.stop(), wall0 - 1.0, time.monotonic())
+                if sniffer is not None:
+                    stalls['commands'] = _sniffed(sniffer.stop(), wall0 - 1.0,
+                                                  time.monotonic())
+            steal = [b - a for a, b in zip(stat0, stat1)]
+            stalls['steal_percent_of_all_cpus'] = 100.0 * steal[7] / max(1, sum(steal))
             phases.append(_phase(load, args, d0, d1, windows, cpu0, cpu1, wall1 - wall0,
-                                 load_average, sent))
+                                 load_average, sent, stalls))
         killed = {}
         if args.kill_controller:
             # The newest state only (best effort, depth 1): no backlog to wait through.
@@ -349,13 +518,15 @@ def measure(args) -> dict:
     finally:
         bench.close()
         stack.stop()
-    return {'phases': phases, 'kill_controller': killed,
+    return {'phases': phases, 'kill_controller': killed, 'thread_policies': policies,
+            'node_scheduling': {'thread_priority': getattr(args, 'thread_priority', 0),
+                                'switch_interval': getattr(args, 'switch_interval', 0.0)},
             'machine': f'{os.cpu_count()} CPUs, {_cpu_model()}'}
 
 
 def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
            windows: List[Dict[str, str]], cpu0: Dict[str, float], cpu1: Dict[str, float],
-           span: float, load_average: tuple, sent: str) -> dict:
+           span: float, load_average: tuple, sent: str, stalls: dict) -> dict:
     counted = [w for w in windows if int(w.get('command_latency_count', '0')) > 0]
     count = sum(int(w['command_latency_count']) for w in counted)
     maxima = sorted(float(w['command_latency_max']) for w in counted)
@@ -381,10 +552,47 @@ def _phase(load: str, args, d0: Dict[str, str], d1: Dict[str, str],
             'max_ms': 1e3 * maxima[-1] if maxima else None},
         'load_average_1_5_15': [round(x, 2) for x in load_average],
     }
+    result['machine_stalls'] = stalls
+    result['trips'] = _trips(d0, d1, windows, stalls['gaps'], args.command_timeout,
+                             stalls['commands']['gaps'] if 'commands' in stalls else None)
     if sent.strip():
         result['flood_hz'] = args.flood_rate
         result['flood_sent'] = int(sent.split()[-1])
     return result
+
+
+def _trips(d0: Dict[str, str], d1: Dict[str, str], windows: List[Dict[str, str]],
+           gaps: List[dict], command_timeout: float,
+           sent_gaps: Optional[List[dict]] = None) -> List[dict]:
+    """
+    Return each diagnostics window in which the watchdog tripped, with the stalls near it.
+
+    A window is one /diagnostics status (about 1 s of the node); ``age_ms`` is the
+    node's ``watchdog_trip_age`` (of the last trip in the window), ``dropped`` the
+    window's ``dropped_steps_recent``.  ``machine_stall_ms`` is the longest gap of
+    the stall sampler in the 2 s before the status arrived: a trip with a machine
+    stall of at least ``command_timeout`` there is the machine's, not the node's.
+    With the sniffer's ``sent_gaps``, ``command_gap_ms`` is the longest gap between
+    two commands it saw in those 2 s (0: none over 20 ms, the controller was on time).
+    """
+    trips, before, end = [], int(d0['watchdog_trips']), int(d1['watchdog_trips'])
+    for w in windows:
+        # The phase ends with d1: a status arriving after it is not the phase's.
+        now = min(end, int(w.get('watchdog_trips', before)))
+        if now > before:
+            near = [g['ms'] for g in gaps if w['_t'] - 2.0 <= g['t'] <= w['_t']]
+            longest = max(near, default=0.0)
+            sent = [g['ms'] for g in sent_gaps or () if w['_t'] - 2.0 <= g['t'] <= w['_t']]
+            trips.append({'t': w['_t'], 'trips': now - before,
+                          'age_ms': 1e3 * float(w.get('watchdog_trip_age', 'nan')),
+                          'dropped': int(w.get('dropped_steps_recent', 0)),
+                          'latency_max_ms': 1e3 * float(w.get('command_latency_max', 'nan')),
+                          'machine_stall_ms': longest,
+                          'machine_stall': longest >= 1e3 * command_timeout,
+                          **({'command_gap_ms': max(sent, default=0.0)}
+                             if sent_gaps is not None else {})})
+        before = max(before, now)
+    return trips
 
 
 def _cpu_model() -> str:
@@ -485,6 +693,15 @@ def main() -> int:
                    help='after the phases, SIGKILL ros2_control_node and time the 0 V')
     m.add_argument('--command-timeout', type=float, default=0.05,
                    help="the launch's command_timeout [s]")
+    m.add_argument('--thread-priority', type=int, default=0,
+                   help="the node's thread_priority (SCHED_FIFO 1-99; 0: normal scheduling)")
+    m.add_argument('--switch-interval', type=float, default=0.0,
+                   help="the node's switch_interval [s] (the GIL hand-off; 0: Python's)")
+    m.add_argument('--sniff-commands', action='store_true',
+                   help='a second, SCHED_FIFO subscriber of sim/joint_commands times the '
+                   "controller's commands (to tell a late controller from a deaf node)")
+    m.add_argument('--stall-threshold', type=float, default=0.01,
+                   help='report gaps of the stall sampler longer than this [s]')
     m.add_argument('--json', help='also write the numbers to this file')
     t = sub.add_parser('track', help='record trajectory goals to a CSV')
     t.add_argument('--out', default='docs/figures/control_tracking.csv')
