@@ -35,25 +35,28 @@ default every frame gets the prefix ``<namespace>/`` on the shared /tf
 (robot_state_publisher's ``frame_prefix``; the node's ``frame_id`` and RViz
 follow); ``namespaced_tf:=true`` instead remaps /tf and /tf_static into the
 namespace and keeps the frame names (the Nav2 multi-robot layout).
+
+The files the launch writes for its processes (the spawners' second params file
+with joint_state_broadcaster's ``frame_id``, the RViz configuration with the
+machine's fixed frame) are in one temporary folder per launch, removed when the
+launch shuts down.
 """
 
 import os
-import tempfile
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from corexy_sim.ros.description import (frame_prefix, node_parameters, robot_description,
                                         rviz_config, stack_frame, tf_remappings,
                                         xacro_arguments)
-from corexy_sim.ros.launch_actions import fleet_arguments, respawn_notices, truthy
-from corexy_sim.ros.params_file import entries, load_document
+from corexy_sim.ros.launch_actions import (declare, fleet_arguments, getter, launch_folder,
+                                           params_warning, respawn_notices, truthy)
+from corexy_sim.ros.params_file import load_document
 from corexy_sim.ros.topics import STACK_NAMES
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
-from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 import yaml
 
-NODE_NAME = 'corexy_sim'
 #: The node's JointState topics under the stack (relative: they follow the namespace).
 JOINT_COMMANDS_TOPIC = STACK_NAMES['joint_commands_topic']
 JOINT_STATES_TOPIC = STACK_NAMES['joint_states_topic']
@@ -82,7 +85,7 @@ def control_rate(controllers_file: str) -> float:
 
 def _setup(context, *args, **kwargs):
     share = get_package_share_directory('corexy_sim')
-    get = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
+    get = getter(context)
     namespace = get('namespace')
     params_file = get('params_file')
     controllers_file = get('controllers_file')
@@ -95,13 +98,7 @@ def _setup(context, *args, **kwargs):
     # rcl's rule (corexy_sim.ros.params_file); a file rcl refuses stops the launch here.
     document = load_document(params_file)
     parameters = node_parameters(document, name, namespace)
-    keys = ', '.join(key for key, _ in entries(document)) or 'none'
-    warnings = []
-    if not parameters:
-        full = '/' + '/'.join(p for p in (namespace.strip('/'), name) if p)
-        warnings.append(LogInfo(msg=f'WARNING: {params_file} has no section for {full} (its '
-                                f'keys: {keys}), so none '
-                                'of its parameters apply; key the section /** or ' + full))
+    warnings = params_warning(document, params_file, name, namespace)
     namespaced_tf = truthy(get('namespaced_tf'))
     prefix = frame_prefix(get('frame_prefix'), namespace, namespaced_tf)
     base = stack_frame(parameters)
@@ -145,14 +142,18 @@ def _setup(context, *args, **kwargs):
             (', and /clock stops' if use_sim_time else '') + '.'))
     spawn = ['--param-file', controllers_file, '--controller-manager', 'controller_manager',
              '--controller-manager-timeout', '60']
+    # The files written for the processes: in a folder of this launch, removed at its
+    # shutdown (launch_folder), so that no launch leaves one behind in the temp directory.
+    folder, cleanup = launch_folder('corexy_control_')
+    actions += cleanup
     if prefix + base != 'base_link':
         # joint_state_broadcaster stamps its joint_states with frame_id (default base_link):
         # the machine's frame too, from a second file read after the controllers file.
-        with tempfile.NamedTemporaryFile('w', prefix='corexy_jsb_', suffix='.yaml',
-                                         delete=False) as f:
+        jsb = os.path.join(folder, 'joint_state_broadcaster.yaml')
+        with open(jsb, 'w', encoding='utf-8') as f:
             yaml.safe_dump({'/**/joint_state_broadcaster': {
                 'ros__parameters': {'frame_id': prefix + base}}}, f)
-        spawn += ['--param-file', f.name]
+        spawn += ['--param-file', jsb]
     inactive = [c for c in CONTROLLERS if c != active]
     actions += [
         Node(package='controller_manager', executable='spawner', namespace=namespace,
@@ -172,31 +173,23 @@ def _setup(context, *args, **kwargs):
             with open(os.path.join(share, 'rviz', 'corexy.rviz'), encoding='utf-8') as f:
                 config = rviz_config(f.read(), prefix + base)
             # A file per launch: the fixed frame is this machine's (m1/base_link).
-            with tempfile.NamedTemporaryFile('w', prefix='corexy_', suffix='.rviz',
-                                             delete=False) as f:
+            rviz = os.path.join(folder, 'corexy.rviz')
+            with open(rviz, 'w', encoding='utf-8') as f:
                 f.write(config)
             actions.append(Node(package='rviz2', executable='rviz2', namespace=namespace,
                                 output='screen', parameters=[sim_time], remappings=remap_tf,
-                                arguments=['-d', f.name]))
+                                arguments=['-d', rviz]))
     return actions
 
 
 def generate_launch_description() -> LaunchDescription:
     """Return the launch description: the node, the ros2_control stack and (optionally) RViz."""
     share = get_package_share_directory('corexy_sim')
-    return LaunchDescription([
-        DeclareLaunchArgument('params_file',
-                              default_value=os.path.join(share, 'config', 'corexy_sim.yaml'),
-                              description="the node's parameters file (also sets the URDF's "
-                              'travel limits, pulley radius and supply voltage)'),
+    return LaunchDescription(declare('params_file') + [
         DeclareLaunchArgument('controllers_file',
                               default_value=os.path.join(share, 'config', 'controllers.yaml'),
                               description='controller_manager and controller parameters'),
-        DeclareLaunchArgument('namespace', default_value='',
-                              description='namespace of every node and topic of the stack'),
-        DeclareLaunchArgument('name', default_value=NODE_NAME,
-                              description='name of the sim_node (the stack finds it by its '
-                              'topics, which follow the namespace, not the name)'),
+    ] + declare('namespace', 'name') + [
         DeclareLaunchArgument('use_sim_time', default_value='false',
                               description='true: the node publishes /clock (publish_clock) '
                               'and the other nodes run on it'),
@@ -209,6 +202,4 @@ def generate_launch_description() -> LaunchDescription:
                               'the other one is loaded inactive'),
         DeclareLaunchArgument('rviz', default_value='false',
                               description='true: start RViz with rviz/corexy.rviz'),
-        DeclareLaunchArgument('log_level', default_value='info',
-                              description='ROS log level of sim_node'),
-    ] + fleet_arguments() + [OpaqueFunction(function=_setup)])
+    ] + declare('log_level') + fleet_arguments() + [OpaqueFunction(function=_setup)])

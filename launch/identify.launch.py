@@ -40,12 +40,12 @@ changes nothing but the wall time.
 import os
 
 from ament_index_python.packages import get_package_share_directory
+from corexy_sim.ros.launch_actions import declare, getter, truthy
 from launch import LaunchDescription
 from launch.actions import (DeclareLaunchArgument, EmitEvent, ExecuteProcess, OpaqueFunction,
                             RegisterEventHandler, TimerAction)
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
-from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 #: The node's topics recorded (relative to its namespace).
@@ -59,7 +59,7 @@ def _topic(name: str, namespace: str) -> str:
 
 def _actions(context, *args, **kwargs):
     """Return the node, the recorder and the player, once the arguments are known."""
-    get = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
+    get = getter(context)
     namespace = get('namespace')
     share = get_package_share_directory('corexy_sim')
     qos = os.path.join(share, 'config', 'record_qos.yaml')
@@ -81,7 +81,7 @@ def _actions(context, *args, **kwargs):
         on_exit=[TimerAction(period=float(get('tail')),
                              actions=[EmitEvent(event=Shutdown(reason='excitation played'))])]))
     node_params = [get('params_file')]
-    if get('lockstep').lower() in ('true', '1', 'yes'):
+    if truthy(get('lockstep')):
         node_params.append({'lockstep': True, 'step_on_command': True,
                             'lockstep_steps': int(get('lockstep_steps'))})
     node = Node(package='corexy_sim', executable='sim_node', name='corexy_sim',
@@ -91,15 +91,10 @@ def _actions(context, *args, **kwargs):
 
 def generate_launch_description() -> LaunchDescription:
     """Return the launch description: sim_node, the recorder, then the player."""
-    default_params = os.path.join(get_package_share_directory('corexy_sim'), 'config',
-                                  'corexy_sim.yaml')
     return LaunchDescription([
         DeclareLaunchArgument('bag', description='the command bag (corexy-sim excite: DIR/bag)'),
         DeclareLaunchArgument('out', description='the recording to write (must not exist)'),
-        DeclareLaunchArgument('params_file', default_value=default_params,
-                              description='the parameters of the machine (keyed /**)'),
-        DeclareLaunchArgument('namespace', default_value='',
-                              description='namespace of the node and its topics'),
+    ] + declare('params_file', 'namespace') + [
         DeclareLaunchArgument('play_delay', default_value='3.0',
                               description='seconds from start to the play (discovery) [s]'),
         DeclareLaunchArgument('tail', default_value='1.0',

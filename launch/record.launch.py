@@ -26,38 +26,36 @@ states on ``sim/joint_states`` (``joint_states`` there is joint_state_broadcaste
 250 Hz copy).  Ctrl-C stops the recorder, which closes the bag.
 """
 
-import tempfile
+import os
 
-from corexy_sim.ros.launch_actions import truthy
+from corexy_sim.ros.launch_actions import declare, getter, launch_folder, truthy
 from corexy_sim.ros.topics import record_qos_yaml, record_topics
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess, LogInfo, OpaqueFunction
-from launch.substitutions import LaunchConfiguration
 
 
 def _setup(context, *args, **kwargs):
     """Return the recorder, with its QoS overrides written for the namespace."""
-    get = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
+    get = getter(context)
     namespace, output, storage = get('namespace'), get('output'), get('storage')
     topics = record_topics(namespace, truthy(get('stack')))
-    with tempfile.NamedTemporaryFile('w', prefix='corexy_record_qos_', suffix='.yaml',
-                                     delete=False) as qos:
-        qos.write(record_qos_yaml(namespace))
-    command = ['ros2', 'bag', 'record', '-s', storage, '--qos-profile-overrides-path', qos.name,
+    # The overrides file lives as long as the launch (removed at its shutdown).
+    folder, cleanup = launch_folder('corexy_record_')
+    qos = os.path.join(folder, 'record_qos.yaml')
+    with open(qos, 'w', encoding='utf-8') as f:
+        f.write(record_qos_yaml(namespace))
+    command = ['ros2', 'bag', 'record', '-s', storage, '--qos-profile-overrides-path', qos,
                '--disable-keyboard-controls']
     if output:
         command += ['-o', output]
-    return [LogInfo(msg=f'recording {" ".join(topics)} (QoS overrides {qos.name})'),
-            ExecuteProcess(cmd=command + ['--topics'] + topics, output='screen',
-                           name='ros2_bag_record')]
+    return cleanup + [LogInfo(msg=f'recording {" ".join(topics)} (QoS overrides {qos})'),
+                      ExecuteProcess(cmd=command + ['--topics'] + topics, output='screen',
+                                     name='ros2_bag_record')]
 
 
 def generate_launch_description() -> LaunchDescription:
     """Return the launch description: one ros2 bag record of one machine."""
-    return LaunchDescription([
-        DeclareLaunchArgument('namespace', default_value='',
-                              description="the machine's namespace (as given to sim.launch.py "
-                              'or control.launch.py)'),
+    return LaunchDescription(declare('namespace') + [
         DeclareLaunchArgument('stack', default_value='false',
                               description='true: the machine runs under control.launch.py '
                               '(the node publishes sim/joint_states)'),

@@ -30,32 +30,23 @@ namespace, Nav2 style) or ``frame_prefix:=none`` keep it unprefixed.  The node
 itself publishes no TF.
 """
 
-import os
-
-from ament_index_python.packages import get_package_share_directory
 from corexy_sim.ros import params_file
 from corexy_sim.ros.description import frame_prefix, node_frame, node_parameters
-from corexy_sim.ros.launch_actions import fleet_arguments, respawn_notices, truthy
+from corexy_sim.ros.launch_actions import (declare, fleet_arguments, getter, params_warning,
+                                           respawn_notices, truthy)
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
-from launch.substitutions import LaunchConfiguration
+from launch.actions import OpaqueFunction
 from launch_ros.actions import Node
 
 
 def _setup(context, *args, **kwargs):
     """Return the node, with a warning when the params file has no section that reaches it."""
-    get = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
+    get = getter(context)
     path, namespace, name = get('params_file'), get('namespace'), get('name')
     # rcl's rule, and its refusals (ParamsFileError) stop the launch with one line.
     document = params_file.load_document(path)
     parameters = node_parameters(document, name, namespace)
-    actions = []
-    if not params_file.keys_for_node(document, name, namespace):
-        full = params_file.full_name(name, namespace)
-        keys = ', '.join(key for key, _ in params_file.entries(document)) or 'none'
-        actions.append(LogInfo(msg=f'WARNING: {path} has no section for {full} (its keys: '
-                               f'{keys}), so none of its parameters apply; key the section '
-                               f'/** (any node) or {full}'))
+    actions = params_warning(document, path, name, namespace)
     prefix = frame_prefix(get('frame_prefix'), namespace, truthy(get('namespaced_tf')))
     overrides = [{'frame_id': prefix + node_frame(parameters)}] if prefix else []
     respawn = truthy(get('respawn'))
@@ -71,16 +62,5 @@ def _setup(context, *args, **kwargs):
 
 def generate_launch_description() -> LaunchDescription:
     """Return the launch description: one corexy_sim node."""
-    default_params = os.path.join(get_package_share_directory('corexy_sim'), 'config',
-                                  'corexy_sim.yaml')
-    return LaunchDescription([
-        DeclareLaunchArgument('params_file', default_value=default_params,
-                              description='YAML file keyed /** (any node) or /NS/NAME, '
-                                          'with ros__parameters:'),
-        DeclareLaunchArgument('namespace', default_value='',
-                              description='namespace of the node and its topics'),
-        DeclareLaunchArgument('name', default_value='corexy_sim',
-                              description='name of the node (its services are ~/...)'),
-        DeclareLaunchArgument('log_level', default_value='info',
-                              description='ROS log level of the node'),
-    ] + fleet_arguments() + [OpaqueFunction(function=_setup)])
+    return LaunchDescription(declare('params_file', 'namespace', 'name', 'log_level')
+                             + fleet_arguments() + [OpaqueFunction(function=_setup)])

@@ -14,17 +14,78 @@
 
 
 """
-Launch actions shared by ``launch/sim.launch.py`` and ``launch/control.launch.py``.
+The launch files' shared arguments and actions, declared once.
 
-The fleet and restart arguments (``frame_prefix``, ``namespaced_tf``,
-``respawn``, ``respawn_delay``) are declared once here, so both launch files
-offer them with the same words, and :func:`respawn_notices` logs a sim_node
-exit and its restart.  Needs ROS 2 ``launch``; imported only by the launch files.
+``launch/sim.launch.py``, ``control.launch.py``, ``record.launch.py`` and
+``identify.launch.py`` take some arguments alike (``params_file``,
+``namespace``, ``name``, ``log_level``, and the fleet and restart arguments
+``frame_prefix``, ``namespaced_tf``, ``respawn``, ``respawn_delay``): each is
+one row of :data:`ARGUMENTS` (its default and its one description), declared by
+:func:`declare` and listed in the README by :func:`markdown_table`.
+:func:`getter` reads them in an ``OpaqueFunction``, :func:`params_warning`
+warns about a params file that misses the node, :func:`launch_folder` gives a
+launch a temporary folder removed when it shuts down, and
+:func:`respawn_notices` logs a sim_node exit and its restart.
+
+The table and :func:`markdown_table` need only the standard library; the
+functions that build actions import ROS 2 ``launch`` when called, so only the
+launch files (and their tests) need it.
 """
 
-from typing import Any, List
+import shutil
+import tempfile
+from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
-from corexy_sim.ros.description import AUTO_PREFIX
+from corexy_sim.ros import params_file as params
+from corexy_sim.ros.description import AUTO_PREFIX, NO_PREFIX
+
+#: Where a default is the installed package's file (``share/corexy_sim/...``).
+SHARE = '<share>/'
+
+
+class Argument(NamedTuple):
+    """One launch argument: its default (None: required) and what it means."""
+
+    default: Optional[str]
+    description: str
+    #: The launch files that take it (for the README's table).
+    launch_files: Tuple[str, ...]
+
+
+_ALL = ('sim', 'control', 'record', 'identify')
+_NODE = ('sim', 'control')
+
+#: The arguments that several launch files take, each described once.
+ARGUMENTS: Dict[str, Argument] = {
+    'params_file': Argument(
+        SHARE + 'config/corexy_sim.yaml',
+        "the node's parameters file (ros__parameters: under a key that reaches the node: "
+        "/** for any node, or /NS/NAME); control.launch.py also takes the URDF's travel "
+        'limits, pulley radius and supply voltage from it',
+        ('sim', 'control', 'identify')),
+    'namespace': Argument(
+        '', "the machine's namespace: of its nodes and topics (give record.launch.py the one "
+        'the machine was launched with)', _ALL),
+    'name': Argument(
+        'corexy_sim', "the sim_node's name (its services are ~/...; the stack finds it by "
+        'its topics, which follow the namespace, not the name)', _NODE),
+    'log_level': Argument('info', 'ROS log level of sim_node', _NODE),
+    'frame_prefix': Argument(
+        AUTO_PREFIX, 'put in front of every TF frame of the machine, as written '
+        "(robot_state_publisher's convention: m1/ gives m1/base_link); "
+        f'{AUTO_PREFIX}: <namespace>/ with a namespace and shared TF, no prefix otherwise; '
+        f'{NO_PREFIX}: no prefix (ros2 launch refuses an empty frame_prefix:=)', _NODE),
+    'namespaced_tf': Argument(
+        'false', 'true: /tf and /tf_static remapped into the namespace '
+        '(<namespace>/tf) and frame names unprefixed (the Nav2 multi-robot layout)', _NODE),
+    'respawn': Argument(
+        'false', 'true: restart sim_node when it exits (launch_ros respawn); the '
+        'new node starts at sim time 0 with the collar at initial_x, initial_y', _NODE),
+    'respawn_delay': Argument('2.0', '[s] before a respawned sim_node starts', _NODE),
+}
+
+#: The fleet and restart arguments, in the order the launch files declare them.
+FLEET = ('frame_prefix', 'namespaced_tf', 'respawn', 'respawn_delay')
 
 
 def truthy(text: str) -> bool:
@@ -32,26 +93,112 @@ def truthy(text: str) -> bool:
     return text.strip().lower() in ('true', '1', 'yes', 'on')
 
 
+def default_value(name: str) -> Optional[str]:
+    """
+    Return the default of a shared argument, the installed file's path for a file.
+
+    :param name: a key of :data:`ARGUMENTS`
+    """
+    default = ARGUMENTS[name].default
+    if default is not None and default.startswith(SHARE):
+        from ament_index_python.packages import get_package_share_directory
+        return get_package_share_directory('corexy_sim') + '/' + default[len(SHARE):]
+    return default
+
+
+def declare(*names: str) -> List[Any]:
+    """
+    Return the ``DeclareLaunchArgument`` actions of shared arguments, in the order named.
+
+    :param names: keys of :data:`ARGUMENTS`
+    :raises KeyError: for a name that is not a shared argument
+    """
+    from launch.actions import DeclareLaunchArgument
+    return [DeclareLaunchArgument(name, default_value=default_value(name),
+                                  description=ARGUMENTS[name].description) for name in names]
+
+
 def fleet_arguments() -> List[Any]:
     """Return the DeclareLaunchArgument actions of the fleet and restart arguments."""
-    from launch.actions import DeclareLaunchArgument
-    return [
-        DeclareLaunchArgument(
-            'frame_prefix', default_value=AUTO_PREFIX,
-            description='put in front of every TF frame of the machine, as written '
-            "(robot_state_publisher's convention: m1/ gives m1/base_link); auto: "
-            '<namespace>/ with a namespace and shared TF, none otherwise; none: no prefix'),
-        DeclareLaunchArgument(
-            'namespaced_tf', default_value='false',
-            description='true: /tf and /tf_static remapped into the namespace '
-            '(<namespace>/tf) and frame names unprefixed (the Nav2 multi-robot layout)'),
-        DeclareLaunchArgument(
-            'respawn', default_value='false',
-            description='true: restart sim_node when it exits (launch_ros respawn); the '
-            'new node starts at sim time 0 with the collar at initial_x, initial_y'),
-        DeclareLaunchArgument('respawn_delay', default_value='2.0',
-                              description='[s] before a respawned sim_node starts'),
-    ]
+    return declare(*FLEET)
+
+
+def getter(context: Any) -> Callable[[str], str]:
+    """
+    Return a function giving a launch argument's value as text in a launch context.
+
+    :param context: the ``launch.LaunchContext`` an ``OpaqueFunction`` receives
+    """
+    from launch.substitutions import LaunchConfiguration
+    return lambda name: LaunchConfiguration(name).perform(context)
+
+
+def params_warning(document: Mapping[str, Any], path: str, name: str, namespace: str
+                   ) -> List[Any]:
+    """
+    Return a ``LogInfo`` warning when no section of a params file reaches the node, else [].
+
+    ROS ignores such a file without a word (e.g. keyed ``corexy_sim:`` while
+    the node is ``/xy/corexy_sim``); the warning names the keys found.
+
+    :param document: the file as :func:`corexy_sim.ros.params_file.load_document` loads it
+    :param path: the file's path (named in the warning)
+    :param name: the node's name
+    :param namespace: the node's namespace; empty for the root
+    """
+    if params.keys_for_node(document, name, namespace):
+        return []
+    from launch.actions import LogInfo
+    full = params.full_name(name, namespace)
+    keys = ', '.join(key for key, _ in params.entries(document)) or 'none'
+    return [LogInfo(msg=f'WARNING: {path} has no section for {full} (its keys: {keys}), so '
+                    f'none of its parameters apply; key the section /** (any node) or {full}')]
+
+
+def launch_folder(prefix: str) -> Tuple[str, List[Any]]:
+    """
+    Return a new temporary folder and the action that removes it when the launch shuts down.
+
+    The files a launch writes for its processes (an RViz config, a params file
+    for the spawners, the recorder's QoS overrides) go there, so that none is
+    left behind: the handler runs on the launch's ``Shutdown`` event, which
+    ``ros2 launch`` emits on Ctrl-C and when every process has ended.  (A
+    launch killed with SIGKILL leaves the folder, named ``prefix...`` in the
+    temporary directory.)
+
+    :param prefix: the folder name's start, e.g. ``'corexy_control_'``
+    :returns: (the folder's path, [a ``RegisterEventHandler``] to add to the actions)
+    """
+    from launch.actions import RegisterEventHandler
+    from launch.event_handlers import OnShutdown
+    folder = tempfile.mkdtemp(prefix=prefix)
+
+    def remove(event: Any, context: Any) -> None:
+        shutil.rmtree(folder, ignore_errors=True)
+    return folder, [RegisterEventHandler(OnShutdown(on_shutdown=remove))]
+
+
+def _markdown(text: str) -> str:
+    # <namespace> would be an HTML tag to Markdown, and /** the start of bold text.
+    for raw, escaped in (('<', '&lt;'), ('>', '&gt;'), ('*', '\\*'), ('|', '\\|')):
+        text = text.replace(raw, escaped)
+    return text
+
+
+def markdown_table(names: Sequence[str] = tuple(ARGUMENTS)) -> str:
+    """
+    Return the README's table of the shared launch arguments (Markdown).
+
+    :param names: the arguments listed, by default all of :data:`ARGUMENTS`
+    """
+    rows = ['| argument | default | launch files | meaning |', '|---|---|---|---|']
+    for name in names:
+        argument = ARGUMENTS[name]
+        default = '(required)' if argument.default is None else (
+            f'`{argument.default}`' if argument.default else '(empty)')
+        files = ', '.join(f'`{f}.launch.py`' for f in argument.launch_files)
+        rows.append(f'| `{name}` | {default} | {files} | {_markdown(argument.description)} |')
+    return '\n'.join(rows) + '\n'
 
 
 def respawn_notices(node: Any, meanwhile: str) -> List[Any]:

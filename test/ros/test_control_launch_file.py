@@ -36,6 +36,14 @@ from launch_ros.actions import Node  # noqa: E402, I100 (after the skip)
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+@pytest.fixture(autouse=True)
+def _temp_dir(tmp_path, monkeypatch):
+    # The launch's own folder (launch_folder) is removed at its shutdown, which these tests
+    # of the setup alone never reach: make it in the test's folder instead of /tmp.
+    import tempfile
+    monkeypatch.setattr(tempfile, 'tempdir', str(tmp_path))
+
+
 def _module():
     spec = importlib.util.spec_from_file_location('control_launch',
                                                   ROOT / 'launch' / 'control.launch.py')
@@ -244,10 +252,20 @@ def test_the_rviz_config_gets_the_machines_frame():
     assert not [line for line in settings if 'base_link' in line.replace('m1/base_link', '')]
 
 
+def _process_handlers(actions):
+    # The respawn notices (OnProcessExit, OnProcessStart); the launch's OnShutdown handler,
+    # which removes its temporary folder, is always there and not one of them.
+    kinds = (launch.event_handlers.OnProcessExit, launch.event_handlers.OnProcessStart)
+    return [a for a in actions if isinstance(a, launch.actions.RegisterEventHandler)
+            and isinstance(a.event_handler, kinds)]
+
+
 def test_respawn_restarts_sim_node_and_logs_it():
-    sim = nodes(setup())[('corexy_sim', 'sim_node')]
+    actions = setup()
+    sim = nodes(actions)[('corexy_sim', 'sim_node')]
     assert sim._ExecuteLocal__respawn is False
+    assert _process_handlers(actions) == []
     actions = setup(respawn='true', respawn_delay='1.5')
     sim = nodes(actions)[('corexy_sim', 'sim_node')]
     assert sim._ExecuteLocal__respawn is True and sim._ExecuteLocal__respawn_delay == 1.5
-    assert len([a for a in actions if isinstance(a, launch.actions.RegisterEventHandler)]) == 2
+    assert len(_process_handlers(actions)) == 2
