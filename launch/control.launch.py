@@ -36,10 +36,12 @@ default every frame gets the prefix ``<namespace>/`` on the shared /tf
 follow); ``namespaced_tf:=true`` instead remaps /tf and /tf_static into the
 namespace and keeps the frame names (the Nav2 multi-robot layout).
 
-The files the launch writes for its processes (the spawners' second params file
-with joint_state_broadcaster's ``frame_id``, the RViz configuration with the
+The files the launch writes for its processes (the nodes' parameters that are
+not in a params file, the spawners' second params file with
+joint_state_broadcaster's ``frame_id``, the RViz configuration with the
 machine's fixed frame) are in one temporary folder per launch, removed when the
-launch shuts down.
+launch shuts down; launch_ros would leave a ``/tmp/launch_params_*`` file behind
+for each dict of parameters.
 """
 
 import os
@@ -49,7 +51,8 @@ from corexy_sim.ros.description import (frame_prefix, node_parameters, robot_des
                                         rviz_config, stack_frame, tf_remappings,
                                         xacro_arguments)
 from corexy_sim.ros.launch_actions import (declare, fleet_arguments, getter, launch_folder,
-                                           params_warning, respawn_notices, truthy)
+                                           parameters_file, params_warning, respawn_notices,
+                                           truthy)
 from corexy_sim.ros.params_file import load_document
 from corexy_sim.ros.topics import STACK_NAMES
 from launch import LaunchDescription
@@ -106,33 +109,38 @@ def _setup(context, *args, **kwargs):
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),
         xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, HARDWARE_STATES_TOPIC, base))
-    sim_time = {'use_sim_time': use_sim_time}
+    # The files written for the processes (parameters, RViz's config) are in a folder of
+    # this launch, removed at its shutdown (launch_folder), so that none is left behind.
+    folder, cleanup = launch_folder('corexy_control_')
+    sim_time = parameters_file(folder, 'use_sim_time', {'use_sim_time': use_sim_time})
     respawn = truthy(get('respawn'))
     # The params file first; then what the stack needs.  frame_id is the file's own
     # (stack_frame) with the machine's prefix, so a file can still choose it.
     sim = Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
                output='screen', emulate_tty=True,
-               parameters=[params_file, {'frame_id': prefix + base,
-                                         'joint_commands_topic': JOINT_COMMANDS_TOPIC,
-                                         'joint_states_topic': JOINT_STATES_TOPIC,
-                                         'hardware_states_topic': HARDWARE_STATES_TOPIC,
-                                         'hardware_states_rate':
-                                         control_rate(controllers_file),
-                                         'command_timeout': float(get('command_timeout')),
-                                         'publish_clock': use_sim_time}],
+               parameters=[params_file, parameters_file(folder, 'sim_node', {
+                   'frame_id': prefix + base,
+                   'joint_commands_topic': JOINT_COMMANDS_TOPIC,
+                   'joint_states_topic': JOINT_STATES_TOPIC,
+                   'hardware_states_topic': HARDWARE_STATES_TOPIC,
+                   'hardware_states_rate': control_rate(controllers_file),
+                   'command_timeout': float(get('command_timeout')),
+                   'publish_clock': use_sim_time})],
                arguments=['--ros-args', '--log-level', get('log_level')],
                respawn=respawn, respawn_delay=float(get('respawn_delay')))
-    actions = warnings + [
+    actions = cleanup + warnings + [
         sim,
         Node(package='robot_state_publisher', executable='robot_state_publisher',
              namespace=namespace, output='screen', remappings=remap_tf,
-             parameters=[{'robot_description': urdf, 'frame_prefix': prefix}, sim_time]),
+             parameters=[parameters_file(folder, 'robot_state_publisher', {
+                 'robot_description': urdf, 'frame_prefix': prefix}), sim_time]),
         # The controller manager takes the URDF from robot_state_publisher's topic; its
         # diagnostics are named by its full name (/m1/controller_manager: ...), so that two
         # machines' statuses differ.
         Node(package='controller_manager', executable='ros2_control_node', namespace=namespace,
              output='screen',
-             parameters=[controllers_file, sim_time, {'diagnostic_updater.use_fqn': True}],
+             parameters=[controllers_file, sim_time, parameters_file(
+                 folder, 'ros2_control_node', {'diagnostic_updater.use_fqn': True})],
              remappings=[('~/robot_description', 'robot_description')]),
     ]
     if respawn:
@@ -142,10 +150,6 @@ def _setup(context, *args, **kwargs):
             (', and /clock stops' if use_sim_time else '') + '.'))
     spawn = ['--param-file', controllers_file, '--controller-manager', 'controller_manager',
              '--controller-manager-timeout', '60']
-    # The files written for the processes: in a folder of this launch, removed at its
-    # shutdown (launch_folder), so that no launch leaves one behind in the temp directory.
-    folder, cleanup = launch_folder('corexy_control_')
-    actions += cleanup
     if prefix + base != 'base_link':
         # joint_state_broadcaster stamps its joint_states with frame_id (default base_link):
         # the machine's frame too, from a second file read after the controllers file.

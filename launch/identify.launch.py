@@ -40,7 +40,7 @@ changes nothing but the wall time.
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from corexy_sim.ros.launch_actions import declare, getter, truthy
+from corexy_sim.ros.launch_actions import declare, getter, launch_folder, parameters_file, truthy
 from launch import LaunchDescription
 from launch.actions import (DeclareLaunchArgument, EmitEvent, ExecuteProcess, OpaqueFunction,
                             RegisterEventHandler, TimerAction)
@@ -81,12 +81,18 @@ def _actions(context, *args, **kwargs):
         on_exit=[TimerAction(period=float(get('tail')),
                              actions=[EmitEvent(event=Shutdown(reason='excitation played'))])]))
     node_params = [get('params_file')]
+    actions = []
     if truthy(get('lockstep')):
-        node_params.append({'lockstep': True, 'step_on_command': True,
-                            'lockstep_steps': int(get('lockstep_steps'))})
+        # A file in the launch's own folder (removed at shutdown), not a dict (launch_ros
+        # would leave a /tmp/launch_params_* file behind).
+        folder, actions = launch_folder('corexy_identify_')
+        node_params.append(parameters_file(folder, 'sim_node', {
+            'lockstep': True, 'step_on_command': True,
+            'lockstep_steps': int(get('lockstep_steps'))}))
     node = Node(package='corexy_sim', executable='sim_node', name='corexy_sim',
                 namespace=namespace, output='screen', parameters=node_params)
-    return [node, record, done, TimerAction(period=float(get('play_delay')), actions=[play])]
+    return actions + [node, record, done,
+                      TimerAction(period=float(get('play_delay')), actions=[play])]
 
 
 def generate_launch_description() -> LaunchDescription:

@@ -32,8 +32,9 @@ itself publishes no TF.
 
 from corexy_sim.ros import params_file
 from corexy_sim.ros.description import frame_prefix, node_frame, node_parameters
-from corexy_sim.ros.launch_actions import (declare, fleet_arguments, getter, params_warning,
-                                           respawn_notices, truthy)
+from corexy_sim.ros.launch_actions import (declare, fleet_arguments, getter, launch_folder,
+                                           parameters_file, params_warning, respawn_notices,
+                                           truthy)
 from launch import LaunchDescription
 from launch.actions import OpaqueFunction
 from launch_ros.actions import Node
@@ -48,7 +49,14 @@ def _setup(context, *args, **kwargs):
     parameters = node_parameters(document, name, namespace)
     actions = params_warning(document, path, name, namespace)
     prefix = frame_prefix(get('frame_prefix'), namespace, truthy(get('namespaced_tf')))
-    overrides = [{'frame_id': prefix + node_frame(parameters)}] if prefix else []
+    overrides = []
+    if prefix:
+        # In a file of the launch's own folder (removed at shutdown), not a dict, for
+        # which launch_ros would leave a /tmp/launch_params_* file behind.
+        folder, cleanup = launch_folder('corexy_sim_')
+        actions += cleanup
+        overrides.append(parameters_file(folder, 'sim_node',
+                                         {'frame_id': prefix + node_frame(parameters)}))
     respawn = truthy(get('respawn'))
     node = Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
                 output='screen', emulate_tty=True, parameters=[path] + overrides,

@@ -32,6 +32,7 @@ functions that build actions import ROS 2 ``launch`` when called, so only the
 launch files (and their tests) need it.
 """
 
+import os
 import shutil
 import tempfile
 from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
@@ -176,6 +177,25 @@ def launch_folder(prefix: str) -> Tuple[str, List[Any]]:
     def remove(event: Any, context: Any) -> None:
         shutil.rmtree(folder, ignore_errors=True)
     return folder, [RegisterEventHandler(OnShutdown(on_shutdown=remove))]
+
+
+def parameters_file(folder: str, name: str, values: Mapping[str, Any]) -> str:
+    """
+    Write parameters for one node into ``folder`` and return the file's path.
+
+    For a launch_ros ``Node``'s ``parameters=``: a dict there would make
+    launch_ros write a ``launch_params_*`` file into the temporary directory
+    that nothing removes; this file is in the launch's own folder
+    (:func:`launch_folder`), keyed ``/**`` (the file is given to that node only).
+
+    :param folder: the launch's folder
+    :param name: the file's name without ``.yaml``, e.g. ``'sim_node'``
+    :param values: parameter name -> bool, int, float or str (or a list of one type)
+    :raises corexy_sim.errors.ParamsFileError: for a value no ROS parameter can hold
+    """
+    path = os.path.join(folder, name + '.yaml')
+    params.write_params_file(path, values)
+    return path
 
 
 def _markdown(text: str) -> str:

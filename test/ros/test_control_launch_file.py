@@ -69,13 +69,20 @@ def nodes(actions):
 
 
 def parameters(node):
-    """Return the dict parameters of a launch_ros Node (params files are paths, skipped)."""
+    """
+    Return the parameters the launch itself gives a launch_ros Node.
+
+    They are in files the launch wrote into its own folder (``corexy_control_*``,
+    launch_actions.launch_folder), read by rcl's rule; the user's params file
+    and controllers file (elsewhere) are skipped.
+    """
+    from corexy_sim.ros.params_file import load_document, parameters_for_node
     merged = {}
     for entry in node._Node__parameters:
-        if isinstance(entry, dict):
-            merged.update({''.join(s.perform(launch.LaunchContext()) for s in key)
-                           if isinstance(key, tuple) else key: value
-                           for key, value in entry.items()})
+        assert not isinstance(entry, dict), 'a dict: launch_ros would leave a file in /tmp'
+        path = launch.utilities.perform_substitutions(launch.LaunchContext(), entry.param_file)
+        if pathlib.Path(path).parent.name.startswith('corexy_control_'):
+            merged.update(parameters_for_node(load_document(path), 'any_node'))
     return merged
 
 

@@ -30,6 +30,15 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / 'config' / 'corexy_sim.yaml'
 
 
+@pytest.fixture(autouse=True)
+def _temp_dir(tmp_path, monkeypatch):
+    # The launch's own folder (launch_folder) is removed at its shutdown, which these tests
+    # of the setup alone never reach: make it in the test's folder instead of /tmp.
+    import tempfile
+    monkeypatch.setattr(tempfile, 'tempdir', str(tmp_path / 'tmp'))
+    (tmp_path / 'tmp').mkdir()
+
+
 def _launch_module():
     spec = importlib.util.spec_from_file_location('sim_launch', ROOT / 'launch' / 'sim.launch.py')
     module = importlib.util.module_from_spec(spec)
@@ -59,15 +68,19 @@ def node(actions):
 
 
 def overrides(actions):
-    """Return the dict parameters the launch gives the node after its params file."""
+    """
+    Return the parameters the launch gives the node after its params file.
+
+    They are in a file the launch wrote into its own folder (``corexy_sim_*``,
+    launch_actions.launch_folder), read by rcl's rule.
+    """
+    from corexy_sim.ros.params_file import load_document, parameters_for_node
     merged = {}
     for entry in node(actions)._Node__parameters:
-        if isinstance(entry, dict):
-            for key, value in entry.items():
-                key = ''.join(k.perform(launch.LaunchContext()) for k in key)
-                # launch_ros keeps a value as substitutions yielding its YAML text.
-                merged[key] = yaml.safe_load(''.join(v.perform(launch.LaunchContext())
-                                                     for v in value))
+        assert not isinstance(entry, dict), 'a dict: launch_ros would leave a file in /tmp'
+        path = launch.utilities.perform_substitutions(launch.LaunchContext(), entry.param_file)
+        if pathlib.Path(path).parent.name.startswith('corexy_sim_'):
+            merged.update(parameters_for_node(load_document(path), 'any_node'))
     return merged
 
 
