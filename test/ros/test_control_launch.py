@@ -32,7 +32,7 @@ import unittest
 
 import pytest
 
-# launch_test loads this file without its folder on sys.path (for ros_helpers).
+# launch_test loads this file without its folder on sys.path (for launch_helpers).
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 _WHY = ('needs ROS 2 Jazzy with the ros2_control stack (controller_manager, '
@@ -47,15 +47,12 @@ from controller_manager_msgs.srv import ListControllers, SwitchController  # noq
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
-from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
+import launch_helpers  # noqa: E402
 import launch_testing.actions  # noqa: E402
 import launch_testing.markers  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
-from rclpy.context import Context  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.time import Time  # noqa: E402
-from ros_helpers import call, spin_for, wait_for  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 import tf2_ros  # noqa: E402
@@ -70,23 +67,18 @@ PULLEY_RADIUS = 0.05  # [m], the shipped config
 @launch_testing.markers.keep_alive
 def generate_test_description():
     """Start control.launch.py with the installed files, as `ros2 launch` would."""
-    from ament_index_python.packages import get_package_share_directory
-    launch_file = os.path.join(get_package_share_directory('corexy_sim'), 'launch',
-                               'control.launch.py')
-    stack = launch.actions.IncludeLaunchDescription(PythonLaunchDescriptionSource(launch_file))
+    stack = launch_helpers.include('control.launch.py')
     return launch.LaunchDescription([stack, launch_testing.actions.ReadyToTest()]), {}
 
 
-class TestControlStack(unittest.TestCase):
+class TestControlStack(launch_helpers.LaunchTestCase):
     """Controllers up, effort commands, a trajectory goal and bad commands, over the stack."""
+
+    TEST_NODE = 'control_stack_tester'
 
     @classmethod
     def setUpClass(cls):
-        cls.context = Context()
-        rclpy.init(context=cls.context)
-        cls.node = rclpy.create_node('control_stack_tester', context=cls.context)
-        cls.executor = SingleThreadedExecutor(context=cls.context)
-        cls.executor.add_node(cls.node)
+        super().setUpClass()
         cls.poses, cls.joints, cls.diagnostics = [], [], {}
         cls.node.create_subscription(PoseStamped, 'collar/pose', cls.poses.append, 100)
         cls.node.create_subscription(JointState, 'joint_states', cls.joints.append, 100)
@@ -98,29 +90,16 @@ class TestControlStack(unittest.TestCase):
         cls.tf_listener = tf2_ros.TransformListener(cls.tf_buffer, cls.node, spin_thread=False)
 
     @classmethod
-    def tearDownClass(cls):
-        cls.executor.shutdown()
-        cls.node.destroy_node()
-        rclpy.try_shutdown(context=cls.context)
-
-    @classmethod
     def _take_diagnostics(cls, array):
         for status in array.status:
             if status.name.endswith('corexy_sim'):
                 cls.diagnostics.update({kv.key: kv.value for kv in status.values})
 
-    # -- helpers -----------------------------------------------------------------------
-
-    def wait_for(self, predicate, timeout=10.0):
-        return wait_for(self.executor, predicate, timeout)
-
-    def spin_for(self, seconds):
-        spin_for(self.executor, seconds)
+    # -- helpers (wait_for, spin_for and call: LaunchTestCase) -------------------------
 
     def controller_states(self):
-        response = call(self.executor, self.node, ListControllers,
-                        '/controller_manager/list_controllers', ListControllers.Request(),
-                        timeout=30.0)
+        response = self.call(ListControllers, '/controller_manager/list_controllers',
+                             ListControllers.Request(), timeout=30.0)
         return {c.name: c.state for c in response.controller}
 
     def wait_for_states(self, expected, timeout=90.0):
@@ -219,8 +198,8 @@ class TestControlStack(unittest.TestCase):
             activate_controllers=['joint_trajectory_controller'],
             deactivate_controllers=['effort_controller'], strictness=2,
             timeout=Duration(seconds=10.0).to_msg())
-        response = call(self.executor, self.node, SwitchController,
-                        '/controller_manager/switch_controller', request, timeout=30.0)
+        response = self.call(SwitchController, '/controller_manager/switch_controller', request,
+                             timeout=30.0)
         self.assertTrue(response.ok)
         self.wait_for_states({'joint_trajectory_controller': 'active',
                               'effort_controller': 'inactive'})

@@ -37,6 +37,7 @@ Run with ``launch_test`` after the package is built and sourced
 
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -44,7 +45,7 @@ import unittest
 
 import pytest
 
-# launch_test loads this file without its folder on sys.path (for ros_helpers).
+# launch_test loads this file without its folder on sys.path (for launch_helpers).
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 _WHY = ('needs ROS 2 Jazzy with the ros2_control stack, tf2_ros, rosbag2 and the built '
@@ -59,15 +60,12 @@ from corexy_sim.ros.topics import (full_name, PER_STEP, record_topics,  # noqa: 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
-from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
+import launch_helpers  # noqa: E402
 import launch_testing  # noqa: E402
 import launch_testing.actions  # noqa: E402
 import launch_testing.markers  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 from rclpy.time import Time  # noqa: E402
-from ros_helpers import call, spin_for, wait_for  # noqa: E402
 from rosidl_runtime_py.utilities import get_message  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
@@ -89,30 +87,24 @@ BAG = os.path.join(tempfile.mkdtemp(prefix='corexy_fleet_'), 'm1_bag')
 @launch_testing.parametrize('mode', ['prefix', 'namespaced_tf'])
 def generate_test_description(mode):
     """Start two stacks, as two `ros2 launch` commands would; record m1 in the prefix run."""
-    from ament_index_python.packages import get_package_share_directory
-    share = get_package_share_directory('corexy_sim')
-
-    def include(name, **arguments):
-        return launch.actions.IncludeLaunchDescription(
-            PythonLaunchDescriptionSource(os.path.join(share, 'launch', name)),
-            launch_arguments=arguments.items())
-    actions = [include('control.launch.py', namespace=m,
-                       namespaced_tf='true' if mode == 'namespaced_tf' else 'false')
+    actions = [launch_helpers.include('control.launch.py', namespace=m,
+                                      namespaced_tf='true' if mode == 'namespaced_tf'
+                                      else 'false')
                for m in MACHINES]
     if mode == 'prefix':
-        actions.append(include('record.launch.py', stack='true', namespace='m1', output=BAG))
+        actions.append(launch_helpers.include('record.launch.py', stack='true', namespace='m1',
+                                              output=BAG))
     return launch.LaunchDescription(actions + [launch_testing.actions.ReadyToTest()]), {}
 
 
-class TestFleet(unittest.TestCase):
+class TestFleet(launch_helpers.LaunchTestCase):
     """Two machines, each followed by its own TF; m1 recorded whole."""
+
+    TEST_NODE, TEST_GLOBAL_ARGUMENTS = 'fleet_tester', False
 
     @classmethod
     def setUpClass(cls):
-        cls.context = Context()
-        rclpy.init(context=cls.context)
-        cls.executor = SingleThreadedExecutor(context=cls.context)
-        cls.node = cls._node('fleet_tester', [])
+        super().setUpClass()
         cls.poses = {m: [] for m in MACHINES}
         cls.steps = {}
         cls.status_names = set()
@@ -135,24 +127,11 @@ class TestFleet(unittest.TestCase):
         for key, remaps in [('/tf', [])] + [
                 (m, ['-r', f'/tf:=/{m}/tf', '-r', f'/tf_static:=/{m}/tf_static'])
                 for m in MACHINES]:
-            node = cls._node('tf_' + key.strip('/'), remaps)
+            node = cls.add_node('tf_' + key.strip('/'), remaps=remaps,
+                                use_global_arguments=False)
             cls.buffers[key] = tf2_ros.Buffer()
             cls.listeners.append(tf2_ros.TransformListener(cls.buffers[key], node,
                                                            spin_thread=False))
-
-    @classmethod
-    def _node(cls, name, remaps):
-        node = rclpy.create_node(name, context=cls.context, use_global_arguments=False,
-                                 cli_args=['--ros-args'] + remaps if remaps else None)
-        cls.executor.add_node(node)
-        return node
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.executor.shutdown()
-        for node in cls.executor.get_nodes():
-            node.destroy_node()
-        rclpy.try_shutdown(context=cls.context)
 
     @classmethod
     def _diagnostics(cls, array):
@@ -163,19 +142,16 @@ class TestFleet(unittest.TestCase):
                     values = {kv.key: kv.value for kv in status.values}
                     cls.steps[m] = (int(values['steps']), values['paused'])
 
-    # -- helpers -----------------------------------------------------------------------
-
-    def wait_for(self, predicate, timeout=10.0):
-        return wait_for(self.executor, predicate, timeout)
+    # -- helpers (wait_for, spin_for and call: LaunchTestCase) -------------------------
 
     def wait_for_controllers(self, machine, timeout=120.0):
         deadline = time.monotonic() + timeout
         states = {}
         while time.monotonic() < deadline:
             try:
-                response = call(self.executor, self.node, ListControllers,
-                                f'/{machine}/controller_manager/list_controllers',
-                                ListControllers.Request(), timeout=5.0)
+                response = self.call(ListControllers,
+                                     f'/{machine}/controller_manager/list_controllers',
+                                     ListControllers.Request(), timeout=5.0)
             except AssertionError:
                 # A request sent before the server's response writer matched the client
                 # is lost (DDS discovery); ask again.
@@ -186,7 +162,7 @@ class TestFleet(unittest.TestCase):
             if states == {'joint_state_broadcaster': 'active', 'effort_controller': 'active',
                           'joint_trajectory_controller': 'inactive'}:
                 return
-            spin_for(self.executor, 0.5)
+            self.spin_for(0.5)
         self.fail(f'{machine}: controllers not up: {states}')
 
     def collar(self, buffer, base, collar):
@@ -212,7 +188,7 @@ class TestFleet(unittest.TestCase):
             for m in MACHINES:
                 volts = MOVES[m] if m in going else (0.0, 0.0)
                 self.effort[m].publish(Float64MultiArray(data=list(volts)))
-            spin_for(self.executor, 0.02)
+            self.spin_for(0.02)
             for m, (base, collar, buffer) in frames.items():
                 track[m].append(self.collar(buffer, base, collar))
             for m in list(going):
@@ -225,7 +201,7 @@ class TestFleet(unittest.TestCase):
         while time.monotonic() < deadline:
             for m in MACHINES:
                 self.effort[m].publish(Float64MultiArray(data=[0.0, 0.0]))
-            spin_for(self.executor, 0.02)
+            self.spin_for(0.02)
             for m, (base, collar, buffer) in frames.items():
                 track[m].append(self.collar(buffer, base, collar))
         return track
@@ -237,8 +213,8 @@ class TestFleet(unittest.TestCase):
         return p.header.frame_id, p.pose.position.x, p.pose.position.y
 
     def set_paused(self, machine, paused):
-        response = call(self.executor, self.node, SetBool, f'/{machine}/corexy_sim/set_paused',
-                        SetBool.Request(data=paused), timeout=30.0)
+        response = self.call(SetBool, f'/{machine}/corexy_sim/set_paused',
+                             SetBool.Request(data=paused), timeout=30.0)
         self.assertTrue(response.success, response.message)
 
     def steps_while_paused(self, machine):
@@ -247,7 +223,7 @@ class TestFleet(unittest.TestCase):
         first = None
         deadline = time.monotonic() + 15.0
         while time.monotonic() < deadline:
-            spin_for(self.executor, 0.1)
+            self.spin_for(0.1)
             value = self.steps.get(machine)
             if value is None or value[1] != 'true':
                 continue
@@ -289,7 +265,7 @@ class TestFleet(unittest.TestCase):
                             f'no TF {base} -> {collar} on {buffer}')
         if mode == 'namespaced_tf':
             # The machines' trees are in their namespaces only: not on the shared /tf.
-            spin_for(self.executor, 0.5)
+            self.spin_for(0.5)
             self.assertFalse(self.can('/tf', 'base_link', 'collar'))
             self.assertNotIn('collar', self.buffers['/tf'].all_frames_as_string())
         start = {m: self.collar(b, base, c) for m, (base, c, b) in frames.items()}
@@ -372,6 +348,7 @@ class TestRecording(unittest.TestCase):
         self.assertAlmostEqual(stamps[-1], RECORDED_STEPS['end'] * 1e-3, delta=1e-6)
         self.assertGreater(counts.get('/diagnostics', 0), 2)
         print(f'recorded: {expected} steps on each of {per_step}', file=sys.stderr)
+        shutil.rmtree(os.path.dirname(BAG))  # kept for a look when a check above failed
 
 
 @launch_testing.post_shutdown_test()

@@ -24,12 +24,11 @@ installed executable) in the same namespace must bring the collar to its goal;
 
 import os
 import sys
-import tempfile
 import unittest
 
 import pytest
 
-# launch_test loads this file without its folder on sys.path (for ros_helpers).
+# launch_test loads this file without its folder on sys.path (for launch_helpers).
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 _WHY = 'needs ROS 2 Jazzy (launch_testing, rclpy) and the built package: .ci/ros_tests.sh'
@@ -38,17 +37,14 @@ pytest.importorskip('launch_testing', reason=_WHY)
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402, I100 (after the skip)
 import launch  # noqa: E402
-from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
+import launch_helpers  # noqa: E402
 import launch_ros.actions  # noqa: E402
 import launch_testing.actions  # noqa: E402
 import launch_testing.asserts  # noqa: E402
 import launch_testing.markers  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
 from rcl_interfaces.srv import GetParameters  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from ros_helpers import call, wait_for  # noqa: E402
 
 NAMESPACE, NAME = 'xy', 'machine_1'
 GOAL = (0.04, -0.02)
@@ -63,46 +59,29 @@ PARAMS = """/**:
 @launch_testing.markers.keep_alive
 def generate_test_description():
     """Include the installed sim.launch.py with a /**-keyed file, plus the p_controller."""
-    from ament_index_python.packages import get_package_share_directory
-    share = get_package_share_directory('corexy_sim')
-    params = tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False)
-    params.write(PARAMS)
-    params.close()
-    sim = launch.actions.IncludeLaunchDescription(
-        PythonLaunchDescriptionSource(os.path.join(share, 'launch', 'sim.launch.py')),
-        launch_arguments={'namespace': NAMESPACE, 'name': NAME,
-                          'params_file': params.name}.items())
+    sim = launch_helpers.with_params_file(PARAMS, namespace=NAMESPACE, name=NAME)
     controller = launch_ros.actions.Node(
         package='corexy_sim', executable='p_controller', namespace=NAMESPACE, output='screen',
         parameters=[{'goal_x': GOAL[0], 'goal_y': GOAL[1]}])
-    return (launch.LaunchDescription([sim, controller, launch_testing.actions.ReadyToTest()]),
+    return (launch.LaunchDescription(sim + [controller, launch_testing.actions.ReadyToTest()]),
             {'controller': controller})
 
 
-class TestNamespacedSim(unittest.TestCase):
+class TestNamespacedSim(launch_helpers.LaunchTestCase):
     """The node in /xy as /xy/machine_1, its file applied, the controller driving it."""
+
+    TEST_NODE, TEST_NAMESPACE = 'namespace_tester', NAMESPACE
 
     @classmethod
     def setUpClass(cls):
-        cls.context = Context()
-        rclpy.init(context=cls.context)
-        cls.node = rclpy.create_node('namespace_tester', namespace=NAMESPACE,
-                                     context=cls.context)
-        cls.executor = SingleThreadedExecutor(context=cls.context)
-        cls.executor.add_node(cls.node)
+        super().setUpClass()
         cls.poses = []
         cls.node.create_subscription(PoseStamped, 'collar/pose', cls.poses.append, 10)
 
-    @classmethod
-    def tearDownClass(cls):
-        cls.executor.shutdown()
-        cls.node.destroy_node()
-        rclpy.try_shutdown(context=cls.context)
-
     def test_the_params_file_reaches_the_renamed_node(self):
         request = GetParameters.Request(names=['belt_tension_1'])
-        response = call(self.executor, self.node, GetParameters,
-                        f'/{NAMESPACE}/{NAME}/get_parameters', request, timeout=20.0)
+        response = self.call(GetParameters, f'/{NAMESPACE}/{NAME}/get_parameters', request,
+                             timeout=20.0)
         value = Parameter.from_parameter_msg(
             ParameterMsg(name='belt_tension_1', value=response.values[0])).value
         self.assertEqual(value, 1.5)
@@ -113,7 +92,7 @@ class TestNamespacedSim(unittest.TestCase):
                 return False
             p = self.poses[-1].pose.position
             return abs(p.x - GOAL[0]) < 2e-3 and abs(p.y - GOAL[1]) < 2e-3
-        self.assertTrue(wait_for(self.executor, at_goal, timeout=20.0))
+        self.assertTrue(self.wait_for(at_goal, timeout=20.0))
 
     def test_diagnostics_status_is_the_full_node_name(self):
         from diagnostic_msgs.msg import DiagnosticArray
@@ -121,7 +100,7 @@ class TestNamespacedSim(unittest.TestCase):
         sub = self.node.create_subscription(
             DiagnosticArray, '/diagnostics', lambda a: names.update(s.name for s in a.status),
             10)
-        self.assertTrue(wait_for(self.executor, lambda: names, timeout=10.0))
+        self.assertTrue(self.wait_for(lambda: names, timeout=10.0))
         self.node.destroy_subscription(sub)
         self.assertIn(f'/{NAMESPACE}/{NAME}', names)
 

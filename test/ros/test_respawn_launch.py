@@ -25,13 +25,12 @@ README tells a user to expect), /diagnostics named as before.  Run with
 import os
 import signal
 import sys
-import tempfile
 import time
 import unittest
 
 import pytest
 
-# launch_test loads this file without its folder on sys.path (for ros_helpers).
+# launch_test loads this file without its folder on sys.path (for launch_helpers).
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 _WHY = 'needs ROS 2 Jazzy (launch_testing, rclpy) and the built package: .ci/ros_tests.sh'
@@ -41,12 +40,9 @@ pytest.importorskip('launch_testing', reason=_WHY)
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100 (after the skip)
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
-from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
+import launch_helpers  # noqa: E402
 import launch_testing.actions  # noqa: E402
 import launch_testing.markers  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from ros_helpers import wait_for  # noqa: E402
 
 NAMESPACE = 'rs'
 DELAY = 0.5  # [s] respawn_delay
@@ -60,28 +56,19 @@ PARAMS = """/**:
 @launch_testing.markers.keep_alive
 def generate_test_description():
     """Include the installed sim.launch.py with respawn:=true."""
-    from ament_index_python.packages import get_package_share_directory
-    share = get_package_share_directory('corexy_sim')
-    params = tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False)
-    params.write(PARAMS)
-    params.close()
-    sim = launch.actions.IncludeLaunchDescription(
-        PythonLaunchDescriptionSource(os.path.join(share, 'launch', 'sim.launch.py')),
-        launch_arguments={'namespace': NAMESPACE, 'params_file': params.name,
-                          'respawn': 'true', 'respawn_delay': str(DELAY)}.items())
-    return launch.LaunchDescription([sim, launch_testing.actions.ReadyToTest()]), {}
+    sim = launch_helpers.with_params_file(PARAMS, namespace=NAMESPACE, respawn='true',
+                                          respawn_delay=str(DELAY))
+    return launch.LaunchDescription(sim + [launch_testing.actions.ReadyToTest()]), {}
 
 
-class TestRespawn(unittest.TestCase):
+class TestRespawn(launch_helpers.LaunchTestCase):
     """Kill the node; the launch starts it again."""
+
+    TEST_NODE, TEST_NAMESPACE = 'respawn_tester', NAMESPACE
 
     @classmethod
     def setUpClass(cls):
-        cls.context = Context()
-        rclpy.init(context=cls.context)
-        cls.node = rclpy.create_node('respawn_tester', namespace=NAMESPACE, context=cls.context)
-        cls.executor = SingleThreadedExecutor(context=cls.context)
-        cls.executor.add_node(cls.node)
+        super().setUpClass()
         cls.poses = []  # (arrival on the steady clock [s], sim time stamp [s])
         cls.node.create_subscription(
             PoseStamped, 'collar/pose', lambda m: cls.poses.append(
@@ -91,15 +78,9 @@ class TestRespawn(unittest.TestCase):
             DiagnosticArray, '/diagnostics',
             lambda a: cls.names.update(s.name for s in a.status), 10)
 
-    @classmethod
-    def tearDownClass(cls):
-        cls.executor.shutdown()
-        cls.node.destroy_node()
-        rclpy.try_shutdown(context=cls.context)
-
     def test_a_killed_node_comes_back_from_sim_time_zero(self, proc_info):
-        self.assertTrue(wait_for(self.executor, lambda: self.poses and self.poses[-1][1] > 1.0,
-                                 60.0), 'the node does not step')
+        self.assertTrue(self.wait_for(lambda: self.poses and self.poses[-1][1] > 1.0, 60.0),
+                        'the node does not step')
         [started] = [i for i in proc_info if i.action.process_details['name'].startswith(
             'sim_node')]
         pid = started.pid
@@ -110,7 +91,7 @@ class TestRespawn(unittest.TestCase):
 
         def back():
             return any(t > killed_at + 0.1 and stamp < 0.5 for t, stamp in self.poses)
-        self.assertTrue(wait_for(self.executor, back, 60.0), 'no pose from a respawned node')
+        self.assertTrue(self.wait_for(back, 60.0), 'no pose from a respawned node')
         first = next(t for t, stamp in self.poses if t > killed_at + 0.1 and stamp < 0.5)
         gap = first - killed_at
         [restarted] = [i for i in proc_info if i.action.process_details['name'].startswith(
@@ -119,8 +100,7 @@ class TestRespawn(unittest.TestCase):
         # respawn_delay, then the start-up of a new process; sim time from 0 again.
         self.assertGreater(gap, DELAY)
         self.assertGreater(before, 1.0)
-        self.assertTrue(wait_for(self.executor,
-                                 lambda: f'/{NAMESPACE}/corexy_sim' in self.names, 10.0))
+        self.assertTrue(self.wait_for(lambda: f'/{NAMESPACE}/corexy_sim' in self.names, 10.0))
         print(f'respawn: {gap:.2f} s from SIGKILL to the first pose (respawn_delay {DELAY} s); '
               f'sim time {before:.3f} s before, from 0 after', file=sys.stderr)
 

@@ -28,7 +28,7 @@ import unittest
 
 import pytest
 
-# launch_test loads this file without its folder on sys.path (for ros_helpers).
+# launch_test loads this file without its folder on sys.path (for launch_helpers).
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 _WHY = 'needs ROS 2 Jazzy (launch_testing, rclpy) and the built package: .ci/ros_tests.sh'
@@ -39,6 +39,7 @@ pytest.importorskip('launch_testing_ros', reason=_WHY)
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS  # noqa: E402, I100 (after the skip)
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
+import launch_helpers  # noqa: E402
 import launch_ros.actions  # noqa: E402
 import launch_testing.actions  # noqa: E402
 import launch_testing.asserts  # noqa: E402
@@ -46,11 +47,8 @@ import launch_testing.markers  # noqa: E402
 from launch_testing_ros import WaitForTopics  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
 from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from ros_helpers import call, spin_for, wait_for  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -73,16 +71,14 @@ def generate_test_description():
     return launch.LaunchDescription([sim, launch_testing.actions.ReadyToTest()]), {'sim': sim}
 
 
-class TestSimNode(unittest.TestCase):
+class TestSimNode(launch_helpers.LaunchTestCase):
     """Talk to the running node over topics, services and the parameter service."""
+
+    TEST_NODE = 'sim_node_tester'
 
     @classmethod
     def setUpClass(cls):
-        cls.context = Context()
-        rclpy.init(context=cls.context)
-        cls.node = rclpy.create_node('sim_node_tester', context=cls.context)
-        cls.executor = SingleThreadedExecutor(context=cls.context)
-        cls.executor.add_node(cls.node)
+        super().setUpClass()
         cls.poses, cls.dead_zone = [], []
         cls.node.create_subscription(PoseStamped, 'collar/pose', cls.poses.append, 100)
         cls.node.create_subscription(Float64MultiArray, 'dead_zone', cls.dead_zone.append, 100)
@@ -90,22 +86,7 @@ class TestSimNode(unittest.TestCase):
             Float64MultiArray, 'motor_voltages',
             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
 
-    @classmethod
-    def tearDownClass(cls):
-        cls.executor.shutdown()
-        cls.node.destroy_node()
-        rclpy.try_shutdown(context=cls.context)
-
-    # -- helpers -----------------------------------------------------------------------
-
-    def wait_for(self, predicate, timeout=10.0):
-        return wait_for(self.executor, predicate, timeout)
-
-    def spin_for(self, seconds):
-        spin_for(self.executor, seconds)
-
-    def call(self, srv_type, name, request):
-        return call(self.executor, self.node, srv_type, name, request)
+    # -- helpers (wait_for, spin_for and call: LaunchTestCase) -------------------------
 
     def reset(self):
         self.assertTrue(self.call(Trigger, f'/{NAME}/reset', Trigger.Request()).success)
