@@ -63,6 +63,22 @@ set +u
 source "$ws/install/local_setup.bash"
 set -u
 
+# missing_packages NAME...: print the ROS packages among NAME... that are not installed
+# (nothing when all are), or "(ament_index_python failed)".
+missing_packages() {
+  "$py" - "$@" <<'PY' || echo "(ament_index_python failed)"
+import sys
+from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+missing = []
+for name in sys.argv[1:]:
+    try:
+        get_package_share_directory(name)
+    except PackageNotFoundError:
+        missing.append(name)
+print(' '.join(missing))
+PY
+}
+
 # Run from the workspace, not the repository, so that the installed package
 # (with its config, launch file and console script) is the one under test.
 cd "$ws"
@@ -70,7 +86,11 @@ status=0
 "$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_sim_node.py" \
   "$repo/test/ros/test_launch_files.py" "$repo/test/ros/test_security.py" \
   "$repo/test/ros/test_description.py" "$repo/test/ros/test_control_launch_file.py" \
-  "$repo/test/ros/test_params_file.py" "$repo/test/ros/test_codecs_rclpy.py" || status=1
+  "$repo/test/ros/test_params_file.py" "$repo/test/ros/test_codecs_rclpy.py" \
+  "$repo/test/ros/test_launch_arguments.py" || status=1
+# No file left in the temp dir after a launch (sim, and control and record where their
+# packages are installed: the test skips them with the reason otherwise).
+"$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_launch_temp_files.py" || status=1
 # The identification workflow (issue 17): sim_node with a params file of its own, the
 # excitation played with ros2 bag play, ros2 bag record, corexy-sim identify, the fitted twin.
 "$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_identify_workflow.py" || status=1
@@ -83,34 +103,13 @@ for launch_file in test_sim_node_launch.py test_namespace_launch.py test_respawn
 done
 # test_description.py (above): the URDF expanded with the ROS xacro, and the JointState
 # protocol against it.  The whole ros2_control stack of control.launch.py, where its packages are installed.
-missing="$("$py" - <<'PY'
-from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
-needed = ('controller_manager', 'joint_state_broadcaster', 'effort_controllers',
-          'joint_trajectory_controller', 'joint_state_topic_hardware_interface',
-          'robot_state_publisher', 'xacro', 'tf2_ros_py', 'control_msgs')
-missing = []
-for name in needed:
-    try:
-        get_package_share_directory(name)
-    except PackageNotFoundError:
-        missing.append(name)
-print(' '.join(missing))
-PY
-)" || missing="(ament_index_python failed)"
+missing="$(missing_packages controller_manager joint_state_broadcaster effort_controllers \
+  joint_trajectory_controller joint_state_topic_hardware_interface robot_state_publisher \
+  xacro tf2_ros_py control_msgs)"
 # test_fleet_launch.py: two stacks in one graph (frame_prefix and namespaced TF), and
 # record.launch.py's bag of one of them counted against the node's step count (needs ros2 bag, mcap).
 if [[ -z "$missing" ]]; then
-  missing_bag="$("$py" - <<'PY'
-from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
-missing = []
-for name in ('ros2bag', 'rosbag2_py', 'rosbag2_storage_mcap'):
-    try:
-        get_package_share_directory(name)
-    except PackageNotFoundError:
-        missing.append(name)
-print(' '.join(missing))
-PY
-)" || missing_bag="(ament_index_python failed)"
+  missing_bag="$(missing_packages ros2bag rosbag2_py rosbag2_storage_mcap)"
 fi
 for launch_file in test_control_launch.py test_fleet_launch.py; do
   why="$missing"
