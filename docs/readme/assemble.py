@@ -41,6 +41,7 @@ _TABLE = re.compile(r'(<!-- BEGIN table ([\w.-]+) -->\n)(.*?)(<!-- END table \2 
 TABLES = {
     'topics': ('corexy_sim.ros.topics', 'markdown_table'),
     'node_parameters': ('corexy_sim.ros.node_params', 'markdown_table'),
+    'launch_arguments': ('corexy_sim.ros.launch_actions', 'markdown_table'),
 }
 
 
