@@ -23,7 +23,8 @@ with the recorder's QoS overrides generated for that namespace (deep reliable
 reader queues, so a busy machine does not make it lose steps).  ``stack:=true``
 is for a machine under ``control.launch.py``, whose node publishes its joint
 states on ``sim/joint_states`` (``joint_states`` there is joint_state_broadcaster's
-250 Hz copy).  Ctrl-C stops the recorder, which closes the bag.
+250 Hz copy).  Ctrl-C stops the recorder, which closes the bag.  The QoS
+overrides file is in a temporary folder of the launch, removed when it shuts down.
 """
 
 import os
