@@ -52,7 +52,9 @@ def _module():
     return module
 
 
-def setup(**arguments):
+# Not named setup: pytest would call a module-level setup() once before the tests, outside
+# their fixtures (the control launch's folder then went to /tmp).
+def build(**arguments):
     """Return the actions of control.launch.py for launch arguments (defaults for the rest)."""
     module = _module()
     context = launch.LaunchContext()
@@ -101,7 +103,7 @@ def _text(value):
 
 
 def test_the_stack_of_the_defaults():
-    found = nodes(setup())
+    found = nodes(build())
     sim = parameters(found[('corexy_sim', 'sim_node')])
     assert {k: _text(v) for k, v in sim.items()} == {
         'frame_id': 'base_link', 'joint_commands_topic': 'sim/joint_commands',
@@ -119,17 +121,17 @@ def test_the_stack_of_the_defaults():
 def test_the_hardware_state_rate_is_the_controller_managers(tmp_path):
     path = tmp_path / 'c.yaml'
     path.write_text('/**/controller_manager:\n  ros__parameters:\n    update_rate: 100\n')
-    sim = parameters(nodes(setup(controllers_file=str(path)))[('corexy_sim', 'sim_node')])
+    sim = parameters(nodes(build(controllers_file=str(path)))[('corexy_sim', 'sim_node')])
     assert _text(sim['hardware_states_rate']) == 100.0
     path.write_text('/**/controller_manager:\n  ros__parameters:\n    foo: 1\n')
     with pytest.raises(RuntimeError, match='update_rate'):
-        setup(controllers_file=str(path))
+        build(controllers_file=str(path))
 
 
 def test_travel_limits_of_the_params_file_reach_the_urdf(tmp_path):
     path = tmp_path / 'p.yaml'
     path.write_text('/**:\n  ros__parameters:\n    x_min: -0.2\n    x_max: 0.3\n')
-    found = nodes(setup(params_file=str(path), namespace='xy', use_sim_time='true'))
+    found = nodes(build(params_file=str(path), namespace='xy', use_sim_time='true'))
     rsp = parameters(found[('robot_state_publisher', 'robot_state_publisher')])
     assert 'lower="-0.2" upper="0.3"' in _text(rsp['robot_description'])
     assert _text(rsp['use_sim_time']) is True
@@ -139,15 +141,15 @@ def test_travel_limits_of_the_params_file_reach_the_urdf(tmp_path):
 def test_a_params_file_that_misses_the_node_is_warned_about(tmp_path):
     path = tmp_path / 'old.yaml'
     path.write_text('corexy_sim:\n  ros__parameters:\n    x_max: 0.3\n')
-    actions = setup(params_file=str(path), namespace='xy')
+    actions = build(params_file=str(path), namespace='xy')
     logs = [a for a in actions if isinstance(a, launch.actions.LogInfo)]
     assert len(logs) == 1
     assert '/xy/corexy_sim' in _plain(logs[0].msg)
-    assert not [a for a in setup(params_file=str(path)) if isinstance(a, launch.actions.LogInfo)]
+    assert not [a for a in build(params_file=str(path)) if isinstance(a, launch.actions.LogInfo)]
 
 
 def test_the_spawners_and_a_bad_active_controller():
-    spawners = [a for a in setup(active_controller='joint_trajectory_controller')
+    spawners = [a for a in build(active_controller='joint_trajectory_controller')
                 if isinstance(a, Node) and a.node_executable == 'spawner']
     arguments = [[_plain(x) for x in a.cmd[1:]] for a in spawners]
     flat = [' '.join(a) for a in arguments]
@@ -155,7 +157,7 @@ def test_the_spawners_and_a_bad_active_controller():
                and '--inactive' not in f for f in flat), flat
     assert any('effort_controller --inactive' in f for f in flat), flat
     with pytest.raises(RuntimeError, match='active_controller'):
-        setup(active_controller='pid')
+        build(active_controller='pid')
 
 
 def test_rviz_starts_with_the_shipped_config_or_says_why_not():
@@ -165,7 +167,7 @@ def test_rviz_starts_with_the_shipped_config_or_says_why_not():
     assert {'rviz_default_plugins/RobotModel', 'rviz_default_plugins/TF',
             'rviz_default_plugins/MarkerArray'} <= displays
     assert config['Visualization Manager']['Global Options']['Fixed Frame'] == 'base_link'
-    actions = setup(rviz='true')
+    actions = build(rviz='true')
     try:
         get_package_share_directory('rviz2')
     except PackageNotFoundError:
@@ -176,7 +178,7 @@ def test_rviz_starts_with_the_shipped_config_or_says_why_not():
 
 
 def test_a_namespace_prefixes_every_frame_on_the_shared_tf():
-    found = nodes(setup(namespace='m1'))
+    found = nodes(build(namespace='m1'))
     sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
     assert sim['frame_id'] == 'm1/base_link'
     rsp_node = found[('robot_state_publisher', 'robot_state_publisher')]
@@ -189,7 +191,7 @@ def test_a_namespace_prefixes_every_frame_on_the_shared_tf():
     cm = parameters(found[('controller_manager', 'ros2_control_node')])
     assert _text(cm['diagnostic_updater.use_fqn']) is True
     # joint_state_broadcaster's frame_id, from a second file after the controllers file.
-    for spawner in [a for a in setup(namespace='m1') if isinstance(a, Node)
+    for spawner in [a for a in build(namespace='m1') if isinstance(a, Node)
                     and a.node_executable == 'spawner']:
         args = [_plain(x) for x in spawner.cmd[1:]]
         files = [args[k + 1] for k, a in enumerate(args) if a == '--param-file']
@@ -197,7 +199,7 @@ def test_a_namespace_prefixes_every_frame_on_the_shared_tf():
         assert yaml.safe_load(pathlib.Path(files[1]).read_text()) == {
             '/**/joint_state_broadcaster': {'ros__parameters': {'frame_id': 'm1/base_link'}}}
     # Without a prefix the broadcaster's default (base_link) is the frame already.
-    spawners = [a for a in setup() if isinstance(a, Node) and a.node_executable == 'spawner']
+    spawners = [a for a in build() if isinstance(a, Node) and a.node_executable == 'spawner']
     assert all([_plain(x) for x in a.cmd[1:]].count('--param-file') == 1 for a in spawners)
 
 
@@ -207,14 +209,14 @@ def _remaps(node):
 
 
 def test_namespaced_tf_remaps_tf_into_the_namespace_and_keeps_the_frames():
-    found = nodes(setup(namespace='m2', namespaced_tf='true'))
+    found = nodes(build(namespace='m2', namespaced_tf='true'))
     sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
     assert sim['frame_id'] == 'base_link'
     rsp_node = found[('robot_state_publisher', 'robot_state_publisher')]
     assert _text(parameters(rsp_node)['frame_prefix']) in ('', None)
     assert ('/tf', 'tf') in _remaps(rsp_node) and ('/tf_static', 'tf_static') in _remaps(rsp_node)
     # An explicit prefix still applies, with the frame the params file does not set.
-    found = nodes(setup(namespace='m2', frame_prefix='lab/m2_'))
+    found = nodes(build(namespace='m2', frame_prefix='lab/m2_'))
     sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
     assert sim['frame_id'] == 'lab/m2_base_link'
 
@@ -222,7 +224,7 @@ def test_namespaced_tf_remaps_tf_into_the_namespace_and_keeps_the_frames():
 def test_a_params_file_sets_the_frame_which_the_urdf_root_follows(tmp_path):
     path = tmp_path / 'frame.yaml'
     path.write_text('/**:\n  ros__parameters:\n    frame_id: plate\n')
-    found = nodes(setup(params_file=str(path), namespace='m1'))
+    found = nodes(build(params_file=str(path), namespace='m1'))
     sim = {k: _text(v) for k, v in parameters(found[('corexy_sim', 'sim_node')]).items()}
     assert sim['frame_id'] == 'm1/plate'
     urdf = _text(parameters(found[('robot_state_publisher', 'robot_state_publisher')])[
@@ -234,16 +236,16 @@ def test_a_params_file_sets_the_frame_which_the_urdf_root_follows(tmp_path):
     shipped = ROOT / 'config' / 'corexy_sim.yaml'
     assert yaml.safe_load(shipped.read_text())['/**']['ros__parameters']['frame_id'] == \
         'corexy_base'
-    sim = parameters(nodes(setup(params_file=str(shipped)))[('corexy_sim', 'sim_node')])
+    sim = parameters(nodes(build(params_file=str(shipped)))[('corexy_sim', 'sim_node')])
     assert _text(sim['frame_id']) == 'base_link'
 
 
 def test_a_bad_frame_prefix_is_refused_by_name():
     from corexy_sim.errors import ParameterError
     with pytest.raises(ParameterError, match='frame_prefix'):
-        setup(namespace='m1', frame_prefix='/m1/')
+        build(namespace='m1', frame_prefix='/m1/')
     with pytest.raises(ParameterError, match='frame_prefix'):
-        setup(frame_prefix='m 1/')
+        build(frame_prefix='m 1/')
 
 
 def test_the_rviz_config_gets_the_machines_frame():
@@ -268,11 +270,11 @@ def _process_handlers(actions):
 
 
 def test_respawn_restarts_sim_node_and_logs_it():
-    actions = setup()
+    actions = build()
     sim = nodes(actions)[('corexy_sim', 'sim_node')]
     assert sim._ExecuteLocal__respawn is False
     assert _process_handlers(actions) == []
-    actions = setup(respawn='true', respawn_delay='1.5')
+    actions = build(respawn='true', respawn_delay='1.5')
     sim = nodes(actions)[('corexy_sim', 'sim_node')]
     assert sim._ExecuteLocal__respawn is True and sim._ExecuteLocal__respawn_delay == 1.5
     assert len(_process_handlers(actions)) == 2

@@ -46,7 +46,9 @@ def _launch_module():
     return module
 
 
-def setup(**arguments):
+# Not named setup: pytest would call a module-level setup() once before the tests, outside
+# their fixtures (the control launch's folder then went to /tmp).
+def build(**arguments):
     """Return sim.launch.py's actions for launch arguments (the declared defaults for the rest)."""
     module = _launch_module()
     context = launch.LaunchContext()
@@ -87,39 +89,39 @@ def overrides(actions):
 def test_a_file_keyed_for_another_node_is_warned_about(tmp_path):
     path = tmp_path / 'old.yaml'
     path.write_text('corexy_sim:\n  ros__parameters:\n    belt_tension_1: 2.0\n')
-    [text] = warnings(setup(params_file=path, namespace='xy'))
+    [text] = warnings(build(params_file=path, namespace='xy'))
     assert '/xy/corexy_sim' in text and 'corexy_sim' in text and '/**' in text
-    assert warnings(setup(params_file=path)) == []  # in the root namespace the old key works
+    assert warnings(build(params_file=path)) == []  # in the root namespace the old key works
 
 
 def test_the_shipped_file_reaches_any_node():
-    assert warnings(setup(params_file=SHIPPED, namespace='xy', name='machine_1')) == []
+    assert warnings(build(params_file=SHIPPED, namespace='xy', name='machine_1')) == []
 
 
 def test_the_frame_gets_the_namespace_as_prefix_unless_tf_is_namespaced(tmp_path):
     # No namespace: the params file's frame_id, untouched.
-    assert overrides(setup()) == {}
+    assert overrides(build()) == {}
     # A namespace: the node's default frame, prefixed (robot_state_publisher's convention).
-    assert overrides(setup(namespace='m1')) == {'frame_id': 'm1/corexy_base'}
-    assert overrides(setup(namespace='/a/m2')) == {'frame_id': 'a/m2/corexy_base'}
+    assert overrides(build(namespace='m1')) == {'frame_id': 'm1/corexy_base'}
+    assert overrides(build(namespace='/a/m2')) == {'frame_id': 'a/m2/corexy_base'}
     # The file's own frame_id gets the prefix too.
     path = tmp_path / 'frame.yaml'
     path.write_text('/**:\n  ros__parameters:\n    frame_id: plate\n')
-    assert overrides(setup(params_file=path, namespace='m1')) == {'frame_id': 'm1/plate'}
-    assert overrides(setup(params_file=path, frame_prefix='lab_')) == {'frame_id': 'lab_plate'}
+    assert overrides(build(params_file=path, namespace='m1')) == {'frame_id': 'm1/plate'}
+    assert overrides(build(params_file=path, frame_prefix='lab_')) == {'frame_id': 'lab_plate'}
     # Namespaced TF (Nav2 layout) and an empty prefix keep the frame names.
-    assert overrides(setup(namespace='m1', namespaced_tf='true')) == {}
-    assert overrides(setup(namespace='m1', frame_prefix='')) == {}
-    assert overrides(setup(namespace='m1', frame_prefix='none')) == {}
+    assert overrides(build(namespace='m1', namespaced_tf='true')) == {}
+    assert overrides(build(namespace='m1', frame_prefix='')) == {}
+    assert overrides(build(namespace='m1', frame_prefix='none')) == {}
 
 
 def test_a_bad_prefix_or_frame_is_refused_with_its_name(tmp_path):
     with pytest.raises(ParameterError, match='frame_prefix.*must not start with /'):
-        setup(frame_prefix='/m1/')
+        build(frame_prefix='/m1/')
     path = tmp_path / 'frame.yaml'
     path.write_text('/**:\n  ros__parameters:\n    frame_id: "bad frame"\n')
     with pytest.raises(ParameterError, match='frame_id'):
-        setup(params_file=path, namespace='m1')
+        build(params_file=path, namespace='m1')
 
 
 def _respawn(action):
@@ -132,8 +134,8 @@ def _respawn(action):
 
 
 def test_respawn_is_off_by_default_and_logged_when_on():
-    assert _respawn(node(setup()))[0] is False
-    actions = setup(respawn='true', respawn_delay='0.5')
+    assert _respawn(node(build()))[0] is False
+    actions = build(respawn='true', respawn_delay='0.5')
     assert _respawn(node(actions)) == (True, 0.5)
     handlers = [a for a in actions if isinstance(a, launch.actions.RegisterEventHandler)]
     assert len(handlers) == 2
