@@ -43,7 +43,10 @@ def loop(seconds: float, timer_period: float, solver: str = 'zoh',
     """
     device = CoreXYDevice(solver=solver)
     clock = time.monotonic
-    stepper = realtime.RealTimeStepper(device, time_step, clock=clock, command_timeout=0.5)
+    # As the node builds it: the schedule and the command guard on one steady clock.
+    schedule = realtime.StepSchedule(time_step, clock)
+    guard = realtime.CommandGuard(clock, lambda: device.t, command_timeout=0.5)
+    stepper = realtime.RealTimeStepper(device, schedule, guard)
     costs = []
     next_command = 0.0
     cpu0, wall0 = time.process_time(), clock()
@@ -62,7 +65,7 @@ def loop(seconds: float, timer_period: float, solver: str = 'zoh',
         t0 = time.perf_counter()
         if device.t >= next_command:
             w = 2.0 * math.pi * device.t
-            stepper.command([2.0 * math.cos(w), 2.0 * math.sin(w)])
+            guard.command([2.0 * math.cos(w), 2.0 * math.sin(w)])
             next_command += 0.01
         stepper.tick()
         costs.append(time.perf_counter() - t0)
@@ -70,14 +73,14 @@ def loop(seconds: float, timer_period: float, solver: str = 'zoh',
     stepper.tick()
     wall = clock() - wall0
     cpu = time.process_time() - cpu0
-    due = stepper.steps + stepper.dropped_steps
+    due = schedule.steps + schedule.dropped_steps
     c = np.array(costs) * 1e6
     return {
         'timer_period_s': timer_period, 'wall_s': wall, 'ticks': len(costs),
-        'steps': stepper.steps, 'dropped_steps': stepper.dropped_steps,
-        'steps_per_wall_s': stepper.steps / wall,
-        'sim_minus_wall_s': device.t - wall, 'due_minus_done': due - stepper.steps,
-        'max_steps_per_tick': stepper.max_steps_per_tick,
+        'steps': schedule.steps, 'dropped_steps': schedule.dropped_steps,
+        'steps_per_wall_s': schedule.steps / wall,
+        'sim_minus_wall_s': device.t - wall, 'due_minus_done': due - schedule.steps,
+        'max_steps_per_tick': stepper.statistics.max_steps_per_tick,
         'cpu_share': cpu / wall,
         'tick_cost_us': {f'p{q}': float(np.percentile(c, q)) for q in (50, 90, 99, 99.9)}
         | {'max': float(c.max())},

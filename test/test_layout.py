@@ -125,10 +125,12 @@ def test_only_the_compiled_module_imports_numba_and_nothing_imports_it():
 
 
 def test_only_the_nodes_import_rclpy():
-    # The two executables (sim_node, p_controller); their logic lives in rclpy-free modules.
+    # The two executables (sim_node, p_controller) and the spin_node they share (ros.spin);
+    # their logic lives in rclpy-free modules.
     users = sorted(name for name, path in MODULES.items()
                    if any(m.split('.')[0] == 'rclpy' for m in _imports(path)))
-    assert users == ['corexy_sim.ros.node', 'corexy_sim.ros.p_controller'], users
+    assert users == ['corexy_sim.ros.node', 'corexy_sim.ros.p_controller',
+                     'corexy_sim.ros.spin'], users
 
 
 _BLOCKED = """
@@ -194,10 +196,11 @@ print('ok')
 
 
 def test_the_nodes_dependencies_never_import_numba():
-    # Every module of the ROS room but the two rclpy executables, and the device
+    # Every module of the ROS room but the three that import rclpy, and the device
     # stepping as the node does it: no numba (nor the other offline libraries).
     mods = sorted(name for name in MODULES if name.startswith('corexy_sim.ros.')
-                  and name not in ('corexy_sim.ros.node', 'corexy_sim.ros.p_controller'))
+                  and name not in ('corexy_sim.ros.node', 'corexy_sim.ros.p_controller',
+                                   'corexy_sim.ros.spin'))
     code = _NODE_IMPORTS.replace('import corexy_sim.ros\n',
                                  ''.join(f'import {m}\n' for m in mods))
     out = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True,

@@ -16,12 +16,17 @@
 """
 The ROS 2 device node ``corexy_sim``: the virtual CoreXY machine at 1 kHz.
 
-The node is thin: :class:`corexy_sim.ros.realtime.RealTimeStepper` decides how many
-fixed steps each timer tick advances and guards the command,
+The node is thin: :mod:`corexy_sim.ros.realtime` decides how many fixed steps
+each tick advances (:class:`~corexy_sim.ros.realtime.StepSchedule`) and guards
+the command (:class:`~corexy_sim.ros.realtime.CommandGuard`),
 :mod:`corexy_sim.ros.codecs` serializes the per-step messages (published as
 bytes), :mod:`corexy_sim.ros.command_cdr` decodes the commands (taken as bytes
 by the stepping thread), and this module wires them to rclpy (parameters, the
-stepping thread, topics, services).  The simulation_interfaces services
+stepping thread, topics, services).  Every path that steps (the stepping
+loop, ``step_on_command``, ``~/step``, StepSimulation, SimulateSteps) calls
+:meth:`CoreXYSimNode._step_now` with the lock held: it advances the due
+steps, publishes each and then the hardware-interface state.  The
+simulation_interfaces services
 (:mod:`corexy_sim.ros.sim_control`) are offered when that package is installed;
 without it the node starts all the same and logs what is off.
 """
@@ -30,10 +35,9 @@ import array
 from dataclasses import fields
 import functools
 import math
-import operator
 import threading
 import time
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
@@ -47,20 +51,18 @@ from corexy_sim.ros.messages import Backend, stamp_ns
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, README_NODE,
                                         validate)
-from corexy_sim.ros.realtime import CommandLatency, RealTimeStepper
+from corexy_sim.ros.realtime import CommandGuard, Mode, RealTimeStepper, StepSchedule
 from corexy_sim.ros.sim_control import (ACTION_NAME, FEATURES, MAX_SERVICE_STEPS, Outcome,
                                         RESULT_OK, SERVICE_NAMES, SimulationControl,
                                         STATE_NAMES)
+from corexy_sim.ros.spin import spin_node, YieldToExecutor
 from corexy_sim.ros.topics import (CLOCK, COMMAND, DIAGNOSTICS, HARDWARE_STATES,
                                    JOINT_COMMAND, MARKERS, PER_STEP, Qos, Topic)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -157,19 +159,18 @@ class CoreXYSimNode(Node):
         solver = get('solver')
         self.device = CoreXYDevice(params, solver, get('initial_x'), get('initial_y'))
         self.timer_period = get('timer_period')
-        # Stamp of a JointState command -> the first tick stepping with it (/diagnostics).
-        self.latency = CommandLatency()
-        self.stepper = RealTimeStepper(
-            self.device, params.time_step, clock=time.monotonic,
-            real_time_factor=get('real_time_factor'),
-            max_catch_up_steps=get('max_catch_up_steps'),
-            command_timeout=get('command_timeout'), lockstep=get('lockstep'),
-            lockstep_steps=get('lockstep_steps'), step_on_command=get('step_on_command'),
+        self.schedule = StepSchedule(
+            params.time_step, time.monotonic, real_time_factor=get('real_time_factor'),
+            max_catch_up_steps=get('max_catch_up_steps'), lockstep=get('lockstep'),
             as_fast_as_possible=get('as_fast_as_possible'),
+            lockstep_steps=get('lockstep_steps'), step_on_command=get('step_on_command'),
             # The fast mode advances one timer period's worth of steps per loop
             # pass, then lets the executor in (commands, services).
             fast_chunk=max(1, int(round(self.timer_period / params.time_step))))
-        self.control = SimulationControl(self.stepper, self._reset_device)
+        device = self.device
+        self.guard = CommandGuard(time.monotonic, lambda: device.t, get('command_timeout'))
+        self.stepper = RealTimeStepper(device, self.schedule, self.guard)
+        self.control = SimulationControl(self.schedule, self._reset_device)
         sensor = MeasurementParams(**{f.name: get(f.name) for f in fields(MeasurementParams)})
         # What the topics carry: the device itself, or the device seen through the
         # sensor model (quantized encoders, seeded noise); the physics never changes.
@@ -184,7 +185,7 @@ class CoreXYSimNode(Node):
         # Commands come serialized (raw=True: the CDR bytes) and are decoded
         # without building a message (corexy_sim.ros.command_cdr), so a bad one
         # costs microseconds; see CommandIntake for who takes them when.
-        intake = CommandIntake(lambda: self.stepper.on_request)
+        intake = CommandIntake(lambda: self.schedule.mode.on_request)
         self.joint_commands_topic = self._topic_name(JOINT_COMMAND)
         self._reject_log_at = 0.0
         self._rejected_unlogged = 0
@@ -218,7 +219,7 @@ class CoreXYSimNode(Node):
             f'stepping T = {params.time_step} s every {self.timer_period} s, '
             f"solver {solver}, real_time_factor {get('real_time_factor')}, "
             f"lockstep {get('lockstep')}, as_fast_as_possible {get('as_fast_as_possible')}")
-        self.stepper.resync()
+        self.schedule.resync()
         self._thread.start()
 
     # -- setup ------------------------------------------------------------------------
@@ -293,11 +294,10 @@ class CoreXYSimNode(Node):
         next_diagnostics = wake + self._diagnostics_period
         next_markers = wake + self._marker_period if self._marker_period > 0.0 else math.inf
         stop = self._stop
-        stepper = self.stepper
+        schedule = self.schedule
         while not stop.is_set():
             now = time.monotonic()
-            fast = stepper.as_fast_as_possible and not stepper.on_request
-            if fast:
+            if schedule.mode is Mode.AS_FAST_AS_POSSIBLE:
                 # Between chunks, give the GIL (and so the lock) to the executor.
                 time.sleep(0)
             elif now < wake:
@@ -309,7 +309,7 @@ class CoreXYSimNode(Node):
             try:
                 with self._lock:
                     self._take_commands()
-                    self._on_tick()
+                    self._step_now()
                     if now >= next_diagnostics:
                         next_diagnostics = now + self._diagnostics_period
                         self._publish_diagnostics()
@@ -321,10 +321,6 @@ class CoreXYSimNode(Node):
                     return
                 self.get_logger().error(f'stepping loop: {error!r}',
                                         throttle_duration_sec=1.0)
-
-    def _on_tick(self) -> None:
-        if self._tick() and self.latency.pending:
-            self.latency.applied(time.time_ns())
 
     def destroy_node(self) -> None:
         """Stop the stepping thread, then destroy the node."""
@@ -347,11 +343,21 @@ class CoreXYSimNode(Node):
 
     _publish_clock = False
 
-    def _tick(self) -> int:
-        """Advance the due steps, publishing each; then the hardware state if due."""
+    def _step_now(self) -> int:
+        """
+        Advance the due steps, publishing each, then the hardware state if due; return how many.
+
+        The one path that steps the device: the stepping loop, ``step_on_command``,
+        ``~/step``, StepSimulation and SimulateSteps all call it, with the lock held.
+        """
         done = self.stepper.tick(self._publish_step)
+        if not done:
+            return 0
+        latency = self.guard.latency
+        if latency.pending:
+            latency.applied(time.time_ns())
         ns = self._last_ns
-        if done and self._hardware_period_ns and (
+        if self._hardware_period_ns and (
                 ns >= self._hardware_next_ns
                 or ns < self._hardware_next_ns - self._hardware_period_ns):
             # The newest state of the first tick reaching each multiple of the period
@@ -376,7 +382,7 @@ class CoreXYSimNode(Node):
         # Called by the stepping thread, lock held, before each tick: every waiting
         # command is taken (in arrival order, the newest wins) before the watchdog
         # judges, so the watchdog measures the controller, not the executor.
-        if self.stepper.on_request:
+        if self.schedule.mode.on_request:
             return  # the executor takes them (CommandIntake)
         for sub, take in self._intake:
             handle = sub.handle
@@ -388,15 +394,14 @@ class CoreXYSimNode(Node):
                     take(got[0])
 
     def _take_joint_command(self, data: bytes) -> None:
-        reason = self.stepper.joint_command_cdr(data)
+        reason = self.guard.joint_command_cdr(data)
         if reason is None:
-            self.latency.stamped(self.stepper.last_stamp_ns)
             self._step_pending()
         else:
             self._rejected(self.joint_commands_topic, reason)
 
     def _take_command(self, data: bytes) -> None:
-        reason = self.stepper.command_cdr(data)
+        reason = self.guard.command_cdr(data)
         if reason is None:
             self._step_pending()
         else:
@@ -411,7 +416,7 @@ class CoreXYSimNode(Node):
             self._reject_log_at = now + 1.0
             self.get_logger().warning(
                 f'rejected command on {topic} ({self._rejected_unlogged} since the last '
-                f'report, {self.stepper.rejected_commands} so far): {reason}')
+                f'report, {self.guard.rejected_commands} so far): {reason}')
             self._rejected_unlogged = 0
 
     def _on_joint_command(self, data: bytes) -> None:
@@ -427,10 +432,16 @@ class CoreXYSimNode(Node):
         # With step_on_command an accepted command asked for one control period:
         # step it now, so its states are out before the next command is read.
         # (Requests the loop thread would otherwise take on its next tick.)
-        stepper = self.stepper
-        if stepper.step_on_command and stepper.lockstep:
-            while stepper.pending_steps > 0 and stepper.on_request:
-                self._on_tick()
+        if self.schedule.step_on_command and self.schedule.lockstep:
+            self._run_pending()
+
+    def _run_pending(self) -> int:
+        """Run every requested step now, a tick's cap at a time (lock held); return how many."""
+        schedule = self.schedule
+        done = 0
+        while schedule.pending_steps > 0 and schedule.mode.on_request:
+            done += self._step_now()
+        return done
 
     # -- slow outputs ---------------------------------------------------------------
 
@@ -438,9 +449,9 @@ class CoreXYSimNode(Node):
         """Return the loop statistics published on /diagnostics."""
         stats = self.stepper.stats()
         stats['timer_period'] = self.timer_period
-        stats['time_step'] = self.stepper.time_step
+        stats['time_step'] = self.schedule.time_step
         stats['solver'] = self.device.solver
-        stats.update(self.latency.stats())
+        stats.update(self.guard.latency.stats())
         return stats
 
     def _publish_diagnostics(self) -> None:
@@ -448,7 +459,7 @@ class CoreXYSimNode(Node):
             fill_diagnostics(self.backend, self.device, self.stats(),
                              name=self.get_fully_qualified_name(),
                              hardware_id=self.get_fully_qualified_name()))
-        self.latency.reset_window()
+        self.guard.latency.reset_window()
 
     def _publish_markers(self) -> None:
         p = self.device.params
@@ -514,21 +525,22 @@ class CoreXYSimNode(Node):
             return self._step(response)
 
     def _step(self, response: Trigger.Response) -> Trigger.Response:
-        if not self.stepper.lockstep:
+        schedule = self.schedule
+        if not schedule.lockstep:
             response.success = False
             response.message = 'not in lockstep mode (set the lockstep parameter to true)'
             return response
-        if self.stepper.paused:
+        if schedule.mode is Mode.PAUSED:
             response.success = False
             response.message = 'paused (call ~/set_paused false)'
             return response
-        self.stepper.request_steps(self.stepper.lockstep_steps)
+        schedule.request_steps(schedule.lockstep_steps)
         # Step now, so the response follows the published state; a request beyond
         # max_catch_up_steps finishes on the next timer ticks.
-        done = self._tick()
+        done = self._step_now()
         response.success = True
         response.message = (f'advanced {done} steps to t = {self.device.t!r} s; '
-                            f'{self.stepper.pending_steps} pending')
+                            f'{schedule.pending_steps} pending')
         return response
 
     # -- simulation_interfaces ----------------------------------------------------------
@@ -602,15 +614,14 @@ class CoreXYSimNode(Node):
 
     def _advance(self, steps: int, chunk: Optional[int] = None) -> int:
         """Step ``steps`` steps now (paused or lockstep), publishing each; return how many."""
+        schedule = self.schedule
         done = 0
         while done < steps:
             with self._lock:
-                if not self.stepper.on_request:
+                if not schedule.mode.on_request:
                     break  # resumed or lockstep left meanwhile: the clock has it
-                n = min(steps - done, chunk or self.stepper.max_catch_up_steps)
-                self.stepper.request_steps(n)
-                while self.stepper.pending_steps > 0:
-                    done += self._tick()
+                schedule.request_steps(min(steps - done, chunk or schedule.max_catch_up_steps))
+                done += self._run_pending()
         return done
 
     async def _execute_simulate_steps(self, goal: Any) -> Any:
@@ -627,7 +638,7 @@ class CoreXYSimNode(Node):
             return result
         feedback = action.Feedback()
         done = 0
-        chunk = max(1, min(self.stepper.max_catch_up_steps, 100))
+        chunk = max(1, min(self.schedule.max_catch_up_steps, 100))
         while done < steps:
             if goal.is_cancel_requested:
                 self._result(result.result, Outcome(RESULT_OK, f'canceled after {done} steps'))
@@ -643,7 +654,7 @@ class CoreXYSimNode(Node):
             done += advanced
             feedback.completed_steps, feedback.remaining_steps = done, steps - done
             goal.publish_feedback(feedback)
-            await _YieldToExecutor(self.executor)
+            await YieldToExecutor(self.executor)
         self._result(result.result, Outcome(RESULT_OK))
         goal.succeed()
         return result
@@ -696,10 +707,9 @@ class CoreXYSimNode(Node):
             self.get_logger().info(f'physical parameters changed: {core}')
         for p in parameters:
             spec = NODE_PARAMETERS.get(p.name)
-            if spec is not None and spec.apply:
-                # The spec names the setter ('stepper.set_lockstep', ...); the others
-                # are read when needed (on ~/reset, per ~/step call, or at start).
-                operator.attrgetter(spec.apply)(self)(validate(p.name, p.value))
+            if spec is not None and spec.apply is not None:
+                # The others are read when needed (on ~/reset, per ~/step call, or at start).
+                spec.apply(self, validate(p.name, p.value))
 
     def set_publish_clock(self, enabled: bool) -> None:
         """Start or stop publishing /clock (the ``publish_clock`` parameter)."""
@@ -709,71 +719,6 @@ class CoreXYSimNode(Node):
             self._publish_clock = False
 
 
-class _YieldToExecutor:
-    """
-    Await this in a coroutine callback to let the executor run other work first.
-
-    rclpy resumes an unfinished task each time its executor wakes; creating a
-    no-op task wakes it, so the coroutine goes on right after whatever was
-    ready (a cancel request, a command) has been served.
-    """
-
-    def __init__(self, executor: Any):
-        self._executor = executor
-
-    def __await__(self):
-        if self._executor is not None:
-            self._executor.create_task(_noop)
-        yield
-
-
-def _noop() -> None:
-    pass
-
-
-def _shuts_down_within(seconds: float) -> bool:
-    deadline = time.monotonic() + seconds
-    while rclpy.ok():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.01)
-    return True
-
-
-def spin_node(make_node: Callable[[], Node], args: Optional[List[str]] = None,
-              start_errors: Tuple[type, ...] = ()) -> None:
-    """
-    Run a node in the Jazzy ``main`` form: init, spin until Ctrl-C or shutdown, clean up.
-
-    :param make_node: builds the node (after ``rclpy.init``)
-    :param args: the command line (ROS arguments included), or None for ``sys.argv``
-    :param start_errors: exceptions that mean a bad start-up value: logged with the
-        node's message, then the process exits with status 1
-    """
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = make_node()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except start_errors as error:
-        get_logger(NODE_NAME if node is None else node.get_name()).fatal(
-            f'cannot start: {error}')
-        raise SystemExit(1)
-    except RuntimeError:
-        # On Ctrl-C rclpy shuts the context down while the executor may still be
-        # taking a message (a busy command topic): taking it then fails, sometimes
-        # just before the shutdown is visible.  That is the shutdown, not an error;
-        # a failure while the context stays up is one.
-        if not _shuts_down_within(1.0):
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
 def main(args: Optional[List[str]] = None) -> None:
     """
     Run the node until Ctrl-C or an external shutdown.
@@ -781,7 +726,7 @@ def main(args: Optional[List[str]] = None) -> None:
     A bad parameter at start-up (from a params file or ``-p``) is logged with
     its name, value and rule, and the process exits with status 1.
     """
-    spin_node(CoreXYSimNode, args, (ParameterError, ParameterException, InputError))
+    spin_node(CoreXYSimNode, args, (ParameterError, ParameterException, InputError), NODE_NAME)
 
 
 if __name__ == '__main__':

@@ -21,7 +21,7 @@ The physical parameters are :data:`corexy_sim.model.params.PARAMETER_NAMES`
 module adds the node's own in :data:`NODE_PARAMETERS`.  Each
 :class:`NodeParameter` says everything the node needs: default (and so the
 type), description and units, read-only or when a change takes effect, the
-range, an extra rule, and which setter applies a change at run time.  The node
+range, an extra rule, and the callable that applies a change at run time.  The node
 declares, validates (:func:`validate`) and applies parameters from this table
 alone; the shipped config/corexy_sim.yaml and the README's table
 (:func:`markdown_table`) are checked against it.
@@ -36,7 +36,7 @@ from typing import Any, Callable, Dict, NamedTuple, Optional, Tuple
 
 from corexy_sim.errors import CoreXYError, ParameterError, SettingError
 from corexy_sim.model.params import PARAMETER_NAMES, PARAMETER_UNITS
-from corexy_sim.ros.realtime import RealTimeStepper
+from corexy_sim.ros.realtime import CommandGuard, StepSchedule
 from corexy_sim.solvers import DEFAULT_SOLVER, SOLVERS
 
 #: Where a user reads about the parameters (``ros2 param describe`` points here).
@@ -58,9 +58,10 @@ class NodeParameter(NamedTuple):
     :param units: e.g. ``s``; '' for none
     :param check: an extra rule: called with the value, raises a
         :class:`~corexy_sim.errors.CoreXYError` whose ``rule`` says what is wrong
-    :param apply: dotted path of the node's setter called with an accepted
-        value while running (e.g. ``stepper.set_real_time_factor``); '' if
-        the node reads the value when it needs it
+    :param apply: ``apply(node, value)`` applies an accepted value while
+        running (called with the node's lock held, e.g. :func:`on_schedule` of
+        ``StepSchedule.set_real_time_factor``); None if the node reads the value
+        when it needs it (on ``~/reset``, per ``~/step`` call, or at start)
     """
 
     default: Any
@@ -70,7 +71,7 @@ class NodeParameter(NamedTuple):
     effect: str = 'now'
     units: str = ''
     check: Optional[Callable[[Any], None]] = None
-    apply: str = ''
+    apply: Optional[Callable[[Any, Any], None]] = None
 
     def describe(self) -> str:
         """Return the ``ros2 param describe`` text: description, units and where to read on."""
@@ -95,6 +96,33 @@ CORE_RANGES: Dict[str, Tuple[Tuple[float, float], ...]] = {
 CORE_RANGES.update(belt_tension_1=((0.0, 1.0e4),), belt_tension_2=((0.0, 1.0e4),))
 
 
+Apply = Callable[[Any, Any], None]
+
+
+def on_schedule(setter: Callable[[StepSchedule, Any], None]) -> Apply:
+    """Return an ``apply(node, value)`` calling a StepSchedule setter on ``node.schedule``."""
+    def apply(node: Any, value: Any) -> None:
+        setter(node.schedule, value)
+    apply.__doc__ = f'Apply with StepSchedule.{setter.__name__} on node.schedule.'
+    return apply
+
+
+def on_guard(setter: Callable[[CommandGuard, Any], None]) -> Apply:
+    """Return an ``apply(node, value)`` calling a CommandGuard setter on ``node.guard``."""
+    def apply(node: Any, value: Any) -> None:
+        setter(node.guard, value)
+    apply.__doc__ = f'Apply with CommandGuard.{setter.__name__} on node.guard.'
+    return apply
+
+
+def _set_publish_clock(node: Any, value: bool) -> None:
+    node.set_publish_clock(value)
+
+
+def _set_hardware_states_rate(node: Any, value: float) -> None:
+    node.set_hardware_states_rate(value)
+
+
 def _check_solver(value: str) -> None:
     if value not in SOLVERS:
         raise SettingError('solver', value, f'must be one of {tuple(SOLVERS)}')
@@ -115,26 +143,27 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
         read_only=True, limits=(0.0001, 0.1), effect='start', units='s'),
     'real_time_factor': NodeParameter(
         1.0, 'sim seconds per wall second', limits=(0.001, 1000.0), units='1',
-        check=RealTimeStepper.check_real_time_factor, apply='stepper.set_real_time_factor'),
+        check=StepSchedule.check_real_time_factor,
+        apply=on_schedule(StepSchedule.set_real_time_factor)),
     'max_catch_up_steps': NodeParameter(
         1000, 'most steps one tick advances; the excess is dropped and counted',
-        limits=(1, 100000), units='steps', check=RealTimeStepper.check_max_catch_up_steps,
-        apply='stepper.set_max_catch_up_steps'),
+        limits=(1, 100000), units='steps', check=StepSchedule.check_max_catch_up_steps,
+        apply=on_schedule(StepSchedule.set_max_catch_up_steps)),
     'lockstep': NodeParameter(
         False, 'advance only on ~/step requests (deterministic controller tests)',
-        apply='stepper.set_lockstep'),
+        apply=on_schedule(StepSchedule.set_lockstep)),
     'lockstep_steps': NodeParameter(
         1, 'steps of one control period: what a ~/step call (and, with step_on_command, '
         'each command) advances', limits=(1, 100000), units='steps',
-        apply='stepper.set_lockstep_steps'),
+        apply=on_schedule(StepSchedule.set_lockstep_steps)),
     'step_on_command': NodeParameter(
         False, 'in lockstep, every accepted command advances lockstep_steps steps before the '
         'next command is read: a controller that answers each state gets bit-identical runs',
-        apply='stepper.set_step_on_command'),
+        apply=on_schedule(StepSchedule.set_step_on_command)),
     'as_fast_as_possible': NodeParameter(
         False, 'step as fast as the loop can, ignoring the clock and real_time_factor: '
         'nothing is dropped, sim time (and /clock with publish_clock) runs ahead of wall time',
-        apply='stepper.set_as_fast_as_possible'),
+        apply=on_schedule(StepSchedule.set_as_fast_as_possible)),
     'reset_time': NodeParameter(
         False, '~/reset also sets sim time back to 0 (/clock jumps back); false: the state is '
         'reset and sim time runs on'),
@@ -142,9 +171,10 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
         0.5, 'command watchdog: no good command for this long gives 0 V; 0 disables; '
         'counts sim time where the clock does not drive the steps (lockstep, paused '
         'stepping, as_fast_as_possible)', limits=(0.0, 3600.0), units='s',
-        check=RealTimeStepper.check_command_timeout, apply='stepper.set_command_timeout'),
+        check=CommandGuard.check_command_timeout,
+        apply=on_guard(CommandGuard.set_command_timeout)),
     'publish_clock': NodeParameter(False, 'publish sim time on /clock every step',
-                                   apply='set_publish_clock'),
+                                   apply=_set_publish_clock),
     'frame_id': NodeParameter(
         'corexy_base', 'frame of pose, twist and markers', read_only=True, effect='start'),
     'joint_commands_topic': NodeParameter(
@@ -160,7 +190,7 @@ NODE_PARAMETERS: Dict[str, NodeParameter] = {
         'so that ros2_control_node is woken once per control cycle, not every step; the '
         'newest state of the first tick reaching each multiple of 1/rate of sim time is '
         'published; 0 disables', limits=(0.0, 100000.0), units='Hz', check=_check_finite,
-        apply='set_hardware_states_rate'),
+        apply=_set_hardware_states_rate),
     'hardware_states_topic': NodeParameter(
         'hardware_joint_states', 'topic of the hardware_states_rate JointState (the '
         'joint_states_topic of JointStateTopicSystem under the control launch)',

@@ -38,7 +38,7 @@ from typing import List, Optional
 from corexy_sim.ros.control_law import (axis_voltage, DEFAULT_BOUND_DIFF, DEFAULT_BOUND_SUM,
                                         motor_voltages, PeriodTrigger, STATE_TOPICS)
 from corexy_sim.ros.messages import DEAD_ZONE_FIELDS
-from corexy_sim.ros.node import spin_node
+from corexy_sim.ros.spin import spin_node
 from corexy_sim.ros.topics import COMMAND
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.node import Node
@@ -182,7 +182,7 @@ class PController(Node):
 
 def main(args: Optional[List[str]] = None) -> None:
     """Run the controller until Ctrl-C or an external shutdown."""
-    spin_node(PController, args)
+    spin_node(PController, args, name=NODE_NAME)
 
 
 if __name__ == '__main__':

@@ -17,28 +17,37 @@
 Fixed-step stepping against a steady clock, without rclpy.
 
 A 1 kHz timer jitters and skips late periods, so the node does not step once
-per callback.  Each tick asks :class:`RealTimeStepper` how many fixed steps of
+per callback.  Each tick asks :class:`StepSchedule` how many fixed steps of
 ``time_step`` are due by the steady clock since an anchor, and advances that
 many (at most ``max_catch_up_steps``; the rest are dropped and counted, so
 sim time falls behind by exactly the dropped steps and never races to catch
 up a long stall).  Because the due count is computed from the anchor, not
 summed from tick periods, sim time does not drift from wall time.
 
-Three other ways to advance: *lockstep* (only the steps asked for with
-:meth:`RealTimeStepper.request_steps`, optionally a control period per
-accepted command: ``step_on_command``), stepping while *paused* on request
+Three other ways to advance, each a :class:`Mode`: *lockstep* (only the steps
+asked for with :meth:`StepSchedule.request_steps`, optionally a control period
+per accepted command: ``step_on_command``), stepping while *paused* on request
 (simulation_interfaces' StepSimulation), and *as fast as possible* (a fixed
 chunk every tick, no clock, nothing dropped).  Wherever the clock does not
 drive the steps, the watchdog counts sim time.
 
-The stepper also owns the command path: validation of ``[v1, v2]`` commands
-(from ``motor_voltages`` or, by joint name, from a sensor_msgs/JointState
-command), the last good command, and the command watchdog.
+The pieces, each doing one thing:
+
+- :class:`StepSchedule`: how many steps are due (the clock, the mode, the
+  requests, the cap, the dropped-step count);
+- :class:`CommandGuard`: the command (validation of ``[v1, v2]`` from
+  ``motor_voltages`` or, by joint name, from a sensor_msgs/JointState, the last
+  good command, the accepted/rejected counters, the watchdog and the
+  :class:`CommandLatency`);
+- :class:`StepStats`: the per-window step rate and the tick counters;
+- :class:`RealTimeStepper`: advances a device by the schedule with the guard's
+  voltages, and merges the statistics for /diagnostics.
 """
 
+import enum
 import math
 import time
-from typing import Any, Callable, Dict, Optional, Sequence
+from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 from corexy_sim.errors import CoreXYError, SettingError
 from corexy_sim.ros.command_cdr import (CommandDecodeError, decode_float64_array,
@@ -58,80 +67,97 @@ REJECT_BY_DEVICE = 'command refused by the device; 0 V applied instead'
 _TIE_SLACK = 1e-6
 
 
-class RealTimeStepper:
-    """
-    Decide how many fixed steps are due, advance a device, and guard its command.
+def _check_step_count(value: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise SettingError('step count', value, 'must be an int >= 1')
 
-    :param device: any object with ``step(v1, v2)`` and ``t`` [s] (a CoreXYDevice)
+
+class Mode(enum.Enum):
+    """
+    What drives the steps: one of four, derived from the settings by :meth:`of`.
+
+    ``REAL_TIME``: the steady clock (times the real-time factor), the excess
+    beyond the cap dropped.  ``AS_FAST_AS_POSSIBLE``: a fixed chunk per tick.
+    ``LOCKSTEP`` and ``PAUSED``: only requested steps (:attr:`on_request`).
+    """
+
+    REAL_TIME = 'real_time'
+    AS_FAST_AS_POSSIBLE = 'as_fast_as_possible'
+    LOCKSTEP = 'lockstep'
+    PAUSED = 'paused'
+
+    @staticmethod
+    def of(paused: bool, lockstep: bool, as_fast_as_possible: bool) -> 'Mode':
+        """
+        Return the mode of a set of settings; the only place they are combined.
+
+        Pausing wins over lockstep (a paused lockstep run resumes in lockstep),
+        and lockstep over the fast mode (leaving lockstep returns to it).
+        """
+        if paused:
+            return Mode.PAUSED
+        if lockstep:
+            return Mode.LOCKSTEP
+        return Mode.AS_FAST_AS_POSSIBLE if as_fast_as_possible else Mode.REAL_TIME
+
+    @property
+    def on_request(self) -> bool:
+        """Return True when only requested steps run (lockstep or paused)."""
+        return self is Mode.LOCKSTEP or self is Mode.PAUSED
+
+    @property
+    def by_clock(self) -> bool:
+        """Return True when the steady clock drives the steps (the watchdog counts wall time)."""
+        return self is Mode.REAL_TIME
+
+
+class StepSchedule:
+    """
+    Decide how many fixed steps are due at each tick (no device, no command).
+
     :param time_step: the fixed step T [s]
     :param clock: steady clock returning seconds (default :func:`time.monotonic`)
     :param real_time_factor: sim seconds per wall second (> 0)
     :param max_catch_up_steps: most steps one tick may advance (>= 1)
-    :param command_timeout: watchdog timeout [s]; 0 disables the watchdog
     :param lockstep: advance only on :meth:`request_steps`, never by the clock
-    :param lockstep_steps: steps one control period has: what a ``~/step`` call
-        or, with ``step_on_command``, an accepted command asks for (>= 1)
-    :param step_on_command: in lockstep, every accepted command requests
-        ``lockstep_steps`` steps (deterministic closed loops)
     :param as_fast_as_possible: outside lockstep, advance ``fast_chunk`` steps
         every tick regardless of the clock (no drops, sim time runs ahead)
+    :param lockstep_steps: steps one control period has: what a ``~/step`` call
+        or, with ``step_on_command``, an accepted command asks for (>= 1)
     :param fast_chunk: steps per tick in the as-fast-as-possible mode (>= 1)
-    :param stats_window: width [s] of the window the step rate is measured over
+    :param step_on_command: in lockstep, every accepted command requests
+        ``lockstep_steps`` steps (deterministic closed loops)
     """
 
-    def __init__(self, device: Any, time_step: float,
-                 clock: Callable[[], float] = time.monotonic,
+    def __init__(self, time_step: float, clock: Callable[[], float] = time.monotonic,
                  real_time_factor: float = 1.0, max_catch_up_steps: int = 1000,
-                 command_timeout: float = 0.5, lockstep: bool = False,
-                 stats_window: float = 1.0, lockstep_steps: int = 1,
-                 step_on_command: bool = False, as_fast_as_possible: bool = False,
-                 fast_chunk: int = 1):
+                 lockstep: bool = False, as_fast_as_possible: bool = False,
+                 lockstep_steps: int = 1, fast_chunk: int = 1, step_on_command: bool = False):
         if not (math.isfinite(time_step) and time_step > 0.0):
             raise SettingError('time_step', time_step, 'must be > 0')
-        self.device = device
-        self.time_step = float(time_step)
-        self.clock = clock
         self.check_real_time_factor(real_time_factor)
         self.check_max_catch_up_steps(max_catch_up_steps)
-        self.check_command_timeout(command_timeout)
-        self.check_step_count(lockstep_steps)
-        self.check_step_count(fast_chunk)
+        _check_step_count(lockstep_steps)
+        _check_step_count(fast_chunk)
+        self.time_step = float(time_step)
+        self.clock = clock
         self.real_time_factor = float(real_time_factor)
         self.max_catch_up_steps = int(max_catch_up_steps)
-        self.command_timeout = float(command_timeout)
-        self.lockstep = bool(lockstep)
         self.lockstep_steps = int(lockstep_steps)
-        self.step_on_command = bool(step_on_command)
-        self.as_fast_as_possible = bool(as_fast_as_possible)
         self.fast_chunk = int(fast_chunk)
+        self.step_on_command = bool(step_on_command)
+        # The settings (node parameters and ~/set_paused); self.mode follows them.
         self.paused = False
-        self.stats_window = float(stats_window)
+        self.lockstep = bool(lockstep)
+        self.as_fast_as_possible = bool(as_fast_as_possible)
+        self._set_mode()
         # Counters since construction; a reset of the device does not clear them.
         self.steps = 0
         self.dropped_steps = 0
-        self.rejected_commands = 0
-        self.accepted_commands = 0
-        self.watchdog_trips = 0
-        self.ticks = 0
-        self.max_steps_per_tick = 0
-        self.last_reject_reason = ''
-        self.last_stamp_ns = 0
         self.pending_steps = 0
-        # The command: last good [v1, v2] [V] and when it came (steady s, sim s).
-        self.v1 = self.v2 = 0.0
-        self._command_wall: Optional[float] = None
-        self._command_sim = 0.0
-        self.watchdog_tripped = False
-        #: Age [s] of the last good command when the watchdog last tripped: at most
-        #: command_timeout plus one tick while the ticks keep time.
-        self.watchdog_trip_age = math.nan
-        now = clock()
-        self._anchor(now)
-        self._window_start, self._window_steps, self._window_dropped = now, 0, 0
-        self.step_rate = 0.0
-        self.dropped_recent = 0
+        self._anchor(clock())
 
-    # -- configuration ----------------------------------------------------------------
+    # -- rules -------------------------------------------------------------------------
 
     @staticmethod
     def check_real_time_factor(value: float) -> None:
@@ -148,14 +174,13 @@ class RealTimeStepper:
     @staticmethod
     def check_step_count(value: int) -> None:
         """Raise SettingError unless ``value`` is an int >= 1 (steps)."""
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise SettingError('step count', value, 'must be an int >= 1')
+        _check_step_count(value)
 
-    @staticmethod
-    def check_command_timeout(value: float) -> None:
-        """Raise SettingError unless ``value`` is a finite number >= 0 [s] (0 disables)."""
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-            raise SettingError('command_timeout', value, 'must be >= 0 (0 disables)')
+    # -- settings ----------------------------------------------------------------------
+
+    def _set_mode(self) -> None:
+        # Read on every tick: stored, not recomputed.
+        self.mode = Mode.of(self.paused, self.lockstep, self.as_fast_as_possible)
 
     def _anchor(self, now: float) -> None:
         # Steps due at wall time w: anchor_steps + floor((w - anchor_wall) rtf / T).
@@ -178,23 +203,20 @@ class RealTimeStepper:
         self.check_max_catch_up_steps(value)
         self.max_catch_up_steps = int(value)
 
-    def set_command_timeout(self, value: float) -> None:
-        """Change the watchdog timeout [s]; 0 disables it."""
-        self.check_command_timeout(value)
-        self.command_timeout = float(value)
-
     def set_paused(self, paused: bool) -> None:
         """
         Pause or resume the clock-driven stepping.
 
         On resume the anchor moves to now, so the paused wall time is not caught
-        up, and steps still pending from requests while paused are forgotten.
+        up, and steps still pending from requests while paused are forgotten
+        (those of a lockstep run are kept).
         """
         if self.paused and not paused:
             self._anchor(self.clock())
             if not self.lockstep:
                 self.pending_steps = 0
         self.paused = bool(paused)
+        self._set_mode()
 
     def set_lockstep(self, lockstep: bool) -> None:
         """Switch lockstep on or off; leaving it re-anchors to now (no burst)."""
@@ -202,10 +224,11 @@ class RealTimeStepper:
             self._anchor(self.clock())
         self.lockstep = bool(lockstep)
         self.pending_steps = 0
+        self._set_mode()
 
     def set_lockstep_steps(self, n: int) -> None:
         """Change the steps of one control period (``~/step``, ``step_on_command``)."""
-        self.check_step_count(n)
+        _check_step_count(n)
         self.lockstep_steps = int(n)
 
     def set_step_on_command(self, enabled: bool) -> None:
@@ -217,27 +240,32 @@ class RealTimeStepper:
         if self.as_fast_as_possible and not enabled:
             self._anchor(self.clock())
         self.as_fast_as_possible = bool(enabled)
+        self._set_mode()
 
     @property
     def on_request(self) -> bool:
         """Return True when only requested steps run (lockstep or paused)."""
-        return self.lockstep or self.paused
+        return self.mode.on_request
 
-    @property
-    def sim_time_watchdog(self) -> bool:
-        """Return True when the watchdog counts sim time (no clock drives the steps)."""
-        return self.lockstep or self.paused or self.as_fast_as_possible
+    # -- requests ----------------------------------------------------------------------
 
     def request_steps(self, n: int) -> None:
         """
-        Ask for n more steps in lockstep mode or while paused; :meth:`tick` advances them.
+        Ask for n more steps in lockstep mode or while paused; the next ticks run them.
 
         :raises ValueError: if n is not a positive int, or neither lockstep nor paused
         """
-        self.check_step_count(n)
-        if not self.on_request:
+        _check_step_count(n)
+        if not self.mode.on_request:
             raise CoreXYError('steps can only be requested in lockstep mode or while paused')
         self.pending_steps += n
+
+    def command_accepted(self) -> None:
+        """Note an accepted command: with ``step_on_command`` in lockstep, one control period."""
+        if self.step_on_command and self.mode is Mode.LOCKSTEP:
+            # One control period per command: the sequence of states then depends
+            # on the sequence of commands only, not on when they arrive.
+            self.pending_steps += self.lockstep_steps
 
     def resync(self) -> None:
         """
@@ -248,19 +276,105 @@ class RealTimeStepper:
         self._anchor(self.clock())
 
     def restart(self) -> None:
-        """
-        Forget the command and re-anchor the clock, e.g. after the device was reset.
-
-        Counters are kept (they describe the node's life, not the episode).
-        """
-        self.v1 = self.v2 = 0.0
-        self._command_wall = None
-        self._command_sim = 0.0
-        self.watchdog_tripped = False
+        """Forget the pending requests and re-anchor the clock (after a device reset)."""
         self.pending_steps = 0
         self._anchor(self.clock())
 
-    # -- commands ----------------------------------------------------------------------
+    # -- the due count -----------------------------------------------------------------
+
+    def due_steps(self, now: float) -> int:
+        """Return how many steps are due at steady time ``now`` [s] (before the cap)."""
+        mode = self.mode
+        if mode.on_request:
+            return self.pending_steps
+        if mode is Mode.AS_FAST_AS_POSSIBLE:
+            return self.fast_chunk
+        elapsed = (now - self._anchor_wall) * self.real_time_factor / self.time_step
+        target = self._anchor_steps + int(math.floor(elapsed + _TIE_SLACK))
+        return max(0, target - self.steps - self.dropped_steps)
+
+    def take(self, now: float) -> Tuple[int, int]:
+        """
+        Return (steps to run now, steps dropped now) and account for them.
+
+        At most the cap runs: in real time the excess is dropped and counted; in
+        lockstep (or paused) it stays pending for the next tick; the fast mode
+        never has more than ``fast_chunk`` due and drops nothing.  The caller adds
+        the steps it ran to :attr:`steps`.
+        """
+        due = self.due_steps(now)
+        cap = self.max_catch_up_steps
+        mode = self.mode
+        dropped = 0
+        if due > cap:
+            if mode is Mode.REAL_TIME:
+                dropped = due - cap
+                self.dropped_steps += dropped
+            due = cap
+        if mode.on_request:
+            self.pending_steps -= due
+        return due, dropped
+
+    @property
+    def sim_lag(self) -> float:
+        """Return how far sim time trails the clock [s] (the dropped steps), real time only."""
+        return self.dropped_steps * self.time_step
+
+
+class CommandGuard:
+    """
+    The command of one device: validation, the last good ``[v1, v2]``, counters, watchdog.
+
+    :param clock: steady clock returning seconds (the schedule's)
+    :param sim_clock: returns sim time [s] (the device's ``t``): the watchdog
+        counts it where the clock does not drive the steps
+    :param command_timeout: watchdog timeout [s]; 0 disables the watchdog
+    :param on_accept: called after each accepted command (the stepper wires the
+        schedule's :meth:`StepSchedule.command_accepted` here)
+    """
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic,
+                 sim_clock: Callable[[], float] = lambda: 0.0,
+                 command_timeout: float = 0.5,
+                 on_accept: Optional[Callable[[], None]] = None):
+        self.check_command_timeout(command_timeout)
+        self.clock = clock
+        self.sim_clock = sim_clock
+        self.command_timeout = float(command_timeout)
+        self.on_accept = on_accept
+        # Counters since construction; forget() does not clear them.
+        self.accepted_commands = 0
+        self.rejected_commands = 0
+        self.watchdog_trips = 0
+        self.last_reject_reason = ''
+        self.last_stamp_ns = 0
+        #: Stamp of a JointState command -> the first tick stepping with it.
+        self.latency = CommandLatency()
+        #: Age [s] of the last good command when the watchdog last tripped: at most
+        #: command_timeout plus one tick while the ticks keep time.
+        self.watchdog_trip_age = math.nan
+        self.forget()
+
+    @staticmethod
+    def check_command_timeout(value: float) -> None:
+        """Raise SettingError unless ``value`` is a finite number >= 0 [s] (0 disables)."""
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+            raise SettingError('command_timeout', value, 'must be >= 0 (0 disables)')
+
+    def set_command_timeout(self, value: float) -> None:
+        """Change the watchdog timeout [s]; 0 disables it."""
+        self.check_command_timeout(value)
+        self.command_timeout = float(value)
+
+    def forget(self) -> None:
+        """Forget the command (0 V, watchdog clear and idle until the next command)."""
+        # The command: last good [v1, v2] [V] and when it came (steady s, sim s).
+        self.v1 = self.v2 = 0.0
+        self._command_wall: Optional[float] = None
+        self._command_sim = 0.0
+        self.watchdog_tripped = False
+
+    # -- taking commands ---------------------------------------------------------------
 
     def command(self, data: Sequence[float]) -> Optional[str]:
         """
@@ -281,13 +395,11 @@ class RealTimeStepper:
             return self._reject(REJECT_NOT_FINITE + f', got [{v1!r}, {v2!r}]')
         self.v1, self.v2 = float(v1), float(v2)
         self._command_wall = self.clock()
-        self._command_sim = self.device.t
+        self._command_sim = self.sim_clock()
         self.watchdog_tripped = False
         self.accepted_commands += 1
-        if self.step_on_command and self.lockstep and not self.paused:
-            # One control period per command: the sequence of states then depends
-            # on the sequence of commands only, not on when they arrive.
-            self.pending_steps += self.lockstep_steps
+        if self.on_accept is not None:
+            self.on_accept()
         return None
 
     def joint_command(self, msg: Any) -> Optional[str]:
@@ -313,7 +425,7 @@ class RealTimeStepper:
         Decoded by :func:`corexy_sim.ros.command_cdr.decode_joint_state`, then
         :meth:`joint_command`; bytes that do not decode are rejected (and counted)
         with the decoder's reason.  An accepted command's header stamp [ns] is
-        left in :attr:`last_stamp_ns` (0 if unstamped).
+        left in :attr:`last_stamp_ns` (0 if unstamped) and given to :attr:`latency`.
 
         :returns: None if accepted, else the reason
         """
@@ -324,6 +436,7 @@ class RealTimeStepper:
         reason = self.joint_command(msg)
         if reason is None:
             self.last_stamp_ns = msg.stamp_ns
+            self.latency.stamped(msg.stamp_ns)
         return reason
 
     def command_cdr(self, data: bytes) -> Optional[str]:
@@ -343,15 +456,25 @@ class RealTimeStepper:
         self.last_reject_reason = reason
         return reason
 
-    def _watchdog(self, now: float) -> None:
-        # Runs once per tick in real time, once per step otherwise.
+    def refuse(self, error: Exception) -> None:
+        """Drop the command the device refused mid-step (counted as rejected): 0 V from now."""
+        self._reject(f'{REJECT_BY_DEVICE}: {error}')
+        self.v1 = self.v2 = 0.0
+
+    # -- the watchdog ------------------------------------------------------------------
+
+    def watch(self, now: float, sim_time: bool) -> None:
+        """
+        Trip the watchdog if the last good command is ``command_timeout`` old or more.
+
+        :param now: the steady clock [s]
+        :param sim_time: count the age in sim time (lockstep, paused, fast: wall
+            time between steps is meaningless there), else in steady time
+        """
         if self._command_wall is None or self.command_timeout <= 0.0 or self.watchdog_tripped:
             return
-        if self.sim_time_watchdog:
-            # Lockstep is for deterministic tests and the fast mode outruns the
-            # wall clock: wall time between steps is meaningless there, so the
-            # timeout counts sim time since the command.
-            age = self.device.t - self._command_sim
+        if sim_time:
+            age = self.sim_clock() - self._command_sim
         else:
             age = now - self._command_wall
         if age >= self.command_timeout:
@@ -366,82 +489,105 @@ class RealTimeStepper:
             return 0.0, 0.0
         return self.v1, self.v2
 
-    # -- stepping ----------------------------------------------------------------------
 
-    def due_steps(self, now: float) -> int:
-        """Return how many steps are due at steady time ``now`` [s] (before the cap)."""
-        if self.on_request:
-            return self.pending_steps
-        if self.as_fast_as_possible:
-            return self.fast_chunk
-        elapsed = (now - self._anchor_wall) * self.real_time_factor / self.time_step
-        target = self._anchor_steps + int(math.floor(elapsed + _TIE_SLACK))
-        return max(0, target - self.steps - self.dropped_steps)
+class StepStats:
+    """
+    Tick counters and the step rate over a window of wall time.
+
+    :param window: width [s] of the window the step rate is measured over
+    :param now: the steady clock [s] at the start
+    """
+
+    def __init__(self, window: float, now: float):
+        self.window = float(window)
+        self.ticks = 0
+        self.max_steps_per_tick = 0
+        #: Steps per wall second over the last full window, and its drops.
+        self.step_rate = 0.0
+        self.dropped_recent = 0
+        self._start, self._steps, self._dropped = now, 0, 0
+
+    def record(self, now: float, steps: int, dropped: int) -> None:
+        """Count one tick at ``now`` [s] that ran ``steps`` and dropped ``dropped``."""
+        self.ticks += 1
+        if steps > self.max_steps_per_tick:
+            self.max_steps_per_tick = steps
+        self._steps += steps
+        self._dropped += dropped
+        span = now - self._start
+        if span >= self.window:
+            self.step_rate = self._steps / span
+            self.dropped_recent = self._dropped
+            self._start, self._steps, self._dropped = now, 0, 0
+
+
+class RealTimeStepper:
+    """
+    Advance a device by a :class:`StepSchedule` with the voltages of a :class:`CommandGuard`.
+
+    The guard's accepted commands are wired to the schedule
+    (:meth:`StepSchedule.command_accepted`: ``step_on_command``).
+
+    :param device: any object with ``step(v1, v2)`` and ``t`` [s] (a CoreXYDevice)
+    :param schedule: how many steps each tick advances
+    :param guard: the command and its watchdog (on the schedule's clock)
+    :param stats_window: width [s] of the window the step rate is measured over
+    """
+
+    def __init__(self, device: Any, schedule: StepSchedule, guard: CommandGuard,
+                 stats_window: float = 1.0):
+        self.device = device
+        self.schedule = schedule
+        self.guard = guard
+        guard.on_accept = schedule.command_accepted
+        self.statistics = StepStats(stats_window, schedule.clock())
 
     def tick(self, on_step: Optional[Callable[[], None]] = None) -> int:
         """
         Advance every due step (at most the cap); call ``on_step()`` after each.
 
-        In real time, due steps beyond the cap are dropped and counted; in
-        lockstep (or paused) they stay pending for the next tick; the fast mode
-        never has more than ``fast_chunk`` due and drops nothing.
-
         :returns: the number of steps advanced
         """
-        now = self.clock()
-        self.ticks += 1
-        due = self.due_steps(now)
-        cap = self.max_catch_up_steps
-        requested = self.on_request
-        if due > cap:
-            if requested:
-                self.pending_steps -= cap
-            elif not self.as_fast_as_possible:
-                self.dropped_steps += due - cap
-                self._window_dropped += due - cap
-            due = cap
-        elif requested:
-            self.pending_steps -= due
-        device = self.device
-        per_step_watchdog = self.sim_time_watchdog
-        if not per_step_watchdog:
-            self._watchdog(now)
-        for _ in range(due):
-            if per_step_watchdog:
-                self._watchdog(now)
-            if self.watchdog_tripped:
-                device.step(0.0, 0.0)
-            else:
-                try:
-                    device.step(self.v1, self.v2)
-                except ValueError as error:
-                    # The device refused a finite command (e.g. an unsaturated huge voltage
-                    # would overflow the state): drop it, as a rejected one, and go on at 0 V.
-                    self._reject(f'{REJECT_BY_DEVICE}: {error}')
-                    self.v1 = self.v2 = 0.0
+        schedule, guard, device = self.schedule, self.guard, self.device
+        now = schedule.clock()
+        due, dropped = schedule.take(now)
+        # In real time the watchdog is judged once per tick on the steady clock;
+        # elsewhere once per step on sim time.
+        per_step = not schedule.mode.by_clock
+        if not per_step:
+            guard.watch(now, False)
+        done = 0
+        try:
+            for _ in range(due):
+                if per_step:
+                    guard.watch(now, True)
+                if guard.watchdog_tripped:
                     device.step(0.0, 0.0)
-            self.steps += 1
-            if on_step is not None:
-                on_step()
-        if due > self.max_steps_per_tick:
-            self.max_steps_per_tick = due
-        self._window_steps += due
-        self._update_rate(now)
-        return due
+                else:
+                    try:
+                        device.step(guard.v1, guard.v2)
+                    except ValueError as error:
+                        # The device refused a finite command (e.g. an unsaturated huge
+                        # voltage would overflow the state): drop it, as a rejected one,
+                        # and go on at 0 V.
+                        guard.refuse(error)
+                        device.step(0.0, 0.0)
+                done += 1
+                if on_step is not None:
+                    on_step()
+        finally:
+            schedule.steps += done
+            self.statistics.record(now, done, dropped)
+        return done
 
-    def _update_rate(self, now: float) -> None:
-        span = now - self._window_start
-        if span >= self.stats_window:
-            self.step_rate = self._window_steps / span
-            self.dropped_recent = self._window_dropped
-            self._window_start, self._window_steps, self._window_dropped = now, 0, 0
+    def restart(self) -> None:
+        """
+        Forget the command and the requests and re-anchor the clock (after a device reset).
 
-    # -- statistics ----------------------------------------------------------------------
-
-    @property
-    def sim_lag(self) -> float:
-        """Return how far sim time trails the clock [s] (the dropped steps), real time only."""
-        return self.dropped_steps * self.time_step
+        Counters are kept (they describe the node's life, not the episode).
+        """
+        self.guard.forget()
+        self.schedule.restart()
 
     def stats(self) -> Dict[str, Any]:
         """
@@ -451,26 +597,27 @@ class RealTimeStepper:
         the real-time factor when keeping up); ``dropped_steps_recent`` the
         drops in that window.
         """
+        schedule, guard, statistics = self.schedule, self.guard, self.statistics
         return {
-            'step_rate': self.step_rate,
-            'steps': self.steps,
-            'dropped_steps': self.dropped_steps,
-            'dropped_steps_recent': self.dropped_recent,
-            'max_steps_per_tick': self.max_steps_per_tick,
-            'ticks': self.ticks,
-            'accepted_commands': self.accepted_commands,
-            'rejected_commands': self.rejected_commands,
-            'last_reject_reason': self.last_reject_reason,
-            'watchdog': self.watchdog_tripped,
-            'watchdog_trips': self.watchdog_trips,
-            'watchdog_trip_age': self.watchdog_trip_age,
-            'command_timeout': self.command_timeout,
-            'real_time_factor': self.real_time_factor,
-            'paused': self.paused,
-            'lockstep': self.lockstep,
-            'step_on_command': self.step_on_command,
-            'as_fast_as_possible': self.as_fast_as_possible,
-            'pending_steps': self.pending_steps,
+            'step_rate': statistics.step_rate,
+            'steps': schedule.steps,
+            'dropped_steps': schedule.dropped_steps,
+            'dropped_steps_recent': statistics.dropped_recent,
+            'max_steps_per_tick': statistics.max_steps_per_tick,
+            'ticks': statistics.ticks,
+            'accepted_commands': guard.accepted_commands,
+            'rejected_commands': guard.rejected_commands,
+            'last_reject_reason': guard.last_reject_reason,
+            'watchdog': guard.watchdog_tripped,
+            'watchdog_trips': guard.watchdog_trips,
+            'watchdog_trip_age': guard.watchdog_trip_age,
+            'command_timeout': guard.command_timeout,
+            'real_time_factor': schedule.real_time_factor,
+            'paused': schedule.paused,
+            'lockstep': schedule.lockstep,
+            'step_on_command': schedule.step_on_command,
+            'as_fast_as_possible': schedule.as_fast_as_possible,
+            'pending_steps': schedule.pending_steps,
         }
 
 

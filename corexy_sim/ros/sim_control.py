@@ -20,7 +20,7 @@ The ROS 2 standard ``simulation_interfaces`` (ros-simulation, jazzy) has a
 simulator offer GetSimulatorFeatures, Get/SetSimulationState (stopped,
 playing, paused), ResetSimulation with a scope, StepSimulation and the
 SimulateSteps action.  :class:`SimulationControl` decides what each request
-means for :class:`~corexy_sim.ros.realtime.RealTimeStepper` and answers with
+means for :class:`~corexy_sim.ros.realtime.StepSchedule` and answers with
 the standard's result codes; the node (``corexy_sim.ros.node``) only wraps it
 in services, and only when the ``simulation_interfaces`` package is installed.
 
@@ -118,14 +118,14 @@ class SimulationControl:
     """
     The simulation state machine of one node.
 
-    :param stepper: the node's :class:`~corexy_sim.ros.realtime.RealTimeStepper`
+    :param schedule: the node's :class:`~corexy_sim.ros.realtime.StepSchedule`
     :param reset: ``reset(state, time)`` resets the device (the collar to its
         initial position and/or sim time to 0) and returns None, or the reason
         it could not
     """
 
-    def __init__(self, stepper: Any, reset: Callable[[bool, bool], Optional[str]]):
-        self.stepper = stepper
+    def __init__(self, schedule: Any, reset: Callable[[bool, bool], Optional[str]]):
+        self.schedule = schedule
         self._reset = reset
         self.stopped = False
 
@@ -134,14 +134,14 @@ class SimulationControl:
         """Return the simulation_interfaces state: STOPPED, PAUSED or PLAYING."""
         if self.stopped:
             return STATE_STOPPED
-        if self.stepper.paused or self.stepper.lockstep:
+        if self.schedule.mode.on_request:
             return STATE_PAUSED
         return STATE_PLAYING
 
     def set_paused(self, paused: bool) -> None:
         """Pause or resume (``~/set_paused``); either leaves STOPPED."""
         self.stopped = False
-        self.stepper.set_paused(paused)
+        self.schedule.set_paused(paused)
 
     def set_state(self, target: int) -> Outcome:
         """
@@ -158,7 +158,7 @@ class SimulationControl:
         if target == current:
             return Outcome(ALREADY_IN_TARGET_STATE, f'already {name}')
         if target == STATE_PLAYING:
-            if self.stepper.lockstep:
+            if self.schedule.lockstep:
                 return Outcome(STATE_TRANSITION_ERROR, 'lockstep is on: the simulation '
                                'advances only when stepped; set the lockstep parameter to '
                                'false to play')
@@ -169,7 +169,7 @@ class SimulationControl:
             reason = self._reset(True, True)
             if reason is not None:
                 return Outcome(STATE_TRANSITION_ERROR, f'reset failed: {reason}')
-            self.stepper.set_paused(True)
+            self.schedule.set_paused(True)
             self.stopped = True
         return Outcome(RESULT_OK, f'{STATE_NAMES[current]} -> {name}')
 

@@ -28,11 +28,11 @@ from corexy_sim.errors import InputError
 from corexy_sim.ros.command_cdr import (CommandDecodeError, decode_float64_array,
                                         decode_joint_state, MAX_ENTRIES)
 from corexy_sim.ros.joints import MOTOR_JOINTS
-from corexy_sim.ros.realtime import RealTimeStepper
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
+from stepper_helpers import make_stepper
 
 rosbags = pytest.importorskip('rosbags.typesys', reason='rosbags (pip install .[test])')
 STORE = rosbags.get_typestore(rosbags.Stores.ROS2_JAZZY)
@@ -158,16 +158,17 @@ class Device:
 
 def test_the_stepper_takes_serialized_commands_through_the_same_rules():
     clock = Clock()
-    s = RealTimeStepper(Device(), 0.001, clock=clock, command_timeout=0.05)
-    assert s.joint_command_cdr(joint_state_bytes(['motor_2', 'motor_1'],
-                                                 effort=[-2.0, 3.0])) is None
-    assert s.voltages == (3.0, -2.0)
-    assert s.command_cdr(array_bytes([1.5, 0.5])) is None
-    assert s.voltages == (1.5, 0.5)
+    s = make_stepper(Device(), 0.001, clock=clock, command_timeout=0.05)
+    assert s.guard.joint_command_cdr(joint_state_bytes(['motor_2', 'motor_1'],
+                                                       effort=[-2.0, 3.0])) is None
+    assert s.guard.voltages == (3.0, -2.0)
+    assert s.guard.command_cdr(array_bytes([1.5, 0.5])) is None
+    assert s.guard.voltages == (1.5, 0.5)
     # Damaged bytes, a bad JointState and a NaN array are rejected and counted;
     # the last good command stays.
-    assert 'truncated' in s.joint_command_cdr(joint_state_bytes(['motor_1'], effort=[1.0])[:20])
-    assert 'names a joint' in s.joint_command_cdr(joint_state_bytes(['bogus'], effort=[1.0]))
-    assert 'finite' in s.command_cdr(array_bytes([math.nan, 0.0]))
-    assert s.rejected_commands == 3 and s.accepted_commands == 2
-    assert s.voltages == (1.5, 0.5)
+    truncated = joint_state_bytes(['motor_1'], effort=[1.0])[:20]
+    assert 'truncated' in s.guard.joint_command_cdr(truncated)
+    assert 'names a joint' in s.guard.joint_command_cdr(joint_state_bytes(['bogus'], effort=[1.0]))
+    assert 'finite' in s.guard.command_cdr(array_bytes([math.nan, 0.0]))
+    assert s.guard.rejected_commands == 3 and s.guard.accepted_commands == 2
+    assert s.guard.voltages == (1.5, 0.5)

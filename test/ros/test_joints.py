@@ -30,9 +30,9 @@ from corexy_sim.ros.joints import (AXIS_JOINTS, joint_command_voltages, JOINT_NA
                                    joint_state_values, MOTOR_JOINTS, REJECT_DUPLICATE,
                                    REJECT_EFFORT_NOT_FINITE, REJECT_MISALIGNED,
                                    REJECT_NO_JOINTS, REJECT_NOT_EFFORT, REJECT_UNKNOWN)
-from corexy_sim.ros.realtime import RealTimeStepper
 import numpy as np
 import pytest
+from stepper_helpers import make_stepper
 
 rosbags = pytest.importorskip('rosbags.typesys', reason='rosbags (pip install .[test])')
 STORE = rosbags.get_typestore(rosbags.Stores.ROS2_JAZZY)
@@ -65,7 +65,7 @@ class Clock:
 def stepper(command_timeout=0.5):
     clock = Clock()
     device = CoreXYDevice()
-    return RealTimeStepper(device, T, clock=clock, command_timeout=command_timeout), clock
+    return make_stepper(device, T, clock=clock, command_timeout=command_timeout), clock
 
 
 def test_the_plugins_message_gives_both_voltages():
@@ -109,15 +109,15 @@ def test_bad_messages_are_rejected_with_the_reason(msg, reason):
 
 def test_rejections_are_counted_with_the_array_commands_and_keep_the_last_good_one():
     s, clock = stepper()
-    assert s.joint_command(joint_state(MOTOR_JOINTS, [3.0, 2.0])) is None
-    assert s.command([math.nan, 0.0]) is not None
-    why = s.joint_command(joint_state(MOTOR_JOINTS, [math.nan, 1.0]))
+    assert s.guard.joint_command(joint_state(MOTOR_JOINTS, [3.0, 2.0])) is None
+    assert s.guard.command([math.nan, 0.0]) is not None
+    why = s.guard.joint_command(joint_state(MOTOR_JOINTS, [math.nan, 1.0]))
     assert why.startswith(REJECT_EFFORT_NOT_FINITE)
-    why = s.joint_command(joint_state(MOTOR_JOINTS, [1.0]))
+    why = s.guard.joint_command(joint_state(MOTOR_JOINTS, [1.0]))
     assert why.startswith(REJECT_MISALIGNED)
-    assert s.rejected_commands == 3 and s.accepted_commands == 1
-    assert s.last_reject_reason == why
-    assert s.voltages == (3.0, 2.0)
+    assert s.guard.rejected_commands == 3 and s.guard.accepted_commands == 1
+    assert s.guard.last_reject_reason == why
+    assert s.guard.voltages == (3.0, 2.0)
     clock.t += 2 * T
     s.tick()
     assert (s.device.v1, s.device.v2) == (3.0, 2.0)
@@ -125,21 +125,21 @@ def test_rejections_are_counted_with_the_array_commands_and_keep_the_last_good_o
 
 def test_both_command_paths_feed_the_same_watchdog():
     s, clock = stepper(command_timeout=0.1)
-    s.command([3.0, 3.0])
+    s.guard.command([3.0, 3.0])
     clock.t += 0.08
     s.tick()
     # A JointState command 80 ms later restarts the timeout of the array command.
-    assert s.joint_command(joint_state(['motor_2'], [2.0])) is None
+    assert s.guard.joint_command(joint_state(['motor_2'], [2.0])) is None
     clock.t += 0.08
     s.tick()
-    assert not s.watchdog_tripped and s.voltages == (3.0, 2.0)
+    assert not s.guard.watchdog_tripped and s.guard.voltages == (3.0, 2.0)
     clock.t += 0.03
     s.tick()
-    assert s.watchdog_tripped and s.voltages == (0.0, 0.0)
+    assert s.guard.watchdog_tripped and s.guard.voltages == (0.0, 0.0)
     # After a trip a partial command starts from the 0 V in force, not the old 3 V.
-    assert s.joint_command(joint_state(['motor_2'], [1.0])) is None
-    assert s.voltages == (0.0, 1.0)
-    assert not s.watchdog_tripped
+    assert s.guard.joint_command(joint_state(['motor_2'], [1.0])) is None
+    assert s.guard.voltages == (0.0, 1.0)
+    assert not s.guard.watchdog_tripped
 
 
 def test_joint_state_values_follow_the_kinematics():

@@ -30,7 +30,7 @@ from corexy_sim.model.measurement import MeasurementParams
 from corexy_sim.model.params import PARAMETER_NAMES
 from corexy_sim.ros import node_params
 from corexy_sim.ros.node_params import describe_core, NODE_PARAMETERS, validate
-from corexy_sim.ros.realtime import RealTimeStepper
+from corexy_sim.ros.realtime import CommandGuard, StepSchedule
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -71,17 +71,56 @@ def test_bad_values_are_refused_with_name_and_rule(name, value):
 def test_the_spec_rules_are_the_stepper_rules():
     # Every value the spec lets through, the stepper's own setter takes.
     for value in (0.001, 1.0, 1000.0):
-        RealTimeStepper.check_real_time_factor(validate('real_time_factor', value))
+        StepSchedule.check_real_time_factor(validate('real_time_factor', value))
     for value in (0.0, 0.5, 3600.0):
-        RealTimeStepper.check_command_timeout(validate('command_timeout', value))
+        CommandGuard.check_command_timeout(validate('command_timeout', value))
 
 
-def test_only_run_time_parameters_name_a_setter():
+def test_only_run_time_parameters_have_a_setter():
     for name, spec in NODE_PARAMETERS.items():
-        assert not (spec.apply and spec.effect != 'now'), name
-        if spec.apply.startswith('stepper.'):
-            assert callable(getattr(RealTimeStepper, spec.apply.split('.', 1)[1])), name
-    # The node's own setters are resolved under ROS (test_sim_node.py).
+        assert not (spec.apply is not None and spec.effect != 'now'), name
+        assert spec.apply is None or callable(spec.apply), name
+    # The node's own setters (publish_clock, hardware_states_rate) run under ROS
+    # (test_sim_node.py).
+
+
+class _Pieces:
+    """What the schedule and guard setters act on: the node's two real pieces, no ROS."""
+
+    def __init__(self):
+        self.schedule = StepSchedule(0.001, lambda: 0.0)
+        self.guard = CommandGuard(lambda: 0.0)
+
+
+# A value other than the default for each run-time setting of the stepper, and
+# where the node reads it back.
+_CHANGES = {
+    'real_time_factor': (2.5, lambda n: n.schedule.real_time_factor),
+    'max_catch_up_steps': (7, lambda n: n.schedule.max_catch_up_steps),
+    'lockstep': (True, lambda n: n.schedule.lockstep),
+    'lockstep_steps': (4, lambda n: n.schedule.lockstep_steps),
+    'step_on_command': (True, lambda n: n.schedule.step_on_command),
+    'as_fast_as_possible': (True, lambda n: n.schedule.as_fast_as_possible),
+    'command_timeout': (0.25, lambda n: n.guard.command_timeout),
+}
+
+
+@pytest.mark.parametrize('name', sorted(_CHANGES))
+def test_each_stepper_setting_is_applied_by_its_spec(name):
+    value, read = _CHANGES[name]
+    pieces = _Pieces()
+    assert read(pieces) == NODE_PARAMETERS[name].default != value
+    NODE_PARAMETERS[name].apply(pieces, validate(name, value))
+    assert read(pieces) == value
+
+
+def test_every_run_time_parameter_takes_effect_somewhere():
+    # A parameter changeable at run time is applied by a setter, or read when needed.
+    applied = {name for name, spec in NODE_PARAMETERS.items() if spec.apply is not None}
+    read_when_needed = {'solver', 'reset_time', 'initial_x', 'initial_y'}
+    run_time = {name for name, spec in NODE_PARAMETERS.items() if not spec.read_only}
+    assert run_time == applied | read_when_needed
+    assert applied - set(_CHANGES) == {'publish_clock', 'hardware_states_rate'}
 
 
 def test_descriptions_point_to_the_readme_not_to_files_a_user_lacks():

@@ -24,8 +24,9 @@ import math
 import random
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.ros.realtime import RealTimeStepper, REJECT_LENGTH, REJECT_NOT_FINITE
+from corexy_sim.ros.realtime import REJECT_LENGTH, REJECT_NOT_FINITE
 import pytest
+from stepper_helpers import make_stepper
 
 T = 0.001
 
@@ -70,7 +71,7 @@ class CountingDevice:
 def make(clock=None, device=None, **kw):
     clock = clock or Clock()
     device = device or CountingDevice()
-    return RealTimeStepper(device, T, clock=clock, **kw), clock, device
+    return make_stepper(device, T, clock=clock, **kw), clock, device
 
 
 # -- catch-up and drift -------------------------------------------------------------
@@ -80,7 +81,7 @@ def test_one_step_per_period_on_a_perfect_timer():
     for _ in range(100):
         clock.advance(T)
         assert s.tick() == 1
-    assert dev.n == 100 and s.dropped_steps == 0
+    assert dev.n == 100 and s.schedule.dropped_steps == 0
 
 
 def test_nothing_due_before_a_full_step():
@@ -99,7 +100,7 @@ def test_late_tick_catches_up_every_missed_step():
     assert s.tick() == 1
     clock.advance(7 * T)  # the timer skipped six periods
     assert s.tick() == 7
-    assert s.dropped_steps == 0
+    assert s.schedule.dropped_steps == 0
 
 
 def test_4ms_timer_advances_4_steps_per_tick():
@@ -124,8 +125,8 @@ def test_no_drift_over_a_long_jittery_run(rtf):
         s.tick()
     elapsed = clock.t - start
     expected = math.floor(elapsed * rtf / T + 1e-6)
-    assert s.steps == expected
-    assert s.dropped_steps == 0
+    assert s.schedule.steps == expected
+    assert s.schedule.dropped_steps == 0
     assert abs(dev.t - elapsed * rtf) < T
 
 
@@ -146,13 +147,13 @@ def test_cap_drops_the_excess_and_counts_it():
     s.tick()
     clock.advance(250 * T)  # a quarter-second stall
     assert s.tick() == 10
-    assert s.dropped_steps == 240
-    assert s.sim_lag == pytest.approx(0.240)
+    assert s.schedule.dropped_steps == 240
+    assert s.schedule.sim_lag == pytest.approx(0.240)
     # Afterwards the loop runs at rate again: no burst to recover the dropped steps.
     clock.advance(T)
     assert s.tick() == 1
-    assert s.dropped_steps == 240
-    assert s.max_steps_per_tick == 10
+    assert s.schedule.dropped_steps == 240
+    assert s.statistics.max_steps_per_tick == 10
     assert s.stats()['dropped_steps'] == 240
 
 
@@ -182,7 +183,7 @@ def test_changing_rtf_does_not_jump_sim_time():
     for _ in range(100):
         clock.advance(T)
         s.tick()
-    s.set_real_time_factor(3.0)
+    s.schedule.set_real_time_factor(3.0)
     clock.advance(T)
     assert s.tick() == 3
     for _ in range(99):
@@ -195,8 +196,8 @@ def test_changing_rtf_does_not_jump_sim_time():
 def test_bad_rtf_is_refused(bad):
     s, clock, dev = make()
     with pytest.raises(ValueError):
-        s.set_real_time_factor(bad)
-    assert s.real_time_factor == 1.0
+        s.schedule.set_real_time_factor(bad)
+    assert s.schedule.real_time_factor == 1.0
 
 
 def test_bad_construction_is_refused():
@@ -205,7 +206,7 @@ def test_bad_construction_is_refused():
     with pytest.raises(ValueError):
         make(command_timeout=-1.0)
     with pytest.raises(ValueError):
-        RealTimeStepper(CountingDevice(), 0.0, clock=Clock())
+        make_stepper(CountingDevice(), 0.0, clock=Clock())
 
 
 # -- pause and lockstep -------------------------------------------------------------------
@@ -214,21 +215,21 @@ def test_pause_stops_and_resume_does_not_burst():
     s, clock, dev = make()
     clock.advance(10 * T)
     assert s.tick() == 10
-    s.set_paused(True)
+    s.schedule.set_paused(True)
     clock.advance(5.0)
     assert s.tick() == 0
-    s.set_paused(False)
+    s.schedule.set_paused(False)
     assert s.tick() == 0
     clock.advance(2 * T)
     assert s.tick() == 2
-    assert s.dropped_steps == 0
+    assert s.schedule.dropped_steps == 0
 
 
 def test_lockstep_advances_only_on_request():
     s, clock, dev = make(lockstep=True)
     clock.advance(1.0)
     assert s.tick() == 0
-    s.request_steps(4)
+    s.schedule.request_steps(4)
     assert s.tick() == 4
     assert s.tick() == 0
     assert dev.n == 4
@@ -236,9 +237,9 @@ def test_lockstep_advances_only_on_request():
 
 def test_lockstep_keeps_requests_beyond_the_cap_pending():
     s, clock, dev = make(lockstep=True, max_catch_up_steps=3)
-    s.request_steps(7)
+    s.schedule.request_steps(7)
     assert [s.tick(), s.tick(), s.tick(), s.tick()] == [3, 3, 1, 0]
-    assert s.dropped_steps == 0
+    assert s.schedule.dropped_steps == 0
 
 
 def test_lockstep_is_independent_of_the_clock():
@@ -246,10 +247,10 @@ def test_lockstep_is_independent_of_the_clock():
     for jitter in (0.0, 0.3):
         dev = CoreXYDevice()
         s, clock, _ = make(device=dev, lockstep=True)
-        s.command([3.0, 1.0])
+        s.guard.command([3.0, 1.0])
         for k in range(50):
             clock.advance(jitter * k)
-            s.request_steps(10)
+            s.schedule.request_steps(10)
             s.tick()
         runs.append((dev.x, dev.y, dev.step_count))
     assert runs[0] == runs[1]
@@ -259,17 +260,17 @@ def test_lockstep_is_independent_of_the_clock():
 def test_request_steps_needs_lockstep_and_a_positive_int():
     s, clock, dev = make()
     with pytest.raises(ValueError):
-        s.request_steps(1)
-    s.set_lockstep(True)
+        s.schedule.request_steps(1)
+    s.schedule.set_lockstep(True)
     for bad in (0, -3, 1.5, True):
         with pytest.raises(ValueError):
-            s.request_steps(bad)
+            s.schedule.request_steps(bad)
 
 
 def test_leaving_lockstep_does_not_burst():
     s, clock, dev = make(lockstep=True)
     clock.advance(10.0)
-    s.set_lockstep(False)
+    s.schedule.set_lockstep(False)
     assert s.tick() == 0
     clock.advance(T)
     assert s.tick() == 1
@@ -287,7 +288,7 @@ def test_on_step_is_called_after_every_step():
 
 def test_command_is_applied_to_every_step():
     s, clock, dev = make()
-    assert s.command([1.5, -2.0]) is None
+    assert s.guard.command([1.5, -2.0]) is None
     clock.advance(3 * T)
     s.tick()
     assert dev.applied == [(1.5, -2.0)] * 3
@@ -301,12 +302,12 @@ def test_command_is_applied_to_every_step():
 ])
 def test_rejected_commands_are_counted_and_the_last_good_one_kept(bad, reason):
     s, clock, dev = make()
-    s.command([1.0, 2.0])
-    got = s.command(bad)
+    s.guard.command([1.0, 2.0])
+    got = s.guard.command(bad)
     assert got.startswith(reason)
-    assert s.rejected_commands == 1 and s.accepted_commands == 1
-    assert s.last_reject_reason == got
-    assert s.voltages == (1.0, 2.0)
+    assert s.guard.rejected_commands == 1 and s.guard.accepted_commands == 1
+    assert s.guard.last_reject_reason == got
+    assert s.guard.voltages == (1.0, 2.0)
     clock.advance(T)
     s.tick()
     assert dev.applied == [(1.0, 2.0)]
@@ -314,19 +315,19 @@ def test_rejected_commands_are_counted_and_the_last_good_one_kept(bad, reason):
 
 def test_a_rejected_command_does_not_feed_the_watchdog():
     s, clock, dev = make(command_timeout=0.5)
-    s.command([1.0, 1.0])
+    s.guard.command([1.0, 1.0])
     for _ in range(6):
         clock.advance(0.1)
-        s.command([math.nan, 1.0])
+        s.guard.command([math.nan, 1.0])
     s.tick()
-    assert s.watchdog_tripped
-    assert s.voltages == (0.0, 0.0)
+    assert s.guard.watchdog_tripped
+    assert s.guard.voltages == (0.0, 0.0)
 
 
 def test_saturating_commands_are_accepted_and_flagged_by_the_device():
     dev = CoreXYDevice()
     s, clock, _ = make(device=dev)
-    assert s.command([100.0, -100.0]) is None
+    assert s.guard.command([100.0, -100.0]) is None
     clock.advance(T)
     s.tick()
     assert dev.saturated
@@ -336,59 +337,59 @@ def test_saturating_commands_are_accepted_and_flagged_by_the_device():
 
 def test_watchdog_zeroes_voltages_after_the_timeout():
     s, clock, dev = make(command_timeout=0.5)
-    s.command([2.0, 1.0])
+    s.guard.command([2.0, 1.0])
     for _ in range(499):
         clock.advance(T)
         s.tick()
-    assert not s.watchdog_tripped
+    assert not s.guard.watchdog_tripped
     assert dev.applied[-1] == (2.0, 1.0)
     for _ in range(5):
         clock.advance(T)
         s.tick()
-    assert s.watchdog_tripped and s.watchdog_trips == 1
+    assert s.guard.watchdog_tripped and s.guard.watchdog_trips == 1
     assert dev.applied[-1] == (0.0, 0.0)
     assert s.stats()['watchdog'] is True
     # Judged at the first tick at or past the timeout: within one tick of it.
     assert 0.5 - 1e-9 <= s.stats()['watchdog_trip_age'] < 0.5 + T
     # A new good command clears it.
-    s.command([0.5, 0.5])
+    s.guard.command([0.5, 0.5])
     clock.advance(T)
     s.tick()
-    assert not s.watchdog_tripped and dev.applied[-1] == (0.5, 0.5)
-    assert s.watchdog_trips == 1
+    assert not s.guard.watchdog_tripped and dev.applied[-1] == (0.5, 0.5)
+    assert s.guard.watchdog_trips == 1
 
 
 def test_watchdog_trips_during_a_single_long_tick():
     s, clock, dev = make(command_timeout=0.05)
-    s.command([2.0, 1.0])
+    s.guard.command([2.0, 1.0])
     clock.advance(0.08)
     s.tick()
-    assert s.watchdog_tripped
+    assert s.guard.watchdog_tripped
 
 
 def test_watchdog_zero_timeout_disables_it():
     s, clock, dev = make(command_timeout=0.0)
-    s.command([2.0, 1.0])
+    s.guard.command([2.0, 1.0])
     clock.advance(100.0)
     s.tick()
-    assert not s.watchdog_tripped
+    assert not s.guard.watchdog_tripped
     assert dev.applied[-1] == (2.0, 1.0)
-    s.set_command_timeout(0.2)
+    s.guard.set_command_timeout(0.2)
     clock.advance(T)
     s.tick()
-    assert s.watchdog_tripped
+    assert s.guard.watchdog_tripped
 
 
 def test_watchdog_in_lockstep_counts_sim_time():
     s, clock, dev = make(command_timeout=0.01, lockstep=True)
-    s.command([1.0, 1.0])
+    s.guard.command([1.0, 1.0])
     clock.advance(100.0)  # wall time alone never trips it in lockstep
-    s.request_steps(5)
+    s.schedule.request_steps(5)
     s.tick()
-    assert not s.watchdog_tripped
-    s.request_steps(10)
+    assert not s.guard.watchdog_tripped
+    s.schedule.request_steps(10)
     s.tick()
-    assert s.watchdog_tripped
+    assert s.guard.watchdog_tripped
     assert dev.applied[:10] == [(1.0, 1.0)] * 10
     assert dev.applied[-1] == (0.0, 0.0)
 
@@ -398,20 +399,20 @@ def test_no_command_yet_means_zero_volts_and_no_alarm():
     clock.advance(10.0)
     s.tick(), clock.advance(T), s.tick()
     assert dev.applied[-1] == (0.0, 0.0)
-    assert not s.watchdog_tripped
+    assert not s.guard.watchdog_tripped
 
 
 def test_restart_forgets_the_command_and_keeps_counters():
     dev = CoreXYDevice()
     s, clock, _ = make(device=dev)
-    s.command([3.0, 3.0])
-    s.command([math.nan, 0.0])
+    s.guard.command([3.0, 3.0])
+    s.guard.command([math.nan, 0.0])
     clock.advance(0.1)
     s.tick()
     dev.reset()
     s.restart()
-    assert s.voltages == (0.0, 0.0)
-    assert s.rejected_commands == 1
+    assert s.guard.voltages == (0.0, 0.0)
+    assert s.guard.rejected_commands == 1
     clock.advance(T)
     assert s.tick() == 1
     assert dev.step_count == 1
@@ -428,38 +429,38 @@ def test_stats_has_the_diagnostics_keys():
 
 def test_steps_requested_while_paused_run_and_resume_forgets_the_rest():
     s, clock, dev = make(max_catch_up_steps=3)
-    s.set_paused(True)
+    s.schedule.set_paused(True)
     clock.advance(1.0)
     assert s.tick() == 0
-    s.request_steps(5)
+    s.schedule.request_steps(5)
     assert [s.tick(), s.tick(), s.tick()] == [3, 2, 0]
-    s.request_steps(5)
-    s.set_paused(False)  # resume: back to the clock, no burst of the leftover request
-    assert s.pending_steps == 0 and s.tick() == 0
+    s.schedule.request_steps(5)
+    s.schedule.set_paused(False)  # resume: back to the clock, no burst of the leftover request
+    assert s.schedule.pending_steps == 0 and s.tick() == 0
     clock.advance(2 * T)
-    assert s.tick() == 2 and dev.n == 7 and s.dropped_steps == 0
+    assert s.tick() == 2 and dev.n == 7 and s.schedule.dropped_steps == 0
 
 
 def test_step_on_command_advances_one_period_per_accepted_command():
     s, clock, dev = make(lockstep=True, lockstep_steps=4, step_on_command=True)
-    assert s.command([1.0, 2.0]) is None
-    assert s.command([math.nan, 0.0]) is not None  # a rejected command asks for nothing
+    assert s.guard.command([1.0, 2.0]) is None
+    assert s.guard.command([math.nan, 0.0]) is not None  # a rejected command asks for nothing
     assert s.tick() == 4 and s.tick() == 0
-    s.command([2.0, 1.0])
-    s.command([3.0, 0.0])
+    s.guard.command([2.0, 1.0])
+    s.guard.command([3.0, 0.0])
     # Two commands before a tick: eight steps, all with the newest command (as the
     # device would see them with no tick between), never lost.
     assert s.tick() == 8
     assert dev.applied == [(1.0, 2.0)] * 4 + [(3.0, 0.0)] * 8
-    s.set_step_on_command(False)
-    s.command([1.0, 1.0])
+    s.schedule.set_step_on_command(False)
+    s.guard.command([1.0, 1.0])
     assert s.tick() == 0
 
 
 def test_step_on_command_needs_lockstep():
     s, clock, dev = make(lockstep_steps=4, step_on_command=True)
-    s.command([1.0, 2.0])
-    assert s.pending_steps == 0 and s.tick() == 0
+    s.guard.command([1.0, 2.0])
+    assert s.schedule.pending_steps == 0 and s.tick() == 0
 
 
 def test_step_on_command_makes_a_state_driven_loop_independent_of_timing():
@@ -473,7 +474,7 @@ def test_step_on_command_makes_a_state_driven_loop_independent_of_timing():
         for k in range(200):
             clock.advance(jitter * (k % 3))
             ux = 40.0 * (0.05 - dev.x) + math.copysign(2.9, 0.05 - dev.x)
-            s.command([ux / 2.0, ux / 2.0])
+            s.guard.command([ux / 2.0, ux / 2.0])
             s.tick(lambda: poses.append((dev.x, dev.y)))
         runs.append(poses)
     assert len(runs[0]) == 800 and runs[0] == runs[1]
@@ -485,8 +486,8 @@ def test_as_fast_as_possible_steps_a_chunk_per_tick_without_the_clock():
     assert [s.tick(), s.tick()] == [3, 3]  # the cap still bounds a tick
     s = make(clock=clock, as_fast_as_possible=True, fast_chunk=4)[0]
     clock.advance(5.0)  # a stall: nothing is due by the clock, nothing dropped
-    assert [s.tick(), s.tick()] == [4, 4] and s.dropped_steps == 0
-    s.set_as_fast_as_possible(False)  # back to the clock from now: no burst
+    assert [s.tick(), s.tick()] == [4, 4] and s.schedule.dropped_steps == 0
+    s.schedule.set_as_fast_as_possible(False)  # back to the clock from now: no burst
     assert s.tick() == 0
     clock.advance(T)
     assert s.tick() == 1
@@ -496,13 +497,13 @@ def test_watchdog_in_fast_mode_counts_sim_time():
     dev = CountingDevice()
     s, clock, _ = make(device=dev, command_timeout=0.01, as_fast_as_possible=True,
                        fast_chunk=5)
-    s.command([1.0, 1.0])
+    s.guard.command([1.0, 1.0])
     clock.advance(100.0)  # wall time alone never trips it
     s.tick()
-    assert not s.watchdog_tripped
+    assert not s.guard.watchdog_tripped
     s.tick()
     s.tick()
-    assert s.watchdog_tripped
+    assert s.guard.watchdog_tripped
     # The step at sim age 10 ms is the first with 0 V (command at t = 0).
     assert dev.applied[:10] == [(1.0, 1.0)] * 10 and dev.applied[10] == (0.0, 0.0)
 
@@ -515,7 +516,7 @@ def test_step_counts_are_checked():
             make(fast_chunk=bad)
     s = make()[0]
     with pytest.raises(ValueError):
-        s.set_lockstep_steps(0)
+        s.schedule.set_lockstep_steps(0)
 
 
 # -- command latency ---------------------------------------------------------------------
@@ -554,10 +555,10 @@ def test_a_command_the_device_refuses_is_dropped_and_the_loop_goes_on():
     from corexy_sim.ros.realtime import REJECT_BY_DEVICE
     device = CoreXYDevice(CoreXYParams(supply_voltage=math.inf))
     stepper, clock, _ = make(device=device)
-    assert stepper.command([1e308, 1e308]) is None
+    assert stepper.guard.command([1e308, 1e308]) is None
     clock.advance(10 * T)
     assert stepper.tick() == 10
     assert device.step_count == 10 and math.isfinite(device.x) and device.v1 == 0.0
-    assert stepper.rejected_commands == 1
-    assert stepper.last_reject_reason.startswith(REJECT_BY_DEVICE)
-    assert stepper.command([10**400, 0]) is not None    # an int beyond a float
+    assert stepper.guard.rejected_commands == 1
+    assert stepper.guard.last_reject_reason.startswith(REJECT_BY_DEVICE)
+    assert stepper.guard.command([10**400, 0]) is not None    # an int beyond a float

@@ -21,8 +21,8 @@ ROS (test_sim_node.py); the services themselves are tested there too.
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.ros import sim_control as sc
-from corexy_sim.ros.realtime import RealTimeStepper
 import pytest
+from stepper_helpers import make_stepper
 
 
 class Clock:
@@ -38,7 +38,7 @@ class Clock:
 def make(lockstep=False):
     device = CoreXYDevice()
     clock = Clock()
-    stepper = RealTimeStepper(device, device.params.time_step, clock=clock, lockstep=lockstep)
+    stepper = make_stepper(device, device.params.time_step, clock=clock, lockstep=lockstep)
     resets = []
 
     def reset(state, time):
@@ -52,20 +52,21 @@ def make(lockstep=False):
             device.set_time(0.0)
         stepper.restart()
         return None
-    return sc.SimulationControl(stepper, reset), stepper, device, clock, resets
+    return sc.SimulationControl(stepper.schedule, reset), stepper, device, clock, resets
 
 
 def test_playing_paused_stopped_transitions():
     control, stepper, device, clock, resets = make()
     assert control.state == sc.STATE_PLAYING
     assert control.set_state(sc.STATE_PLAYING).result == sc.ALREADY_IN_TARGET_STATE
-    assert control.set_state(sc.STATE_PAUSED).ok and stepper.paused
+    assert control.set_state(sc.STATE_PAUSED).ok and stepper.schedule.paused
     assert control.state == sc.STATE_PAUSED
     assert control.set_state(sc.STATE_STOPPED).ok
-    assert control.state == sc.STATE_STOPPED and stepper.paused and resets == [(True, True)]
+    assert control.state == sc.STATE_STOPPED and stepper.schedule.paused
+    assert resets == [(True, True)]
     # Stopped -> paused starts paused without a step; -> playing resumes the clock.
     assert control.set_state(sc.STATE_PAUSED).ok and control.state == sc.STATE_PAUSED
-    assert control.set_state(sc.STATE_PLAYING).ok and not stepper.paused
+    assert control.set_state(sc.STATE_PLAYING).ok and not stepper.schedule.paused
     clock.t += 0.01
     assert stepper.tick() == 10
 
@@ -99,7 +100,7 @@ def test_stepping_needs_the_paused_state():
     refused = control.check_steps(2 ** 64 - 1, sc.MAX_SERVICE_STEPS)
     assert refused.result == sc.RESULT_OPERATION_FAILED and 'SimulateSteps' in refused.message
     assert control.check_steps(2 ** 64 - 1).ok
-    stepper.request_steps(3)
+    stepper.schedule.request_steps(3)
     assert stepper.tick() == 3
 
 
@@ -109,7 +110,7 @@ def test_stepping_needs_the_paused_state():
     (sc.SCOPE_STATE | sc.SCOPE_TIME, (True, True))])
 def test_reset_scopes(scope, expected):
     control, stepper, device, clock, resets = make()
-    stepper.command([3.0, 3.0])
+    stepper.guard.command([3.0, 3.0])
     clock.t += 0.2
     stepper.tick()
     x, t = device.x, device.t
@@ -119,7 +120,7 @@ def test_reset_scopes(scope, expected):
     state, time = expected
     assert device.x == (0.0 if state else x)
     assert device.t == (0.0 if time else t)
-    assert stepper.voltages == (0.0, 0.0)  # the command is forgotten either way
+    assert stepper.guard.voltages == (0.0, 0.0)  # the command is forgotten either way
     assert control.state == sc.STATE_PLAYING  # a reset keeps the play state
 
 
@@ -133,8 +134,9 @@ def test_unsupported_scopes_change_nothing(scope):
 
 def test_failed_reset_is_reported():
     device = CoreXYDevice()
-    stepper = RealTimeStepper(device, device.params.time_step, clock=Clock())
-    control = sc.SimulationControl(stepper, lambda state, time: 'initial x outside the limits')
+    stepper = make_stepper(device, device.params.time_step, clock=Clock())
+    control = sc.SimulationControl(stepper.schedule,
+                                   lambda state, time: 'initial x outside the limits')
     outcome = control.reset(sc.SCOPE_STATE)
     assert outcome.result == sc.RESULT_OPERATION_FAILED and 'initial x' in outcome.message
     outcome = control.set_state(sc.STATE_STOPPED)
@@ -145,4 +147,4 @@ def test_set_paused_leaves_stopped():
     control, stepper, *_ = make()
     control.set_state(sc.STATE_STOPPED)
     control.set_paused(False)
-    assert control.state == sc.STATE_PLAYING and not stepper.paused
+    assert control.state == sc.STATE_PLAYING and not stepper.schedule.paused

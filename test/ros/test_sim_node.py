@@ -94,7 +94,7 @@ class Harness:
         return call(self.executor, self.tester, srv_type, name, request, timeout=5.0)
 
     def accepted(self, n):
-        return self.wait_for(lambda: self.sim.stepper.accepted_commands >= n)
+        return self.wait_for(lambda: self.sim.guard.accepted_commands >= n)
 
 
 @pytest.fixture
@@ -149,7 +149,7 @@ def test_watchdog_zeroes_the_voltages(harness):
     h.command(OUTSIDE)
     assert h.accepted(1)
     assert h.wait_for(lambda: h.sim.device.v1 == OUTSIDE[0])
-    assert h.wait_for(lambda: h.sim.stepper.watchdog_tripped, timeout=2.0)
+    assert h.wait_for(lambda: h.sim.guard.watchdog_tripped, timeout=2.0)
     v1, v2 = DEAD_ZONE_FIELDS.index('v1'), DEAD_ZONE_FIELDS.index('v2')
     # The states published before the trip may still be on their way on a busy
     # machine: wait for the subscriber to catch up, then every later one is 0 V.
@@ -167,7 +167,7 @@ def test_bad_commands_are_rejected_counted_and_the_last_good_kept(harness):
     assert h.accepted(1)
     for bad in ([math.nan, 1.0], [1.0, 2.0, 3.0], [math.inf, 0.0], [1.0]):
         h.command(bad)
-    assert h.wait_for(lambda: h.sim.stepper.rejected_commands == 4)
+    assert h.wait_for(lambda: h.sim.guard.rejected_commands == 4)
     h.spin_for(0.05)
     assert (h.sim.device.v1, h.sim.device.v2) == tuple(INSIDE)
     assert h.sim.stats()['rejected_commands'] == 4
@@ -202,7 +202,7 @@ def test_bad_parameter_is_rejected_good_one_applied(harness):
     result, = h.sim.set_parameters([Parameter('supply_voltage', value=12)])
     assert result.successful and h.sim.device.params.supply_voltage == 12.0
     result, = h.sim.set_parameters([Parameter('command_timeout', value=0.25)])
-    assert result.successful and h.sim.stepper.command_timeout == 0.25
+    assert result.successful and h.sim.guard.command_timeout == 0.25
 
 
 def test_parameters_change_together_atomically(harness):
@@ -255,7 +255,7 @@ def test_pause_and_reset(harness):
     assert response.success, response.message
     # The state is reset; sim time (and /clock) runs on by default (reset_time false).
     assert (h.sim.device.x, h.sim.device.t) == (0.01, t)
-    assert h.sim.stepper.voltages == (0.0, 0.0)
+    assert h.sim.guard.voltages == (0.0, 0.0)
     assert h.call(SetBool, 'corexy_sim/set_paused', SetBool.Request(data=False)).success
     assert h.wait_for(lambda: h.sim.device.step_count > 10)
     assert h.sim.device.x == 0.01
@@ -288,14 +288,14 @@ def test_publish_clock(harness):
 
 def test_real_time_stepping_keeps_up(harness):
     h = harness(timer_period=0.004)
-    start_steps, start = h.sim.stepper.steps, time.monotonic()
+    start_steps, start = h.sim.schedule.steps, time.monotonic()
     h.spin_for(2.0)
-    steps = h.sim.stepper.steps - start_steps
+    steps = h.sim.schedule.steps - start_steps
     elapsed = time.monotonic() - start
     # A shared machine can hold the stepping thread back by up to ~0.15 s just
     # before the end of the window (it catches up on the next tick), hence 10 %.
     assert steps == pytest.approx(elapsed / 0.001, rel=0.1)
-    assert h.sim.stepper.dropped_steps == 0
+    assert h.sim.schedule.dropped_steps == 0
 
 
 def test_bad_start_parameter_is_refused_with_its_name():
@@ -348,14 +348,20 @@ def test_publishers_offer_the_qos_of_the_topic_table(harness):
             t.qos.durability.upper()), t.name
 
 
-def test_every_setter_named_by_a_spec_exists_on_the_node(harness):
-    import operator
+def test_every_setter_of_a_spec_applies_on_the_node(harness):
     from corexy_sim.ros.node_params import NODE_PARAMETERS
     h = harness()
     for name, spec in NODE_PARAMETERS.items():
-        if spec.apply:
-            assert callable(operator.attrgetter(spec.apply)(h.sim)), name
+        if spec.apply is not None:
+            # Each setter takes the node and its current value (a change to the same).
+            with h.sim._lock:
+                spec.apply(h.sim, h.sim._value(name))
         assert h.sim.describe_parameter(name).description == spec.describe(), name
+    # The node's own setters, through ros2 param set's path.
+    assert h.sim.set_parameters([Parameter('publish_clock', value=True)])[0].successful
+    assert h.sim._publish_clock
+    assert h.sim.set_parameters([Parameter('hardware_states_rate', value=500.0)])[0].successful
+    assert h.sim._hardware_period_ns == 2_000_000
 
 # -- simulation_interfaces, deterministic closed loop, fast mode, naming ------------------
 
@@ -515,16 +521,16 @@ def test_as_fast_as_possible_runs_ahead_of_the_clock_and_drops_nothing(harness):
     clocks = []
     h.tester.create_subscription(Clock, '/clock', clocks.append, 1000)
     h.command(OUTSIDE)
-    start_steps, start = h.sim.stepper.steps, time.monotonic()
+    start_steps, start = h.sim.schedule.steps, time.monotonic()
     h.spin_for(1.0)
-    steps = h.sim.stepper.steps - start_steps
+    steps = h.sim.schedule.steps - start_steps
     elapsed = time.monotonic() - start
     t_end = h.sim.device.t
     # Ahead of the wall clock, which real-time stepping never is.  By how much depends
     # on the machine and its load, and here the test's own subscriptions share the
     # process (and the GIL) with the stepping: bench/measure_node.py --fast measures it.
     assert steps * 0.001 > 1.02 * elapsed
-    assert h.sim.stepper.dropped_steps == 0
+    assert h.sim.schedule.dropped_steps == 0
     # /clock follows the steps (the subscriber here may lag behind, not the sim).
     assert h.wait_for(lambda: clocks and clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9
                       >= t_end, timeout=10.0)
@@ -624,7 +630,7 @@ def test_bad_joint_state_commands_are_rejected_with_the_array_ones(harness):
         pub.publish(msg)
         h.spin_for(0.02)
     h.command([math.inf, 0.0])
-    assert h.wait_for(lambda: h.sim.stepper.rejected_commands == 5)
+    assert h.wait_for(lambda: h.sim.guard.rejected_commands == 5)
     h.spin_for(0.05)
     assert (h.sim.device.v1, h.sim.device.v2) == tuple(INSIDE)
     assert h.sim.stats()['accepted_commands'] == 1
@@ -736,19 +742,19 @@ def test_commands_are_taken_while_the_executor_is_starved(harness):
     msg = JointState(name=['motor_1', 'motor_2'], effort=OUTSIDE)
     sent = _paced(lambda: pub.publish(msg), 250.0, 1.0)
     assert sent >= 240
-    assert wait_for_value(lambda: h.sim.stepper.accepted_commands, sent, 1.0)
-    assert h.sim.stepper.watchdog_trips == 0 and h.sim.stepper.rejected_commands == 0
-    last = h.sim.stepper._command_wall
+    assert wait_for_value(lambda: h.sim.guard.accepted_commands, sent, 1.0)
+    assert h.sim.guard.watchdog_trips == 0 and h.sim.guard.rejected_commands == 0
+    last = h.sim.guard._command_wall
     deadline = time.monotonic() + 2.0
-    while not h.sim.stepper.watchdog_tripped and time.monotonic() < deadline:
+    while not h.sim.guard.watchdog_tripped and time.monotonic() < deadline:
         time.sleep(0.0005)
     tripped = time.monotonic()
-    assert h.sim.stepper.watchdog_trips == 1
+    assert h.sim.guard.watchdog_trips == 1
     # One tick is timer_period; the slack covers this process's own scheduling.
     assert timeout <= tripped - last <= timeout + h.sim.timer_period + 0.03
     age = h.sim.stats()['watchdog_trip_age']
     assert timeout <= age <= timeout + h.sim.timer_period + 0.03
-    assert h.sim.device.v1 == 0.0 or h.sim.stepper.voltages == (0.0, 0.0)
+    assert h.sim.device.v1 == 0.0 or h.sim.guard.voltages == (0.0, 0.0)
 
 
 def wait_for_value(get, value, timeout):
@@ -772,13 +778,13 @@ def test_a_flood_of_bad_commands_does_not_displace_the_good_ones(harness):
     good = JointState(name=['motor_1', 'motor_2'], effort=INSIDE)
     h.executor.remove_node(h.sim)
     counts = {}
-    s = h.sim.stepper
+    s, schedule = h.sim.guard, h.sim.schedule
 
     def flood_between_good_commands():
         time.sleep(0.2)
         counts['bogus'] = _paced(lambda: bogus_pub.publish(bogus), 5000.0, 1.0)
     flood = threading.Thread(target=flood_between_good_commands)
-    dropped0 = s.dropped_steps
+    dropped0 = schedule.dropped_steps
     flood.start()
     counts['good'] = _paced(lambda: good_pub.publish(good), 250.0, 1.5)
     assert wait_for_value(lambda: s.accepted_commands, counts['good'], 0.03), (
@@ -790,7 +796,7 @@ def test_a_flood_of_bad_commands_does_not_displace_the_good_ones(harness):
     # a high load: best effort); the good ones above were every one accepted.
     assert wait_for_value(lambda: s.rejected_commands >= 0.95 * counts['bogus'], True, 2.0), (
         s.rejected_commands, counts)
-    assert trips == 0 and s.dropped_steps == dropped0
+    assert trips == 0 and schedule.dropped_steps == dropped0
     assert 'does not drive' in s.last_reject_reason
 
 
@@ -831,6 +837,6 @@ def test_hardware_states_come_at_their_rate_on_the_sim_time_grid(harness):
     assert h.sim.set_parameters([Parameter('hardware_states_rate', value=0.0)])[0].successful
     assert h.call(SetBool, '/corexy_sim/set_paused', SetBool.Request(data=False)).success
     h.spin_for(0.1)
-    seen, steps = len(hardware), h.sim.stepper.steps
+    seen, steps = len(hardware), h.sim.schedule.steps
     h.spin_for(0.3)
-    assert len(hardware) == seen and h.sim.stepper.steps > steps + 100
+    assert len(hardware) == seen and h.sim.schedule.steps > steps + 100
