@@ -69,24 +69,25 @@ def _clean_up(node: Optional[Node]) -> None:
     # A second SIGINT often comes while the node is cleaned up: a Ctrl-C in a
     # terminal reaches every process of the group and ros2 launch forwards its
     # own, and rclpy's handler raises KeyboardInterrupt in the main thread for
-    # each.  Landing in destroy_node (joining the stepping thread) it would end
-    # the process with a traceback and the node half destroyed; the shutdown is
-    # under way already, so SIGINT is ignored until the cleanup is done.
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-    try:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
+    # each.  Landing in destroy_node (joining the stepping thread, destroying
+    # the publishers) it ended the process with a traceback and the node half
+    # destroyed.  The shutdown is under way and the process ends when
+    # spin_node returns, so SIGINT stays ignored from here on.
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if node is not None:
+        node.destroy_node()
+    rclpy.try_shutdown()
 
 
 def spin_node(make_node: Callable[[], Node], args: Optional[List[str]] = None,
               start_errors: Tuple[type, ...] = (), name: str = 'spin_node') -> None:
     """
     Run a node in the Jazzy ``main`` form: init, spin until Ctrl-C or shutdown, clean up.
+
+    Called from the main thread, it leaves SIGINT ignored once the spin has
+    ended: it is the process's ``main``, and a further Ctrl-C must not break
+    the cleanup.
 
     :param make_node: builds the node (after ``rclpy.init``)
     :param args: the command line (ROS arguments included), or None for ``sys.argv``
@@ -110,7 +111,11 @@ def spin_node(make_node: Callable[[], Node], args: Optional[List[str]] = None,
         # taking a message (a busy command topic): taking it then fails, sometimes
         # just before the shutdown is visible.  That is the shutdown, not an error;
         # a failure while the context stays up is one.
-        if not _shuts_down_within(1.0):
+        try:
+            down = _shuts_down_within(1.0)
+        except KeyboardInterrupt:
+            down = True  # a further Ctrl-C while waiting: the shutdown it is
+        if not down:
             raise
     finally:
         _clean_up(node)

@@ -562,3 +562,111 @@ def test_a_command_the_device_refuses_is_dropped_and_the_loop_goes_on():
     assert stepper.guard.rejected_commands == 1
     assert stepper.guard.last_reject_reason.startswith(REJECT_BY_DEVICE)
     assert stepper.guard.command([10**400, 0]) is not None    # an int beyond a float
+
+
+# -- the pieces on their own: Mode, StepSchedule, CommandGuard, StepStats ---------------
+
+@pytest.mark.parametrize('paused', [False, True])
+@pytest.mark.parametrize('lockstep', [False, True])
+@pytest.mark.parametrize('fast', [False, True])
+def test_the_mode_of_each_combination_of_settings(paused, lockstep, fast):
+    from corexy_sim.ros.realtime import Mode, StepSchedule
+    # Precedence as the README states it: paused, then lockstep, then the fast mode.
+    expected = (Mode.PAUSED if paused else Mode.LOCKSTEP if lockstep
+                else Mode.AS_FAST_AS_POSSIBLE if fast else Mode.REAL_TIME)
+    assert Mode.of(paused, lockstep, fast) is expected
+    assert expected.on_request == (paused or lockstep)
+    assert expected.by_clock == (not paused and not lockstep and not fast)
+    # A schedule reaching those settings by its setters has that mode.
+    schedule = StepSchedule(T, Clock())
+    schedule.set_as_fast_as_possible(fast)
+    schedule.set_lockstep(lockstep)
+    schedule.set_paused(paused)
+    assert schedule.mode is expected and schedule.on_request == expected.on_request
+
+
+def test_schedule_alone_runs_floor_of_the_elapsed_steps():
+    # No device: the due count of each tick summed equals floor(elapsed rtf / T), the
+    # formula computed here from the clock alone.
+    from corexy_sim.ros.realtime import StepSchedule
+    rng = random.Random(3)
+    clock = Clock()
+    schedule = StepSchedule(T, clock, real_time_factor=1.5, max_catch_up_steps=10_000)
+    start = clock.t
+    for _ in range(5000):
+        clock.advance(T * rng.uniform(0.1, 5.0))
+        run, dropped = schedule.take(clock())
+        assert dropped == 0 and run >= 0
+        schedule.steps += run
+        assert schedule.steps == math.floor((clock.t - start) * 1.5 / T + 1e-6)
+
+
+def test_schedule_take_drops_in_real_time_and_keeps_requests_pending():
+    from corexy_sim.ros.realtime import StepSchedule
+    clock = Clock()
+    schedule = StepSchedule(T, clock, max_catch_up_steps=4)
+    clock.advance(10 * T)
+    assert schedule.take(clock()) == (4, 6) and schedule.dropped_steps == 6
+    assert schedule.sim_lag == pytest.approx(6 * T)
+    schedule.set_lockstep(True)
+    schedule.request_steps(9)
+    assert [schedule.take(clock()) for _ in range(4)] == [(4, 0), (4, 0), (1, 0), (0, 0)]
+    assert schedule.dropped_steps == 6
+    schedule.set_lockstep(False)
+    schedule.set_as_fast_as_possible(True)
+    clock.advance(100.0)
+    assert schedule.take(clock()) == (1, 0)  # fast_chunk 1 by default, the clock ignored
+
+
+def test_step_on_command_requests_a_period_in_lockstep_only():
+    from corexy_sim.ros.realtime import CommandGuard, StepSchedule
+    clock = Clock()
+    schedule = StepSchedule(T, clock, lockstep_steps=3, step_on_command=True)
+    guard = CommandGuard(clock, on_accept=schedule.command_accepted)
+    guard.command([1.0, 1.0])
+    assert schedule.pending_steps == 0  # real time: the clock drives
+    schedule.set_lockstep(True)
+    guard.command([1.0, 1.0])
+    guard.command([math.nan, 1.0])  # rejected: asks for nothing
+    assert schedule.pending_steps == 3
+    schedule.set_paused(True)
+    guard.command([1.0, 1.0])  # paused: StepSimulation decides, not the commands
+    assert schedule.pending_steps == 3
+
+
+def test_guard_alone_ages_the_command_on_the_clock_it_is_told():
+    from corexy_sim.ros.realtime import CommandGuard
+    wall, sim = Clock(), Clock(0.0)
+    guard = CommandGuard(wall, sim, command_timeout=0.1)
+    guard.watch(wall(), False)
+    assert not guard.watchdog_tripped  # no command yet: nothing to time out
+    assert guard.command([2.0, -1.0]) is None
+    wall.advance(0.0999)
+    sim.advance(5.0)
+    guard.watch(wall(), False)  # wall age 99.9 ms
+    assert not guard.watchdog_tripped and guard.voltages == (2.0, -1.0)
+    guard.watch(wall(), True)  # sim age 5 s
+    assert guard.watchdog_tripped and guard.voltages == (0.0, 0.0)
+    assert guard.watchdog_trip_age == pytest.approx(5.0) and guard.watchdog_trips == 1
+    guard.forget()
+    assert not guard.watchdog_tripped and guard.voltages == (0.0, 0.0)
+    assert guard.accepted_commands == 1 and guard.watchdog_trips == 1
+
+
+def test_guard_refusal_counts_and_zeroes_the_command():
+    from corexy_sim.ros.realtime import CommandGuard, REJECT_BY_DEVICE
+    guard = CommandGuard(Clock())
+    guard.command([3.0, 3.0])
+    guard.refuse(ValueError('state overflow'))
+    assert guard.voltages == (0.0, 0.0) and guard.rejected_commands == 1
+    assert guard.last_reject_reason == f'{REJECT_BY_DEVICE}: state overflow'
+
+
+def test_step_stats_rate_is_steps_over_the_window_span():
+    from corexy_sim.ros.realtime import StepStats
+    stats = StepStats(1.0, 0.0)
+    for k in range(1, 11):
+        stats.record(0.125 * k, 3, 1 if k == 2 else 0)
+    # Windows close at the first record at or past 1 s: 8 ticks of 3 steps over 1 s.
+    assert stats.step_rate == pytest.approx(24.0) and stats.dropped_recent == 1
+    assert stats.ticks == 10 and stats.max_steps_per_tick == 3

@@ -318,6 +318,39 @@ def test_main_exits_with_status_1_on_a_bad_parameter():
     assert 'mu_belt_1_kinetic' in result.stderr + result.stdout
 
 
+def test_repeated_ctrl_c_ends_the_node_quietly():
+    # A Ctrl-C in a terminal reaches the node twice (the terminal's SIGINT and ros2
+    # launch's); one landing in the cleanup used to end it with a KeyboardInterrupt
+    # traceback out of destroy_node.  Here SIGINT comes every 2 ms until it exits.
+    import signal
+    import threading
+    proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.ros.node'],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines, started = [], threading.Event()
+
+    def read():
+        for line in proc.stdout:
+            lines.append(line)
+            if 'stepping T =' in line:
+                started.set()
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        assert started.wait(30.0), ''.join(lines)
+        time.sleep(0.5)
+        deadline = time.monotonic() + 10.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            proc.send_signal(signal.SIGINT)
+            time.sleep(0.002)
+        assert proc.wait(timeout=10.0) == 0, ''.join(lines)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    reader.join(timeout=5.0)
+    assert 'Traceback' not in ''.join(lines), ''.join(lines)
+
+
 def test_encoder_quantizes_the_published_motor_angles_and_pose(harness):
     from sensor_msgs.msg import JointState
     counts = 1000
