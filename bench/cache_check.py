@@ -49,7 +49,7 @@ from corexy_sim.solvers import load_compiled
 import corexy_sim
 dev = CoreXYDevice(solver='exact')
 dev.run(np.tile([3.0, 1.0], (10, 1)))
-d = load_compiled().DRIVERS[1]
+d = load_compiled().SERIAL[1]
 print(json.dumps({'hits': sum(d.stats.cache_hits.values()),
                   'misses': sum(d.stats.cache_misses.values()),
                   'package': corexy_sim.__file__}))

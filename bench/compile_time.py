@@ -45,7 +45,7 @@ t1 = time.perf_counter()
 dev = CoreXYDevice(solver=sys.argv[1])
 dev.run(np.tile([3.0, 1.0], (10, 1)))
 t2 = time.perf_counter()
-driver = compiled.DRIVERS[dev._solver_def.index]
+driver = compiled.SERIAL[dev._solver_def.index]
 print(json.dumps({'import_s': t1 - t0, 'first_call_s': t2 - t1,
                   'cache_hits': sum(driver.stats.cache_hits.values()),
                   'cache_misses': sum(driver.stats.cache_misses.values())}))

@@ -38,7 +38,7 @@ from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_
                                 group_flags, load_compiled, NO_HISTORY, STUCK_U, STUCK_W,
                                 STUCK_X, STUCK_Y)
 from corexy_sim.solvers.common import COEF_INDEX, coefficient_row, ROW_SIZE
-from corexy_sim.solvers.drive import RECORD_CODES, run_interpreted, STATE_ROWS
+from corexy_sim.solvers.drive import BOOL_CODES, RECORD_CODES, run_interpreted, STATE_ROWS
 import numpy as np
 
 #: Most devices one batch takes (memory: about 200 bytes per device, and the inputs).
@@ -47,9 +47,12 @@ MAX_DEVICES = 10**8
 #: The attributes :meth:`BatchDevices.run` can record after every step.
 RECORDABLE = ('x', 'y', 'dx', 'dy', 'theta_1', 'theta_2', 'v1', 'v2', 'i1', 'i2', 'friction_x',
               'friction_y', 'saturated', 'flags', 't')
-_RECORD_DTYPE = {'saturated': bool, 'flags': np.int64}
 _ROW = {name: k for k, name in enumerate(STATE_ROWS)}
-_CODE = {name: k for k, name in enumerate(RECORD_CODES)}
+# saturated comes as a bool from the kernel's flag record, the rest as floats
+# (flags converted to int64: exact, the bits are small integers).
+_BOOL_CODE = {'saturated': BOOL_CODES.index('saturated')}
+_CODE = {name: k for k, name in enumerate(RECORD_CODES) if name not in _BOOL_CODE}
+_NO_CODES = np.empty(0, dtype=np.int64)
 
 _INTERPRETED_WARNING = ('numba is not available (or COREXY_SIM_JIT=0): BatchDevices runs its '
                         'solver loop interpreted, about 100 times slower; '
@@ -195,7 +198,8 @@ class BatchDevices:
         if bad.any():
             raise InputError(f'voltages of devices {_first(bad)}', v[bad][:10].tolist(),
                              'must be finite numbers')
-        failed = self._advance(v[None], np.empty((0, 1, self.n)), np.empty(0, dtype=np.int64))
+        failed = self._advance(v[None], np.empty((0, 1, self.n)), _NO_CODES,
+                               np.empty((0, 1, self.n), dtype=bool), _NO_CODES)
         if failed is not None:
             _k, devices = failed
             raise InputError(f'voltages of devices {_first(devices)}', v[devices][:10].tolist(),
@@ -232,9 +236,12 @@ class BatchDevices:
         steps = v.shape[0]
         kernel_names = [name for name in record if name in _CODE]
         codes = np.array([_CODE[name] for name in kernel_names], dtype=np.int64)
+        bool_names = [name for name in record if name in _BOOL_CODE]
+        bcodes = np.array([_BOOL_CODE[name] for name in bool_names], dtype=np.int64)
         rec = np.empty((len(codes), steps, self.n))
+        brec = np.empty((len(bcodes), steps, self.n), dtype=bool)
         start = self.step_count
-        failed = self._advance(v, rec, codes)
+        failed = self._advance(v, rec, codes, brec, bcodes)
         if failed is not None:
             k, devices = failed
             raise InputError(f'voltages[{k}]', v[k][devices][:10].tolist(),
@@ -244,15 +251,18 @@ class BatchDevices:
                              f'batch is left after step {k - 1}')
         out = {}
         for name in record:
-            if name in _CODE:
+            if name in _BOOL_CODE:
+                out[name] = brec[bool_names.index(name)]
+            elif name in _CODE:
                 col = rec[kernel_names.index(name)]
-                out[name] = col.astype(_RECORD_DTYPE[name]) if name in _RECORD_DTYPE else col
+                out[name] = col.astype(np.int64) if name == 'flags' else col
             else:  # t
                 counts = np.arange(start + 1, start + steps + 1)
                 out[name] = counts[:, None] * self._coef('time_step')[None, :]
         return out
 
-    def _advance(self, v: np.ndarray, rec: np.ndarray, codes: np.ndarray):
+    def _advance(self, v: np.ndarray, rec: np.ndarray, codes: np.ndarray, brec: np.ndarray,
+                 bcodes: np.ndarray):
         # Run the kernels on copies of the state (the batch's arrays are replaced, never
         # written into); on a non-finite state, rerun up to the step before it.
         # Returns None, or (the first bad step k, the devices failing at k (mask)).
@@ -260,7 +270,7 @@ class BatchDevices:
         saturated, hist = self._saturated.copy(), self._hist.copy()
         bad = np.full(self.n, -1, dtype=np.int64)
         _drive(self._solver, self._table, self._index, v, state, flags, saturated, hist, rec,
-               codes, bad)
+               codes, brec, bcodes, bad)
         failed = None
         if (bad >= 0).any():
             k = int(bad[bad >= 0].min())
@@ -269,7 +279,8 @@ class BatchDevices:
             saturated, hist = self._saturated.copy(), self._hist.copy()
             if k:
                 _drive(self._solver, self._table, self._index, v[:k], state, flags, saturated,
-                       hist, np.empty((0, k, self.n)), np.empty(0, dtype=np.int64), bad)
+                       hist, np.empty((0, k, self.n)), _NO_CODES,
+                       np.empty((0, k, self.n), dtype=bool), _NO_CODES, bad)
             steps = k
         else:
             steps = v.shape[0]
@@ -322,17 +333,24 @@ class BatchDevices:
 _warned = []
 
 
-def _drive(solver, table, index, v, state, flags, saturated, hist, rec, codes, bad) -> None:
+def _drive(solver, table, index, v, state, flags, saturated, hist, rec, codes, brec, bcodes,
+           bad) -> None:
     compiled = load_compiled()
     if compiled is not None:
-        compiled.DRIVERS[solver.index](table, index, v, state, flags, saturated, hist, rec,
-                                       codes, bad)
+        if index.shape[0] == 1:
+            # One device: the serial driver (waking the thread pool would cost more than
+            # it brings, and device.run shares this compiled code).
+            bad[0] = compiled.SERIAL[solver.index](table[index[0]], v, 0, state, flags,
+                                                   saturated, hist, rec, codes, brec, bcodes)
+        else:
+            compiled.DRIVERS[solver.index](table, index, v, state, flags, saturated, hist, rec,
+                                           codes, brec, bcodes, bad)
         return
     if not _warned:
         _warned.append(True)
         warnings.warn(_INTERPRETED_WARNING, RuntimeWarning, stacklevel=4)
     run_interpreted(solver.kernel, table, index, v, state, flags, saturated, hist, rec, codes,
-                    bad)
+                    brec, bcodes, bad)
 
 
 __all__ = ['BatchDevices', 'MAX_DEVICES', 'RECORDABLE', 'STUCK_U', 'STUCK_W', 'STUCK_X',

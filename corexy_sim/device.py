@@ -33,7 +33,7 @@ from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_
                                 group_flags, load_compiled, NO_HISTORY, STUCK_U, STUCK_W,
                                 STUCK_X, STUCK_Y)
 from corexy_sim.solvers.common import coefficient_row
-from corexy_sim.solvers.drive import RECORD_CODES, STATE_ROWS
+from corexy_sim.solvers.drive import BOOL_CODES, RECORD_CODES, STATE_ROWS, TRAJECTORY_FLOATS
 import numpy as np
 
 
@@ -94,6 +94,14 @@ class DeviceState:
 _STATE_FIELDS = tuple(f.name for f in fields(DeviceState))
 _INT_FIELDS = ('step_count',)
 _BOOL_FIELDS = tuple(f.name for f in fields(DeviceState) if f.type in (bool, 'bool'))
+# What CoreXYDevice.run has the kernel record: every float field it computes per step
+# (the rest are the commands, the time, the step count and the constant bounds) ...
+_RUN_FLOATS = RECORD_CODES[:TRAJECTORY_FLOATS]
+_RUN_CODES = np.arange(TRAJECTORY_FLOATS, dtype=np.int64)
+# ... and every flag.
+_RUN_BOOL_CODES = np.arange(len(BOOL_CODES), dtype=np.int64)
+_CONSTANT_FIELDS = ('torque_bound_x', 'torque_bound_y', 'voltage_bound_sum',
+                    'voltage_bound_diff')
 
 
 class Trajectory:
@@ -174,6 +182,10 @@ def voltage_array(voltages: Any, shape_rule: str, ndim: int) -> np.ndarray:
         raise InputError('voltages.shape', v.shape,
                          f'the voltages have shape {v.shape}: expected {shape_rule}')
     v = np.array(v, dtype=np.float64, order='C')
+    # One pass in the common case: a finite sum has no inf or nan among its terms (an
+    # inf or nan propagates); a sum that overflows gets the entry-by-entry check.
+    if math.isfinite(v.sum()):
+        return v
     bad = ~np.isfinite(v)
     if bad.any():
         where = tuple(int(i) for i in np.argwhere(bad)[0][:-1])
@@ -413,66 +425,60 @@ class CoreXYDevice:
             return self._run_interpreted(v)
         n = v.shape[0]
         c = self._coef
-        table = np.array([coefficient_row(c, self._prep)])
-        state = np.array([[self.x, self.y, self.dx, self.dy, self.theta_1, self.theta_2, self.v1,
-                           self.v2, self.friction_x, self.friction_y]]).T.copy()
+        state = np.array([self.x, self.y, self.dx, self.dy, self.theta_1, self.theta_2, self.v1,
+                          self.v2, self.friction_x, self.friction_y]).reshape(-1, 1)
         flags = np.array([self.flags], dtype=np.int64)
         saturated = np.array([self.saturated])
         hist = np.array([self._memory], dtype=np.float64)
-        rec = np.empty((len(RECORD_CODES), n, 1))
-        bad = np.full(1, -1, dtype=np.int64)
-        compiled.DRIVERS[self._solver_def.index](
-            table, np.zeros(1, dtype=np.intp), v.reshape(n, 1, 2), state, flags, saturated, hist,
-            rec, np.arange(len(RECORD_CODES), dtype=np.int64), bad)
-        done = n if bad[0] < 0 else int(bad[0])
-        cols = {name: rec[k, :done, 0] for k, name in enumerate(RECORD_CODES)}
+        # Every float and bool column of the Trajectory, written by the kernel in one pass.
+        rec = np.empty((len(_RUN_FLOATS), n, 1))
+        brec = np.empty((len(BOOL_CODES), n, 1), dtype=bool)
+        bad = compiled.SERIAL[self._solver_def.index](
+            np.array(coefficient_row(c, self._prep)), v.reshape(n, 1, 2), 0, state, flags,
+            saturated, hist, rec, _RUN_CODES, brec, _RUN_BOOL_CODES)
+        done = n if bad < 0 else bad
+        start = self._steps_since_base
+        first_count = self.step_count + 1
         if done:
-            # The device takes the state after the last good step, as step() leaves it.
-            last = {name: col[-1].item() for name, col in cols.items()}
-            for name in STATE_ROWS:
-                setattr(self, name, last[name])
-            for name in ('i1', 'i2', 'ax', 'ay', 'tau_x', 'tau_y'):
-                setattr(self, name, last[name])
-            self.v1_command, self.v2_command = v[done - 1].tolist()
-            self.saturated = bool(saturated[0])
-            self.flags = int(flags[0])
-            self._memory = tuple(hist[0].tolist())
-            start = self._steps_since_base
-            first_count = self.step_count + 1
-            self.step_count += done
-            self._steps_since_base += done
-            self.t = self._t_base + self._steps_since_base * c.time_step
-        if bad[0] >= 0:
-            k = done
-            raise InputError(f'voltages[{k}]', tuple(v[k].tolist()),
+            self._take_last(done, state[:, 0], rec[:, done - 1, 0], v[done - 1], flags,
+                            saturated, hist)
+        if bad >= 0:
+            raise InputError(f'voltages[{done}]', tuple(v[done].tolist()),
                              f'the step would leave a non-finite state at t = {self.t!r} s: '
                              'the voltages, or the state they act on, are too large for these '
-                             f'parameters (row {k} of {n}; the device is left after row '
-                             f'{k - 1})')
-        r = c.radius
-        kt = self.params.torque_constant
-        fl = cols['flags'].astype(np.int64)
-        out = {
-            't': self._t_base + np.arange(start + 1, start + n + 1) * c.time_step,
-            'step_count': np.arange(first_count, first_count + n, dtype=np.int64),
-            'v1_command': v[:, 0], 'v2_command': v[:, 1],
-            'omega_1': (cols['dx'] + cols['dy']) / r, 'omega_2': (cols['dx'] - cols['dy']) / r,
-            'motor_torque_1': kt * cols['i1'], 'motor_torque_2': kt * cols['i2'],
-            'force_x': cols['tau_x'] / r, 'force_y': cols['tau_y'] / r,
-            'saturated': cols['saturated'] != 0.0,
-            'torque_bound_x': np.full(n, self.torque_bound_x),
-            'torque_bound_y': np.full(n, self.torque_bound_y),
-            'voltage_bound_sum': np.full(n, self.voltage_bound_sum),
-            'voltage_bound_diff': np.full(n, self.voltage_bound_diff)}
-        for bit, name in ((STUCK_X, 'stuck_x'), (STUCK_Y, 'stuck_y'), (STUCK_U, 'stuck_u'),
-                          (STUCK_W, 'stuck_w'), (AT_X_MIN, 'at_x_min'), (AT_X_MAX, 'at_x_max'),
-                          (AT_Y_MIN, 'at_y_min'), (AT_Y_MAX, 'at_y_max')):
-            out[name] = (fl & bit) != 0
-        # The rest are the recorded rows themselves (views of one fresh block, no copy).
-        for name in _STATE_FIELDS:
-            if name not in out:
-                out[name] = cols[name]
+                             f'parameters (row {done} of {n}; the device is left after row '
+                             f'{done - 1})')
+        out = {name: rec[k, :, 0] for k, name in enumerate(_RUN_FLOATS)}
+        out.update((name, brec[k, :, 0]) for k, name in enumerate(BOOL_CODES))
+        # t_base + k T as step() computes it (k < 2^53 is exact as a float), in place.
+        t = np.arange(start + 1, start + n + 1, dtype=np.float64)
+        t *= c.time_step
+        t += self._t_base
+        out['t'] = t
+        out['step_count'] = np.arange(first_count, first_count + n, dtype=np.int64)
+        out['v1_command'], out['v2_command'] = v[:, 0], v[:, 1]
+        for name in _CONSTANT_FIELDS:
+            # Constant over a run: one value seen n times (a read-only view, no memory).
+            out[name] = np.broadcast_to(np.float64(getattr(self, name)), (n,))
         return Trajectory(**out)
+
+    def _take_last(self, steps: int, state: np.ndarray, last: np.ndarray, command: np.ndarray,
+                   flags: np.ndarray, saturated: np.ndarray, hist: np.ndarray) -> None:
+        # The device takes the state after the last good one of ``steps`` steps of a
+        # run, as step() leaves it: the kernel's state rows, the last recorded row for
+        # the rest.
+        for name, value in zip(STATE_ROWS, state.tolist()):
+            setattr(self, name, value)
+        values = dict(zip(_RUN_FLOATS, last.tolist()))
+        for name in ('i1', 'i2', 'ax', 'ay', 'tau_x', 'tau_y'):
+            setattr(self, name, values[name])
+        self.v1_command, self.v2_command = command.tolist()
+        self.saturated = bool(saturated[0])
+        self.flags = int(flags[0])
+        self._memory = tuple(hist[0].tolist())
+        self.step_count += steps
+        self._steps_since_base += steps
+        self.t = self._t_base + self._steps_since_base * self._coef.time_step
 
     def _run_interpreted(self, v: np.ndarray) -> Trajectory:
         # The reference: step() and the state after it, row by row.

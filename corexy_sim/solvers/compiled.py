@@ -20,12 +20,13 @@ Loaded on first use by :func:`corexy_sim.solvers.load_compiled` (never by the
 device's step, so the ROS node never imports numba). Every function marked
 :func:`corexy_sim.solvers.common.kernel` is registered with
 ``numba.extending.register_jitable``: interpreted callers keep the Python function,
-compiled ones get it compiled (nopython, no fastmath). One driver per solver
-(``njit(parallel=True, cache=True)``) runs
-:func:`corexy_sim.solvers.drive.advance_device` for every device in a ``prange``
-loop (one device: outside it); a driver is cached on disk, keyed by numba
-on this file's contents, and by :class:`_KernelSourcesLocator` on every kernel
-source besides (an edited solver never loads a stale cache).
+compiled ones get it compiled (nopython, no fastmath). Per solver, a serial driver
+(``one_<solver>``, ``njit(cache=True)``) runs
+:func:`corexy_sim.solvers.drive.advance_device` for one device, and a parallel
+one (``run_<solver>``, ``parallel=True``) calls it for every device of a batch in
+a ``prange`` loop.  Each is cached on disk, keyed by numba on this file's
+contents, and by :class:`_KernelSourcesLocator` on every kernel source besides
+(an edited solver never loads a stale cache).
 """
 
 import hashlib
@@ -102,49 +103,63 @@ _install_locator()
 _advance = drive.advance_device
 _zoh, _exact, _article = zoh.step_kernel, exact.step_kernel, article.step_kernel
 
-_OPTIONS = {'cache': True, 'parallel': True, 'nogil': True}
+# A serial driver per solver advances one device (CoreXYDevice.run, a batch of one);
+# the parallel one spreads a batch over the cores and calls the serial one per device.
+# Apart, each compiles only when it is called: a device's run never pays for the
+# parallel lowering, and the batch reuses the serial driver's compiled code (numba
+# links a called dispatcher's library rather than compiling its body a second time).
+_SERIAL = {'cache': True, 'nogil': True}
+_PARALLEL = {'cache': True, 'nogil': True, 'parallel': True}
 
 
-# One driver per solver, because numba caches a function per source function: a
-# step passed in as an argument could not be cached.  A single device (a batch of
-# one, CoreXYDevice.run) runs outside the prange: waking the thread pool costs more
-# than it brings there, and one function per solver compiles once for both uses.
+@numba.njit(**_SERIAL)
+def one_zoh(row, volts, i, state, flags, saturated, hist, rec, codes, brec, bcodes):
+    """Advance device ``i`` with zoh (:func:`corexy_sim.solvers.drive.advance_device`)."""
+    return _advance(_zoh, row, volts, i, state, flags, saturated, hist, rec, codes, brec,
+                    bcodes)
 
-@numba.njit(**_OPTIONS)
-def run_zoh(table, index, volts, state, flags, saturated, hist, rec, codes, bad):
-    """Advance every device with zoh (see :func:`corexy_sim.solvers.drive.advance_device`)."""
-    if index.shape[0] == 1:
-        bad[0] = _advance(_zoh, table[index[0]], volts, 0, state, flags, saturated, hist, rec,
-                          codes)
-        return
+
+@numba.njit(**_SERIAL)
+def one_exact(row, volts, i, state, flags, saturated, hist, rec, codes, brec, bcodes):
+    """Advance device ``i`` with exact (:func:`corexy_sim.solvers.drive.advance_device`)."""
+    return _advance(_exact, row, volts, i, state, flags, saturated, hist, rec, codes, brec,
+                    bcodes)
+
+
+@numba.njit(**_SERIAL)
+def one_article(row, volts, i, state, flags, saturated, hist, rec, codes, brec, bcodes):
+    """Advance device ``i`` with article (:func:`corexy_sim.solvers.drive.advance_device`)."""
+    return _advance(_article, row, volts, i, state, flags, saturated, hist, rec, codes, brec,
+                    bcodes)
+
+
+@numba.njit(**_PARALLEL)
+def run_zoh(table, index, volts, state, flags, saturated, hist, rec, codes, brec, bcodes, bad):
+    """Advance every device with zoh, in parallel (``bad[i]``: :func:`one_zoh`'s result)."""
     for i in numba.prange(index.shape[0]):
-        bad[i] = _advance(_zoh, table[index[i]], volts, i, state, flags, saturated, hist, rec,
-                          codes)
+        bad[i] = one_zoh(table[index[i]], volts, i, state, flags, saturated, hist, rec, codes,
+                         brec, bcodes)
 
 
-@numba.njit(**_OPTIONS)
-def run_exact(table, index, volts, state, flags, saturated, hist, rec, codes, bad):
-    """Advance every device with exact (see :func:`corexy_sim.solvers.drive.advance_device`)."""
-    if index.shape[0] == 1:
-        bad[0] = _advance(_exact, table[index[0]], volts, 0, state, flags, saturated, hist, rec,
-                          codes)
-        return
+@numba.njit(**_PARALLEL)
+def run_exact(table, index, volts, state, flags, saturated, hist, rec, codes, brec, bcodes,
+              bad):
+    """Advance every device with exact, in parallel (``bad[i]``: :func:`one_exact`'s result)."""
     for i in numba.prange(index.shape[0]):
-        bad[i] = _advance(_exact, table[index[i]], volts, i, state, flags, saturated, hist, rec,
-                          codes)
+        bad[i] = one_exact(table[index[i]], volts, i, state, flags, saturated, hist, rec, codes,
+                           brec, bcodes)
 
 
-@numba.njit(**_OPTIONS)
-def run_article(table, index, volts, state, flags, saturated, hist, rec, codes, bad):
-    """Advance every device with article (see :func:`corexy_sim.solvers.drive.advance_device`)."""
-    if index.shape[0] == 1:
-        bad[0] = _advance(_article, table[index[0]], volts, 0, state, flags, saturated, hist,
-                          rec, codes)
-        return
+@numba.njit(**_PARALLEL)
+def run_article(table, index, volts, state, flags, saturated, hist, rec, codes, brec, bcodes,
+                bad):
+    """Advance every device with article, in parallel (:func:`one_article` per device)."""
     for i in numba.prange(index.shape[0]):
-        bad[i] = _advance(_article, table[index[i]], volts, i, state, flags, saturated, hist,
-                          rec, codes)
+        bad[i] = one_article(table[index[i]], volts, i, state, flags, saturated, hist, rec,
+                             codes, brec, bcodes)
 
 
-#: The driver of each solver, by its registry index.
+#: The serial driver of each solver (one device), by its registry index.
+SERIAL = (one_zoh, one_exact, one_article)
+#: The parallel driver of each solver (a batch), by its registry index.
 DRIVERS = (run_zoh, run_exact, run_article)

@@ -27,7 +27,11 @@ The batch state, shared by both: ``state`` (:data:`STATE_ROWS`, N) float64 rows
 x, y, dx, dy, theta_1, theta_2, v1, v2, friction_x, friction_y; ``flags`` (N,)
 int64 (the STUCK_* and AT_* bits); ``saturated`` (N,) bool; ``hist`` (N, 5) the
 solver's history.  ``rec`` (len(codes), steps, N) float64 receives, after step k,
-value ``codes[j]`` of :data:`RECORD_CODES` in ``rec[j, k, i]``.
+value ``codes[j]`` of :data:`RECORD_CODES` in ``rec[j, k, i]``; ``brec``
+(len(bcodes), steps, N) bool likewise the flag ``bcodes[j]`` of :data:`BOOL_CODES`.
+Recording in the loop, every value of a :class:`corexy_sim.device.Trajectory` in
+one pass, is what makes ``CoreXYDevice.run`` cheap: numpy passes over the
+finished columns would cost a third of the stepping again.
 """
 
 from corexy_sim.solvers.common import kernel, row_coefficients
@@ -35,13 +39,40 @@ from corexy_sim.solvers.common import kernel, row_coefficients
 #: Rows of the batch state array.
 STATE_ROWS = ('x', 'y', 'dx', 'dy', 'theta_1', 'theta_2', 'v1', 'v2', 'friction_x', 'friction_y')
 #: What :func:`advance_device` can record after each step, by code (its index here):
-#: the state rows, flags and saturated (as floats), motor currents i1, i2 [A], the
-#: accelerations ax, ay [m/s^2] and the generalized input tau_x, tau_y [N m].
-RECORD_CODES = STATE_ROWS + ('flags', 'saturated', 'i1', 'i2', 'ax', 'ay', 'tau_x', 'tau_y')
+#: the state rows, motor currents i1, i2 [A], the accelerations ax, ay [m/s^2], the
+#: generalized input tau_x, tau_y [N m], the motor rates omega_1, omega_2 [rad/s],
+#: the motor torques Kt i [N m] and the belt forces tau / r [N] (the expressions of
+#: CoreXYDevice's properties): the first :data:`TRAJECTORY_FLOATS`, every float a
+#: :class:`corexy_sim.device.Trajectory` gets from the kernel; then flags and
+#: saturated (as floats).
+RECORD_CODES = STATE_ROWS + ('i1', 'i2', 'ax', 'ay', 'tau_x', 'tau_y', 'omega_1', 'omega_2',
+                             'motor_torque_1', 'motor_torque_2', 'force_x', 'force_y',
+                             'flags', 'saturated')
+TRAJECTORY_FLOATS = 22
+#: What :func:`advance_device` can record after each step as bools, by code: code 0
+#: is ``saturated``, code j > 0 the flag bit 2^(j - 1) (STUCK_X = 1 ... AT_Y_MAX = 128).
+BOOL_CODES = ('saturated', 'stuck_x', 'stuck_y', 'stuck_u', 'stuck_w', 'at_x_min', 'at_x_max',
+              'at_y_min', 'at_y_max')
 
 
 @kernel
-def advance_device(step, row, volts, i: int, state, flags, saturated, hist, rec, codes) -> int:
+def _records_trajectory(codes, bcodes) -> bool:
+    # Whether the codes ask for what a Trajectory holds: the first TRAJECTORY_FLOATS
+    # float codes and every flag, in order (stored by constant index, the fast path).
+    if codes.shape[0] != TRAJECTORY_FLOATS or bcodes.shape[0] != len(BOOL_CODES):
+        return False
+    for j in range(codes.shape[0]):
+        if codes[j] != j:
+            return False
+    for j in range(bcodes.shape[0]):
+        if bcodes[j] != j:
+            return False
+    return True
+
+
+@kernel
+def advance_device(step, row, volts, i: int, state, flags, saturated, hist, rec, codes, brec,
+                   bcodes) -> int:
     """
     Advance device ``i`` by every step of ``volts[:, i]`` with the solver kernel ``step``.
 
@@ -49,6 +80,10 @@ def advance_device(step, row, volts, i: int, state, flags, saturated, hist, rec,
     :param row: the device's :func:`corexy_sim.solvers.common.coefficient_row`
     :param volts: commands [V], shape (steps, N, 2)
     :param i: the device's column
+    :param rec: float64 (len(codes), steps, N): what to record (``codes``, int64, of
+        :data:`RECORD_CODES`)
+    :param brec: bool (len(bcodes), steps, N): the flags to record (``bcodes``, int64,
+        of :data:`BOOL_CODES`)
     :returns: -1 when every step was applied; otherwise the first step k whose state
         would not be finite: the device is left after step k - 1
     """
@@ -64,7 +99,8 @@ def advance_device(step, row, volts, i: int, state, flags, saturated, hist, rec,
     fl, sat = int(flags[i]), bool(saturated[i])
     h = (float(hist[i, 0]), float(hist[i, 1]), float(hist[i, 2]), float(hist[i, 3]),
          float(hist[i, 4]))
-    n_codes = codes.shape[0]
+    n_codes, n_bcodes = codes.shape[0], bcodes.shape[0]
+    everything = _records_trajectory(codes, bcodes)
     bad = -1
     for k in range(volts.shape[0]):
         v1, v2 = float(volts[k, i, 0]), float(volts[k, i, 1])
@@ -87,11 +123,29 @@ def advance_device(step, row, volts, i: int, state, flags, saturated, hist, rec,
         x, y, dx, dy, theta_1, theta_2 = nx, ny, ndx, ndy, n_theta_1, n_theta_2
         a1, a2, friction_x, friction_y, fl, h = n1, n2, nfx, nfy, nfl, nh
         sat = n1 != v1 or n2 != v2
-        if n_codes:
+        if everything:
+            # What a Trajectory holds, by constant index (a look-up per store costs
+            # more than the store).
+            rec[0, k, i], rec[1, k, i], rec[2, k, i], rec[3, k, i] = x, y, dx, dy
+            rec[4, k, i], rec[5, k, i], rec[6, k, i], rec[7, k, i] = theta_1, theta_2, a1, a2
+            rec[8, k, i], rec[9, k, i], rec[10, k, i], rec[11, k, i] = nfx, nfy, i1, i2
+            rec[12, k, i], rec[13, k, i], rec[14, k, i], rec[15, k, i] = ax, ay, fx, fy
+            rec[16, k, i], rec[17, k, i] = (dx + dy) / r, (dx - dy) / r
+            rec[18, k, i], rec[19, k, i] = kt * i1, kt * i2
+            rec[20, k, i], rec[21, k, i] = fx / r, fy / r
+            brec[0, k, i], brec[1, k, i], brec[2, k, i] = sat, (fl & 1) != 0, (fl & 2) != 0
+            brec[3, k, i], brec[4, k, i] = (fl & 4) != 0, (fl & 8) != 0
+            brec[5, k, i], brec[6, k, i] = (fl & 16) != 0, (fl & 32) != 0
+            brec[7, k, i], brec[8, k, i] = (fl & 64) != 0, (fl & 128) != 0
+        elif n_codes or n_bcodes:
             values = (x, y, dx, dy, theta_1, theta_2, a1, a2, friction_x, friction_y,
-                      float(fl), 1.0 if sat else 0.0, i1, i2, ax, ay, fx, fy)
+                      i1, i2, ax, ay, fx, fy, (dx + dy) / r, (dx - dy) / r, kt * i1, kt * i2,
+                      fx / r, fy / r, float(fl), 1.0 if sat else 0.0)
             for j in range(n_codes):
                 rec[j, k, i] = values[codes[j]]
+            word = fl * 2 + (1 if sat else 0)
+            for j in range(n_bcodes):
+                brec[j, k, i] = (word >> bcodes[j]) & 1 != 0
     state[0, i], state[1, i], state[2, i], state[3, i] = x, y, dx, dy
     state[4, i], state[5, i], state[6, i], state[7, i] = theta_1, theta_2, a1, a2
     state[8, i], state[9, i] = friction_x, friction_y
@@ -101,7 +155,7 @@ def advance_device(step, row, volts, i: int, state, flags, saturated, hist, rec,
 
 
 def run_interpreted(step, table, index, volts, state, flags, saturated, hist, rec, codes,
-                    bad) -> None:
+                    brec, bcodes, bad) -> None:
     """
     Advance every device, interpreted: the compiled drivers' loop without numba.
 
@@ -112,4 +166,4 @@ def run_interpreted(step, table, index, volts, state, flags, saturated, hist, re
     rows = table.tolist()       # Python floats, as CoreXYDevice steps on
     for i in range(index.shape[0]):
         bad[i] = advance_device(step, rows[index[i]], volts, i, state, flags, saturated, hist,
-                                rec, codes)
+                                rec, codes, brec, bcodes)
