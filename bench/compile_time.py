@@ -17,10 +17,12 @@
 Compile and cache-load time of the numba kernels, per solver, each in a fresh process.
 
 For each solver: a process with an empty ``NUMBA_CACHE_DIR`` makes the first
-``CoreXYDevice.run`` call (numba compiles that solver's driver and writes the
-cache), then a second process makes the same call and loads the cache.  Reported:
-the wall time of that first call [s], the import of corexy_sim and numba apart,
-and of the whole process.  No baseline: these are absolute figures (the load
+``CoreXYDevice.run`` call (numba compiles that solver's serial driver and writes
+the cache), then the first call of a two-device ``BatchDevices.run`` (the parallel
+driver, which reuses the serial one); a second process makes the same calls and
+loads the cache.  Reported: the wall and CPU time of each first call [s] (CPU
+time is what a loaded machine does not inflate), the import of corexy_sim and
+numba apart, and of the whole process.  No baseline: these are absolute figures (the load
 average is given next to them).
 """
 
@@ -36,19 +38,26 @@ from bench_util import standalone_main
 
 _CHILD = r"""
 import json, sys, time
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 import numpy as np
-from corexy_sim import CoreXYDevice
+from corexy_sim import BatchDevices, CoreXYDevice
 from corexy_sim.solvers import load_compiled
 compiled = load_compiled()
-t1 = time.perf_counter()
+t1, c1 = time.perf_counter(), time.process_time()
 dev = CoreXYDevice(solver=sys.argv[1])
 dev.run(np.tile([3.0, 1.0], (10, 1)))
-t2 = time.perf_counter()
-driver = compiled.SERIAL[dev._solver_def.index]
-print(json.dumps({'import_s': t1 - t0, 'first_call_s': t2 - t1,
-                  'cache_hits': sum(driver.stats.cache_hits.values()),
-                  'cache_misses': sum(driver.stats.cache_misses.values())}))
+t2, c2 = time.perf_counter(), time.process_time()
+BatchDevices(n=2, solver=sys.argv[1]).run(np.tile([3.0, 1.0], (10, 2, 1)))
+t3, c3 = time.perf_counter(), time.process_time()
+index = dev._solver_def.index
+serial, parallel = compiled.SERIAL[index], compiled.DRIVERS[index]
+print(json.dumps({'import_s': t1 - t0, 'first_call_s': t2 - t1, 'first_call_cpu_s': c2 - c1,
+                  'first_batch_call_s': t3 - t2, 'first_batch_call_cpu_s': c3 - c2,
+                  'import_cpu_s': c1 - c0,
+                  'cache_hits': sum(serial.stats.cache_hits.values())
+                  + sum(parallel.stats.cache_hits.values()),
+                  'cache_misses': sum(serial.stats.cache_misses.values())
+                  + sum(parallel.stats.cache_misses.values())}))
 """
 
 

@@ -24,9 +24,16 @@ after each step is what ``run`` returns), and against a bare ``step`` loop that
 keeps nothing.  Both start from rest; a warm-up call loads the compiled code
 first (its compile or cache-load time is ``bench/compile_time.py``'s business).
 The result of both is checked to agree bit for bit.
+
+The fixed cost of one call: ``run`` of :data:`SHORT_STEPS` steps, repeated, its
+wall and CPU time (thread time) per call, minimum and median (on a loaded machine
+the wall median and tail are the scheduler's: a call is preempted now and then),
+and the same with a new ``CoreXYDevice`` per call (what identification does).
 """
 
 import math
+import statistics
+import time
 
 from bench_util import interleaved_timings, standalone_main
 from corexy_sim.device import CoreXYDevice
@@ -35,6 +42,8 @@ import numpy as np
 
 STEPS = 60000
 QUICK_STEPS = 600
+#: Steps of a call whose time is run's fixed cost.
+SHORT_STEPS = 10
 
 
 def circle(steps: int, amplitude: float = 3.0, hz: float = 0.5, time_step: float = 1e-3
@@ -43,6 +52,32 @@ def circle(steps: int, amplitude: float = 3.0, hz: float = 0.5, time_step: float
     t = np.arange(steps) * time_step
     w = 2.0 * math.pi * hz * t
     return np.stack([amplitude * np.cos(w), amplitude * np.sin(w)], axis=1)
+
+
+def fixed_cost(solver: str, calls: int) -> dict:
+    """
+    Time ``calls`` calls of a :data:`SHORT_STEPS`-step ``run`` [ms per call].
+
+    :returns: wall and CPU minimum and median of the call, and the wall median with a
+        new device made for each call
+    """
+    volts = circle(SHORT_STEPS)
+    device = CoreXYDevice(solver=solver)
+    device.run(volts)
+    wall, cpu, fresh = [], [], []
+    for _ in range(calls):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        device.run(volts)
+        cpu.append(time.thread_time() - c0)
+        wall.append(time.perf_counter() - t0)
+    for _ in range(calls):
+        t0 = time.perf_counter()
+        CoreXYDevice(solver=solver).run(volts)
+        fresh.append(time.perf_counter() - t0)
+    return {'steps': SHORT_STEPS, 'calls': calls,
+            'wall_min_ms': 1e3 * min(wall), 'wall_median_ms': 1e3 * statistics.median(wall),
+            'cpu_min_ms': 1e3 * min(cpu), 'cpu_median_ms': 1e3 * statistics.median(cpu),
+            'new_device_and_run_wall_median_ms': 1e3 * statistics.median(fresh)}
 
 
 def run(quick: bool = False) -> dict:
@@ -93,6 +128,7 @@ def run(quick: bool = False) -> dict:
                                            / res['run']['best_s'])
         res['speedup_vs_step_loop'] = (res['python_loop_step_only']['best_s']
                                        / res['run']['best_s'])
+        res['fixed_cost'] = fixed_cost(solver, 20 if quick else 300)
         out[solver] = res
     return {'steps': steps, 'repeats': repeats, 'solvers': out}
 

@@ -431,11 +431,13 @@ class CoreXYDevice:
         saturated = np.array([self.saturated])
         hist = np.array([self._memory], dtype=np.float64)
         # Every float and bool column of the Trajectory, written by the kernel in one pass.
-        rec = np.empty((len(_RUN_FLOATS), n, 1))
-        brec = np.empty((len(BOOL_CODES), n, 1), dtype=bool)
+        # (The rows of 2-d blocks: iterating one yields its rows as views, cheaply.)
+        floats = np.empty((len(_RUN_FLOATS), n))
+        bools = np.empty((len(BOOL_CODES), n), dtype=bool)
+        rec = floats.reshape(-1, n, 1)
         bad = compiled.SERIAL[self._solver_def.index](
             np.array(coefficient_row(c, self._prep)), v.reshape(n, 1, 2), 0, state, flags,
-            saturated, hist, rec, _RUN_CODES, brec, _RUN_BOOL_CODES)
+            saturated, hist, rec, _RUN_CODES, bools.reshape(-1, n, 1), _RUN_BOOL_CODES)
         done = n if bad < 0 else bad
         start = self._steps_since_base
         first_count = self.step_count + 1
@@ -448,8 +450,8 @@ class CoreXYDevice:
                              'the voltages, or the state they act on, are too large for these '
                              f'parameters (row {done} of {n}; the device is left after row '
                              f'{done - 1})')
-        out = {name: rec[k, :, 0] for k, name in enumerate(_RUN_FLOATS)}
-        out.update((name, brec[k, :, 0]) for k, name in enumerate(BOOL_CODES))
+        out = dict(zip(_RUN_FLOATS, floats))
+        out.update(zip(BOOL_CODES, bools))
         # t_base + k T as step() computes it (k < 2^53 is exact as a float), in place.
         t = np.arange(start + 1, start + n + 1, dtype=np.float64)
         t *= c.time_step
@@ -457,9 +459,12 @@ class CoreXYDevice:
         out['t'] = t
         out['step_count'] = np.arange(first_count, first_count + n, dtype=np.int64)
         out['v1_command'], out['v2_command'] = v[:, 0], v[:, 1]
-        for name in _CONSTANT_FIELDS:
-            # Constant over a run: one value seen n times (a read-only view, no memory).
-            out[name] = np.broadcast_to(np.float64(getattr(self, name)), (n,))
+        # Constant over a run: each one value seen n times (read-only, stride 0, no
+        # memory; np.ndarray on a buffer costs a tenth of np.broadcast_to).
+        constants = np.array([getattr(self, name) for name in _CONSTANT_FIELDS])
+        constants.flags.writeable = False
+        for k, name in enumerate(_CONSTANT_FIELDS):
+            out[name] = np.ndarray((n,), np.float64, constants, 8 * k, (0,))
         return Trajectory(**out)
 
     def _take_last(self, steps: int, state: np.ndarray, last: np.ndarray, command: np.ndarray,

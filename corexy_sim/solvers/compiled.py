@@ -35,6 +35,7 @@ import pathlib
 from corexy_sim.solvers import article, common, drive, exact, zoh
 import numba
 from numba.extending import register_jitable
+import numpy as np
 
 for _function in common.KERNELS:
     register_jitable(_function)
@@ -107,7 +108,8 @@ _zoh, _exact, _article = zoh.step_kernel, exact.step_kernel, article.step_kernel
 # the parallel one spreads a batch over the cores and calls the serial one per device.
 # Apart, each compiles only when it is called: a device's run never pays for the
 # parallel lowering, and the batch reuses the serial driver's compiled code (numba
-# links a called dispatcher's library rather than compiling its body a second time).
+# links a called dispatcher's library rather than compiling its body a second time, as
+# long as the types agree: prange's index is a uint64, hence np.int64(i)).
 _SERIAL = {'cache': True, 'nogil': True}
 _PARALLEL = {'cache': True, 'nogil': True, 'parallel': True}
 
@@ -137,8 +139,8 @@ def one_article(row, volts, i, state, flags, saturated, hist, rec, codes, brec, 
 def run_zoh(table, index, volts, state, flags, saturated, hist, rec, codes, brec, bcodes, bad):
     """Advance every device with zoh, in parallel (``bad[i]``: :func:`one_zoh`'s result)."""
     for i in numba.prange(index.shape[0]):
-        bad[i] = one_zoh(table[index[i]], volts, i, state, flags, saturated, hist, rec, codes,
-                         brec, bcodes)
+        bad[i] = one_zoh(table[index[i]], volts, np.int64(i), state, flags, saturated, hist,
+                         rec, codes, brec, bcodes)
 
 
 @numba.njit(**_PARALLEL)
@@ -146,8 +148,8 @@ def run_exact(table, index, volts, state, flags, saturated, hist, rec, codes, br
               bad):
     """Advance every device with exact, in parallel (``bad[i]``: :func:`one_exact`'s result)."""
     for i in numba.prange(index.shape[0]):
-        bad[i] = one_exact(table[index[i]], volts, i, state, flags, saturated, hist, rec, codes,
-                           brec, bcodes)
+        bad[i] = one_exact(table[index[i]], volts, np.int64(i), state, flags, saturated, hist,
+                           rec, codes, brec, bcodes)
 
 
 @numba.njit(**_PARALLEL)
@@ -155,8 +157,8 @@ def run_article(table, index, volts, state, flags, saturated, hist, rec, codes, 
                 bad):
     """Advance every device with article, in parallel (:func:`one_article` per device)."""
     for i in numba.prange(index.shape[0]):
-        bad[i] = one_article(table[index[i]], volts, i, state, flags, saturated, hist, rec,
-                             codes, brec, bcodes)
+        bad[i] = one_article(table[index[i]], volts, np.int64(i), state, flags, saturated, hist,
+                             rec, codes, brec, bcodes)
 
 
 #: The serial driver of each solver (one device), by its registry index.

@@ -68,6 +68,41 @@ def _soft(value: float, threshold: float) -> float:
 
 
 @kernel
+def _best_candidate(mx: float, my: float, tau: float, vx: float, vy: float,
+                    cx: float, cy: float, cu: float, cw: float) -> Tuple[float, float]:
+    # solve_velocity's last resort: every candidate, best objective first-come: the
+    # lines, then the sectors.
+    tx, ty = tau / mx, tau / my
+    found = False
+    best_x = best_y = best_f = 0.0
+    # On a line d . z = 0 the other three terms are linear in the position along it.
+    # Line x = 0 (e = (0, 1)); line y = 0 (e = (1, 0)); line x + y = 0 (e = (1, -1));
+    # line x - y = 0 (e = (1, 1)).
+    for ex, ey, k in ((0.0, 1.0, cy + cu + cw), (1.0, 0.0, cx + cu + cw),
+                      (1.0, -1.0, cx + cy + 2.0 * cw), (1.0, 1.0, cx + cy + 2.0 * cu)):
+        s = _soft(mx * ex * vx + my * ey * vy, tau * k) / (mx * ex * ex + my * ey * ey)
+        if s == 0.0:
+            continue
+        zx, zy = s * ex, s * ey
+        dzx, dzy = zx - vx, zy - vy
+        f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
+             + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
+        if not found or f < best_f:
+            found, best_x, best_y, best_f = True, zx, zy, f
+    for sx, sy, su, sw in SECTORS:
+        zx = vx - tx * (sx * cx + su * cu + sw * cw)
+        zy = vy - ty * (sy * cy + su * cu - sw * cw)
+        if (sx * zx >= 0.0 and sy * zy >= 0.0 and su * (zx + zy) >= 0.0
+                and sw * (zx - zy) >= 0.0):
+            dzx, dzy = zx - vx, zy - vy
+            f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
+                 + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
+            if not found or f < best_f:
+                found, best_x, best_y, best_f = True, zx, zy, f
+    return best_x, best_y
+
+
+@kernel
 def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
                    cx: float, cy: float, cu: float, cw: float) -> Tuple[float, float]:
     """
@@ -129,35 +164,8 @@ def solve_velocity(mx: float, my: float, tau: float, vx: float, vy: float,
         g = -my * vy + (cuw if s > 0.0 else -cuw)
         if abs(g) <= tau * cy:
             return s, 0.0
-    # Otherwise (rare: near a kink) every candidate, best objective first-come: the
-    # lines, then the sectors.
-    found = False
-    best_x = best_y = best_f = 0.0
-    # On a line d . z = 0 the other three terms are linear in the position along it.
-    # Line x = 0 (e = (0, 1)); line y = 0 (e = (1, 0)); line x + y = 0 (e = (1, -1));
-    # line x - y = 0 (e = (1, 1)).
-    for ex, ey, k in ((0.0, 1.0, cy + cu + cw), (1.0, 0.0, cx + cu + cw),
-                      (1.0, -1.0, cx + cy + 2.0 * cw), (1.0, 1.0, cx + cy + 2.0 * cu)):
-        s = _soft(mx * ex * vx + my * ey * vy, tau * k) / (mx * ex * ex + my * ey * ey)
-        if s == 0.0:
-            continue
-        zx, zy = s * ex, s * ey
-        dzx, dzy = zx - vx, zy - vy
-        f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
-             + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
-        if not found or f < best_f:
-            found, best_x, best_y, best_f = True, zx, zy, f
-    for sx, sy, su, sw in SECTORS:
-        zx = vx - tx * (sx * cx + su * cu + sw * cw)
-        zy = vy - ty * (sy * cy + su * cu - sw * cw)
-        if (sx * zx >= 0.0 and sy * zy >= 0.0 and su * (zx + zy) >= 0.0
-                and sw * (zx - zy) >= 0.0):
-            dzx, dzy = zx - vx, zy - vy
-            f = (0.5 * (mx * dzx * dzx + my * dzy * dzy)
-                 + tau * (cx * abs(zx) + cy * abs(zy) + cu * abs(zx + zy) + cw * abs(zx - zy)))
-            if not found or f < best_f:
-                found, best_x, best_y, best_f = True, zx, zy, f
-    return best_x, best_y
+    # Otherwise (rare: near a kink) every candidate.
+    return _best_candidate(mx, my, tau, vx, vy, cx, cy, cu, cw)
 
 
 def step(c: Coefficients, x: float, y: float, dx: float, dy: float, fx: float, fy: float,

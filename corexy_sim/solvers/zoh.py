@@ -461,6 +461,107 @@ def _first_zero(mux, muy, vx0, gx, ax, vy0, gy, ay, left, ex, ey, f_end):
 # -- the step --------------------------------------------------------------------------
 
 @kernel
+def _slide_event(sg, vx: float, vy: float, gx: float, gy: float, ax: float, ay: float,
+                 left: float, ex: float, ey: float, v1x: float, v1y: float, events: bool):
+    # The first event of a slide piece within ``left`` [s]: (its time, the group whose
+    # rate reaches zero), or (left, -1) if none (or ``events`` is off).
+    best, kind = left, -1
+    if not events:
+        return best, kind
+    if not sg[0] * v1x > 0.0:
+        best, kind = _time_to(vx, gx, ax, 0.0, left), 0
+    if not sg[1] * v1y > 0.0:
+        t = _time_to(vy, gy, ay, 0.0, left)
+        if t < best or kind < 0:
+            best, kind = t, 1
+    for d in range(2, 4):
+        muy = 1.0 if d == 2 else -1.0
+        s = sg[d]
+        t = _first_zero(s, s * muy, vx, gx, ax, vy, gy, ay, left, ex, ey,
+                        s * (v1x + muy * v1y))
+        if t >= 0.0 and (t < best or kind < 0):
+            best, kind = t, d
+    return best, kind
+
+
+@kernel
+def _slide_piece(c: Coefficients, fac: tuple, sg, vx: float, vy: float, left: float,
+                 fx: float, fy: float, events: bool):
+    # Every group sliding (rate signs sg) from velocity (vx, vy) for at most ``left``
+    # [s]: (the piece's duration, the event ending it or -1 if the step ends first,
+    # the velocity at its end, the displacement over it).
+    ax, ay = fac[0], fac[1]
+    gx, gy = _slide_g(c, sg, fx, fy)
+    if left == c.time_step:
+        ex, p1x, p2x, ey, p1y, p2y = fac[3], fac[4], fac[5], fac[6], fac[7], fac[8]
+    else:
+        ex, p1x, p2x = _phi(ax, left)
+        ey, p1y, p2y = _phi(ay, left)
+    v1x, v1y = vx * ex + gx * p1x, vy * ey + gy * p1y
+    best, kind = _slide_event(sg, vx, vy, gx, gy, ax, ay, left, ex, ey, v1x, v1y, events)
+    if kind < 0:
+        return left, -1, v1x, v1y, vx * p1x + gx * p2x, vy * p1y + gy * p2y
+    ex, p1x, p2x = _phi(ax, best)
+    ey, p1y, p2y = _phi(ay, best)
+    nvx, nvy = vx * ex + gx * p1x, vy * ey + gy * p1y
+    q0, q1 = vx * p1x + gx * p2x, vy * p1y + gy * p2y
+    # Put the velocity exactly on the line of the group whose rate reached zero.
+    if kind == 0:
+        nvx = 0.0
+    elif kind == 1:
+        nvy = 0.0
+    elif kind == 2:
+        nvy = -nvx
+    else:
+        nvy = nvx
+    return best, kind, nvx, nvy, q0, q1
+
+
+@kernel
+def _line_event(c: Coefficients, d: int, ss: float, wall: bool, s0: float, g: float,
+                a: float, lam0: float, lam1: float, s1: float, left: float, events: bool):
+    # The first event of a line piece within ``left`` [s]: (its time, _STOP or _SLIP),
+    # or (left, -1) if none (or ``events`` is off).
+    best, kind = left, -1
+    if events and not ss * s1 > 0.0:
+        best, kind = _time_to(s0, g, a, 0.0, left), _STOP
+    if events and lam1 != 0.0 and not wall:
+        cap = c.static[d]
+        lam_end = lam0 + lam1 * s1
+        if lam_end > cap or lam_end < -cap:
+            lim = cap if lam_end > cap else -cap
+            t = _time_to(s0, g, a, (lim - lam0) / lam1, left)
+            if t < best or kind == -1:
+                best, kind = t, _SLIP
+    return best, kind
+
+
+@kernel
+def _line_piece(c: Coefficients, fac: tuple, d: int, ss: float, wall: bool, vx: float,
+                vy: float, left: float, fx: float, fy: float, events: bool):
+    # Group d stuck, the collar moving along its line (sign ss) from (vx, vy) for at
+    # most ``left`` [s]: what :func:`_slide_piece` returns.
+    g, lam0, lam1 = _line_setup(c, d, ss, fx, fy)
+    s0 = vy if d == 0 else vx
+    a = fac[1] if d == 0 else (fac[0] if d == 1 else fac[2])
+    if left == c.time_step:
+        k = 3 if d == 1 else (6 if d == 0 else 9)
+        e, p1, p2 = fac[k], fac[k + 1], fac[k + 2]
+    else:
+        e, p1, p2 = _phi(a, left)
+    s1 = s0 * e + g * p1
+    best, kind = _line_event(c, d, ss, wall, s0, g, a, lam0, lam1, s1, left, events)
+    ex_, ey_ = _E[d]
+    if kind == -1:
+        qs = s0 * p1 + g * p2
+        return left, -1, ex_ * s1, ey_ * s1, ex_ * qs, ey_ * qs
+    e, p1, p2 = _phi(a, best)
+    sn = 0.0 if kind == _STOP else s0 * e + g * p1
+    qs = s0 * p1 + g * p2
+    return best, kind, ex_ * sn, ey_ * sn, ex_ * qs, ey_ * qs
+
+
+@kernel
 def _advance(c: Coefficients, fac: tuple, x: float, y: float, dx: float, dy: float,
              fx: float, fy: float, want: int):
     """
@@ -477,7 +578,6 @@ def _advance(c: Coefficients, fac: tuple, x: float, y: float, dx: float, dy: flo
         mode = _from_rest(c, fx, fy, wall_x, wall_y)
     else:
         mode = _moving(c, dx, dy, fx, fy, wall_x, wall_y, -1)
-    ax, ay, al = fac[0], fac[1], fac[2]
     vx, vy, qx, qy = dx, dy, 0.0, 0.0
     left = tau
     piece = _NO_PIECE
@@ -488,82 +588,16 @@ def _advance(c: Coefficients, fac: tuple, x: float, y: float, dx: float, dy: flo
             return 0.0, 0.0, qx, qy, n_event + 1, piece
         events = n_event < MAX_EVENTS
         if mode[0] == SLIDE:
-            sg = mode[4]
-            gx, gy = _slide_g(c, sg, fx, fy)
-            if left == tau:
-                ex, p1x, p2x, ey, p1y, p2y = fac[3], fac[4], fac[5], fac[6], fac[7], fac[8]
-            else:
-                ex, p1x, p2x = _phi(ax, left)
-                ey, p1y, p2y = _phi(ay, left)
-            v1x, v1y = vx * ex + gx * p1x, vy * ey + gy * p1y
-            best, kind = left, -1
-            if events and not sg[0] * v1x > 0.0:
-                best, kind = _time_to(vx, gx, ax, 0.0, left), 0
-            if events and not sg[1] * v1y > 0.0:
-                t = _time_to(vy, gy, ay, 0.0, left)
-                if t < best or kind < 0:
-                    best, kind = t, 1
-            for d in range(2, 4):
-                if events:
-                    muy = 1.0 if d == 2 else -1.0
-                    s = sg[d]
-                    t = _first_zero(s, s * muy, vx, gx, ax, vy, gy, ay, left, ex, ey,
-                                    s * (v1x + muy * v1y))
-                    if t >= 0.0 and (t < best or kind < 0):
-                        best, kind = t, d
-            if kind < 0:
-                q0, q1 = vx * p1x + gx * p2x, vy * p1y + gy * p2y
-                if n_event == want:
-                    piece = (mode, left, vx, vy, v1x, v1y, q0, q1)
-                return v1x, v1y, qx + q0, qy + q1, n_event + 1, piece
-            ex, p1x, p2x = _phi(ax, best)
-            ey, p1y, p2y = _phi(ay, best)
-            nvx, nvy = vx * ex + gx * p1x, vy * ey + gy * p1y
-            q0, q1 = vx * p1x + gx * p2x, vy * p1y + gy * p2y
-            # Put the velocity exactly on the line of the group whose rate reached zero.
-            if kind == 0:
-                nvx = 0.0
-            elif kind == 1:
-                nvy = 0.0
-            elif kind == 2:
-                nvy = -nvx
-            else:
-                nvy = nvx
+            best, kind, nvx, nvy, q0, q1 = _slide_piece(c, fac, mode[4], vx, vy, left, fx, fy,
+                                                        events)
         else:
-            d, ss, wall = mode[1], mode[2], mode[3]
-            g, lam0, lam1 = _line_setup(c, d, ss, fx, fy)
-            s0 = vy if d == 0 else vx
-            a = ay if d == 0 else (ax if d == 1 else al)
-            if left == tau:
-                k = 3 if d == 1 else (6 if d == 0 else 9)
-                e, p1, p2 = fac[k], fac[k + 1], fac[k + 2]
-            else:
-                e, p1, p2 = _phi(a, left)
-            s1 = s0 * e + g * p1
-            best, kind = left, -1
-            if events and not ss * s1 > 0.0:
-                best, kind = _time_to(s0, g, a, 0.0, left), _STOP
-            if events and lam1 != 0.0 and not wall:
-                cap = c.static[d]
-                lam_end = lam0 + lam1 * s1
-                if lam_end > cap or lam_end < -cap:
-                    lim = cap if lam_end > cap else -cap
-                    t = _time_to(s0, g, a, (lim - lam0) / lam1, left)
-                    if t < best or kind == -1:
-                        best, kind = t, _SLIP
-            ex_, ey_ = _E[d]
-            if kind == -1:
-                qs = s0 * p1 + g * p2
-                nvx, nvy, q0, q1 = ex_ * s1, ey_ * s1, ex_ * qs, ey_ * qs
-                if n_event == want:
-                    piece = (mode, left, vx, vy, nvx, nvy, q0, q1)
-                return nvx, nvy, qx + q0, qy + q1, n_event + 1, piece
-            e, p1, p2 = _phi(a, best)
-            sn = 0.0 if kind == _STOP else s0 * e + g * p1
-            qs = s0 * p1 + g * p2
-            nvx, nvy, q0, q1 = ex_ * sn, ey_ * sn, ex_ * qs, ey_ * qs
+            best, kind, nvx, nvy, q0, q1 = _line_piece(c, fac, mode[1], mode[2], mode[3], vx,
+                                                       vy, left, fx, fy, events)
         if n_event == want:
             piece = (mode, best, vx, vy, nvx, nvy, q0, q1)
+        if kind == -1:
+            # No event before the step's end: this piece ends it.
+            return nvx, nvy, qx + q0, qy + q1, n_event + 1, piece
         vx, vy, qx, qy = nvx, nvy, qx + q0, qy + q1
         left = left - best
         if vx == 0.0 and vy == 0.0:
