@@ -184,7 +184,9 @@ def voltage_array(voltages: Any, shape_rule: str, ndim: int) -> np.ndarray:
     v = np.array(v, dtype=np.float64, order='C')
     # One pass in the common case: a finite sum has no inf or nan among its terms (an
     # inf or nan propagates); a sum that overflows gets the entry-by-entry check.
-    if math.isfinite(v.sum()):
+    with np.errstate(over='ignore', invalid='ignore'):
+        total = v.sum()
+    if math.isfinite(total):
         return v
     bad = ~np.isfinite(v)
     if bad.any():
