@@ -86,6 +86,23 @@ def control_rate(controllers_file: str) -> float:
                        'update_rate > 0 [Hz]: the node feeds the hardware interface at it')
 
 
+def _thread_priority(value: str) -> int:
+    """
+    Return the ``thread_priority:=`` argument as the node's parameter (0-99).
+
+    :raises RuntimeError: if it is not an integer from 0 to 99 (the node would refuse it
+        at start, after the rest of the stack came up)
+    """
+    try:
+        priority = int(value)
+    except ValueError:
+        priority = -1
+    if not 0 <= priority <= 99:
+        raise RuntimeError(f'thread_priority:={value!r}: must be an integer from 0 (normal '
+                           'scheduling) to 99 (SCHED_FIFO)')
+    return priority
+
+
 def _setup(context, *args, **kwargs):
     share = get_package_share_directory('corexy_sim')
     get = getter(context)
@@ -125,6 +142,7 @@ def _setup(context, *args, **kwargs):
                    'hardware_states_topic': HARDWARE_STATES_TOPIC,
                    'hardware_states_rate': control_rate(controllers_file),
                    'command_timeout': float(get('command_timeout')),
+                   'thread_priority': _thread_priority(get('thread_priority')),
                    'publish_clock': use_sim_time})],
                arguments=['--ros-args', '--log-level', get('log_level')],
                respawn=respawn, respawn_delay=float(get('respawn_delay')))
@@ -201,6 +219,12 @@ def generate_launch_description() -> LaunchDescription:
                               description="the node's watchdog [s] under the stack: 0 V after "
                               'this long without a command (12 control periods; a stalled '
                               'controller manager must not leave a voltage on)'),
+        DeclareLaunchArgument('thread_priority', default_value='50',
+                              description="sim_node's SCHED_FIFO priority (its thread_priority "
+                              "parameter; 50, ros2_control_node's own default, so that the "
+                              'node is not the process a busy machine starves; where not '
+                              'permitted the node logs a warning and runs normally; 0: normal '
+                              'scheduling)'),
         DeclareLaunchArgument('active_controller', default_value='effort_controller',
                               description='effort_controller or joint_trajectory_controller; '
                               'the other one is loaded inactive'),

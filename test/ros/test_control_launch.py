@@ -50,6 +50,7 @@ import launch  # noqa: E402
 import launch_helpers  # noqa: E402
 import launch_testing.actions  # noqa: E402
 import launch_testing.markers  # noqa: E402
+from rcl_interfaces.srv import GetParameters  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.time import Time  # noqa: E402
@@ -234,6 +235,19 @@ class TestControlStack(launch_helpers.LaunchTestCase):
         self.assertAlmostEqual(pose.x - pose_x0, dx, delta=tolerance)
         self.assertAlmostEqual(pose.y - pose_y0, dy, delta=tolerance)
         client.destroy()
+
+    def test_5_sim_node_runs_sched_fifo_50_under_the_stack_where_permitted(self):
+        # control.launch.py's thread_priority:=50 (ros2_control_node's own default) reaches
+        # the node, and the kernel runs every thread of its process SCHED_FIFO 50, or, not
+        # permitted, none (the node logs a warning and runs normally).
+        response = self.call(GetParameters, '/corexy_sim/get_parameters',
+                             GetParameters.Request(names=['thread_priority']))
+        self.assertEqual(response.values[0].integer_value, 50)
+        policies = launch_helpers.thread_policies(launch_helpers.node_process('sim_node'))
+        if launch_helpers.sched_fifo_permitted(50):
+            self.assertEqual(policies, {(os.SCHED_FIFO, 50)})
+        else:
+            self.assertNotIn(os.SCHED_FIFO, {policy for policy, _ in policies})
 
 
 #: ros2_control_node of Jazzy aborts (SIGABRT, -6) now and then on SIGINT: its RT loop sleeps

@@ -57,6 +57,8 @@ BEFORE = {
         ('params_file', '<share>/config/corexy_sim.yaml'),
         ('controllers_file', '<share>/config/controllers.yaml'), ('namespace', ''),
         ('name', 'corexy_sim'), ('use_sim_time', 'false'), ('command_timeout', '0.05'),
+        # Added after the move: sim_node's SCHED_FIFO priority under the stack.
+        ('thread_priority', '50'),
         ('active_controller', 'effort_controller'), ('rviz', 'false'),
         ('log_level', 'info')] + _FLEET,
     'record.launch.py': [
