@@ -109,7 +109,7 @@ def test_the_stack_of_the_defaults():
         'frame_id': 'base_link', 'joint_commands_topic': 'sim/joint_commands',
         'joint_states_topic': 'sim/joint_states', 'command_timeout': 0.05,
         'hardware_states_topic': 'sim/hardware_joint_states',
-        'hardware_states_rate': 250.0, 'publish_clock': False}
+        'hardware_states_rate': 250.0, 'publish_clock': False, 'thread_priority': 50}
     urdf = _text(parameters(found[('robot_state_publisher', 'robot_state_publisher')])[
         'robot_description'])
     # The hardware interface reads the state at the control rate, not every step.
@@ -126,6 +126,14 @@ def test_the_hardware_state_rate_is_the_controller_managers(tmp_path):
     path.write_text('/**/controller_manager:\n  ros__parameters:\n    foo: 1\n')
     with pytest.raises(RuntimeError, match='update_rate'):
         build(controllers_file=str(path))
+
+
+def test_thread_priority_reaches_sim_node_or_is_refused_by_name():
+    sim = parameters(nodes(build(thread_priority='0'))[('corexy_sim', 'sim_node')])
+    assert _text(sim['thread_priority']) == 0
+    for bad in ('abc', '-1', '100', '2.5'):
+        with pytest.raises(RuntimeError, match='thread_priority'):
+            build(thread_priority=bad)
 
 
 def test_travel_limits_of_the_params_file_reach_the_urdf(tmp_path):
