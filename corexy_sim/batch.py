@@ -35,7 +35,6 @@ from corexy_sim.device import real_array as _real_array, voltage_array
 from corexy_sim.errors import InputError, ParameterError
 from corexy_sim.model import dynamics
 from corexy_sim.model.dynamics import coefficients
-from corexy_sim.model.friction import article_torque_bounds, group_capacities
 from corexy_sim.model.params import CoreXYParams, invalid_rows, PARAMETER_NAMES
 from corexy_sim.solvers import (AT_X_MAX, AT_X_MIN, AT_Y_MAX, AT_Y_MIN, DEFAULT_SOLVER, get_solver,
                                 group_flags, load_compiled, NO_HISTORY, STUCK_U, STUCK_W,
@@ -441,20 +440,7 @@ def _column_coefficients(p) -> types.SimpleNamespace:
     # functions (plain float arithmetic, elementwise the same operations in the
     # same order, so every value is bit for bit the scalar one).
     c = types.SimpleNamespace()
-    c.time_step = p.time_step
-    c.radius = p.pulley_radius
-    c.resistance = p.motor_resistance
-    c.torque_constant = p.torque_constant
-    c.back_emf = p.back_emf_constant
-    c.mass_x, c.mass_y = dynamics.mass_diagonal(p)
-    c.damping = dynamics.damping_coefficient(p)
-    c.gain = dynamics.input_gain(p)
-    c.static = group_capacities(p)
-    c.kinetic = group_capacities(p, kinetic=True)
-    c.torque_bounds = article_torque_bounds(c.static)
-    c.supply = p.supply_voltage
-    c.x_min, c.x_max = p.x_min, p.x_max
-    c.y_min, c.y_max = p.y_min, p.y_max
+    dynamics.fill_coefficients(c, p)
     return c
 
 

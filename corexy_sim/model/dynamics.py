@@ -24,7 +24,7 @@ a solver step needs.
 """
 
 import math
-from typing import List, Sequence, Tuple
+from typing import Any, List, Sequence, Tuple
 
 from corexy_sim.errors import ParameterError
 from corexy_sim.model.friction import article_torque_bounds, group_capacities
@@ -234,22 +234,36 @@ class Coefficients:
 
     def __init__(self, p: CoreXYParams):
         check_derived(p)
-        self.time_step = p.time_step
-        self.radius = p.pulley_radius
-        self.resistance = p.motor_resistance
-        self.torque_constant = p.torque_constant
-        self.back_emf = p.back_emf_constant
-        self.mass_x, self.mass_y = mass_diagonal(p)
-        self.damping = damping_coefficient(p)
-        self.gain = input_gain(p)
-        #: group capacities (x, y, u, w) [N m]
-        self.static = group_capacities(p)
-        self.kinetic = group_capacities(p, kinetic=True)
-        # The article's (b_s1, b_s2) [N m], the article solver's per-axis stick test.
-        self.torque_bounds = article_torque_bounds(self.static)
-        self.supply = p.supply_voltage
-        self.x_min, self.x_max = p.x_min, p.x_max
-        self.y_min, self.y_max = p.y_min, p.y_max
+        fill_coefficients(self, p)
+
+
+def fill_coefficients(target: Any, p: Any) -> None:
+    """
+    Set on ``target`` every field of :class:`Coefficients` from the parameters ``p``.
+
+    The one computation of the coefficients: :class:`Coefficients` (one parameter set,
+    floats) and the batch's column-wise table (``p`` a namespace of arrays of shape
+    (N,), elementwise the same operations, so bit for bit the scalar values) both use it.
+
+    :param target: the object that receives the fields
+    :param p: a :class:`CoreXYParams`, or anything with its fields (floats or arrays)
+    """
+    target.time_step = p.time_step
+    target.radius = p.pulley_radius
+    target.resistance = p.motor_resistance
+    target.torque_constant = p.torque_constant
+    target.back_emf = p.back_emf_constant
+    target.mass_x, target.mass_y = mass_diagonal(p)
+    target.damping = damping_coefficient(p)
+    target.gain = input_gain(p)
+    # group capacities (x, y, u, w) [N m]
+    target.static = group_capacities(p)
+    target.kinetic = group_capacities(p, kinetic=True)
+    # The article's (b_s1, b_s2) [N m], the article solver's per-axis stick test.
+    target.torque_bounds = article_torque_bounds(target.static)
+    target.supply = p.supply_voltage
+    target.x_min, target.x_max = p.x_min, p.x_max
+    target.y_min, target.y_max = p.y_min, p.y_max
 
 
 def coefficients(p: CoreXYParams) -> Coefficients:
