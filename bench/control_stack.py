@@ -61,6 +61,7 @@ from typing import Dict, List, Optional
 from control_msgs.action import FollowJointTrajectory
 from control_msgs.msg import JointTrajectoryControllerState
 from controller_manager_msgs.srv import ListControllers
+from corexy_sim.ros.scheduling import thread_policies
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.action import ActionClient
@@ -100,22 +101,6 @@ def child_pid(parent: int, needle: str) -> int:
                     return child
             todo.append(child)
     raise RuntimeError(f'no process {needle!r} under pid {parent}')
-
-
-def thread_policies(pid: int) -> Dict[str, int]:
-    """Return how many threads of a process run under each policy (``FIFO 50``, ``OTHER``)."""
-    names = {0: 'OTHER', 1: 'FIFO', 2: 'RR', 3: 'BATCH', 5: 'IDLE', 6: 'DEADLINE'}
-    counts: Dict[str, int] = {}
-    for tid in os.listdir(f'/proc/{pid}/task'):
-        try:
-            with open(f'/proc/{pid}/task/{tid}/stat') as f:
-                fields = f.read().rsplit(')', 1)[1].split()
-        except FileNotFoundError:  # the thread ended meanwhile
-            continue
-        policy, priority = int(fields[38]), int(fields[37])
-        key = names.get(policy, str(policy)) + (f' {priority}' if policy in (1, 2) else '')
-        counts[key] = counts.get(key, 0) + 1
-    return counts
 
 
 def _scheduling_params(args) -> List[str]:

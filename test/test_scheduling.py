@@ -23,12 +23,11 @@ field as a second, independent reading).
 
 import json
 import os
-import resource
 import subprocess
 import sys
 
 from corexy_sim.errors import CoreXYError
-from corexy_sim.ros.scheduling import apply_switch_interval, apply_thread_priority
+from corexy_sim.ros.scheduling import apply_switch_interval, apply_thread_priority, fifo_permitted
 import pytest
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith('linux'), reason='Linux scheduling')
@@ -69,11 +68,7 @@ def _child(priority: int, mode: str = 'as-is') -> dict:
     return json.loads(out.stdout)
 
 
-def _may_use_fifo() -> bool:
-    return os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 10
-
-
-@pytest.mark.skipif(not _may_use_fifo(), reason='needs root or an rtprio limit >= 10')
+@pytest.mark.skipif(not fifo_permitted(10), reason='needs root or an rtprio limit >= 10')
 def test_every_thread_and_every_later_thread_runs_sched_fifo_at_the_priority():
     report = _child(10)
     policy, priority, count, warning = report['result']

@@ -34,8 +34,9 @@ drop it after that long, 5 ms by default, longer than one 4 ms tick.
 """
 
 import os
+import resource
 import sys
-from typing import Iterable, List, NamedTuple, Optional
+from typing import Dict, Iterable, List, NamedTuple, Optional
 
 from corexy_sim.errors import SettingError
 
@@ -62,6 +63,33 @@ class Scheduling(NamedTuple):
 def process_threads() -> List[int]:
     """Return the thread ids of this process (Linux: /proc/self/task)."""
     return sorted(int(tid) for tid in os.listdir('/proc/self/task'))
+
+
+def fifo_permitted(priority: int) -> bool:
+    """Return whether this process may put threads under SCHED_FIFO at ``priority`` (1-99)."""
+    # root, or an rtprio limit high enough (what ros2_control's install notes set up).
+    return os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= priority
+
+
+def thread_policies(pid: int) -> Dict[str, int]:
+    """
+    Return how many threads of a process run under each policy, as the kernel says.
+
+    :param pid: a process id (Linux: /proc/PID/task/*/stat)
+    :returns: e.g. ``{'FIFO 50': 12, 'OTHER': 1}`` (the priority given for FIFO and RR)
+    """
+    names = {0: 'OTHER', 1: 'FIFO', 2: 'RR', 3: 'BATCH', 5: 'IDLE', 6: 'DEADLINE'}
+    counts: Dict[str, int] = {}
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        policy, priority = int(fields[38]), int(fields[37])
+        key = names.get(policy, str(policy)) + (f' {priority}' if policy in (1, 2) else '')
+        counts[key] = counts.get(key, 0) + 1
+    return counts
 
 
 def apply_thread_priority(priority: int, threads: Optional[Iterable[int]] = None

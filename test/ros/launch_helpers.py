@@ -33,8 +33,7 @@ base class itself.
 """
 
 import os
-import resource
-from typing import Any, Callable, List, Optional, Sequence, Set, Tuple
+from typing import Any, Callable, List, Optional, Sequence
 import unittest
 
 from ament_index_python.packages import get_package_share_directory
@@ -45,12 +44,6 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 import ros_helpers
-
-
-def sched_fifo_permitted(priority: int) -> bool:
-    """Return whether this user may put threads under SCHED_FIFO at ``priority``."""
-    # root, or an rtprio limit high enough (what ros2_control's install notes set up).
-    return os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= priority
 
 
 def node_process(executable: str) -> int:
@@ -74,19 +67,6 @@ def node_process(executable: str) -> int:
             found.append(int(pid))
     assert len(found) == 1, f'{executable} processes in ROS_DOMAIN_ID {domain!r}: {found}'
     return found[0]
-
-
-def thread_policies(pid: int) -> Set[Tuple[int, int]]:
-    """Return the (policy, real-time priority) pairs of a process's threads (the kernel's)."""
-    pairs = set()
-    for tid in os.listdir(f'/proc/{pid}/task'):
-        try:
-            with open(f'/proc/{pid}/task/{tid}/stat') as f:
-                fields = f.read().rsplit(')', 1)[1].split()
-        except FileNotFoundError:  # the thread ended meanwhile
-            continue
-        pairs.add((int(fields[38]), int(fields[37])))
-    return pairs
 
 
 def include(launch_file: str, **arguments: str) -> Any:

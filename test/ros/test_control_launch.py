@@ -44,6 +44,7 @@ for _module in ('launch_testing', 'controller_manager', 'control_msgs', 'tf2_ros
 
 from control_msgs.action import FollowJointTrajectory  # noqa: E402, I100 (after the skip)
 from controller_manager_msgs.srv import ListControllers, SwitchController  # noqa: E402
+from corexy_sim.ros.scheduling import fifo_permitted, thread_policies  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
@@ -243,11 +244,11 @@ class TestControlStack(launch_helpers.LaunchTestCase):
         response = self.call(GetParameters, '/corexy_sim/get_parameters',
                              GetParameters.Request(names=['thread_priority']))
         self.assertEqual(response.values[0].integer_value, 50)
-        policies = launch_helpers.thread_policies(launch_helpers.node_process('sim_node'))
-        if launch_helpers.sched_fifo_permitted(50):
-            self.assertEqual(policies, {(os.SCHED_FIFO, 50)})
+        policies = thread_policies(launch_helpers.node_process('sim_node'))
+        if fifo_permitted(50):
+            self.assertEqual(list(policies), ['FIFO 50'])
         else:
-            self.assertNotIn(os.SCHED_FIFO, {policy for policy, _ in policies})
+            self.assertFalse(any(key.startswith('FIFO') for key in policies), policies)
 
 
 #: ros2_control_node of Jazzy aborts (SIGABRT, -6) now and then on SIGINT: its RT loop sleeps

@@ -38,9 +38,9 @@ import argparse
 import importlib.util
 import os
 import pathlib
-import resource
 import shutil
 
+from corexy_sim.ros.scheduling import fifo_permitted
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -60,12 +60,6 @@ COMMAND_TIMEOUT = 0.05
 CONTROL_RATE = 250.0
 #: The node's thread_priority here (controller_manager's default thread_priority).
 THREAD_PRIORITY = 50
-
-
-def _may_use_fifo() -> bool:
-    # root, or an rtprio limit high enough (what ros2_control's install notes set up).
-    return os.geteuid() == 0 or \
-        resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= THREAD_PRIORITY
 
 
 def _bench():
@@ -143,7 +137,7 @@ def test_the_node_runs_sched_fifo_where_permitted(run):
     # Every thread of sim_node's process (the kernel's view, /proc/PID/task/*/stat), as
     # the stack ran: all at the priority, or (not permitted) none, with the warning.
     policies = run['thread_policies']['sim_node']
-    if _may_use_fifo():
+    if fifo_permitted(THREAD_PRIORITY):
         assert list(policies) == [f'FIFO {THREAD_PRIORITY}'], policies
     else:
         assert all(not key.startswith('FIFO') for key in policies), policies
