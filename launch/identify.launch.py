@@ -37,10 +37,8 @@ lost (its subscription is best effort, keep last 5); on a loaded computer,
 changes nothing but the wall time.
 """
 
-import os
-
-from ament_index_python.packages import get_package_share_directory
-from corexy_sim.ros.launch_actions import declare, getter, launch_folder, parameters_file, truthy
+from corexy_sim.ros.launch_actions import (declare, getter, launch_folder, parameters_file,
+                                           recorder, truthy)
 from launch import LaunchDescription
 from launch.actions import (DeclareLaunchArgument, EmitEvent, ExecuteProcess, OpaqueFunction,
                             RegisterEventHandler, TimerAction)
@@ -61,19 +59,11 @@ def _actions(context, *args, **kwargs):
     """Return the node, the recorder and the player, once the arguments are known."""
     get = getter(context)
     namespace = get('namespace')
-    share = get_package_share_directory('corexy_sim')
-    qos = os.path.join(share, 'config', 'record_qos.yaml')
-    topics = [_topic(t, namespace) for t in RECORDED]
-    if namespace.strip('/'):
-        # The shipped overrides name the root-namespace topics; the node's QoS is offered
-        # under any namespace, so the recorder without overrides matches it too.
-        qos_args = []
-    else:
-        qos_args = ['--qos-profile-overrides-path', qos]
-    record = ExecuteProcess(
-        cmd=['ros2', 'bag', 'record', '-s', 'mcap', '-o', get('out'),
-             '--disable-keyboard-controls'] + qos_args + ['--topics'] + topics,
-        output='screen', sigterm_timeout='10', sigkill_timeout='10')
+    # The recorder's QoS overrides and the lockstep parameters go in the launch's own
+    # folder (removed at shutdown), generated for the namespace.
+    folder, actions = launch_folder('corexy_identify_')
+    actions += recorder(folder, namespace, [_topic(t, namespace) for t in RECORDED],
+                        output=get('out'), sigterm_timeout='10', sigkill_timeout='10')
     play = ExecuteProcess(cmd=['ros2', 'bag', 'play', get('bag'), '--disable-keyboard-controls',
                                '--rate', get('rate')], output='screen')
     done = RegisterEventHandler(OnProcessExit(
@@ -81,17 +71,14 @@ def _actions(context, *args, **kwargs):
         on_exit=[TimerAction(period=float(get('tail')),
                              actions=[EmitEvent(event=Shutdown(reason='excitation played'))])]))
     node_params = [get('params_file')]
-    actions = []
     if truthy(get('lockstep')):
-        # A file in the launch's own folder (removed at shutdown), not a dict (launch_ros
-        # would leave a /tmp/launch_params_* file behind).
-        folder, actions = launch_folder('corexy_identify_')
+        # A file, not a dict (launch_ros would leave a /tmp/launch_params_* file behind).
         node_params.append(parameters_file(folder, 'sim_node', {
             'lockstep': True, 'step_on_command': True,
             'lockstep_steps': int(get('lockstep_steps'))}))
     node = Node(package='corexy_sim', executable='sim_node', name='corexy_sim',
                 namespace=namespace, output='screen', parameters=node_params)
-    return actions + [node, record, done,
+    return actions + [node, done,
                       TimerAction(period=float(get('play_delay')), actions=[play])]
 
 

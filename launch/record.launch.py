@@ -27,31 +27,21 @@ states on ``sim/joint_states`` (``joint_states`` there is joint_state_broadcaste
 overrides file is in a temporary folder of the launch, removed when it shuts down.
 """
 
-import os
-
-from corexy_sim.ros.launch_actions import declare, getter, launch_folder, truthy
-from corexy_sim.ros.topics import record_qos_yaml, record_topics
+from corexy_sim.ros.launch_actions import declare, getter, launch_folder, recorder, truthy
+from corexy_sim.ros.topics import record_topics
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess, LogInfo, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 
 
 def _setup(context, *args, **kwargs):
     """Return the recorder, with its QoS overrides written for the namespace."""
     get = getter(context)
-    namespace, output, storage = get('namespace'), get('output'), get('storage')
-    topics = record_topics(namespace, truthy(get('stack')))
+    namespace = get('namespace')
     # The overrides file lives as long as the launch (removed at its shutdown).
     folder, cleanup = launch_folder('corexy_record_')
-    qos = os.path.join(folder, 'record_qos.yaml')
-    with open(qos, 'w', encoding='utf-8') as f:
-        f.write(record_qos_yaml(namespace))
-    command = ['ros2', 'bag', 'record', '-s', storage, '--qos-profile-overrides-path', qos,
-               '--disable-keyboard-controls']
-    if output:
-        command += ['-o', output]
-    return cleanup + [LogInfo(msg=f'recording {" ".join(topics)} (QoS overrides {qos})'),
-                      ExecuteProcess(cmd=command + ['--topics'] + topics, output='screen',
-                                     name='ros2_bag_record')]
+    return cleanup + recorder(folder, namespace, record_topics(namespace, truthy(get('stack'))),
+                              storage=get('storage'), output=get('output'),
+                              name='ros2_bag_record')
 
 
 def generate_launch_description() -> LaunchDescription:

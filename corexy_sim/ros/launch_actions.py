@@ -25,7 +25,9 @@ one row of :data:`ARGUMENTS` (its default and its one description), declared by
 :func:`getter` reads them in an ``OpaqueFunction``, :func:`params_warning`
 warns about a params file that misses the node, :func:`launch_folder` gives a
 launch a temporary folder removed when it shuts down, and
-:func:`respawn_notices` logs a sim_node exit and its restart.
+:func:`respawn_notices` logs a sim_node exit and its restart, and :func:`recorder`
+is the one ``ros2 bag record`` of a machine's topics (``record.launch.py``,
+``identify.launch.py``).
 
 The table and :func:`markdown_table` need only the standard library; the
 functions that build actions import ROS 2 ``launch`` when called, so only the
@@ -219,6 +221,39 @@ def markdown_table(names: Sequence[str] = tuple(ARGUMENTS)) -> str:
         files = ', '.join(f'`{f}.launch.py`' for f in argument.launch_files)
         rows.append(f'| `{name}` | {default} | {files} | {_markdown(argument.description)} |')
     return '\n'.join(rows) + '\n'
+
+
+def recorder(folder: str, namespace: str, topics: Sequence[str], storage: str = 'mcap',
+             output: str = '', extra: Sequence[str] = (), **process: Any) -> List[Any]:
+    """
+    Return ``ros2 bag record`` of ``topics`` with the node's QoS, as one action list.
+
+    The recorder's QoS overrides (:func:`corexy_sim.ros.topics.record_qos_yaml`, a
+    deep reliable reader queue on every per-step topic) are written for the
+    machine's namespace into ``folder``, the launch's own (:func:`launch_folder`),
+    so a namespaced machine is recorded with the same overrides as one at the root.
+
+    :param folder: the launch's folder (the overrides file goes there)
+    :param namespace: the machine's namespace ('' for none)
+    :param topics: the absolute topic names to record
+    :param storage: ``mcap`` or ``sqlite3``
+    :param output: the bag's folder ('' for ``ros2 bag record``'s default name)
+    :param extra: more ``ros2 bag record`` options, before ``--topics``
+    :param process: passed to ``launch.actions.ExecuteProcess`` (``name``, timeouts)
+    :returns: [a ``LogInfo`` naming what is recorded, the ``ExecuteProcess``]
+    """
+    from corexy_sim.ros.topics import record_qos_yaml
+    from launch.actions import ExecuteProcess, LogInfo
+    qos = os.path.join(folder, 'record_qos.yaml')
+    with open(qos, 'w', encoding='utf-8') as f:
+        f.write(record_qos_yaml(namespace))
+    command = ['ros2', 'bag', 'record', '-s', storage, '--qos-profile-overrides-path', qos,
+               '--disable-keyboard-controls']
+    if output:
+        command += ['-o', output]
+    command += list(extra) + ['--topics'] + list(topics)
+    return [LogInfo(msg=f'recording {" ".join(topics)} (QoS overrides {qos})'),
+            ExecuteProcess(cmd=command, output='screen', **process)]
 
 
 def respawn_notices(node: Any, meanwhile: str) -> List[Any]:

@@ -18,7 +18,7 @@ The files a launch writes for its processes are gone when it ends.
 ``control.launch.py namespace:=m1`` writes the nodes' parameters and
 joint_state_broadcaster's frame into params files (and, with ``rviz:=true``, an
 RViz copy), ``sim.launch.py namespace:=m1`` the node's prefixed frame,
-``record.launch.py`` the recorder's QoS overrides.  Each is run with
+``record.launch.py`` and ``identify.launch.py`` the recorder's QoS overrides.  Each is run with
 ``ros2 launch`` and its own empty ``TMPDIR``: the file must appear there while
 the launch runs, and the folder must be empty again after Ctrl-C.  An
 in-process ``LaunchService`` checks the same for :func:`launch_folder` when the
@@ -88,6 +88,9 @@ LAUNCHES = {
     'control': (['control.launch.py', 'namespace:=tmpcheck', 'rviz:=true'],
                 'joint_state_broadcaster.yaml', ('xacro', 'controller_manager')),
     'record': (['record.launch.py', 'namespace:=tmpcheck'], 'record_qos.yaml', ('ros2bag',)),
+    # No command bag: the recorder and the node start, the play fails, the launch ends.
+    'identify': (['identify.launch.py', 'namespace:=tmpcheck', 'bag:=no_such_bag',
+                  'lockstep:=true'], 'record_qos.yaml', ('ros2bag',)),
     'sim': (['sim.launch.py', 'namespace:=tmpcheck'], 'sim_node.yaml', ()),
 }
 
@@ -99,6 +102,8 @@ def test_a_launch_leaves_no_file_in_the_temp_dir(which, tmp_path):
         pytest.importorskip(module, reason=_WHY)
     if which == 'record':
         arguments = arguments + [f'output:={tmp_path / "bag"}']
+    if which == 'identify':
+        arguments = arguments + [f'out:={tmp_path / "rec"}']
     tmp = tmp_path / 'tmp'
     tmp.mkdir()
     running, after, log = run_until_written(arguments, tmp, expected, tmp_path)
