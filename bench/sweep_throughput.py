@@ -48,6 +48,8 @@ import json
 import math
 import os
 import resource
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -72,44 +74,49 @@ def spec(runs: int, duration: float, metrics=('final_x', 'final_y')) -> dict:
     }
 
 
-def baseline(plan, table) -> dict:
+def baseline(plan, table, build_list: bool = True) -> dict:
     """
     Time one BatchDevices over the sweep's parameter sets, stepped with the same inputs.
 
     Two constructions of the same batch: a CoreXYParams per set then
-    ``BatchDevices(list)`` (what a hand-written loop does), and
-    ``BatchDevices.from_columns`` (the sets checked column-wise); their
-    coefficient tables must be equal bit for bit, so only the second is stepped.
+    ``BatchDevices(list)`` (what a hand-written loop does; only with
+    ``build_list``, it takes seconds), and ``BatchDevices.from_columns`` (the
+    sets checked column-wise); their coefficient tables must be equal bit for
+    bit, so only the second is stepped.
     """
     axes = plan.axis_names
     cols = {a: table.column(a).to_numpy() for a in axes}
-    # Load the compiled kernels first (the workers did that in the sweep's time).
-    BatchDevices(n=1, solver=plan.scenario.solver).run(np.zeros((1, 1, 2)))
-    t0 = time.perf_counter()
-    params = [CoreXYParams(**{a: float(cols[a][i]) for a in axes}) for i in range(plan.runs)]
-    listed = BatchDevices(params, solver=plan.scenario.solver)
+    # Load the compiled kernels first (the sweep pays that in its own time).
+    BatchDevices(n=2, solver=plan.scenario.solver).run(np.zeros((1, 2, 2)))
+    out = {}
+    if build_list:
+        t0 = time.perf_counter()
+        params = [CoreXYParams(**{a: float(cols[a][i]) for a in axes})
+                  for i in range(plan.runs)]
+        listed = BatchDevices(params, solver=plan.scenario.solver)
+        out['build_list_s'] = time.perf_counter() - t0
     t1 = time.perf_counter()
     batch = BatchDevices.from_columns(cols, solver=plan.scenario.solver)
-    t2 = time.perf_counter()
-    same_table = bool(np.array_equal(listed._table[listed._index].view(np.int64),
-                                     batch._table.view(np.int64)))
-    del listed, params
+    out['build_columns_s'] = time.perf_counter() - t1
+    if build_list:
+        out['same_table'] = bool(np.array_equal(listed._table[listed._index].view(np.int64),
+                                                batch._table.view(np.int64)))
+        del listed, params
     tau = plan.scenario.params.time_step
     volts = plan.scenario.signal.sample(tau * np.arange(plan.steps))
     n = plan.runs
     # BatchDevices.run over blocks of steps (the voltages of all steps for all
     # devices at once would not fit: 1.6 GB at 100 000 x 1000).
     block = max(1, (1 << 22) // n)
-    t3 = time.perf_counter()
+    c3, t3 = time.process_time(), time.perf_counter()
     for b0 in range(0, plan.steps, block):
         b1 = min(plan.steps, b0 + block)
         batch.run(np.broadcast_to(volts[b0:b1, None, :], (b1 - b0, n, 2)))
-    t4 = time.perf_counter()
+    out['step_s'] = time.perf_counter() - t3
+    out['step_cpu_s'] = time.process_time() - c3
     final_x = table.column('final_x').to_numpy()
-    return {'build_list_s': t1 - t0, 'build_columns_s': t2 - t1, 'step_s': t4 - t3,
-            'same_table': same_table,
-            'same_final_x': bool(np.array_equal(batch.x.view(np.int64),
-                                                final_x.view(np.int64)))}
+    out['same_final_x'] = bool(np.array_equal(batch.x.view(np.int64), final_x.view(np.int64)))
+    return out
 
 
 def _sweep(plan, tmp, name, **kwargs):
@@ -118,18 +125,62 @@ def _sweep(plan, tmp, name, **kwargs):
     return result, time.perf_counter() - t0
 
 
-def throughput(runs: int, duration: float, workers: int, metrics) -> dict:
-    """Run the sweep and the baseline; return times and device-steps per second."""
+def one_sweep(runs: int, duration: float, workers: int, metrics, out: str) -> dict:
+    """
+    Run the default sweep (its own in-process LocalCluster) once; return its times.
+
+    What a fresh ``corexy-sim sweep`` process does after its imports: Dask and
+    corexy_sim.sweep imported, the compiled kernels not loaded yet (their load,
+    the cluster's start and stop, Parquet, merge and summary are in the time).
+    """
+    plan = from_dict(spec(runs, duration, metrics))
+    load = os.getloadavg()[0]
+    c0 = time.process_time()
+    result, wall = _sweep(plan, os.path.dirname(out), os.path.basename(out), workers=workers)
+    return {'wall_s': wall, 'cpu_s': time.process_time() - c0, 'status': result.status,
+            'load_average_1min': round(load, 2)}
+
+
+def _fresh_sweep(runs, duration, workers, metrics, out) -> dict:
+    # One sweep in a new Python process, as a user's corexy-sim sweep runs.
+    args = [sys.executable, os.path.abspath(__file__), '--one-sweep', out, '--runs', str(runs),
+            '--duration', repr(duration), '--workers', str(workers),
+            '--metrics', ','.join(metrics)]
+    done = subprocess.run(args, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
+
+
+def throughput(runs: int, duration: float, workers: int, metrics, repeat: int = 3) -> dict:
+    """
+    Run the sweep and the baseline, interleaved ``repeat`` times; return times and ratios.
+
+    Each round is the default sweep in a fresh process, then the baseline's
+    stepping in this one: the ratio of each round compares the two under about
+    the same load (this machine is shared), and the median is reported.
+    """
     import distributed
     import pyarrow.parquet as pq
     plan = from_dict(spec(runs, duration, metrics))
     env = {'NUMBA_NUM_THREADS': str(max(1, (os.cpu_count() or 1) // workers)), **WORKER_ENV}
+    rounds = []
     with tempfile.TemporaryDirectory() as tmp:
         load_before = os.getloadavg()
-        # 1. the default: run_sweep starts (and stops) its own LocalCluster.
-        result, sweep_s = _sweep(plan, tmp, 'own', workers=workers)
-        # 2. the same sweep on a cluster already running (as with --scheduler): the
-        # engine's cost without the cluster's start, which is per sweep, not per run.
+        table = None
+        for k in range(repeat):
+            out = os.path.join(tmp, f'own{k}')
+            sw = _fresh_sweep(runs, duration, workers, metrics, out)
+            got = pq.read_table(os.path.join(out, 'results.parquet'))
+            if table is None:
+                table = got
+            sw['same_table'] = table.equals(got)
+            base = baseline(plan, table, build_list=k == 0)
+            if k == 0:
+                listed = base
+            rounds.append({'sweep': sw, 'baseline': base,
+                           'ratio_stepping_only': base['step_s'] / sw['wall_s']})
+        # The same sweep on a cluster of worker processes already running (as with
+        # --scheduler): the engine's cost without a cluster's start, which is per
+        # sweep, not per run.
         t0 = time.perf_counter()
         cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
                                            dashboard_address=':0', env=env)
@@ -138,28 +189,34 @@ def throughput(runs: int, duration: float, workers: int, metrics) -> dict:
             _r, running_s = _sweep(plan, tmp, 'running', scheduler=cluster.scheduler_address)
         finally:
             cluster.close()
-        table = pq.read_table(os.path.join(tmp, 'own', 'results.parquet'))
         same_tables = table.equals(pq.read_table(os.path.join(tmp, 'running',
                                                               'results.parquet')))
-        base = baseline(plan, table)
+        base = baseline(plan, table, build_list=False)
     device_steps = plan.runs * plan.steps
-    built_s = base['build_columns_s'] + base['step_s']
+    median = statistics.median
+    ratios = [r['ratio_stepping_only'] for r in rounds]
+    sweep_s = median(r['sweep']['wall_s'] for r in rounds)
+    step_s = median(r['baseline']['step_s'] for r in rounds)
+    built_s = median(r['baseline']['build_columns_s'] + r['baseline']['step_s'] for r in rounds)
     return {
         'runs': plan.runs, 'steps_per_run': plan.steps, 'workers': workers,
-        'metrics': list(plan.metrics), 'status': result.status,
+        'metrics': list(plan.metrics), 'status': rounds[0]['sweep']['status'],
         'load_average_before': [round(x, 2) for x in load_before],
+        'rounds': rounds,
         'sweep_wall_s': sweep_s, 'sweep_on_running_cluster_s': running_s,
-        'cluster_start_s': start_s, 'same_tables': same_tables,
+        'running_cluster_baseline_step_s': base['step_s'],
+        'cluster_start_s': start_s,
+        'same_tables': same_tables and all(r['sweep']['same_table'] for r in rounds),
+        'same_final_x': all(r['baseline']['same_final_x'] for r in rounds),
+        'same_coefficients_list_and_columns': listed['same_table'],
         'sweep_device_steps_per_s': device_steps / sweep_s,
-        'baseline': base,
-        'baseline_list_built_device_steps_per_s':
-            device_steps / (base['build_list_s'] + base['step_s']),
-        'baseline_columns_built_device_steps_per_s': device_steps / built_s,
-        'baseline_stepping_only_device_steps_per_s': device_steps / base['step_s'],
-        'ratio_stepping_only': base['step_s'] / sweep_s,
+        'baseline_stepping_only_device_steps_per_s': device_steps / step_s,
+        'ratio_stepping_only': median(ratios),
+        'ratio_stepping_only_each_round': ratios,
         'ratio_stepping_only_running_cluster': base['step_s'] / running_s,
         'ratio_columns_built': built_s / sweep_s,
-        'ratio_list_built': (base['build_list_s'] + base['step_s']) / sweep_s,
+        'ratio_list_built': (listed['build_list_s'] + listed['step_s'])
+        / rounds[0]['sweep']['wall_s'],
         'runs_per_s_per_worker': plan.runs / sweep_s / workers,
     }
 
@@ -197,7 +254,7 @@ def run(quick: bool) -> dict:
         return {'skipped': 'the sweep extra (dask distributed, pyarrow) is not installed'}
     workers = os.cpu_count() or 1
     if quick:
-        return throughput(2000, 0.2, workers, ('final_x', 'final_y'))
+        return throughput(2000, 0.2, workers, ('final_x', 'final_y'), repeat=1)
     return throughput(100000, 1.0, workers, ('final_x', 'final_y'))
 
 
@@ -210,15 +267,25 @@ def main() -> None:
     parser.add_argument('--workers', type=int, default=os.cpu_count() or 1)
     parser.add_argument('--metrics', default='final_x,final_y',
                         help='comma-separated metrics of the sweep (default final_x,final_y)')
+    parser.add_argument('--repeat', type=int, default=3,
+                        help='rounds of (sweep, baseline), interleaved (default 3)')
+    # One sweep into DIR, timed (the fresh process of each round).
+    parser.add_argument('--one-sweep', metavar='DIR', help=argparse.SUPPRESS)
+    parser.add_argument('--runs', type=int, default=100000, help=argparse.SUPPRESS)
+    parser.add_argument('--duration', type=float, default=1.0, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    out = {'machine': machine()}
     metrics = tuple(args.metrics.split(','))
+    if args.one_sweep:
+        json.dump(one_sweep(args.runs, args.duration, args.workers, metrics, args.one_sweep),
+                  sys.stdout)
+        return
+    out = {'machine': machine()}
     if args.memory:
         out['sweep_memory'] = memory(args.memory, args.workers)
     elif args.quick:
-        out['sweep_throughput'] = throughput(2000, 0.2, args.workers, metrics)
+        out['sweep_throughput'] = throughput(2000, 0.2, args.workers, metrics, args.repeat)
     else:
-        out['sweep_throughput'] = throughput(100000, 1.0, args.workers, metrics)
+        out['sweep_throughput'] = throughput(100000, 1.0, args.workers, metrics, args.repeat)
     out['load_average_after'] = [round(x, 2) for x in os.getloadavg()]
     json.dump(out, sys.stdout, indent=1)
     print()

@@ -604,5 +604,57 @@ def _drive(solver, table, index, v, state, flags, saturated, hist, rec, codes, b
                     brec, bcodes, bad)
 
 
-__all__ = ['BatchDevices', 'coefficient_table', 'MAX_DEVICES', 'RECORDABLE', 'STUCK_U',
-           'STUCK_W', 'STUCK_X', 'STUCK_Y']
+#: numba's threading layers that take parallel launches from several threads at once
+#: (numba's documentation: tbb and omp are thread-safe, workqueue is not: two threads
+#: launching at once abort the process).
+_THREAD_SAFE_LAYERS = ('tbb', 'omp')
+
+
+def set_run_threads(n: int) -> int:
+    """
+    Spread the calling thread's :meth:`BatchDevices.run` over at most ``n`` threads.
+
+    numba's thread count is per calling thread, so each thread of a pool can have
+    its own (a pool of k threads on c cores: c // k each); the other threads keep
+    theirs.  Capped at the threads numba started (``NUMBA_NUM_THREADS``, default
+    one per core).
+
+    :param n: threads, >= 1
+    :returns: the count now in effect for this thread (1 when the kernels run
+        interpreted)
+    :raises InputError: if ``n`` is not an integer >= 1
+    """
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+        raise InputError('threads', n, 'must be an integer >= 1')
+    compiled = load_compiled()
+    if compiled is None:
+        return 1
+    # The compiled module is the one that imports numba (test_layout); use its handle.
+    numba = compiled.numba
+    numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
+    return numba.get_num_threads()
+
+
+def concurrent_runs_safe() -> bool:
+    """
+    Return whether :meth:`BatchDevices.run` may run in several threads at once.
+
+    Loads the compiled kernels and starts numba's threading layer (one run of a
+    two-device batch) to learn which layer numba chose: True with ``tbb`` or
+    ``omp`` (thread-safe) or without numba (the interpreted loop), False with
+    ``workqueue``, which aborts the process on two parallel launches at once
+    (then let one thread call :meth:`BatchDevices.run` at a time).
+    """
+    compiled = load_compiled()
+    if compiled is None:
+        return True
+    BatchDevices(n=2).run(np.zeros((1, 2, 2)))
+    try:
+        layer = compiled.numba.threading_layer()
+    except ValueError:  # pragma: no cover (the run above started it)
+        return False
+    return layer in _THREAD_SAFE_LAYERS
+
+
+__all__ = ['BatchDevices', 'coefficient_table', 'concurrent_runs_safe', 'MAX_DEVICES',
+           'RECORDABLE', 'set_run_threads', 'STUCK_U', 'STUCK_W', 'STUCK_X', 'STUCK_Y']

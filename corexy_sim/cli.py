@@ -401,7 +401,7 @@ def _add_sweep_parser(sub) -> None:
     where.add_argument('--scheduler', metavar='ADDRESS',
                        help='a running Dask scheduler, e.g. tcp://HOST:8786')
     where.add_argument('--workers', type=int, metavar='N',
-                       help='worker processes of the in-process cluster (default: one per '
+                       help='worker threads of the in-process cluster (default: one per '
                             'core; 0: run in this process without Dask)')
     sw.add_argument('--resume', action='store_true',
                     help='finish the sweep in DIR: run only the chunks it lacks')

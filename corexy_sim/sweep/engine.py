@@ -21,10 +21,11 @@ Running a sweep on Dask: chunks as tasks, parts written as they finish, resume.
 client's memory does not grow with the sweep), writes each result as a Parquet
 part when it arrives, and merges the parts into ``results.parquet`` at the end.
 The cluster is an in-process :class:`distributed.LocalCluster` (one worker
-process per core) unless ``scheduler`` names a running one; ``workers=0`` runs
-the chunks in this process without Dask (for debugging and small sweeps).
-A worker that dies loses only its running tasks, which Dask runs again elsewhere;
-an interrupted client leaves DIR resumable.
+thread per core in this process, the compiled kernels loaded once) unless
+``scheduler`` names a running one; ``workers=0`` runs the chunks in this process
+without Dask (for debugging and small sweeps).  On a cluster, a worker process
+that dies loses only its running tasks, which Dask runs again elsewhere; an
+interrupted client leaves DIR resumable.
 """
 
 import importlib.util
@@ -36,6 +37,7 @@ import time
 from typing import Callable, Optional
 import uuid
 
+from corexy_sim.batch import concurrent_runs_safe
 from corexy_sim.errors import MissingExtra
 from corexy_sim.sweep import store
 from corexy_sim.sweep.metrics import REFERENCE_METRICS
@@ -48,12 +50,14 @@ from corexy_sim.sweep.tasks import reference_path, run_chunk
 MAX_CHUNK = 8192
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
-#: Environment of the LocalCluster's worker processes.  Dask's statistical profiler
-#: samples every worker thread's stack each 10 ms; against a chunk (one long
-#: compiled call) it made a worker about 1.5x slower than the same chunk in a
-#: plain process (bench/sweep_throughput.py, 2026-12-17), so it is off; the
-#: dashboard's profile page stays empty.  Give it to ``dask worker`` too.
+#: Environment for ``dask worker`` processes (README, On a cluster).  Dask's
+#: statistical profiler samples every worker thread's stack each 10 ms; against a
+#: chunk (one long compiled call) it made a worker about 1.5x slower than the same
+#: chunk in a plain process (bench/sweep_throughput.py, 2026-12-17), so it is off;
+#: the dashboard's profile page stays empty.
 WORKER_ENV = {'DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED': 'False'}
+#: The same, as Dask configuration, for the in-process LocalCluster's workers.
+WORKER_CONFIG = {'distributed.worker.profile.enabled': False}
 
 
 class SweepResult:
@@ -82,7 +86,7 @@ def default_chunk(runs: int, workers: int) -> int:
     through the last round.
 
     :param runs: runs of the sweep
-    :param workers: worker processes (threads) that run tasks
+    :param workers: workers (threads or processes) that run tasks
     """
     workers = max(1, workers)
     tasks = max(2 * workers, math.ceil(runs / MAX_CHUNK))
@@ -111,6 +115,7 @@ def _prepare_out(out: str, plan: Plan, resume: bool) -> None:
 
 
 def _connect(scheduler: Optional[str], workers: Optional[int], timeout: float):
+    # Returns (client, the LocalCluster or None, numba threads per chunk or None).
     try:
         import distributed
     except ImportError:
@@ -122,18 +127,26 @@ def _connect(scheduler: Optional[str], workers: Optional[int], timeout: float):
         except (OSError, ValueError, TypeError) as e:
             raise SpecError('--scheduler', f'{scheduler} is unreachable after {timeout:g} s '
                             f'({" ".join(str(e).split())[:200]})') from None
-        return client, None
+        return client, None, None
     cores = os.cpu_count() or 1
     n = workers or cores
-    # A free port for the dashboard: several sweeps (or notebooks) may share the host.
-    # The compiled batch spreads a chunk over numba threads: give each worker process
-    # its share of the cores, so that n workers do not run n x cores threads.
-    threads = str(max(1, cores // n))
-    cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=':0', silence_logs=logging.ERROR,
-                                       env={'NUMBA_NUM_THREADS': threads, **WORKER_ENV})
+    # Worker threads of this process, not worker processes: the compiled kernels are
+    # loaded once, here (a worker process paid numba's import and the kernels' load,
+    # 0.5 to 1 s, plus its own start: about 4.7 s of a 10 s sweep of 10^8
+    # device-steps), and a chunk's stepping releases the GIL (nogil kernels), so the
+    # threads step on all the cores at once.  Each gets its share of the cores as
+    # numba threads (numba's count is per calling thread).  numba's workqueue layer
+    # aborts on two parallel launches at once: there, one thread steps the chunks,
+    # each over every core.
+    threads = max(1, cores // n)
+    if n > 1 and not concurrent_runs_safe():
+        n, threads = 1, cores
+    import dask
+    with dask.config.set(WORKER_CONFIG):
+        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=False,
+                                           dashboard_address=':0', silence_logs=logging.ERROR)
     client = distributed.Client(cluster, set_as_default=False)
-    return client, cluster
+    return client, cluster, threads
 
 
 def _dashboard(client) -> str:
@@ -161,8 +174,10 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
     :param out: the folder; missing or empty, or with ``resume`` one this spec started
     :param scheduler: address of a running Dask scheduler (``tcp://HOST:8786``), or None
         for an in-process LocalCluster
-    :param workers: worker processes of the LocalCluster (default: one per core);
-        0 runs the chunks in this process without Dask
+    :param workers: worker threads of the in-process LocalCluster (default: one per
+        core), each stepping its chunks on cores // workers numba threads (one thread
+        over every core where numba's threading layer is workqueue, which is not
+        thread-safe); 0 runs the chunks in this process without Dask
     :param resume: finish the sweep in ``out``, running only the runs it lacks
     :param chunk_size: runs per task (default :func:`default_chunk`); the table
         does not depend on it
@@ -187,14 +202,15 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
         return SweepResult(out, plan.runs, {}, 0, [store.RESULTS_FILE], 0.0)
     todo = store.missing_ranges(store.done_ranges(out, plan.runs), plan.runs)
     remaining = sum(b - a for a, b in todo)
-    client = cluster = None
+    client = cluster = threads = None
     where = 'this process (no Dask)'
     try:
         if workers != 0 and remaining:
-            client, cluster = _connect(scheduler, workers, connect_timeout)
+            client, cluster, threads = _connect(scheduler, workers, connect_timeout)
             n_workers = len(client.scheduler_info().get('workers', {})) or (workers or 1)
-            where = (f'the Dask scheduler {scheduler}' if scheduler else 'a LocalCluster') + \
-                f' with {n_workers} worker(s)'
+            where = (f'the Dask scheduler {scheduler} with {n_workers} worker(s)' if scheduler
+                     else f'an in-process LocalCluster with {n_workers} worker thread(s) of '
+                     f'{threads} numba thread(s)')
             log(f'sweep: dashboard {_dashboard(client)}')
         else:
             n_workers = 1
@@ -202,7 +218,8 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
         chunks = [(s, min(s + size, b)) for a, b in todo for s in range(a, b, size)]
         log(f'sweep: {plan.runs} runs of {plan.steps} steps; {remaining} to run in '
             f'{len(chunks)} chunks of up to {size} on {where}')
-        _run_chunks(plan, out, chunks, client, n_workers, remaining, log, progress_every)
+        _run_chunks(plan, out, chunks, client, n_workers, threads, remaining, log,
+                    progress_every)
     finally:
         if client is not None:
             client.close()
@@ -224,7 +241,7 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
     return SweepResult(out, plan.runs, status, remaining, files, wall)
 
 
-def _run_chunks(plan, out, chunks, client, n_workers, total, log, every) -> None:
+def _run_chunks(plan, out, chunks, client, n_workers, threads, total, log, every) -> None:
     done = 0
     start = time.perf_counter()
     last = [start]
@@ -262,7 +279,8 @@ def _run_chunks(plan, out, chunks, client, n_workers, total, log, every) -> None
         if item is None:
             return None
         a, b = item
-        fut = client.submit(run_chunk, plan, a, b, ref, key=f'corexy-chunk-{token}-{a}-{b}')
+        fut = client.submit(run_chunk, plan, a, b, ref, threads,
+                            key=f'corexy-chunk-{token}-{a}-{b}')
         ranges[fut.key] = item
         if ac is not None:
             ac.add(fut)

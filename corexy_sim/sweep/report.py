@@ -34,6 +34,11 @@ import numpy as np
 SUMMARY_FILE = 'summary.md'
 #: Largest grid drawn cell by cell (pcolormesh); larger ones are drawn as an image.
 MESH_CELLS = 250000
+#: Most cells along a side of a heatmap image: about the axes' pixels at the figure's
+#: size and 100 dpi.  A larger grid is merged in blocks of whole cells first: each image
+#: cell is the mean over every run of its block (as a cell is over its samples), and
+#: matplotlib draws a 1000 x 1000 grid with about 90 MB more than a 500 x 500 one.
+IMAGE_SIDE = 500
 _NUMBER = re.compile(r'(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?')
 
 
@@ -150,11 +155,14 @@ class Summary:
         names = []
         for m in self.plan.metrics:
             total, count = self.heat[m]
+            shape = self.plan.grid_shape
+            large = total.size > MESH_CELLS
+            merged = tuple(-(-side // IMAGE_SIDE) for side in shape) if large else (1, 1)
+            total, count = (_merge_blocks(a, shape, merged) for a in (total, count))
             with np.errstate(invalid='ignore', divide='ignore'):
-                mean = np.where(count > 0, total / np.maximum(count, 1), np.nan)
-            grid = mean.reshape(self.plan.grid_shape)
+                grid = np.where(count > 0, total / np.maximum(count, 1), np.nan)
             fig, axes = plt.subplots(figsize=(6.4, 4.8))
-            if grid.size <= MESH_CELLS:
+            if not large:
                 mesh = axes.pcolormesh(_edges(ax.values), _edges(ay.values), grid,
                                        shading='flat')
             else:
@@ -168,12 +176,23 @@ class Summary:
             fig.colorbar(mesh, ax=axes, label=f'{what}{m} [{unit}]')
             axes.set_xlabel(ax.name)
             axes.set_ylabel(ay.name)
-            axes.set_title(f'{m}: {int(count.sum())} ok runs')
+            blocks = f', cells merged {merged[0]} x {merged[1]}' if merged != (1, 1) else ''
+            axes.set_title(f'{m}: {int(count.sum())} ok runs{blocks}')
             name = f'heatmap_{m}.png'
             fig.savefig(os.path.join(out, name), dpi=dpi)
             plt.close(fig)
             names.append(name)
         return names
+
+
+def _merge_blocks(flat: np.ndarray, shape, block) -> np.ndarray:
+    # Sums over blocks of block[0] x block[1] cells of a (rows, cols) grid given flat;
+    # the last block of a side takes the cells left.  Returns (ceil(rows / b0), ...).
+    grid = flat.reshape(shape)
+    if block == (1, 1):
+        return grid
+    rows = np.add.reduceat(grid, np.arange(0, shape[0], block[0]), axis=0)
+    return np.add.reduceat(rows, np.arange(0, shape[1], block[1]), axis=1)
 
 
 def _edges(values: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ share their batch.
 
 from typing import Dict, List, Optional
 
-from corexy_sim.batch import BatchDevices, coefficient_table
+from corexy_sim.batch import BatchDevices, coefficient_table, set_run_threads
 from corexy_sim.errors import InputError
 from corexy_sim.model.params import PARAMETER_NAMES
 from corexy_sim.offline import signals
@@ -69,8 +69,8 @@ def reference_path(plan: Plan) -> np.ndarray:
     return out
 
 
-def run_chunk(plan: Plan, start: int, stop: int,
-              reference: Optional[np.ndarray] = None) -> Dict[str, object]:
+def run_chunk(plan: Plan, start: int, stop: int, reference: Optional[np.ndarray] = None,
+              threads: Optional[int] = None) -> Dict[str, object]:
     """
     Run the sweep's runs start .. stop - 1 and return their rows as columns.
 
@@ -84,9 +84,15 @@ def run_chunk(plan: Plan, start: int, stop: int,
     :param start: first run index
     :param stop: one past the last
     :param reference: :func:`reference_path` when a metric needs it
+    :param threads: numba threads the chunk's batch is stepped on, set for the
+        calling thread (:func:`corexy_sim.batch.set_run_threads`: a pool of worker
+        threads in one process gives each its share of the cores); None keeps the
+        thread's count
     :returns: {``run``: int64 (n,), each axis: float64 (n,), each metric: (n,),
         ``status``: list of n str, ``error``: list of n str}
     """
+    if threads is not None:
+        set_run_threads(threads)
     n = stop - start
     values = plan.values(start, stop)
     scen = plan.scenario
