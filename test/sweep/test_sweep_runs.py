@@ -234,3 +234,21 @@ def test_trajectories_of_chosen_runs_are_kept_decimated(tmp_path):
                 want.append((dev.t, dev.x, dev.y, dev.dx, dev.dy))
         assert [(t['t'], t['x'], t['y'], t['vx'], t['vy']) for t in mine] == want
         assert mine[-1]['x'] == r['final_x']
+
+
+def test_a_large_grid_is_drawn_from_block_means_over_its_runs():
+    # The heatmap of a grid larger than MESH_CELLS shows, per image cell, the mean
+    # over every run of a block of cells: sums of the cells' totals and counts,
+    # checked against a loop over the blocks (the last ones take the cells left).
+    from corexy_sim.sweep.report import _merge_blocks
+    rng = np.random.default_rng(5)
+    shape, block = (7, 11), (3, 4)
+    total = rng.normal(size=shape[0] * shape[1])
+    got = _merge_blocks(total, shape, block)
+    grid = total.reshape(shape)
+    assert got.shape == (3, 3)
+    for i in range(3):
+        for j in range(3):
+            want = grid[3 * i:3 * i + 3, 4 * j:4 * j + 4].sum()
+            assert got[i, j] == pytest.approx(want, rel=1e-12)
+    assert _merge_blocks(total, shape, (1, 1)).tolist() == grid.tolist()
