@@ -288,9 +288,11 @@ WHY = {
         'which on this shared, oversubscribed machine (load average far above nproc) dominates '
         'short runs.'),
     'sweep of 100 000 runs': (
-        'sweep: its two worker processes share the two cores with the other sessions, while '
-        'the direct call runs two numba threads in one process; the LocalCluster start '
-        "(seconds) is in the sweep's time."),
+        "sweep: the sweep's fixed start (numba's import and the kernels' load, 0.5 to 1 s, "
+        'the in-process LocalCluster, the merge and summary) is in its time and not in the '
+        "direct call's, and its worker threads share the two cores with the other sessions "
+        '(each round of bench/sweep_throughput.py pairs a sweep with a direct call: read '
+        'the rounds).'),
     'device.run': (
         'device.run: the compiled loop costs tens of ns per step; a call also builds the '
         'Trajectory (39 arrays of n) and on this oversubscribed machine waits for a core, '
