@@ -29,13 +29,65 @@ contents, and by :class:`_KernelSourcesLocator` on every kernel source besides
 (an edited solver never loads a stale cache).
 """
 
+import contextlib
 import hashlib
 import pathlib
+import sys
+from typing import Iterator
 
 from corexy_sim.solvers import article, common, drive, exact, zoh
-import numba
-from numba.extending import register_jitable
 import numpy as np
+
+
+@contextlib.contextmanager
+def unimportable(*names: str) -> Iterator[None]:
+    """
+    Make the modules ``names`` that are not imported yet unimportable, for the block only.
+
+    A ``None`` entry in :data:`sys.modules` makes ``import name`` (and of any submodule)
+    raise :class:`ModuleNotFoundError`; on leaving, the entries put there are removed
+    again, so a later import of those modules works as usual.  A module already
+    imported is left alone.
+
+    :param names: dotted module names
+    """
+    added = [name for name in names if name not in sys.modules]
+    for name in added:
+        sys.modules[name] = None
+    try:
+        yield
+    finally:
+        for name in added:
+            if name in sys.modules and sys.modules[name] is None:
+                del sys.modules[name]
+
+
+#: Modules numba imports for optional features the kernels never use, made
+#: unimportable while numba loads (unless the process imported them already).  CPU
+#: they cost a first call (bench/offline_run.py --bounds):
+#:
+#: * ``scipy``: numba.np.arraymath's module-level ``_check_blas()`` imports
+#:   ``scipy.linalg.cython_blas`` when the first kernel is compiled or loaded from the
+#:   cache, and with it all of scipy.linalg, scipy's array API layer and numpy.f2py
+#:   (about 0.3 s).  Blocked, numba records that there is no BLAS: njit code of this
+#:   process cannot use np.dot, ``@`` or np.linalg (a typing error says so); these
+#:   kernels use none.  A process that imported scipy.linalg first (identification)
+#:   keeps numba's BLAS; one that imports scipy later uses it as usual.
+#: * ``coverage``: numba.misc.coverage_support imports it at ``import numba`` only to
+#:   report compiled lines to a running measurement (about 0.08 s); under
+#:   ``coverage run`` it is imported already, so never blocked there.
+#: * ``cffi``: numba.core.typing.cffi_utils imports it (and pycparser) when the first
+#:   kernel loads, for calling cffi functions from njit code (about 0.06 s); these
+#:   kernels call none.
+NUMBA_EXTRAS_UNUSED = ('scipy', 'scipy.linalg', 'coverage', 'cffi')
+
+with unimportable(*NUMBA_EXTRAS_UNUSED):
+    import numba
+    # numba's target context imports these two when the first kernel is compiled or
+    # loaded; imported now, their optional imports happen inside this block.
+    import numba.core.typing.cffi_utils  # noqa: F401
+    from numba.extending import register_jitable
+    import numba.np.arraymath  # noqa: F401
 
 for _function in common.KERNELS:
     register_jitable(_function)
