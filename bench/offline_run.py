@@ -33,7 +33,10 @@ load average.  ``--cold`` also times a 200 s run (long enough for the compiled
 path) with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder) and again
 with that cache filled: what a newcomer's first call costs.  ``--bounds`` times
 what bounds a short run, by CPU time: interpreter start, each import, 60 000
-interpreted steps, the CSV rows by ``%`` and by the compiled formatter.  ``--json FILE``
+interpreted steps, the CSV rows by ``%`` and by the compiled formatter.
+``--threshold`` (alone) times runs of 20 s to 100 s interpreted and compiled,
+CSV only and with ``--bag`` (and the baseline's compiled runs): where they cross
+is the runner's threshold.  ``--json FILE``
 writes the results.  Not a test: the numbers depend on the machine and its load.
 """
 
@@ -144,9 +147,9 @@ BOUND_WORK_NAMES = ('60 000 device.step() calls alone', 'the same stepped by the
                     'the 60 000 CSV rows by the compiled formatter (loaded)')
 
 
-def cpu_of(argv, env) -> float:
-    """Return the CPU time [s] (user + sys) of a child process running ``argv``."""
-    child = subprocess.Popen(argv, env=env)
+def cpu_of(argv, env, cwd=None) -> float:
+    """Return the CPU time [s] (user + sys) of a child process running ``argv`` in ``cwd``."""
+    child = subprocess.Popen(argv, env=env, cwd=cwd)
     _, status, usage = os.wait4(child.pid, 0)
     if os.waitstatus_to_exitcode(status) != 0:
         raise SystemExit(f'{argv} failed')
@@ -171,6 +174,69 @@ def bounds(repeat: int) -> dict:
     return out
 
 
+#: A run with the runner's interpreted/compiled threshold forced (--threshold).
+FORCED_RUN = """
+import sys
+from corexy_sim.offline import run_to_folder, runner
+least = int(sys.argv[1])
+runner.COMPILED_MIN_STEPS = run_to_folder.COMPILED_MIN_STEPS = least
+from corexy_sim.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+#: Simulated seconds (x 1000 steps) of the --threshold cases.
+THRESHOLD_DURATIONS = (20.0, 40.0, 60.0, 80.0, 100.0)
+
+
+def threshold(work: str, repeat: int, baseline: str) -> list:
+    """
+    Time whole runs interpreted and compiled at several lengths (CPU s, best of ``repeat``).
+
+    Each run is a fresh process whose runner threshold is forced to every run
+    (compiled) or to none (interpreted), CSV only and with ``--bag``; where the
+    two cross is what ``runner.COMPILED_MIN_STEPS`` should be.  The baseline
+    revision's compiled runs are timed too (its fixed cost, the same run).
+    """
+    trees = {'': str(ROOT)}
+    if baseline != 'none':
+        trees[baseline] = extract(baseline, work)
+    out_dir = os.path.join(work, 'out')
+    cases = [('interpreted', '', 10 ** 12), ('compiled', '', 0)] + [
+        (f'compiled {name}', name, 0) for name in trees if name]
+
+    def forced(case, path, bag):
+        _, tree, least = case
+        env = dict(os.environ, PYTHONPATH=trees[tree])
+        env.pop('PYTHONDONTWRITEBYTECODE', None)
+        argv = [sys.executable, '-c', FORCED_RUN, str(least), 'run', path, '--out', out_dir,
+                '-q', '--force'] + (['--bag'] if bag else [])
+        # In the tree: ``python3 -c`` puts the working directory first on sys.path.
+        cpu = cpu_of(argv, env, trees[tree])
+        shutil.rmtree(out_dir, ignore_errors=True)
+        return cpu
+
+    rows = []
+    for duration in THRESHOLD_DURATIONS:
+        path = os.path.join(work, f'threshold{duration:g}.yaml')
+        with open(path, 'w', encoding='utf-8') as f:
+            yaml.safe_dump(dict(SCENARIO, duration=duration), f)
+        for bag in (False, True):
+            if not rows:
+                for case in cases:  # untimed: numba's cache of each tree filled
+                    forced(case, path, bag)
+            best = {}
+            for _ in range(repeat):
+                for case in cases:
+                    cpu = forced(case, path, bag)
+                    best[case[0]] = min(best.get(case[0], cpu), cpu)
+            rows.append({'duration_s': duration, 'bag': bag, **best})
+            print(f'threshold: {duration:5g} s ({duration * 1000:6.0f} steps) '
+                  f'{"CSV + bag" if bag else "CSV only "} '
+                  + ', '.join(f'{name} {cpu:6.3f} s' for name, cpu in best.items())
+                  + f' (CPU); load average {tuple(round(x, 2) for x in os.getloadavg())}',
+                  flush=True)
+    return rows
+
+
 def main() -> None:
     """Time every case for this tree and the baseline; print the table."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -182,12 +248,20 @@ def main() -> None:
                         'cache')
     parser.add_argument('--bounds', action='store_true', help='also time what bounds a '
                         'short run (start, imports, stepping, formatting), CPU seconds')
+    parser.add_argument('--threshold', action='store_true', help='only time runs of several '
+                        'lengths interpreted and compiled (where runner.COMPILED_MIN_STEPS '
+                        'belongs), CPU seconds')
     parser.add_argument('--json', help='write the results to this file')
     args = parser.parse_args()
     cases = QUICK if args.quick else CASES + (LONG if args.long else ())
     m = machine()
     print('machine: ' + machine_line(m), flush=True)
     results = {'machine': m, 'baseline': args.baseline, 'cases': []}
+    if args.threshold:
+        with tempfile.TemporaryDirectory() as work:
+            results['threshold'] = threshold(work, args.repeat, args.baseline)
+        write_json(args.json, results)
+        return
     with tempfile.TemporaryDirectory() as work:
         trees = {'this tree': str(ROOT)}
         if args.baseline != 'none':
@@ -250,8 +324,13 @@ def main() -> None:
     if args.bounds:
         results['bounds'] = bounds(args.repeat)
     print('load average at the end: ' + str(tuple(round(x, 2) for x in os.getloadavg())))
-    if args.json:
-        with open(args.json, 'w', encoding='utf-8') as f:
+    write_json(args.json, results)
+
+
+def write_json(path, results: dict) -> None:
+    """Write ``results`` to the file ``path`` as JSON (nothing if ``path`` is None)."""
+    if path:
+        with open(path, 'w', encoding='utf-8') as f:
             json.dump(results, f, indent=2)
 
 
