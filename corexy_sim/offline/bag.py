@@ -73,7 +73,8 @@ def _rosbags():
     from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)
     from rosbags.rosbag2 import StoragePlugin
-    from rosbags.typesys import get_typestore, Stores
+
+    from corexy_sim.offline.jazzy_types import jazzy_typestore
     zero = QosTime(sec=0, nsec=0)
 
     def offered(qos: Qos) -> Any:
@@ -83,7 +84,9 @@ def _rosbags():
             durability=QosDurability[qos.durability.upper()], deadline=zero, lifespan=zero,
             liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=zero,
             avoid_ros_namespace_conventions=False)
-    return _bulk_classes()[0], StoragePlugin, get_typestore(Stores.ROS2_JAZZY), offered
+    # A store of the published types alone, the same definitions as rosbags' Jazzy
+    # store (whose import builds every message class of five releases).
+    return _bulk_classes()[0], StoragePlugin, jazzy_typestore(), offered
 
 
 #: Bytes before a message's data in an MCAP Message record: opcode (1), record

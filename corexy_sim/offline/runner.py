@@ -69,9 +69,10 @@ COLLECT_BYTES_PER_STEP = 400
 #: Runs of at least this many steps step with ``CoreXYDevice.run`` (compiled) and
 #: write the CSV with the compiled formatter; shorter ones step in a Python loop
 #: and format with ``%``.  Both give the same bits and the same text; loading numba
-#: and the cached kernels costs about as much CPU as 100 000 interpreted steps
-#: (bench/offline_run.py), and a short run never compiles anything.
-COMPILED_MIN_STEPS = 100_000
+#: and the cached kernels costs about as much CPU as 80 000 interpreted steps, CSV only
+#: or with the bag (where whole runs of either kind cross, ``bench/offline_run.py
+#: --threshold``), and a short run never compiles anything.
+COMPILED_MIN_STEPS = 80_000
 
 #: Fields read off the device every step (flags decode into the stuck_* columns).
 _PER_STEP = ('t', 'x', 'y', 'dx', 'dy', 'v1', 'v2', 'i1', 'i2', 'flags', 'tau_x', 'tau_y',
