@@ -17,19 +17,25 @@ Benchmark: corexy-sim sweep's device-steps per second against one direct BatchDe
 
 Run ``python3 bench/sweep_throughput.py`` (100 000 runs x 1 s at T = 1 ms:
 random belt tensions and rail friction, the circle input; several minutes on a
-2-core machine) or ``--quick`` (2 000 runs x 0.2 s, for CI).  In the same
-process, one after the other:
+2-core machine) or ``--quick`` (2 000 runs x 0.2 s, one round, for CI).
+``--repeat N`` rounds (default 3), each:
 
-- the sweep: ``run_sweep`` on its own in-process LocalCluster (one worker per
-  core; its start and stop included), metrics final_x, final_y (what the
-  baseline gives) computed in the workers, Parquet parts, merge and summary
-  included; then the same sweep on a LocalCluster already running (given by
-  address, as ``--scheduler``), whose start is timed apart;
-- baseline: the same parameter sets (read from the sweep's own table) in ONE
-  ``BatchDevices``, built two ways (a CoreXYParams per set and
-  ``BatchDevices(list)``, as a hand-written sweep does; and
-  ``BatchDevices.from_columns``) and run (``BatchDevices.run`` over blocks of
+- the sweep: ``run_sweep`` in a fresh Python process (``--one-sweep``: Dask and
+  corexy_sim imported, the compiled kernels not loaded yet) on its own
+  in-process LocalCluster (one worker thread per core; the kernels' load, the
+  cluster's start and stop, Parquet parts, merge and summary in its time),
+  metrics final_x, final_y (what the baseline gives) computed in the workers;
+- baseline, right after it in this process: the same parameter sets (read from
+  the sweep's table) in ONE ``BatchDevices``, built with
+  ``BatchDevices.from_columns`` (and, in the first round, as a CoreXYParams per
+  set and ``BatchDevices(list)``, as a hand-written sweep does: their
+  coefficient tables must be equal) and run (``BatchDevices.run`` over blocks of
   steps, the compiled batch, one numba thread per core) with the same voltages.
+
+Each round's ratio compares the two under about the same load (the machine may
+be shared); the median is reported.  Then, once, the same sweep on a
+LocalCluster of worker processes already running (given by address, as
+``--scheduler``), whose start is timed apart, against one more baseline.
 
 The strict ratio is ``ratio_stepping_only``: the baseline's stepping alone
 (the parameter sets in hand) over the whole sweep.  Metrics that need every
@@ -38,8 +44,8 @@ step's state (path_length, breakaway_time, ...) record it and cost more:
 
 ``--memory RUNS`` instead runs a sweep of about RUNS runs (default 10^6: a
 1000 x 1000 grid of initial positions, one step each, four metrics) and prints
-the client process's peak resident set size (``ru_maxrss`` of RUSAGE_SELF: the
-client with the LocalCluster's scheduler, not the worker processes).  Prints
+the sweep process's peak resident set size (``ru_maxrss`` of RUSAGE_SELF: the
+client with the LocalCluster's scheduler and its worker threads).  Prints
 JSON with the machine and its load; not a test.
 """
 
