@@ -109,9 +109,11 @@ BOUND_PROCESSES = (
     ('+ import numpy', 'import numpy'),
     ('+ import corexy_sim.cli (run path: cli, runner, scenario)',
      'import corexy_sim.cli, corexy_sim.offline.scenario'),
-    ('+ import rosbags and its Jazzy typestore (--bag)',
+    ("+ import rosbags and the bag writer's typestore (--bag)",
      'import corexy_sim.cli; from corexy_sim.offline import bag; bag._rosbags()'),
     ('import numba (the compiled path)', 'import numba'),
+    ('numba as the package loads it (scipy, coverage, cffi kept out)',
+     'from corexy_sim.solvers import load_compiled; load_compiled()'),
     ('import numba + load the cached zoh run kernel and the CSV formatter',
      'import numpy as np; from corexy_sim import CoreXYDevice, CoreXYParams; '
      'from corexy_sim.offline import csvformat; CoreXYDevice(CoreXYParams()).run('
