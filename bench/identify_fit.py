@@ -82,7 +82,10 @@ def record(truth: CoreXYParams, volts: np.ndarray, noise: bool, seed: int) -> Re
     x = np.concatenate([[0.0], traj.x])
     y = np.concatenate([[0.0], traj.y])
     t = np.arange(len(volts) + 1) * truth.time_step
-    v = np.vstack([volts, volts[-1:]])
+    # The applied (saturated at the supply voltage) voltages, as sim_node records them
+    # in the states' effort: a second-pass excitation may ask for more than the supply.
+    applied = np.column_stack([traj.v1, traj.v2])
+    v = np.vstack([applied, applied[-1:]])
     if not noise:
         return Recording('hidden', t, v[:, 0], v[:, 1], x=x, y=y)
     # The node's sensor model (corexy_sim.model.measurement): quantized angles, the

@@ -49,6 +49,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError, require
 from corexy_sim.identify.recording import Recording
+from corexy_sim.identify.recurrence import recurrence_fit
 from corexy_sim.identify.structure import (_combinations_dict, _relax_pairs, check_free_set,
                                            STATIC_NAMES)
 from corexy_sim.model.dynamics import input_gain
@@ -211,35 +212,27 @@ class _Prepared:
                          np.interp(g, self.u, self.q[:, 1])], axis=1)
 
 
-#: Below this many steps a loop over step() beats one call of the compiled run().
-_RUN_MIN_STEPS = 2000
-
-
-def _simulate(p: CoreXYParams, volts: np.ndarray, x0: float, y0: float) -> np.ndarray:
+def _simulate(p: CoreXYParams, volts: np.ndarray, x0: float, y0: float,
+              dev: Optional[CoreXYDevice] = None) -> np.ndarray:
     """
     Simulate from rest at (x0, y0) under held voltages; return positions (n + 1, 2) [m].
 
-    Uses the device's compiled ``run`` where it exists, else steps in a loop.
+    Uses the device's compiled ``run`` (one call costs about 0.15 ms plus 0.4 us a
+    step, measured: bench/identify_fit.py's profile; an interpreted step is about
+    20 us), so even a stretch of a few steps is one call; ``dev`` (a device with
+    the parameters ``p``) is reused when given, which saves building one a stretch.
     """
-    dev = CoreXYDevice(p, x=x0, y=y0)
-    run = getattr(dev, 'run', None)
     if not len(volts):
         return np.array([[x0, y0]], dtype=np.float64)
-    # The compiled run has a fixed cost per call (tens of ms on a loaded machine) next to
-    # about 20 us per interpreted step: short stretches step in a loop.
-    if run is not None and len(volts) >= _RUN_MIN_STEPS:
-        traj = run(volts)
-        xs, ys = np.asarray(traj.x), np.asarray(traj.y)
-        if len(xs) == len(volts):
-            xs = np.concatenate([[x0], xs])
-            ys = np.concatenate([[y0], ys])
-        return np.stack([xs, ys], axis=1)
+    if dev is None:
+        dev = CoreXYDevice(p, x=x0, y=y0)
+    else:
+        dev.reset(x0, y0)
+    traj = dev.run(volts)
     out = np.empty((len(volts) + 1, 2))
     out[0] = x0, y0
-    step = dev.step
-    for k, (a, b) in enumerate(volts.tolist()):
-        step(a, b)
-        out[k + 1] = dev.x, dev.y
+    out[1:, 0] = traj.x
+    out[1:, 1] = traj.y
     return out
 
 
@@ -384,6 +377,34 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
     z, *_ = np.linalg.lstsq(a_reg, b_reg, rcond=None)
     theta = np.maximum(z, 1e-6) * scale
     return theta, counts
+
+
+def _first_stage(preps: List[_Prepared], gain: float, prior_theta: np.ndarray,
+                 noise: float, say) -> Tuple[np.ndarray, np.ndarray, bool]:
+    """
+    Masses, damping and kinetic capacities [torque units] from the data alone.
+
+    On exact positions sampled once per step, the zoh recurrence
+    (:mod:`corexy_sim.identify.recurrence`) gives them to rounding; otherwise
+    (noise, irregular stamps, too few sliding steps) the equation error on
+    smoothed velocities (:func:`_equation_error`), a start only.
+
+    :returns: (theta = [M_11, M_22, |C|, k_x, k_y, k_u, k_w], rows per group x, y,
+        u, w, whether theta is exact: the recurrence fitted every kept row to
+        rounding with every group's rows present)
+    """
+    regular = all(np.allclose(np.diff(pr.u), 1.0, rtol=0.0, atol=1e-6) for pr in preps)
+    if noise == 0.0 and regular:
+        stretches = [(pr.q[:pr.n_fit_grid + 1], pr.grid_v[:pr.n_fit_grid]) for pr in preps]
+        theta, counts, info = recurrence_fit(stretches, preps[0].step, prior_theta / gain)
+        exact = bool(info['relative'] < 1e-6 and info['rank'] == 7 and (counts > 0).all())
+        say(f'recurrence: {info["rows"]} step pairs, residual {info["rms_m"]:.3g} m '
+            f'({info["relative"]:.3g} of the second differences): '
+            + ('exact' if exact else 'not exact, the equation error instead'))
+        if exact:
+            return theta * gain, counts, True
+    theta, counts = _equation_error(preps, gain, prior_theta, noise)
+    return theta, counts, False
 
 
 # -- stage 2: breakaway brackets ------------------------------------------------------
@@ -553,13 +574,14 @@ class _Problem:
     def predict_segments(self, values: Dict[str, float]) -> List[np.ndarray]:
         """Positions at the fit samples, each stretch simulated from its measured rest."""
         p = self.space.params(values, self.time_step)
+        dev = CoreXYDevice(p)
         out = []
         for pr, segs in zip(self.preps, self.segments):
             sim = np.empty((pr.split, 2))
             for a, b, x0, y0 in segs:
                 ja = int(round(pr.u[a]))
                 jb = int(math.ceil(pr.u[b - 1] - 1e-6))
-                grid = _simulate(p, pr.grid_v[ja:jb], x0, y0)
+                grid = _simulate(p, pr.grid_v[ja:jb], x0, y0, dev)
                 sim[a:b] = _at_samples(grid, pr.u[a:b] - ja)
             # The first stretch starts at an unknown position: its mean offset.
             if segs and segs[0][0] == 0 and math.isinf(p.x_max - p.x_min) \
@@ -631,6 +653,32 @@ def _fit_smooth(problem: _Problem, values: Dict[str, float], names: List[str],
     out.update({n: float(v) for n, v in zip(names, res.x * scale)})
     progress(f'output error: cost {2 * res.cost:.6g} m^2 after {res.nfev} evaluations')
     return out, (res, scale)
+
+
+def _jacobian_at(problem: _Problem, values: Dict[str, float], names: List[str]):
+    """
+    Return (an object with ``jac``, the scale) as :func:`_fit_smooth` does, at ``values``.
+
+    Forward differences of the segmented residuals in the scaled parameters (step
+    1e-7 relative, as the fit's own), for the standard errors; no step is taken.
+    """
+    if not names:
+        return None
+    space = problem.space
+    scale = np.array([space.scale[space.free.index(n)] for n in names])
+    base = problem.residuals(values)
+    jac = np.empty((len(base), len(names)))
+    for j, n in enumerate(names):
+        h = 1e-7 * max(abs(values[n]), 1e-3 * scale[j])
+        trial = dict(values)
+        trial[n] = values[n] + h
+        jac[:, j] = (problem.residuals(trial) - base) / (h / scale[j])
+
+    class _Jac:
+        pass
+    out = _Jac()
+    out.jac = jac
+    return out, scale
 
 
 def identify(recordings: Sequence[Recording], prior: CoreXYParams,
@@ -715,16 +763,64 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
         pr.voltages(delay_steps)
 
     # Stage 1 and 2: a start from the data alone.
-    theta, counts = _equation_error(preps, gain, prior_combo[:7], noise)
+    theta, counts, exact = _first_stage(preps, gain, prior_combo[:7], noise, say)
     lower, upper = _brackets(preps, gain, noise)
-    say(f'equation error: {int(counts[0])} sliding windows; masses {theta[0]:.5g}, '
+    say(f'first stage: {int(counts[0])} sliding windows; masses {theta[0]:.5g}, '
         f'{theta[1]:.5g} kg m, damping {theta[2]:.5g} N s')
     start_values = _start_from_combinations(space, theta, lower, upper, counts, gain)
+    exact = exact and _reproduces(prior, start_values, theta, gain, say)
     problem = _Problem(preps, space, step, noise)
     smooth = [n for n in free if n not in STATIC_NAMES]
     statics = [n for n in free if n in STATIC_NAMES]
-    sigma2 = max(noise, 1e-9) ** 2
-    values, rows, bounds, notes = _refine_statics(problem, start_values, statics, lower, upper,
+    values, fit, rows, bounds, notes = _output_error(problem, start_values, smooth, statics,
+                                                     lower, upper, exact, max_simulations,
+                                                     say)
+    hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
+                   and upper[d] >= lower[d]))
+    static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
+    return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
+                   lower, upper, delay_steps * step, time.perf_counter() - clock, say)
+
+
+def _reproduces(prior: CoreXYParams, values: Dict[str, float], theta: np.ndarray,
+                gain: float, say) -> bool:
+    """
+    Return whether the start reproduces the exact first stage's seven combinations.
+
+    With the fixed parameters at the prior's values; a fixed parameter that is not
+    the machine's leaves a compromise, which the output error must settle.
+    """
+    d = prior.to_dict()
+    d.update(values)
+    got = _combinations_dict(d)[:7] * gain
+    gap = float(np.max(np.abs(got - theta) / np.abs(theta)))
+    if gap >= 1e-7:
+        say(f'first stage: the free parameters miss the combinations by {gap:.3g} '
+            '(relative): the output error decides')
+    return gap < 1e-7
+
+
+def _output_error(problem: _Problem, start: Dict[str, float], smooth: List[str],
+                  statics: List[str], lower: np.ndarray, upper: np.ndarray, exact: bool,
+                  max_simulations: int, say):
+    """
+    Stages 3 and 4: the statics placed in their intervals, the smooth ones fitted.
+
+    :returns: (values, the fit's (result, scale) for the Jacobian, the statics'
+        constraint rows, their intervals, notes)
+    """
+    sigma2 = max(problem.noise, 1e-9) ** 2
+    if exact:
+        # The smooth parameters are exact already (rounding): an output-error fit could
+        # only walk away from them (the stretches whose breakaway falls a step off while
+        # the statics are inside their brackets pull on it; measured on bench case 0:
+        # from 1e-12 to 4e-8 relative in 27 evaluations), so it gives only their
+        # Jacobian, for the standard errors.
+        values, rows, bounds, notes = _refine_statics(problem, start, statics, lower,
+                                                      upper, sigma2, say, search_loose=True)
+        say('output error: the smooth parameters kept from the exact first stage')
+        return (values, _jacobian_at(problem, values, smooth)) + (rows, bounds, notes)
+    values, rows, bounds, notes = _refine_statics(problem, start, statics, lower, upper,
                                                   sigma2, say)
     values, fit = _fit_smooth(problem, values, smooth, max_simulations, say)
     if statics and smooth:
@@ -732,11 +828,7 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
         values, rows, bounds, notes = _refine_statics(problem, values, statics, lower, upper,
                                                       sigma2, say, search_loose=True)
         values, fit = _fit_smooth(problem, values, smooth, max_simulations // 4, say)
-    hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
-                   and upper[d] >= lower[d]))
-    static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
-    return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
-                   lower, upper, delay_steps * step, time.perf_counter() - clock, say)
+    return values, fit, rows, bounds, notes
 
 
 def _caps_from_brackets(kin: np.ndarray, guess: np.ndarray, lower: np.ndarray,
@@ -785,28 +877,40 @@ def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray
     caps_static = _caps_from_brackets(kin, kin * ratio, lower, upper)
     target = np.concatenate([theta, caps_static])
     free = space.free
-    x0 = np.array([getattr(prior, n) for n in free]) / space.scale
-
-    def fun(z):
-        d = prior.to_dict()
-        d.update({n: float(v) for n, v in zip(free, z * space.scale)})
-        for n in free:
-            _relax_pairs(d, n)
-        c = _combinations_dict(d) * d['torque_constant'] / d['motor_resistance']
-        res = (c - target) / np.maximum(np.abs(target), 1e-12)
-        # Combinations without data (a group that never slid) pull weakly to the prior.
-        w = np.ones(11)
-        w[3:7] = np.where(counts > 0, 1.0, 1e-3)
-        return np.concatenate([res * w, 1e-6 * (z - x0)])
-
-    res = optimize.least_squares(fun, x0, bounds=(np.zeros(len(free)), np.inf), method='trf',
-                                 xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    # Two small fits: the smooth parameters to the seven smooth combinations, then the
+    # static coefficients to the static capacities with the smooth ones fixed (kept at
+    # or above their kinetic partners).  One joint fit would let a poorly bracketed
+    # static capacity drag its kinetic partner through the static >= kinetic rule.
     d = prior.to_dict()
-    # A value driven to its bound (a small share of a combination that the others'
-    # errors swallow) would start the output error where its derivative vanishes:
-    # start it at the prior instead.
-    z = np.where(res.x < 0.02, 1.0, res.x)
-    d.update({n: float(v) for n, v in zip(free, z * space.scale)})
+    w = np.ones(11)
+    w[3:7] = np.where(counts > 0, 1.0, 1e-3)
+    for names, rows in (([n for n in free if n not in STATIC_NAMES], slice(0, 7)),
+                        ([n for n in free if n in STATIC_NAMES], slice(7, 11))):
+        if not names:
+            continue
+        sc = np.array([space.scale[free.index(n)] for n in names])
+        x0 = np.array([getattr(prior, n) for n in names]) / sc
+        base = dict(d)
+        lower = np.zeros(len(names))
+        if rows.start == 7:
+            lower = np.array([base[n[:-6] + 'kinetic'] for n in names]) / sc
+
+        def fun(z, names=names, sc=sc, base=base, rows=rows, x0=x0):
+            trial = dict(base)
+            trial.update({n: float(v) for n, v in zip(names, z * sc)})
+            c = _combinations_dict(trial) * trial['torque_constant'] / trial['motor_resistance']
+            res = ((c - target) / np.maximum(np.abs(target), 1e-12) * w)[rows]
+            # Combinations without data (a group that never slid) pull weakly to the prior.
+            return np.concatenate([res, 1e-9 * (z - x0)])
+
+        z0 = np.maximum(x0, lower)
+        res = optimize.least_squares(fun, z0, bounds=(lower, np.inf), method='trf',
+                                     xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        # A value driven to its bound (a small share of a combination that the others'
+        # errors swallow) would start the output error where its derivative vanishes:
+        # start it at the prior instead.
+        z = res.x if rows.start == 7 else np.where(res.x < 0.02, 1.0, res.x)
+        d.update({n: float(v) for n, v in zip(names, z * sc)})
     for n in free:
         _relax_pairs(d, n)
     return {n: d[n] for n in free}
