@@ -27,8 +27,9 @@ measured in the same run is one free-running simulation of the recording
 (``CoreXYDevice.run``), so the wall time is also given as a multiple of it.
 
 With ``--passes 2`` each case is the two-pass workflow: the first fit's facet
-brackets and parameters design a second excitation (``design_excitation(fit,
---refine-duration, brackets=...)``, fine ramps across each bracket), the hidden
+brackets and parameters design a second excitation as ``corexy-sim excite --refine``
+does (``design_excitation(fit, --refine-duration, brackets=refinement_brackets(...))``,
+fine ramps across each bracket), the hidden
 set is recorded again under it, and both recordings are fitted together from the
 Table 1 prior; the wall time is then both fits'.
 
@@ -45,7 +46,7 @@ import time
 import bench_util  # noqa: F401  (puts the working tree first on sys.path)
 from bench_util import machine, machine_line
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.identify.excitation import design_excitation
+from corexy_sim.identify.excitation import design_excitation, refinement_brackets
 from corexy_sim.identify.fit import DEFAULT_FREE, identify
 from corexy_sim.identify.recording import Recording
 from corexy_sim.model.measurement import MeasurementParams, quantize_angle
@@ -136,17 +137,23 @@ def main() -> int:
         t0 = time.perf_counter()
         res = identify([rec], prior_case)
         wall = time.perf_counter() - t0
+        wall_first, sims_first = wall, res.info['simulations']
         first = None
         if args.passes == 2:
             first = {n: (res.estimates[n] - getattr(truth, n)) / getattr(truth, n)
                      for n in DEFAULT_FREE}
-            brackets = [res.info['support_brackets_Nm'][g] for g in 'xyuw']
+            # As `corexy-sim excite --refine FIT` does (workflow._fit_brackets): a facet
+            # the first pass bounded from one side only gets the fitted support +-3 %.
+            raw = res.info['support_brackets_Nm']
+            brackets = refinement_brackets(res.params, [raw[g][0] for g in 'xyuw'],
+                                           [raw[g][1] for g in 'xyuw'])
             volts2 = design_excitation(res.params, args.refine_duration, 2, brackets=brackets)
             rec2 = record(truth, volts2, args.noise, args.seed * 1000 + case + 500)
             t0 = time.perf_counter()
             res = identify([rec, rec2], prior_case)
             wall += time.perf_counter() - t0
-        row = {'case': case, 'wall_s': wall, 'baseline_sim_s': baseline,
+        row = {'case': case, 'wall_s': wall, 'wall_first_pass_s': wall_first,
+               'simulations_first_pass': sims_first, 'baseline_sim_s': baseline,
                'load': list(__import__('os').getloadavg()), 'errors': {}, 'covered': {},
                'warnings': len(res.warnings), 'warned': [w.split(':')[0] for w in res.warnings],
                'fit_percent': res.fit_percent[0], 'first_pass_errors': first}
@@ -160,7 +167,8 @@ def main() -> int:
         worst_smooth = max(abs(e) for n, e in row['errors'].items() if 'static' not in n)
         worst_static = max(abs(e) for n, e in row['errors'].items() if 'static' in n)
         cover = sum(row['covered'].values())
-        print(f'case {case}: {wall:6.1f} s ({wall / baseline:.0f}x one simulation), worst '
+        print(f'case {case}: {wall:6.1f} s ({wall / baseline:.0f}x one simulation; first pass '
+              f'{wall_first:.1f} s, {sims_first} simulations), worst '
               f'relative error smooth {worst_smooth:.2e}, static {worst_static:.2e}, '
               f'{cover}/{len(DEFAULT_FREE)} intervals cover, {row["warnings"]} warnings',
               flush=True)
@@ -178,6 +186,7 @@ def main() -> int:
         'cases': args.cases,
         'wall_s_max': max(r['wall_s'] for r in rows),
         'wall_s_median': float(np.median([r['wall_s'] for r in rows])),
+        'wall_first_pass_s_max': max(r['wall_first_pass_s'] for r in rows),
         'smooth_error_max': max(abs(e) for r in rows for n, e in r['errors'].items()
                                 if 'static' not in n),
         'static_error_median': float(np.median([abs(e) for r in rows

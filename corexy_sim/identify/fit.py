@@ -49,7 +49,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError, require
 from corexy_sim.identify.recording import Recording
-from corexy_sim.identify.recurrence import recurrence_fit
+from corexy_sim.identify.recurrence import recurrence_fit, window_fit
 from corexy_sim.identify.structure import (_combinations_dict, _relax_pairs, check_free_set,
                                            STATIC_NAMES)
 from corexy_sim.model.dynamics import input_gain
@@ -380,31 +380,45 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
 
 
 def _first_stage(preps: List[_Prepared], gain: float, prior_theta: np.ndarray,
-                 noise: float, say) -> Tuple[np.ndarray, np.ndarray, bool]:
+                 noise: float, say) -> Tuple[np.ndarray, np.ndarray, Dict[str, object]]:
     """
     Masses, damping and kinetic capacities [torque units] from the data alone.
 
     On exact positions sampled once per step, the zoh recurrence
-    (:mod:`corexy_sim.identify.recurrence`) gives them to rounding; otherwise
-    (noise, irregular stamps, too few sliding steps) the equation error on
-    smoothed velocities (:func:`_equation_error`), a start only.
+    (:func:`~corexy_sim.identify.recurrence.recurrence_fit`) gives them to
+    rounding.  On noisy ones, the equation error on smoothed velocities
+    (:func:`_equation_error`) starts the window fit
+    (:func:`~corexy_sim.identify.recurrence.window_fit`: the zoh solution over
+    short sliding windows, each window's start state projected out), which is
+    unbiased under white position noise and says how well it knows them.
+    Irregular stamps or too few sliding steps leave the equation error alone.
 
     :returns: (theta = [M_11, M_22, |C|, k_x, k_y, k_u, k_w], rows per group x, y,
-        u, w, whether theta is exact: the recurrence fitted every kept row to
-        rounding with every group's rows present)
+        u, w, {'kind': 'exact' | 'windows' | 'equation', and for 'windows' 'jac'
+        (the window residuals' Jacobian in the seven combinations over g) and
+        'sigma2' [m^2]})
     """
     regular = all(np.allclose(np.diff(pr.u), 1.0, rtol=0.0, atol=1e-6) for pr in preps)
+    stretches = [(pr.q[:pr.n_fit_grid + 1], pr.grid_v[:pr.n_fit_grid]) for pr in preps]
     if noise == 0.0 and regular:
-        stretches = [(pr.q[:pr.n_fit_grid + 1], pr.grid_v[:pr.n_fit_grid]) for pr in preps]
         theta, counts, info = recurrence_fit(stretches, preps[0].step, prior_theta / gain)
         exact = bool(info['relative'] < 1e-6 and info['rank'] == 7 and (counts > 0).all())
         say(f'recurrence: {info["rows"]} step pairs, residual {info["rms_m"]:.3g} m '
             f'({info["relative"]:.3g} of the second differences): '
             + ('exact' if exact else 'not exact, the equation error instead'))
         if exact:
-            return theta * gain, counts, True
+            return theta * gain, counts, {'kind': 'exact'}
     theta, counts = _equation_error(preps, gain, prior_theta, noise)
-    return theta, counts, False
+    if noise > 0.0 and regular:
+        got, wcounts, info = window_fit(stretches, preps[0].step, theta / gain, noise)
+        ok = info['rank'] == 7 and (wcounts > 0).all() and np.all(got > 0.0)
+        verdict = 'used' if ok else 'not determined, the equation error instead'
+        say(f'windows: {info["windows"]} sliding windows, residual {info["rms_m"]:.3g} m '
+            f'against noise {noise:.3g} m: {verdict}')
+        if ok:
+            return got * gain, wcounts, {'kind': 'windows', 'jac': info['jac'],
+                                         'sigma2': info['sigma2']}
+    return theta, counts, {'kind': 'equation'}
 
 
 # -- stage 2: breakaway brackets ------------------------------------------------------
@@ -655,6 +669,36 @@ def _fit_smooth(problem: _Problem, values: Dict[str, float], names: List[str],
     return out, (res, scale)
 
 
+def _window_jacobian(space: _Space, values: Dict[str, float], names: List[str],
+                     stage: Dict[str, object]):
+    """
+    Return (an object with ``jac`` and ``sigma2``, the scale) from the window fit.
+
+    The window residuals' Jacobian in the seven combinations times the combinations'
+    Jacobian in the scaled free parameters (central differences: they are rational
+    in every parameter), so the standard errors are the window fit's.
+    """
+    if not names:
+        return None
+    scale = np.array([space.scale[space.free.index(n)] for n in names])
+    d = space.prior.to_dict()
+    d.update(values)
+    dmap = np.zeros((7, len(names)))
+    for j, n in enumerate(names):
+        h = 1e-6 * max(abs(values[n]), 1e-3 * scale[j])
+        up, down = dict(d), dict(d)
+        up[n], down[n] = d[n] + h, d[n] - h
+        dmap[:, j] = ((_combinations_dict(up) - _combinations_dict(down))[:7]
+                      / (2.0 * h) * scale[j])
+
+    class _Jac:
+        pass
+    out = _Jac()
+    out.jac = np.asarray(stage['jac']) @ dmap
+    out.sigma2 = float(stage['sigma2'])
+    return out, scale
+
+
 def _jacobian_at(problem: _Problem, values: Dict[str, float], names: List[str]):
     """
     Return (an object with ``jac``, the scale) as :func:`_fit_smooth` does, at ``values``.
@@ -763,18 +807,18 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
         pr.voltages(delay_steps)
 
     # Stage 1 and 2: a start from the data alone.
-    theta, counts, exact = _first_stage(preps, gain, prior_combo[:7], noise, say)
+    theta, counts, stage = _first_stage(preps, gain, prior_combo[:7], noise, say)
     lower, upper = _brackets(preps, gain, noise)
     say(f'first stage: {int(counts[0])} sliding windows; masses {theta[0]:.5g}, '
         f'{theta[1]:.5g} kg m, damping {theta[2]:.5g} N s')
     start_values = _start_from_combinations(space, theta, lower, upper, counts, gain)
-    exact = exact and _reproduces(prior, start_values, theta, gain, say)
+    exact = stage['kind'] != 'equation' and _reproduces(prior, start_values, theta, gain, say)
     problem = _Problem(preps, space, step, noise)
     smooth = [n for n in free if n not in STATIC_NAMES]
     statics = [n for n in free if n in STATIC_NAMES]
     values, fit, rows, bounds, notes = _output_error(problem, start_values, smooth, statics,
                                                      lower, upper, exact, max_simulations,
-                                                     say)
+                                                     say, stage)
     hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
                    and upper[d] >= lower[d]))
     static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
@@ -802,9 +846,14 @@ def _reproduces(prior: CoreXYParams, values: Dict[str, float], theta: np.ndarray
 
 def _output_error(problem: _Problem, start: Dict[str, float], smooth: List[str],
                   statics: List[str], lower: np.ndarray, upper: np.ndarray, exact: bool,
-                  max_simulations: int, say):
+                  max_simulations: int, say, stage: Optional[Dict[str, object]] = None):
     """
     Stages 3 and 4: the statics placed in their intervals, the smooth ones fitted.
+
+    With ``exact`` (the first stage's combinations reproduced by the free
+    parameters) the smooth parameters stay; their uncertainty comes from the
+    output error's Jacobian (exact recurrence) or from the window fit's own
+    (``stage['kind'] == 'windows'``: its Jacobian and residual variance).
 
     :returns: (values, the fit's (result, scale) for the Jacobian, the statics'
         constraint rows, their intervals, notes)
@@ -818,8 +867,13 @@ def _output_error(problem: _Problem, start: Dict[str, float], smooth: List[str],
         # Jacobian, for the standard errors.
         values, rows, bounds, notes = _refine_statics(problem, start, statics, lower,
                                                       upper, sigma2, say, search_loose=True)
-        say('output error: the smooth parameters kept from the exact first stage')
-        return (values, _jacobian_at(problem, values, smooth)) + (rows, bounds, notes)
+        if stage is not None and stage['kind'] == 'windows':
+            say('output error: the smooth parameters kept from the window fit')
+            fit = _window_jacobian(problem.space, values, smooth, stage)
+        else:
+            say('output error: the smooth parameters kept from the exact first stage')
+            fit = _jacobian_at(problem, values, smooth)
+        return values, fit, rows, bounds, notes
     values, rows, bounds, notes = _refine_statics(problem, start, statics, lower, upper,
                                                   sigma2, say)
     values, fit = _fit_smooth(problem, values, smooth, max_simulations, say)
@@ -1376,7 +1430,10 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
     problem.inlier_share = len(inl) / max(len(seg), 1)
     del resid
     estimates = {n: float(values[n]) for n in space.free}
-    std, ci, correlations, warnings = _smooth_uncertainty(fit, smooth, estimates, sigma2)
+    # The window fit's own residual variance goes with its Jacobian.
+    own = getattr(fit[0], 'sigma2', None) if fit is not None else None
+    std, ci, correlations, warnings = _smooth_uncertainty(
+        fit, smooth, estimates, sigma2 if own is None else own)
     warnings += _static_report(statics, static_ci, static_note, estimates, std, ci)
     warnings += _other_warnings(space.free, smooth, counts, estimates, std)
     fit_percent, rms = _fit_figures(preps, sims)

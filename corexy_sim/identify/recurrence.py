@@ -234,3 +234,151 @@ def recurrence_fit(stretches: Sequence[Tuple[np.ndarray, np.ndarray]], tau: floa
                 relative=rms / max(float(np.sqrt(np.mean(targets * targets))), 1e-300),
                 rank=int(np.sum(sv > 1e-8 * sv[0])) if sv[0] > 0 else 0)
     return theta, counts, info
+
+
+# -- noisy positions: short windows, their start state projected out -----------------
+
+
+def _valid_steps(q: np.ndarray, axis: int, noise: float) -> np.ndarray:
+    """
+    Return per step whether the axis's three groups surely slide with the same signs.
+
+    The rates are read over five steps (noise averages), and must stay beyond ten
+    times their noise (and 1 nm a step) with one sign: then no group of the row stops
+    or turns inside (a window with an event left in is set aside by its residual).
+    """
+    n = len(q) - 1
+    if n < 8:
+        return np.zeros(max(n, 0), dtype=bool), np.zeros((max(n, 0), 3))
+    rate = np.zeros((n, 2))
+    rate[2:n - 3] = (q[5:n + 1 - 1] - q[:n - 5]) / 5.0 if n > 5 else 0.0
+    groups = rate @ _DIRS[list(_ROW_GROUPS[axis])].T         # (n, 3)
+    thr = 1e-9 + 10.0 * noise * math.sqrt(2.0) / 5.0
+    ok = np.all(np.abs(groups) > thr, axis=1)
+    return ok, np.sign(groups)
+
+
+def _windows(stretches, axis: int, length: int, noise: float):
+    """
+    Cut each stretch into windows of ``length`` steps over which the row holds.
+
+    :returns: (positions (w, length + 1), voltages V (w, length), signs (w, 3))
+    """
+    qs, vs, ss = [], [], []
+    for q, volts in stretches:
+        ok, sg = _valid_steps(q, axis, noise)
+        v = volts[:, 0] + volts[:, 1] if axis == 0 else volts[:, 0] - volts[:, 1]
+        k = 0
+        n = len(ok)
+        while k + length <= n:
+            seg = slice(k, k + length)
+            if ok[seg].all() and (sg[seg] == sg[k]).all():
+                qs.append(q[k:k + length + 1, axis])
+                vs.append(v[k:k + length])
+                ss.append(sg[k] * np.array([1.0, 1.0, _ROW_SIGN_W[axis]]))
+                k += length
+            else:
+                k += 1
+    if not qs:
+        return None
+    return np.array(qs), np.array(vs), np.array(ss)
+
+
+def _window_residuals(theta: np.ndarray, wins: list, tau: float) -> np.ndarray:
+    """
+    Return every window's positions [m] minus the model's, its start state projected out.
+
+    Per window the model is q_j = q0 + v0 h_j + (forced response to V - f), exact for
+    the zoh step; q0 and v0 (the window's unknown start) are removed by projecting
+    onto the complement of (1, h): linear, so no start has to be guessed.
+    """
+    out = []
+    for axis in (0, 1):
+        if wins[axis] is None:
+            continue
+        qw, vw, sw = wins[axis]
+        m = theta[axis]
+        e, p1, p2 = step_factors(-theta[2] / m, tau)
+        u = (vw - (sw @ theta[[3 + g for g in _ROW_GROUPS[axis]]])[:, None]) / m
+        n_w, length = vw.shape
+        forced = np.zeros((n_w, length + 1))
+        v = np.zeros(n_w)
+        for j in range(length):
+            forced[:, j + 1] = forced[:, j] + p1 * v + p2 * u[:, j]
+            v = e * v + p1 * u[:, j]
+        h = np.zeros(length + 1)
+        for j in range(length):
+            h[j + 1] = h[j] + p1 * e ** j
+        basis = np.column_stack([np.ones(length + 1), h])
+        qb, _ = np.linalg.qr(basis)
+        r = qw - forced
+        out.append((r - (r @ qb) @ qb.T).ravel())
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def window_fit(stretches: Sequence[Tuple[np.ndarray, np.ndarray]], tau: float,
+               start: np.ndarray, noise: float,
+               length: int = 40) -> Tuple[np.ndarray, np.ndarray, Dict[str, object]]:
+    """
+    Estimate the seven smooth combinations from noisy positions, window by window.
+
+    Windows of ``length`` steps over which the x row (or the y row) of the sliding
+    equation holds with fixed signs; in each the zoh solution from an unknown start
+    state (projected out, linear) is fitted to the measured positions: an output
+    error on short stretches, with no derivative of the data, so white position
+    noise leaves it unbiased.  Windows with an event inside (their residual beyond
+    three times the median window's) are set aside and the fit repeated.
+
+    :param stretches: as :func:`recurrence_fit`
+    :param tau: the time step T [s]
+    :param start: the seven combinations to start from (as :func:`recurrence_fit`)
+    :param noise: the position noise [m] (sets which steps surely slide)
+    :param length: steps per window
+    :returns: (the combinations (7,), the windows' steps per group x, y, u, w, numbers:
+        ``windows``, ``rms_m``, ``sigma2`` the residual variance per degree of
+        freedom [m^2], ``jac`` the residuals' Jacobian in the combinations (the
+        covariance is sigma2 (J^T J)^-1), ``rank``)
+    """
+    optimize = __import__('scipy.optimize', fromlist=['least_squares'])
+    wins = [_windows(stretches, axis, length, noise) for axis in (0, 1)]
+    counts = np.zeros(4)
+    theta = np.array(start, dtype=np.float64)
+    info: Dict[str, object] = {'windows': 0, 'rms_m': math.inf, 'sigma2': math.inf,
+                               'jac': None, 'rank': 0}
+    for _ in range(3):
+        n_win = sum(len(w[0]) for w in wins if w is not None)
+        if n_win < 8:
+            return theta, counts, info
+        scale = np.abs(theta)
+        sol = optimize.least_squares(lambda z: _window_residuals(z * scale, wins, tau),
+                                     theta / scale, method='lm', x_scale='jac',
+                                     xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        theta = sol.x * scale
+        # Set aside the windows with an event left in, then fit again without them.
+        r = _window_residuals(theta, wins, tau)
+        pos, changed = 0, False
+        for axis in (0, 1):
+            if wins[axis] is None:
+                continue
+            qw = wins[axis][0]
+            per = np.sqrt(np.mean(r[pos:pos + qw.size].reshape(qw.shape) ** 2, axis=1))
+            pos += qw.size
+            keep = per <= 3.0 * np.median(per) + 1e-15
+            if not keep.all():
+                wins[axis] = tuple(a[keep] for a in wins[axis])
+                changed = True
+        if not changed:
+            break
+    r = _window_residuals(theta, wins, tau)
+    n_win = sum(len(w[0]) for w in wins if w is not None)
+    dof = max(len(r) - 2 * n_win - len(theta), 1)
+    jac = sol.jac / scale
+    sv = np.linalg.svd(jac / np.maximum(np.linalg.norm(jac, axis=0), 1e-300),
+                       compute_uv=False)
+    for axis in (0, 1):
+        if wins[axis] is not None:
+            counts[list(_ROW_GROUPS[axis])] += wins[axis][1].size
+    info.update(windows=n_win, rms_m=float(np.sqrt(np.mean(r * r))),
+                sigma2=float(r @ r) / dof, jac=jac,
+                rank=int(np.sum(sv > 1e-8 * sv[0])) if sv[0] > 0 else 0)
+    return theta, counts, info
