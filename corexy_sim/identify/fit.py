@@ -449,6 +449,11 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
                              pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)
         idx = np.clip(np.round(pr.u[:pr.split]).astype(int), 0, len(f) - 1)
         f = f[idx]                                          # push held from each sample
+        if noise > 0.0:
+            lo_, ev_ = _noisy_rests(q, np.abs(f @ _NORMALS.T), noise)
+            lower = np.maximum(lower, lo_)
+            events += ev_
+            continue
         tol = 1e-12 + 6.0 * noise
         step = np.abs(np.diff(q, axis=0)).max(axis=1)       # (n - 1,)
         still = step <= tol
@@ -468,6 +473,65 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
             d = int(np.argmax(crossed))
             upper[d] = min(upper[d], pk[d])
     return lower, upper
+
+
+def _noisy_rests(q: np.ndarray, proj: np.ndarray, noise: float,
+                 w: int = 50) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """
+    Return (lower bounds (4,), breakaway pushes) from noisy positions.
+
+    One step of a slowly creeping collar is within the noise, so rest is read over
+    windows of ``w`` samples (spread within 8 noise levels, as for the stretches'
+    rests): a sample is held if every window holding it is still, and only the
+    samples well before a rest's end give lower bounds (a slow breakaway
+    stays inside the band for a while: 4 w).  A breakaway (the collar leaves the band
+    for good) proves the push outside the octagon at some sample within ``w`` of the
+    rest's end: the facet-wise largest projection over them is a certain upper
+    bound for the facet the others' lower bounds leave open.  ``proj`` is (n, 4),
+    the push's |n_d . F| per sample.
+    """
+    n = len(q)
+    if n < 3 * w:
+        return np.zeros(4), []
+    tol = 1e-12 + 8.0 * noise
+    # Measured on the bench's noisy cases: with w samples of margin a slow breakaway
+    # still lifted a lower bound 0.5 % above the truth; 4 w did not.
+    margin = 4 * w
+    win = np.lib.stride_tricks.sliding_window_view(q, w, axis=0)     # (n - w + 1, 2, w)
+    still = (win.max(axis=2) - win.min(axis=2)).max(axis=1) <= tol
+    bad = np.concatenate([[0], np.cumsum(~still)])
+    k = np.arange(n)
+    first = np.clip(k - w + 1, 0, len(still))
+    last = np.clip(k + 1, 0, len(still))
+    held = (bad[last] - bad[first] == 0) & (last > first)
+    # A slip inside the noise band hides when the push drops right after it (a ramp
+    # piece's top): a push counts only if none of the next ``w`` is weaker.
+    size = np.abs(proj).max(axis=1)
+    ahead_min = np.full(n, -np.inf)
+    if n > w:
+        ahead_min[:n - w] = np.lib.stride_tricks.sliding_window_view(
+            size[1:], w).min(axis=1)[:n - w]
+    steady = ahead_min >= size * (1.0 - 1e-12)
+    lower = np.zeros(4)
+    events = []
+    j = 0
+    while j < n:
+        if not held[j]:
+            j += 1
+            continue
+        e = j
+        while e + 1 < n and held[e + 1]:
+            e += 1
+        if e - j >= margin:
+            ks = np.arange(j, e - margin + 1)
+            ks = ks[steady[ks]]
+            if len(ks):
+                lower = np.maximum(lower, proj[ks].max(axis=0))
+        ahead = min(e + 3 * w, n - 1)
+        if e + w < n and np.abs(q[ahead] - q[e]).max() > 3.0 * tol:
+            events.append(proj[max(e - w, 0):e + w + 1].max(axis=0))
+        j = e + 1
+    return lower, events
 
 
 def _line_brackets(preps: List[_Prepared], gain: float, kinetic: np.ndarray,
@@ -699,6 +763,10 @@ def _window_jacobian(space: _Space, values: Dict[str, float], names: List[str],
     return out, scale
 
 
+#: Relative standard error floor of the smooth parameters from the exact recurrence.
+_EXACT_FLOOR = 1e-9
+
+
 def _jacobian_at(problem: _Problem, values: Dict[str, float], names: List[str]):
     """
     Return (an object with ``jac``, the scale) as :func:`_fit_smooth` does, at ``values``.
@@ -722,6 +790,7 @@ def _jacobian_at(problem: _Problem, values: Dict[str, float], names: List[str]):
         pass
     out = _Jac()
     out.jac = jac
+    out.floor = _EXACT_FLOOR
     return out, scale
 
 
@@ -1325,7 +1394,10 @@ def _smooth_uncertainty(fit, smooth: List[str], estimates: Dict[str, float], sig
         cov_z = np.full(jtj.shape, np.inf)
     cov = cov_z * np.outer(scale, scale)
     for j, n in enumerate(smooth):
-        sd = math.sqrt(max(cov[j, j], 0.0))
+        # An exact first stage's values carry its rounding (measured: up to 2e-10
+        # relative over the bench's 20 cases): a standard error no smaller.
+        sd = max(math.sqrt(max(cov[j, j], 0.0)),
+                 getattr(res, 'floor', 0.0) * abs(estimates[n]))
         std[n] = sd
         ci[n] = (estimates[n] - 1.96 * sd, estimates[n] + 1.96 * sd)
     sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))

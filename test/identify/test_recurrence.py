@@ -16,7 +16,7 @@
 """The exact first stage: the zoh recurrence against the simulator and the matrix exponential."""
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.identify.recurrence import recurrence_fit, step_factors
+from corexy_sim.identify.recurrence import recurrence_fit, step_factors, window_fit
 from corexy_sim.identify.structure import combinations
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
@@ -118,3 +118,20 @@ def test_a_group_that_never_slides_leaves_the_problem_undetermined():
     assert counts[3] == 0
     assert info['rank'] < 7
     np.testing.assert_array_equal(theta, start)
+
+
+def test_the_window_fit_on_noisy_positions_recovers_them_and_knows_how_well():
+    # 20 um white position noise: the window fit (no differentiated data) is unbiased;
+    # its covariance sigma2 (J^T J)^-1 must describe its actual error.
+    volts = _levels(8.0, 4)
+    q = _record(HIDDEN, volts)
+    noisy = q + 20e-6 * np.random.default_rng(3).standard_normal(q.shape)
+    truth = combinations(HIDDEN)[:7]
+    start = truth * np.array([1.3, 0.8, 1.2, 0.7, 1.3, 0.8, 1.25])
+    theta, counts, info = window_fit([(noisy, volts)], HIDDEN.time_step, start, 20e-6)
+    assert info['rank'] == 7 and (counts > 0).all()
+    sd = np.sqrt(np.diag(info['sigma2'] * np.linalg.inv(info['jac'].T @ info['jac'])))
+    assert np.all(np.abs(theta - truth) <= 4.5 * sd), (theta - truth) / sd
+    np.testing.assert_allclose(theta, truth, rtol=0.01)
+    # The residual is the noise: sigma about 20 um.
+    assert 15e-6 < np.sqrt(info['sigma2']) < 25e-6
