@@ -18,12 +18,15 @@ Fit the model's parameters to recorded runs: :func:`identify` (README, Identific
 
 The method, in four stages, none of which needs a good starting guess:
 
-1. **Equation error** (linear least squares): on windows where all four friction
-   groups slide with constant signs, Eq. 34 integrated over the window,
-   ``M (v(t2) - v(t1)) = -|C| (q(t2) - q(t1)) + integral (B v - friction) dt``, is
-   linear in the masses, the damping and the four kinetic capacities; the
-   velocities at the window ends come from a local polynomial fit of the
-   positions.  The prior enters only as a weak pull for what the data lack.
+1. **A start from the data alone.**  On exact positions, the zoh recurrence of
+   the sliding equation (:func:`~corexy_sim.identify.recurrence.recurrence_fit`:
+   the hidden velocity eliminated between two steps, linear least squares, no
+   differentiation) gives the masses, the damping and the four kinetic
+   capacities to rounding; on noisy ones the window fit
+   (:func:`~corexy_sim.identify.recurrence.window_fit`, the zoh solution over
+   short sliding windows with each window's start projected out) from an
+   equation-error start (Eq. 34 integrated over windows, velocities from a
+   local polynomial).
 2. **Breakaway brackets** for the static capacities: every step the collar
    spends at rest under a held push F = B v proves F inside the holding octagon
    (a lower bound on each facet's support S_d), every breakaway from rest along
@@ -33,7 +36,9 @@ The method, in four stages, none of which needs a good starting guess:
    zoh simulation of every recording from its recorded voltages against the
    measured positions, over the smooth parameters (inertias, back-EMF, kinetic
    coefficients, and whatever else is free), the start position projected out
-   in closed form at every evaluation.
+   in closed form at every evaluation.  After an exact (or windowed) first stage
+   whose combinations the free parameters reproduce, the smooth parameters stay
+   and only their Jacobian is taken.
 4. **Static refinement**: each facet support is searched along its own
    direction on the output-error cost (piecewise constant: breakaway instants
    move by whole steps), inside its bracket; the set of supports whose cost is
