@@ -239,9 +239,9 @@ def recurrence_fit(stretches: Sequence[Tuple[np.ndarray, np.ndarray]], tau: floa
 # -- noisy positions: short windows, their start state projected out -----------------
 
 
-def _valid_steps(q: np.ndarray, axis: int, noise: float) -> np.ndarray:
+def _valid_steps(q: np.ndarray, axis: int, noise: float) -> Tuple[np.ndarray, np.ndarray]:
     """
-    Return per step whether the axis's three groups surely slide with the same signs.
+    Return (per step whether the axis's three groups surely slide, their signs (n, 3)).
 
     The rates are read over five steps (noise averages), and must stay beyond ten
     times their noise (and 1 nm a step) with one sign: then no group of the row stops
@@ -251,7 +251,7 @@ def _valid_steps(q: np.ndarray, axis: int, noise: float) -> np.ndarray:
     if n < 8:
         return np.zeros(max(n, 0), dtype=bool), np.zeros((max(n, 0), 3))
     rate = np.zeros((n, 2))
-    rate[2:n - 3] = (q[5:n + 1 - 1] - q[:n - 5]) / 5.0 if n > 5 else 0.0
+    rate[2:n - 3] = (q[5:n] - q[:n - 5]) / 5.0
     groups = rate @ _DIRS[list(_ROW_GROUPS[axis])].T         # (n, 3)
     thr = 1e-9 + 10.0 * noise * math.sqrt(2.0) / 5.0
     ok = np.all(np.abs(groups) > thr, axis=1)
@@ -262,7 +262,8 @@ def _windows(stretches, axis: int, length: int, noise: float):
     """
     Cut each stretch into windows of ``length`` steps over which the row holds.
 
-    :returns: (positions (w, length + 1), voltages V (w, length), signs (w, 3))
+    :returns: (positions (w, length + 1), voltages V (w, length), signs (w, 3)), or
+        None if no window holds
     """
     qs, vs, ss = [], [], []
     for q, volts in stretches:
