@@ -186,10 +186,8 @@ def test_nothing_but_recordings_is_accepted():
         identify(_rec(), CoreXYParams())
 
 
-@pytest.mark.skipif(not os.environ.get('COREXY_SLOW'),
-                    reason='slow (minutes): the full default set on the shipped excitation; '
-                    'set COREXY_SLOW=1')
 def test_default_set_on_the_shipped_excitation_noise_free():
+    # Seconds since the exact first stage (minutes before: it was skipped unless asked).
     prior = CoreXYParams()
     truth = prior.replace(rotor_inertia=0.0017, pulley_inertia=0.0003, back_emf_constant=0.045,
                           mu_belt_1_static=0.55, mu_belt_1_kinetic=0.3, mu_belt_2_static=0.3,
