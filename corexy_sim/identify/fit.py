@@ -18,12 +18,15 @@ Fit the model's parameters to recorded runs: :func:`identify` (README, Identific
 
 The method, in four stages, none of which needs a good starting guess:
 
-1. **Equation error** (linear least squares): on windows where all four friction
-   groups slide with constant signs, Eq. 34 integrated over the window,
-   ``M (v(t2) - v(t1)) = -|C| (q(t2) - q(t1)) + integral (B v - friction) dt``, is
-   linear in the masses, the damping and the four kinetic capacities; the
-   velocities at the window ends come from a local polynomial fit of the
-   positions.  The prior enters only as a weak pull for what the data lack.
+1. **A start from the data alone.**  On exact positions, the zoh recurrence of
+   the sliding equation (:func:`~corexy_sim.identify.recurrence.recurrence_fit`:
+   the hidden velocity eliminated between two steps, linear least squares, no
+   differentiation) gives the masses, the damping and the four kinetic
+   capacities to rounding; on noisy ones the window fit
+   (:func:`~corexy_sim.identify.recurrence.window_fit`, the zoh solution over
+   short sliding windows with each window's start projected out) from an
+   equation-error start (Eq. 34 integrated over windows, velocities from a
+   local polynomial).
 2. **Breakaway brackets** for the static capacities: every step the collar
    spends at rest under a held push F = B v proves F inside the holding octagon
    (a lower bound on each facet's support S_d), every breakaway from rest along
@@ -33,7 +36,9 @@ The method, in four stages, none of which needs a good starting guess:
    zoh simulation of every recording from its recorded voltages against the
    measured positions, over the smooth parameters (inertias, back-EMF, kinetic
    coefficients, and whatever else is free), the start position projected out
-   in closed form at every evaluation.
+   in closed form at every evaluation.  After an exact (or windowed) first stage
+   whose combinations the free parameters reproduce, the smooth parameters stay
+   and only their Jacobian is taken.
 4. **Static refinement**: each facet support is searched along its own
    direction on the output-error cost (piecewise constant: breakaway instants
    move by whole steps), inside its bracket; the set of supports whose cost is
@@ -49,6 +54,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError, require
 from corexy_sim.identify.recording import Recording
+from corexy_sim.identify.recurrence import recurrence_fit, window_fit
 from corexy_sim.identify.structure import (_combinations_dict, _relax_pairs, check_free_set,
                                            STATIC_NAMES)
 from corexy_sim.model.dynamics import input_gain
@@ -211,35 +217,27 @@ class _Prepared:
                          np.interp(g, self.u, self.q[:, 1])], axis=1)
 
 
-#: Below this many steps a loop over step() beats one call of the compiled run().
-_RUN_MIN_STEPS = 2000
-
-
-def _simulate(p: CoreXYParams, volts: np.ndarray, x0: float, y0: float) -> np.ndarray:
+def _simulate(p: CoreXYParams, volts: np.ndarray, x0: float, y0: float,
+              dev: Optional[CoreXYDevice] = None) -> np.ndarray:
     """
     Simulate from rest at (x0, y0) under held voltages; return positions (n + 1, 2) [m].
 
-    Uses the device's compiled ``run`` where it exists, else steps in a loop.
+    Uses the device's compiled ``run`` (one call costs about 0.15 ms plus 0.4 us a
+    step, measured: bench/identify_fit.py's profile; an interpreted step is about
+    20 us), so even a stretch of a few steps is one call; ``dev`` (a device with
+    the parameters ``p``) is reused when given, which saves building one a stretch.
     """
-    dev = CoreXYDevice(p, x=x0, y=y0)
-    run = getattr(dev, 'run', None)
     if not len(volts):
         return np.array([[x0, y0]], dtype=np.float64)
-    # The compiled run has a fixed cost per call (tens of ms on a loaded machine) next to
-    # about 20 us per interpreted step: short stretches step in a loop.
-    if run is not None and len(volts) >= _RUN_MIN_STEPS:
-        traj = run(volts)
-        xs, ys = np.asarray(traj.x), np.asarray(traj.y)
-        if len(xs) == len(volts):
-            xs = np.concatenate([[x0], xs])
-            ys = np.concatenate([[y0], ys])
-        return np.stack([xs, ys], axis=1)
+    if dev is None:
+        dev = CoreXYDevice(p, x=x0, y=y0)
+    else:
+        dev.reset(x0, y0)
+    traj = dev.run(volts)
     out = np.empty((len(volts) + 1, 2))
     out[0] = x0, y0
-    step = dev.step
-    for k, (a, b) in enumerate(volts.tolist()):
-        step(a, b)
-        out[k + 1] = dev.x, dev.y
+    out[1:, 0] = traj.x
+    out[1:, 1] = traj.y
     return out
 
 
@@ -386,6 +384,48 @@ def _equation_error(preps: List[_Prepared], gain: float, prior_theta: np.ndarray
     return theta, counts
 
 
+def _first_stage(preps: List[_Prepared], gain: float, prior_theta: np.ndarray,
+                 noise: float, say) -> Tuple[np.ndarray, np.ndarray, Dict[str, object]]:
+    """
+    Masses, damping and kinetic capacities [torque units] from the data alone.
+
+    On exact positions sampled once per step, the zoh recurrence
+    (:func:`~corexy_sim.identify.recurrence.recurrence_fit`) gives them to
+    rounding.  On noisy ones, the equation error on smoothed velocities
+    (:func:`_equation_error`) starts the window fit
+    (:func:`~corexy_sim.identify.recurrence.window_fit`: the zoh solution over
+    short sliding windows, each window's start state projected out), which is
+    unbiased under white position noise and says how well it knows them.
+    Irregular stamps or too few sliding steps leave the equation error alone.
+
+    :returns: (theta = [M_11, M_22, |C|, k_x, k_y, k_u, k_w], rows per group x, y,
+        u, w, {'kind': 'exact' | 'windows' | 'equation', and for 'windows' 'jac'
+        (the window residuals' Jacobian in the seven combinations over g) and
+        'sigma2' [m^2]})
+    """
+    regular = all(np.allclose(np.diff(pr.u), 1.0, rtol=0.0, atol=1e-6) for pr in preps)
+    stretches = [(pr.q[:pr.n_fit_grid + 1], pr.grid_v[:pr.n_fit_grid]) for pr in preps]
+    if noise == 0.0 and regular:
+        theta, counts, info = recurrence_fit(stretches, preps[0].step, prior_theta / gain)
+        exact = bool(info['relative'] < 1e-6 and info['rank'] == 7 and (counts > 0).all())
+        say(f'recurrence: {info["rows"]} step pairs, residual {info["rms_m"]:.3g} m '
+            f'({info["relative"]:.3g} of the second differences): '
+            + ('exact' if exact else 'not exact, the equation error instead'))
+        if exact:
+            return theta * gain, counts, {'kind': 'exact'}
+    theta, counts = _equation_error(preps, gain, prior_theta, noise)
+    if noise > 0.0 and regular:
+        got, wcounts, info = window_fit(stretches, preps[0].step, theta / gain, noise)
+        ok = info['rank'] == 7 and (wcounts > 0).all() and np.all(got > 0.0)
+        verdict = 'used' if ok else 'not determined, the equation error instead'
+        say(f'windows: {info["windows"]} sliding windows, residual {info["rms_m"]:.3g} m '
+            f'against noise {noise:.3g} m: {verdict}')
+        if ok:
+            return got * gain, wcounts, {'kind': 'windows', 'jac': info['jac'],
+                                         'sigma2': info['sigma2']}
+    return theta, counts, {'kind': 'equation'}
+
+
 # -- stage 2: breakaway brackets ------------------------------------------------------
 
 
@@ -414,6 +454,11 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
                              pr.grid_v[:, 0] - pr.grid_v[:, 1]], axis=1)
         idx = np.clip(np.round(pr.u[:pr.split]).astype(int), 0, len(f) - 1)
         f = f[idx]                                          # push held from each sample
+        if noise > 0.0:
+            lo_, ev_ = _noisy_rests(q, np.abs(f @ _NORMALS.T), noise)
+            lower = np.maximum(lower, lo_)
+            events += ev_
+            continue
         tol = 1e-12 + 6.0 * noise
         step = np.abs(np.diff(q, axis=0)).max(axis=1)       # (n - 1,)
         still = step <= tol
@@ -433,6 +478,65 @@ def _brackets(preps: List[_Prepared], gain: float, noise: float) -> Tuple[np.nda
             d = int(np.argmax(crossed))
             upper[d] = min(upper[d], pk[d])
     return lower, upper
+
+
+def _noisy_rests(q: np.ndarray, proj: np.ndarray, noise: float,
+                 w: int = 50) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """
+    Return (lower bounds (4,), breakaway pushes) from noisy positions.
+
+    One step of a slowly creeping collar is within the noise, so rest is read over
+    windows of ``w`` samples (spread within 8 noise levels, as for the stretches'
+    rests): a sample is held if every window holding it is still, and only the
+    samples well before a rest's end give lower bounds (a slow breakaway
+    stays inside the band for a while: 4 w).  A breakaway (the collar leaves the band
+    for good) proves the push outside the octagon at some sample within ``w`` of the
+    rest's end: the facet-wise largest projection over them is a certain upper
+    bound for the facet the others' lower bounds leave open.  ``proj`` is (n, 4),
+    the push's |n_d . F| per sample.
+    """
+    n = len(q)
+    if n < 3 * w:
+        return np.zeros(4), []
+    tol = 1e-12 + 8.0 * noise
+    # Measured on the bench's noisy cases: with w samples of margin a slow breakaway
+    # still lifted a lower bound 0.5 % above the truth; 4 w did not.
+    margin = 4 * w
+    win = np.lib.stride_tricks.sliding_window_view(q, w, axis=0)     # (n - w + 1, 2, w)
+    still = (win.max(axis=2) - win.min(axis=2)).max(axis=1) <= tol
+    bad = np.concatenate([[0], np.cumsum(~still)])
+    k = np.arange(n)
+    first = np.clip(k - w + 1, 0, len(still))
+    last = np.clip(k + 1, 0, len(still))
+    held = (bad[last] - bad[first] == 0) & (last > first)
+    # A slip inside the noise band hides when the push drops right after it (a ramp
+    # piece's top): a push counts only if none of the next ``w`` is weaker.
+    size = np.abs(proj).max(axis=1)
+    ahead_min = np.full(n, -np.inf)
+    if n > w:
+        ahead_min[:n - w] = np.lib.stride_tricks.sliding_window_view(
+            size[1:], w).min(axis=1)[:n - w]
+    steady = ahead_min >= size * (1.0 - 1e-12)
+    lower = np.zeros(4)
+    events = []
+    j = 0
+    while j < n:
+        if not held[j]:
+            j += 1
+            continue
+        e = j
+        while e + 1 < n and held[e + 1]:
+            e += 1
+        if e - j >= margin:
+            ks = np.arange(j, e - margin + 1)
+            ks = ks[steady[ks]]
+            if len(ks):
+                lower = np.maximum(lower, proj[ks].max(axis=0))
+        ahead = min(e + 3 * w, n - 1)
+        if e + w < n and np.abs(q[ahead] - q[e]).max() > 3.0 * tol:
+            events.append(proj[max(e - w, 0):e + w + 1].max(axis=0))
+        j = e + 1
+    return lower, events
 
 
 def _line_brackets(preps: List[_Prepared], gain: float, kinetic: np.ndarray,
@@ -553,13 +657,14 @@ class _Problem:
     def predict_segments(self, values: Dict[str, float]) -> List[np.ndarray]:
         """Positions at the fit samples, each stretch simulated from its measured rest."""
         p = self.space.params(values, self.time_step)
+        dev = CoreXYDevice(p)
         out = []
         for pr, segs in zip(self.preps, self.segments):
             sim = np.empty((pr.split, 2))
             for a, b, x0, y0 in segs:
                 ja = int(round(pr.u[a]))
                 jb = int(math.ceil(pr.u[b - 1] - 1e-6))
-                grid = _simulate(p, pr.grid_v[ja:jb], x0, y0)
+                grid = _simulate(p, pr.grid_v[ja:jb], x0, y0, dev)
                 sim[a:b] = _at_samples(grid, pr.u[a:b] - ja)
             # The first stretch starts at an unknown position: its mean offset.
             if segs and segs[0][0] == 0 and math.isinf(p.x_max - p.x_min) \
@@ -631,6 +736,67 @@ def _fit_smooth(problem: _Problem, values: Dict[str, float], names: List[str],
     out.update({n: float(v) for n, v in zip(names, res.x * scale)})
     progress(f'output error: cost {2 * res.cost:.6g} m^2 after {res.nfev} evaluations')
     return out, (res, scale)
+
+
+def _window_jacobian(space: _Space, values: Dict[str, float], names: List[str],
+                     stage: Dict[str, object]):
+    """
+    Return (an object with ``jac`` and ``sigma2``, the scale) from the window fit.
+
+    The window residuals' Jacobian in the seven combinations times the combinations'
+    Jacobian in the scaled free parameters (central differences: they are rational
+    in every parameter), so the standard errors are the window fit's.
+    """
+    if not names:
+        return None
+    scale = np.array([space.scale[space.free.index(n)] for n in names])
+    d = space.prior.to_dict()
+    d.update(values)
+    dmap = np.zeros((7, len(names)))
+    for j, n in enumerate(names):
+        h = 1e-6 * max(abs(values[n]), 1e-3 * scale[j])
+        up, down = dict(d), dict(d)
+        up[n], down[n] = d[n] + h, d[n] - h
+        dmap[:, j] = ((_combinations_dict(up) - _combinations_dict(down))[:7]
+                      / (2.0 * h) * scale[j])
+
+    class _Jac:
+        pass
+    out = _Jac()
+    out.jac = np.asarray(stage['jac']) @ dmap
+    out.sigma2 = float(stage['sigma2'])
+    return out, scale
+
+
+#: Relative standard error floor of the smooth parameters from the exact recurrence.
+_EXACT_FLOOR = 1e-9
+
+
+def _jacobian_at(problem: _Problem, values: Dict[str, float], names: List[str]):
+    """
+    Return (an object with ``jac``, the scale) as :func:`_fit_smooth` does, at ``values``.
+
+    Forward differences of the segmented residuals in the scaled parameters (step
+    1e-7 relative, as the fit's own), for the standard errors; no step is taken.
+    """
+    if not names:
+        return None
+    space = problem.space
+    scale = np.array([space.scale[space.free.index(n)] for n in names])
+    base = problem.residuals(values)
+    jac = np.empty((len(base), len(names)))
+    for j, n in enumerate(names):
+        h = 1e-7 * max(abs(values[n]), 1e-3 * scale[j])
+        trial = dict(values)
+        trial[n] = values[n] + h
+        jac[:, j] = (problem.residuals(trial) - base) / (h / scale[j])
+
+    class _Jac:
+        pass
+    out = _Jac()
+    out.jac = jac
+    out.floor = _EXACT_FLOOR
+    return out, scale
 
 
 def identify(recordings: Sequence[Recording], prior: CoreXYParams,
@@ -715,16 +881,74 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
         pr.voltages(delay_steps)
 
     # Stage 1 and 2: a start from the data alone.
-    theta, counts = _equation_error(preps, gain, prior_combo[:7], noise)
+    theta, counts, stage = _first_stage(preps, gain, prior_combo[:7], noise, say)
     lower, upper = _brackets(preps, gain, noise)
-    say(f'equation error: {int(counts[0])} sliding windows; masses {theta[0]:.5g}, '
+    say(f'first stage: {int(counts[0])} sliding windows; masses {theta[0]:.5g}, '
         f'{theta[1]:.5g} kg m, damping {theta[2]:.5g} N s')
     start_values = _start_from_combinations(space, theta, lower, upper, counts, gain)
+    exact = stage['kind'] != 'equation' and _reproduces(prior, start_values, theta, gain, say)
     problem = _Problem(preps, space, step, noise)
     smooth = [n for n in free if n not in STATIC_NAMES]
     statics = [n for n in free if n in STATIC_NAMES]
-    sigma2 = max(noise, 1e-9) ** 2
-    values, rows, bounds, notes = _refine_statics(problem, start_values, statics, lower, upper,
+    values, fit, rows, bounds, notes = _output_error(problem, start_values, smooth, statics,
+                                                     lower, upper, exact, max_simulations,
+                                                     say, stage)
+    hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
+                   and upper[d] >= lower[d]))
+    static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
+    return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
+                   lower, upper, delay_steps * step, time.perf_counter() - clock, say)
+
+
+def _reproduces(prior: CoreXYParams, values: Dict[str, float], theta: np.ndarray,
+                gain: float, say) -> bool:
+    """
+    Return whether the start reproduces the exact first stage's seven combinations.
+
+    With the fixed parameters at the prior's values; a fixed parameter that is not
+    the machine's leaves a compromise, which the output error must settle.
+    """
+    d = prior.to_dict()
+    d.update(values)
+    got = _combinations_dict(d)[:7] * gain
+    gap = float(np.max(np.abs(got - theta) / np.abs(theta)))
+    if gap >= 1e-7:
+        say(f'first stage: the free parameters miss the combinations by {gap:.3g} '
+            '(relative): the output error decides')
+    return gap < 1e-7
+
+
+def _output_error(problem: _Problem, start: Dict[str, float], smooth: List[str],
+                  statics: List[str], lower: np.ndarray, upper: np.ndarray, exact: bool,
+                  max_simulations: int, say, stage: Optional[Dict[str, object]] = None):
+    """
+    Stages 3 and 4: the statics placed in their intervals, the smooth ones fitted.
+
+    With ``exact`` (the first stage's combinations reproduced by the free
+    parameters) the smooth parameters stay; their uncertainty comes from the
+    output error's Jacobian (exact recurrence) or from the window fit's own
+    (``stage['kind'] == 'windows'``: its Jacobian and residual variance).
+
+    :returns: (values, the fit's (result, scale) for the Jacobian, the statics'
+        constraint rows, their intervals, notes)
+    """
+    sigma2 = max(problem.noise, 1e-9) ** 2
+    if exact:
+        # The smooth parameters are exact already (rounding): an output-error fit could
+        # only walk away from them (the stretches whose breakaway falls a step off while
+        # the statics are inside their brackets pull on it; measured on bench case 0:
+        # from 1e-12 to 4e-8 relative in 27 evaluations), so it gives only their
+        # Jacobian, for the standard errors.
+        values, rows, bounds, notes = _refine_statics(problem, start, statics, lower,
+                                                      upper, sigma2, say, search_loose=True)
+        if stage is not None and stage['kind'] == 'windows':
+            say('output error: the smooth parameters kept from the window fit')
+            fit = _window_jacobian(problem.space, values, smooth, stage)
+        else:
+            say('output error: the smooth parameters kept from the exact first stage')
+            fit = _jacobian_at(problem, values, smooth)
+        return values, fit, rows, bounds, notes
+    values, rows, bounds, notes = _refine_statics(problem, start, statics, lower, upper,
                                                   sigma2, say)
     values, fit = _fit_smooth(problem, values, smooth, max_simulations, say)
     if statics and smooth:
@@ -732,11 +956,7 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
         values, rows, bounds, notes = _refine_statics(problem, values, statics, lower, upper,
                                                       sigma2, say, search_loose=True)
         values, fit = _fit_smooth(problem, values, smooth, max_simulations // 4, say)
-    hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
-                   and upper[d] >= lower[d]))
-    static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
-    return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
-                   lower, upper, delay_steps * step, time.perf_counter() - clock, say)
+    return values, fit, rows, bounds, notes
 
 
 def _caps_from_brackets(kin: np.ndarray, guess: np.ndarray, lower: np.ndarray,
@@ -785,28 +1005,40 @@ def _start_from_combinations(space: _Space, theta: np.ndarray, lower: np.ndarray
     caps_static = _caps_from_brackets(kin, kin * ratio, lower, upper)
     target = np.concatenate([theta, caps_static])
     free = space.free
-    x0 = np.array([getattr(prior, n) for n in free]) / space.scale
-
-    def fun(z):
-        d = prior.to_dict()
-        d.update({n: float(v) for n, v in zip(free, z * space.scale)})
-        for n in free:
-            _relax_pairs(d, n)
-        c = _combinations_dict(d) * d['torque_constant'] / d['motor_resistance']
-        res = (c - target) / np.maximum(np.abs(target), 1e-12)
-        # Combinations without data (a group that never slid) pull weakly to the prior.
-        w = np.ones(11)
-        w[3:7] = np.where(counts > 0, 1.0, 1e-3)
-        return np.concatenate([res * w, 1e-6 * (z - x0)])
-
-    res = optimize.least_squares(fun, x0, bounds=(np.zeros(len(free)), np.inf), method='trf',
-                                 xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    # Two small fits: the smooth parameters to the seven smooth combinations, then the
+    # static coefficients to the static capacities with the smooth ones fixed (kept at
+    # or above their kinetic partners).  One joint fit would let a poorly bracketed
+    # static capacity drag its kinetic partner through the static >= kinetic rule.
     d = prior.to_dict()
-    # A value driven to its bound (a small share of a combination that the others'
-    # errors swallow) would start the output error where its derivative vanishes:
-    # start it at the prior instead.
-    z = np.where(res.x < 0.02, 1.0, res.x)
-    d.update({n: float(v) for n, v in zip(free, z * space.scale)})
+    w = np.ones(11)
+    w[3:7] = np.where(counts > 0, 1.0, 1e-3)
+    for names, rows in (([n for n in free if n not in STATIC_NAMES], slice(0, 7)),
+                        ([n for n in free if n in STATIC_NAMES], slice(7, 11))):
+        if not names:
+            continue
+        sc = np.array([space.scale[free.index(n)] for n in names])
+        x0 = np.array([getattr(prior, n) for n in names]) / sc
+        base = dict(d)
+        lower = np.zeros(len(names))
+        if rows.start == 7:
+            lower = np.array([base[n[:-6] + 'kinetic'] for n in names]) / sc
+
+        def fun(z, names=names, sc=sc, base=base, rows=rows, x0=x0):
+            trial = dict(base)
+            trial.update({n: float(v) for n, v in zip(names, z * sc)})
+            c = _combinations_dict(trial) * trial['torque_constant'] / trial['motor_resistance']
+            res = ((c - target) / np.maximum(np.abs(target), 1e-12) * w)[rows]
+            # Combinations without data (a group that never slid) pull weakly to the prior.
+            return np.concatenate([res, 1e-9 * (z - x0)])
+
+        z0 = np.maximum(x0, lower)
+        res = optimize.least_squares(fun, z0, bounds=(lower, np.inf), method='trf',
+                                     xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        # A value driven to its bound (a small share of a combination that the others'
+        # errors swallow) would start the output error where its derivative vanishes:
+        # start it at the prior instead.
+        z = res.x if rows.start == 7 else np.where(res.x < 0.02, 1.0, res.x)
+        d.update({n: float(v) for n, v in zip(names, z * sc)})
     for n in free:
         _relax_pairs(d, n)
     return {n: d[n] for n in free}
@@ -1167,7 +1399,10 @@ def _smooth_uncertainty(fit, smooth: List[str], estimates: Dict[str, float], sig
         cov_z = np.full(jtj.shape, np.inf)
     cov = cov_z * np.outer(scale, scale)
     for j, n in enumerate(smooth):
-        sd = math.sqrt(max(cov[j, j], 0.0))
+        # An exact first stage's values carry its rounding (measured: up to 2e-10
+        # relative over the bench's 20 cases): a standard error no smaller.
+        sd = max(math.sqrt(max(cov[j, j], 0.0)),
+                 getattr(res, 'floor', 0.0) * abs(estimates[n]))
         std[n] = sd
         ci[n] = (estimates[n] - 1.96 * sd, estimates[n] + 1.96 * sd)
     sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))
@@ -1272,7 +1507,10 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
     problem.inlier_share = len(inl) / max(len(seg), 1)
     del resid
     estimates = {n: float(values[n]) for n in space.free}
-    std, ci, correlations, warnings = _smooth_uncertainty(fit, smooth, estimates, sigma2)
+    # The window fit's own residual variance goes with its Jacobian.
+    own = getattr(fit[0], 'sigma2', None) if fit is not None else None
+    std, ci, correlations, warnings = _smooth_uncertainty(
+        fit, smooth, estimates, sigma2 if own is None else own)
     warnings += _static_report(statics, static_ci, static_note, estimates, std, ci)
     warnings += _other_warnings(space.free, smooth, counts, estimates, std)
     fit_percent, rms = _fit_figures(preps, sims)
