@@ -88,6 +88,9 @@ status=0
   "$repo/test/ros/test_description.py" "$repo/test/ros/test_control_launch_file.py" \
   "$repo/test/ros/test_params_file.py" "$repo/test/ros/test_codecs_rclpy.py" \
   "$repo/test/ros/test_launch_arguments.py" || status=1
+# A bag written offline, read by rosbag2_py and deserialized by rclpy (issue 15: the
+# shipped Jazzy definitions).
+"$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_offline_bag_rclpy.py" || status=1
 # No file left in the temp dir after a launch (sim, and control and record where their
 # packages are installed: the test skips them with the reason otherwise).
 "$py" -m pytest -q -rs -p no:cacheprovider "$repo/test/ros/test_launch_temp_files.py" || status=1
