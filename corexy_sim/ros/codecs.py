@@ -48,7 +48,7 @@ written as IEEE float64 as given: nan, inf, -0.0 and subnormals pass unchanged.
 
 import operator
 import struct
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from corexy_sim.errors import InputError, ParameterError
 from corexy_sim.ros.joints import JOINT_NAMES
@@ -71,37 +71,68 @@ _F64 = 8
 Entry = Union[str, float]
 
 
-class _Body:
-    """Build a CDR body, remembering where the stamp and the changing float64s go."""
+class CdrBody:
+    """
+    Build a CDR body, remembering where the stamps and the changing float64s go.
+
+    The builder of every :class:`Codec` (the per-step topics here, the RViz
+    markers in :mod:`corexy_sim.ros.markers`).  Offsets count from the first
+    byte after the encapsulation header, as CDR's alignment does.
+    """
 
     def __init__(self):
         self.buf = bytearray()
-        self.stamp_offset: Optional[int] = None
+        self.stamp_offsets: List[int] = []
         self.slots: List[Tuple[str, int]] = []  # (field, offset in the body)
 
     def _align(self, n: int) -> None:
         self.buf += b'\x00' * (-len(self.buf) % n)
 
     def uint32(self, value: int) -> None:
+        """Append a constant uint32."""
         self._align(4)
         self.buf += struct.pack('<I', value)
 
-    def stamp(self) -> None:
+    def int32(self, value: int) -> None:
+        """Append a constant int32."""
         self._align(4)
-        self.stamp_offset = len(self.buf)
+        self.buf += struct.pack('<i', value)
+
+    def boolean(self, value: bool) -> None:
+        """Append a constant bool (one byte)."""
+        self.buf += b'\x01' if value else b'\x00'
+
+    def float32s(self, values: Sequence[float]) -> None:
+        """Append constant float32s."""
+        for value in values:
+            self._align(4)
+            self.buf += struct.pack('<f', value)
+
+    def stamp(self) -> None:
+        """Append a builtin_interfaces/Time slot: the codec's stamp."""
+        self._align(4)
+        self.stamp_offsets.append(len(self.buf))
         self.buf += b'\x00' * _STAMP.size
 
+    def time(self, sec: int = 0, nanosec: int = 0) -> None:
+        """Append a constant builtin_interfaces/Time or Duration."""
+        self._align(4)
+        self.buf += _STAMP.pack(sec, nanosec)
+
     def string(self, text: str) -> None:
+        """Append a constant string."""
         data = text.encode('utf-8') + b'\x00'
         self.uint32(len(data))
         self.buf += data
 
     def strings(self, texts: Sequence[str]) -> None:
+        """Append a constant string sequence."""
         self.uint32(len(texts))
         for text in texts:
             self.string(text)
 
     def float64s(self, entries: Sequence[Entry]) -> None:
+        """Append float64s: a field name is a changing slot, a number a constant."""
         for entry in entries:
             self._align(_F64)
             if isinstance(entry, str):
@@ -111,10 +142,12 @@ class _Body:
                 self.buf += struct.pack('<d', entry)
 
     def float64_sequence(self, entries: Sequence[Entry]) -> None:
+        """Append a float64 sequence of fixed length (see :meth:`float64s`)."""
         self.uint32(len(entries))
         self.float64s(entries)
 
     def header(self, frame_id: str) -> None:
+        """Append a std_msgs/Header: the stamp slot and a constant frame id."""
         self.stamp()
         self.string(frame_id)
 
@@ -123,43 +156,120 @@ class Codec:
     """
     The CDR encoder of one message type with a fixed layout.
 
-    Built by the functions below (:func:`pose_codec` ...); immutable.
+    Built by the functions below (:func:`pose_codec` ...) or from a
+    :class:`CdrBody`; immutable.  One message is one call of a precompiled
+    :class:`struct.Struct` of the whole message, the constant runs of the
+    template passed as ``s`` fields, so that a message costs one allocation
+    (the publishing node's hot path: six messages every step).
 
+    :param msg_type: ``pkg/msg/Name``
+    :param body: the built body; every stamp slot gets the same stamp
     :ivar msg_type: ``pkg/msg/Name``
     :ivar fields: names of the changing float64 values, in argument order: the
-        :class:`~corexy_sim.device.DeviceState` fields they come from
+        :class:`~corexy_sim.device.DeviceState` fields they come from (a field may
+        appear more than once)
     :ivar size: bytes of every message (header included)
     :ivar template: the message with stamp 0 and every changing value 0.0
     """
 
-    def __init__(self, msg_type: str, body: _Body):
+    def __init__(self, msg_type: str, body: CdrBody):
         self.msg_type = msg_type
         self.template = CDR_HEADER + bytes(body.buf)
         self.size = len(self.template)
         self.fields: Tuple[str, ...] = tuple(name for name, _ in body.slots)
         head = len(CDR_HEADER)
         #: Whether the message has a stamp (Float64MultiArray has none).
-        self.stamped = body.stamp_offset is not None
-        self._stamp_offset = head + body.stamp_offset if self.stamped else 0
+        self.stamped = bool(body.stamp_offsets)
+        stamp_offsets = [head + off for off in body.stamp_offsets]
         offsets = [head + off for _, off in body.slots]
-        # Runs of adjacent float64 slots are packed by one struct call each.
-        self._runs: List[Tuple[int, struct.Struct, int, int]] = []
-        k = 0
-        while k < len(offsets):
-            j = k + 1
-            while j < len(offsets) and offsets[j] == offsets[j - 1] + _F64:
-                j += 1
-            self._runs.append((offsets[k], struct.Struct(f'<{j - k}d'), k, j))
-            k = j
+        self._encode, self._encode_state = self._compile(stamp_offsets, offsets)
         # The chunk form: a structured view of each (size,) row.
-        stamp_names = ['sec', 'nanosec'] if self.stamped else []
+        names: List[str] = []
+        formats: List[str] = []
+        places: List[int] = []
+        for k, off in enumerate(stamp_offsets):
+            names += [f'sec{k}', f'nanosec{k}']
+            formats += ['<i4', '<u4']
+            places += [off, off + 4]
         self._dtype = np.dtype({
-            'names': stamp_names + [f'f{k}' for k in range(len(offsets))],
-            'formats': ['<i4', '<u4'][:len(stamp_names)] + ['<f8'] * len(offsets),
-            'offsets': [self._stamp_offset, self._stamp_offset + 4][:len(stamp_names)] + offsets,
-            'itemsize': self.size})
+            'names': names + [f'f{k}' for k in range(len(offsets))],
+            'formats': formats + ['<f8'] * len(offsets),
+            'offsets': places + offsets, 'itemsize': self.size})
         self._template_row = np.frombuffer(self.template, dtype=np.uint8)
         self._get = operator.attrgetter(*self.fields) if self.fields else None
+
+    def _compile(self, stamp_offsets: List[int], offsets: List[int]
+                 ) -> Tuple[Callable[..., bytes], Callable[[Any], bytes]]:
+        # The message as one struct format: constant runs of the template ('Ns'),
+        # the stamps ('iI') and the float64 slots ('d'), in byte order; then the
+        # two encoders as functions generated for this layout (as dataclasses and
+        # namedtuple do), so that a message is one pack call with no loop.
+        items = sorted([(off, 'stamp', -1) for off in stamp_offsets]
+                       + [(off, 'value', k) for k, off in enumerate(offsets)])
+        fmt, args, consts = ['<'], [], {}
+        at = 0
+        for off, kind, k in items + [(self.size, 'end', -1)]:
+            if off > at:
+                name = f'c{len(consts)}'
+                consts[name] = self.template[at:off]
+                fmt.append(f'{off - at}s')
+                args.append(name)
+            if kind == 'stamp':
+                fmt.append('iI')
+                args += ['sec', 'nsec']
+                at = off + _STAMP.size
+            elif kind == 'value':
+                fmt.append('d')
+                args.append(f'v{k}')
+                at = off + _F64
+        unique = list(dict.fromkeys(self.fields))
+        reads = [f'    v{k} = state.{name}' for k, name in enumerate(self.fields)
+                 if unique.index(name) == k]
+        reads += [f'    v{k} = v{self.fields.index(name)}'
+                  for k, name in enumerate(self.fields) if self.fields.index(name) != k]
+        count = len(self.fields)
+        pack = f"    return _pack({', '.join(args)})"
+        source = '\n'.join([
+            'def encode(stamp, *values):',
+            f'    if len(values) != {count}:',
+            '        _wrong_count(values)',
+            '    sec, nsec = _split_stamp(stamp)',
+            *[f'    v{k} = values[{k}]' for k in range(count)],
+            pack,
+            '',
+            'def encode_state(state):',
+            '    ns = _round(state.t * _NS_PER_S)',
+            # Without a stamp field, struct does not range-check the stamp: here.
+            *([] if stamp_offsets else ['    if not _STAMP_MIN <= ns <= _STAMP_MAX:',
+                                        '        return _encode_checked(state)']),
+            '    sec, nsec = _divmod(ns, _NS_PER_S)',
+            *reads,
+            '    try:',
+            '    ' + pack,
+            # A stamp beyond int32 seconds, a value that is no number: the checked
+            # path says which.
+            '    except _error:',
+            '        return _encode_checked(state)',
+            ''])
+        namespace: Dict[str, Any] = dict(
+            consts, _pack=struct.Struct(''.join(fmt)).pack, _split_stamp=_split_stamp,
+            _divmod=divmod, _round=round, _NS_PER_S=NS_PER_S, _error=struct.error,
+            _STAMP_MIN=STAMP_MIN, _STAMP_MAX=STAMP_MAX,
+            _wrong_count=self._wrong_count, _encode_checked=self._encode_checked)
+        exec(compile(source, f'<codec {self.msg_type}>', 'exec'), namespace)  # noqa: S102
+        return namespace['encode'], namespace['encode_state']
+
+    def _wrong_count(self, values: Sequence[float]) -> None:
+        raise InputError('values', values, f'{self.msg_type} takes {len(self.fields)} '
+                         f'values {self.fields}')
+
+    def _encode_checked(self, state: Any) -> bytes:
+        if self._get is None:
+            return self.encode(stamp_ns(state.t))
+        values = self._get(state)
+        if len(self.fields) == 1:
+            values = (values,)
+        return self.encode(stamp_ns(state.t), *[float(v) for v in values])
 
     def __repr__(self) -> str:
         """Return e.g. ``Codec('geometry_msgs/msg/PoseStamped', 88 bytes, ('x', 'y'))``."""
@@ -175,16 +285,7 @@ class Codec:
         :raises InputError: wrong number of values, a stamp that is no int or
             outside int32 seconds
         """
-        if len(values) != len(self.fields):
-            raise InputError('values', values, f'{self.msg_type} takes {len(self.fields)} '
-                             f'values {self.fields}')
-        buf = bytearray(self.template)
-        sec_nsec = _split_stamp(stamp)
-        if self.stamped:
-            _STAMP.pack_into(buf, self._stamp_offset, *sec_nsec)
-        for offset, packer, a, b in self._runs:
-            packer.pack_into(buf, offset, *values[a:b])
-        return bytes(buf)
+        return self._encode(stamp, *values)
 
     def encode_chunk(self, stamps: Any, *columns: Any) -> np.ndarray:
         """
@@ -213,8 +314,11 @@ class Codec:
         view = rows.view(self._dtype).reshape(n)
         if self.stamped:
             sec, nanosec = np.divmod(stamps, NS_PER_S)
-            view['sec'] = sec
-            view['nanosec'] = nanosec
+            for name in self._dtype.names:
+                if name.startswith('sec'):
+                    view[name] = sec
+                elif name.startswith('nanosec'):
+                    view[name] = nanosec
         for k, col in enumerate(columns):
             col = np.asarray(col)
             if col.shape != (n,):
@@ -228,13 +332,14 @@ class Codec:
 
         :param state: a :class:`~corexy_sim.device.DeviceState` or a device
             (``t`` [s] and the :attr:`fields`)
+        :raises InputError: a sim time beyond int32 seconds
         """
-        if self._get is None:
-            return self.encode(stamp_ns(state.t))
-        values = self._get(state)
-        if len(self.fields) == 1:
-            values = (values,)
-        return self.encode(stamp_ns(state.t), *[float(v) for v in values])
+        return self._encode_state(state)
+
+    @property
+    def encode_state_fast(self) -> Callable[[Any], bytes]:
+        """The function :meth:`encode_state` calls (one call less per message, for the node)."""
+        return self._encode_state
 
     def encode_states(self, columns: Mapping[str, Any],
                       stamps: Optional[np.ndarray] = None) -> np.ndarray:
@@ -284,7 +389,14 @@ def stamps_ns(t: Any) -> np.ndarray:
     return ns.astype(np.int64)
 
 
-def _check_text(name: str, text: str) -> str:
+def check_text(name: str, text: str) -> str:
+    """
+    Return ``text`` if a CDR string can hold it.
+
+    :param name: the parameter's name, for the error
+    :param text: the string
+    :raises ParameterError: not a str, a NUL in it, or not encodable as UTF-8
+    """
     if not isinstance(text, str) or '\x00' in text:
         raise ParameterError(name, text, 'must be a string without NUL characters')
     try:
@@ -300,8 +412,8 @@ def pose_codec(frame_id: str = 'corexy_base') -> Codec:
 
     :param frame_id: the header's frame
     """
-    body = _Body()
-    body.header(_check_text('frame_id', frame_id))
+    body = CdrBody()
+    body.header(check_text('frame_id', frame_id))
     body.float64s(('x', 'y', 0.0, 0.0, 0.0, 0.0, 1.0))
     return Codec(POSE_TYPE, body)
 
@@ -312,8 +424,8 @@ def twist_codec(frame_id: str = 'corexy_base') -> Codec:
 
     :param frame_id: the header's frame
     """
-    body = _Body()
-    body.header(_check_text('frame_id', frame_id))
+    body = CdrBody()
+    body.header(check_text('frame_id', frame_id))
     body.float64s(('dx', 'dy', 0.0, 0.0, 0.0, 0.0))
     return Codec(TWIST_TYPE, body)
 
@@ -325,7 +437,7 @@ def joint_states_codec() -> Codec:
     position (theta_1, theta_2 [rad], y, x [m]), velocity (omega_1, omega_2
     [rad/s], dy, dx [m/s]), effort (v1, v2 [V], force_y, force_x [N]).
     """
-    body = _Body()
+    body = CdrBody()
     body.header('')
     body.strings(JOINT_NAMES)
     body.float64_sequence(('theta_1', 'theta_2', 'y', 'x'))
@@ -337,7 +449,7 @@ def joint_states_codec() -> Codec:
 def _labeled_array_codec(labels: Sequence[str], fields: Sequence[str]) -> Codec:
     # A one-dimension layout labeled with the entries: label, size, stride,
     # data_offset 0 (as corexy_sim.ros.messages._label_array); no stamp.
-    body = _Body()
+    body = CdrBody()
     body.uint32(1)
     body.string(','.join(labels))
     body.uint32(len(labels))
@@ -359,7 +471,7 @@ def dead_zone_codec() -> Codec:
 
 def clock_codec() -> Codec:
     """rosgraph_msgs/Clock: the sim time, no other field."""
-    body = _Body()
+    body = CdrBody()
     body.stamp()
     return Codec(CLOCK_TYPE, body)
 

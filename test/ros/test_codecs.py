@@ -190,3 +190,17 @@ def test_bad_arguments_are_rejected():
             codecs.pose_codec(bad)
     top = struct.pack('<iI', 2 ** 31 - 1, 999999999)
     assert pose.encode(codecs.STAMP_MAX, 1.0, 2.0)[4:12] == top
+
+
+def test_a_time_beyond_int32_seconds_is_refused_by_every_codec():
+    # The compiled encoders leave the range check to struct (stamped types) or
+    # make it themselves (Float64MultiArray has no stamp): the same InputError.
+    for topic, codec in codecs.topic_codecs().items():
+        for t in (2.0 ** 31, -2.0 ** 31 - 1.0):
+            state = hostile_states(1)[0]
+            state.t = t
+            with pytest.raises(InputError, match='int32 seconds'):
+                codec.encode_state(state)
+        state.t = 1.5
+        assert codec.encode_state(state) == codec.encode(
+            stamp_ns(1.5), *[float(getattr(state, n)) for n in codec.fields]), topic
