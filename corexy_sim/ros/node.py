@@ -37,7 +37,7 @@ import functools
 import math
 import threading
 import time
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
@@ -46,7 +46,7 @@ from corexy_sim.model.measurement import MeasuredState, MeasurementParams
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
 from corexy_sim.ros.codecs import topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
-from corexy_sim.ros.markers import fill_markers, MachineGeometry
+from corexy_sim.ros.markers import MachineGeometry, markers_codec
 from corexy_sim.ros.messages import Backend, stamp_ns
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, README_NODE,
@@ -272,15 +272,20 @@ class CoreXYSimNode(Node):
                                          use_default_callbacks=False))
 
     def _create_publishers(self) -> None:
-        # Bound methods and messages paired once, so a step only calls them.
-        self._per_step = tuple((self._publisher(t).publish, self.codecs[t.name].encode_state)
+        # The per-step publishers' handles, held in use for each _step_now (see
+        # there); a step calls their publish_raw with its bytes.
+        self._step_handles: Tuple[Any, ...] = ()
+        # Bound methods and encoders paired once, so a step only calls them.
+        self._per_step = tuple((self._raw_publish(self._publisher(t)),
+                                self.codecs[t.name].encode_state_fast)
                                for t in PER_STEP if t.attribute != 'joint_states')
         joint_states = next(t for t in PER_STEP if t.attribute == 'joint_states')
         # Encoded apart: the hardware-interface topic republishes its bytes.
-        self._joint_publish = self._publisher(joint_states).publish
-        self._joint_encode = self.codecs[joint_states.name].encode_state
+        self._joint_publish = self._raw_publish(self._publisher(joint_states))
+        self._joint_encode = self.codecs[joint_states.name].encode_state_fast
         self._diagnostics_pub = self._publisher(DIAGNOSTICS)
         self._markers_pub = self._publisher(MARKERS)
+        self._markers_codec: Any = None
         self._clock_pub = None
         self.set_publish_clock(self._value('publish_clock'))
         self._hardware_pub = None
@@ -289,10 +294,16 @@ class CoreXYSimNode(Node):
         self._hardware_next_ns = 0
         self.set_hardware_states_rate(self._value('hardware_states_rate'))
 
+    def _raw_publish(self, publisher: Any) -> Callable[[bytes], None]:
+        # publish_raw of a per-step publisher, whose handle _step_now holds.
+        handle = publisher.handle
+        self._step_handles += (handle,)
+        return handle.publish_raw
+
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
             self._clock_pub = self._publisher(CLOCK)
-        self._clock_publish = self._clock_pub.publish
+            self._clock_publish = self._raw_publish(self._clock_pub)
         self._clock_encode = self.codecs[CLOCK.name].encode
         self._publish_clock = True
 
@@ -360,6 +371,24 @@ class CoreXYSimNode(Node):
         The one path that steps the device: the stepping loop, ``step_on_command``,
         ``~/step``, StepSimulation and SimulateSteps all call it, with the lock held.
         """
+        # The publishers' handles are held in use for the whole call, as rclpy's
+        # Publisher.publish holds its one for each message: a publisher destroyed
+        # meanwhile is then destroyed when released, and each message costs only
+        # publish_raw (no handle, type check and method layers, about 2 us each,
+        # six messages a step).  Lazily created publishers (clock, hardware) join
+        # the tuple under the lock.
+        handles = self._step_handles
+        held = 0
+        try:
+            for handle in handles:
+                handle.__enter__()
+                held += 1
+            return self._step_held()
+        finally:
+            for handle in handles[:held]:
+                handle.__exit__(None, None, None)
+
+    def _step_held(self) -> int:
         done = self.stepper.tick(self._publish_step)
         if not done:
             return 0
@@ -382,7 +411,7 @@ class CoreXYSimNode(Node):
         """Publish the hardware-interface JointState at ``rate`` [Hz] of sim time; 0 stops it."""
         if rate > 0.0 and self._hardware_pub is None:
             self._hardware_pub = self._publisher(HARDWARE_STATES)
-            self._hardware_publish = self._hardware_pub.publish
+            self._hardware_publish = self._raw_publish(self._hardware_pub)
         self._hardware_next_ns = 0
         self._hardware_period_ns = max(1, int(round(1e9 / rate))) if rate > 0.0 else 0
 
@@ -472,10 +501,15 @@ class CoreXYSimNode(Node):
         self.guard.latency.reset_window()
 
     def _publish_markers(self) -> None:
+        # Pre-serialized too (corexy_sim.ros.markers.markers_codec: the bytes of
+        # fill_markers' message); the travel limits may change at run time, so the
+        # codec is rebuilt when the geometry it was built for is no longer the one.
         p = self.device.params
         geometry = MachineGeometry.from_limits(p.x_min, p.x_max, p.y_min, p.y_max)
-        self._markers_pub.publish(fill_markers(self.backend, self.device, geometry,
-                                               self.frame_id))
+        codec = self._markers_codec
+        if codec is None or codec[0] != geometry:
+            codec = self._markers_codec = (geometry, markers_codec(geometry, self.frame_id))
+        self._markers_pub.publish(codec[1].encode_state(self.device))
 
     # -- services ------------------------------------------------------------------------
 

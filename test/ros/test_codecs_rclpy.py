@@ -28,11 +28,13 @@ rclpy = pytest.importorskip(
     'rclpy', reason='needs ROS 2 Jazzy rclpy: source /opt/ros/jazzy/setup.bash (.ci/ros_tests.sh)')
 
 from corexy_sim.ros import codecs  # noqa: E402, I100
+from corexy_sim.ros.markers import fill_markers, markers_codec  # noqa: E402
 from corexy_sim.ros.messages import MessageSet  # noqa: E402
 from corexy_sim.ros.node import rclpy_backend  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from rosidl_runtime_py.utilities import get_message  # noqa: E402
 from test_codecs import FRAMES, hostile_states  # noqa: E402
+from test_markers_codec import GEOMETRIES  # noqa: E402
 
 
 def _same(a, b) -> bool:
@@ -58,3 +60,16 @@ def test_rclpy_serializes_the_same_bytes(frame_id):
             checked += 1
     assert checked == 40 * len(table)
     assert any(math.isnan(s.x) for s in hostile_states(40, seed=11))
+
+
+@pytest.mark.parametrize('geometry', GEOMETRIES)
+@pytest.mark.parametrize('frame_id', FRAMES)
+def test_rclpy_serializes_the_markers_the_node_built_to_the_same_bytes(geometry, frame_id):
+    # The message the node built before the markers were pre-serialized, by rclpy.
+    codec = markers_codec(geometry, frame_id)
+    backend = rclpy_backend()
+    for state in hostile_states(12, seed=13):
+        msg = fill_markers(backend, state, geometry, frame_id)
+        data = codec.encode_state(state)
+        assert serialize_message(msg) == data
+        assert _same(deserialize_message(data, get_message(codec.msg_type)), msg)
