@@ -24,8 +24,9 @@ bytes), :mod:`corexy_sim.ros.command_cdr` decodes the commands (taken as bytes
 by the stepping thread), and this module wires them to rclpy (parameters, the
 stepping thread, topics, services).  Every path that steps (the stepping
 loop, ``step_on_command``, ``~/step``, StepSimulation, SimulateSteps) calls
-:meth:`CoreXYSimNode._step_now` with the lock held: it advances the due
-steps, publishes each and then the hardware-interface state.  The
+:meth:`CoreXYSimNode._step_now` with the lock held (the loop its body
+``_step_held``, since it holds the publishers' handles already): it advances
+the due steps, publishes each and then the hardware-interface state.  The
 simulation_interfaces services
 (:mod:`corexy_sim.ros.sim_control`) are offered when that package is installed;
 without it the node starts all the same and logs what is off.
@@ -197,8 +198,9 @@ class CoreXYSimNode(Node):
         joint_sub = self.create_subscription(
             JointState, self.joint_commands_topic, self._on_joint_command,
             qos_profile(JOINT_COMMAND.qos), callback_group=intake, raw=True)
-        self._intake = ((command_sub, self._take_command),
-                        (joint_sub, self._take_joint_command))
+        # (handle, type, decoder) of each, looked up once: the tick takes from both.
+        self._intake = tuple((sub.handle, sub.msg_type, take) for sub, take in (
+            (command_sub, self._take_command), (joint_sub, self._take_joint_command)))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
@@ -316,21 +318,41 @@ class CoreXYSimNode(Node):
         next_markers = wake + self._marker_period if self._marker_period > 0.0 else math.inf
         stop = self._stop
         schedule = self.schedule
+        # The loop holds every handle it uses in use for its whole life (as rclpy's
+        # publish and take hold theirs per call), so a tick enters none: see
+        # _step_now.  Handles created later (clock, hardware) join under the lock.
+        held: List[Any] = []
+        try:
+            self._loop(period, wake, next_diagnostics, next_markers, stop, schedule, held)
+        finally:
+            for handle in reversed(held):
+                handle.__exit__(None, None, None)
+
+    def _loop(self, period: float, wake: float, next_diagnostics: float, next_markers: float,
+              stop: threading.Event, schedule: StepSchedule, held: List[Any]) -> None:
         while not stop.is_set():
             now = time.monotonic()
             if schedule.mode is Mode.AS_FAST_AS_POSSIBLE:
                 # Between chunks, give the GIL (and so the lock) to the executor.
                 time.sleep(0)
             elif now < wake:
-                stop.wait(wake - now)
+                # A plain sleep rather than stop.wait(): an Event's wait builds a
+                # Condition waiter (a lock, a list) every tick, about half a point of
+                # a core at 250 Hz on the 2-CPU VM; stop is still seen within one
+                # timer_period (at most 0.1 s).
+                time.sleep(wake - now)
                 continue
             # The next wake-up keeps its phase; after a stall it restarts from now
             # (the stepper catches the due steps up, within its cap).
             wake = wake + period if wake + period > now else now + period
             try:
                 with self._lock:
+                    if len(held) < len(self._intake) + len(self._step_handles):
+                        for handle in self._loop_handles()[len(held):]:
+                            handle.__enter__()
+                            held.append(handle)
                     self._take_commands()
-                    self._step_now()
+                    self._step_held()
                     if now >= next_diagnostics:
                         next_diagnostics = now + self._diagnostics_period
                         self._publish_diagnostics()
@@ -388,7 +410,13 @@ class CoreXYSimNode(Node):
             for handle in handles[:held]:
                 handle.__exit__(None, None, None)
 
+    def _loop_handles(self) -> Tuple[Any, ...]:
+        # What the stepping loop holds: the command subscriptions', then the
+        # per-step publishers' (only ever appended to, so the loop enters the tail).
+        return tuple(handle for handle, _, _ in self._intake) + self._step_handles
+
     def _step_held(self) -> int:
+        # _step_now with the publishers' handles held (by it, or by the loop).
         done = self.stepper.tick(self._publish_step)
         if not done:
             return 0
@@ -423,14 +451,13 @@ class CoreXYSimNode(Node):
         # judges, so the watchdog measures the controller, not the executor.
         if self.schedule.mode.on_request:
             return  # the executor takes them (CommandIntake)
-        for sub, take in self._intake:
-            handle = sub.handle
-            with handle:
-                for _ in range(MAX_TAKES_PER_TICK):
-                    got = handle.take_message(sub.msg_type, True)
-                    if got is None:
-                        break
-                    take(got[0])
+        # (The loop holds the subscriptions' handles.)
+        for handle, msg_type, take in self._intake:
+            for _ in range(MAX_TAKES_PER_TICK):
+                got = handle.take_message(msg_type, True)
+                if got is None:
+                    break
+                take(got[0])
 
     def _take_joint_command(self, data: bytes) -> None:
         reason = self.guard.joint_command_cdr(data)

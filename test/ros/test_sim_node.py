@@ -873,3 +873,25 @@ def test_hardware_states_come_at_their_rate_on_the_sim_time_grid(harness):
     seen, steps = len(hardware), h.sim.schedule.steps
     h.spin_for(0.3)
     assert len(hardware) == seen and h.sim.schedule.steps > steps + 100
+
+
+def test_publishers_created_at_run_time_publish_and_the_loop_lets_go(harness):
+    # /clock and the hardware-interface states start off; switched on while the
+    # stepping loop runs (which holds the handles it publishes on), they publish
+    # every step / at their rate, and destroying the node stops the loop cleanly.
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    h = harness(publish_clock=False, hardware_states_rate=0.0)
+    clocks, hardware = [], []
+    h.tester.create_subscription(Clock, '/clock', clocks.append, 1000)
+    h.tester.create_subscription(JointState, 'hardware_joint_states', hardware.append, 1000)
+    h.spin_for(0.3)
+    assert clocks == [] and hardware == []
+    assert all(r.successful for r in h.sim.set_parameters(
+        [Parameter('publish_clock', value=True),
+         Parameter('hardware_states_rate', value=100.0)]))
+    assert h.wait_for(lambda: len(clocks) > 200 and len(hardware) > 20)
+    ns = [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in clocks]
+    assert all(b - a == 1_000_000 for a, b in zip(ns, ns[1:]))  # every step, in order
+    h.sim.destroy_node()
+    assert not h.sim._thread.is_alive()
