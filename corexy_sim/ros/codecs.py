@@ -338,7 +338,7 @@ class Codec:
 
     @property
     def encode_state_fast(self) -> Callable[[Any], bytes]:
-        """The function :meth:`encode_state` calls (one call less per message, for the node)."""
+        """Return the function :meth:`encode_state` calls (one call less per message)."""
         return self._encode_state
 
     def encode_states(self, columns: Mapping[str, Any],
