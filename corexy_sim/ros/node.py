@@ -24,8 +24,9 @@ bytes), :mod:`corexy_sim.ros.command_cdr` decodes the commands (taken as bytes
 by the stepping thread), and this module wires them to rclpy (parameters, the
 stepping thread, topics, services).  Every path that steps (the stepping
 loop, ``step_on_command``, ``~/step``, StepSimulation, SimulateSteps) calls
-:meth:`CoreXYSimNode._step_now` with the lock held: it advances the due
-steps, publishes each and then the hardware-interface state.  The
+:meth:`CoreXYSimNode._step_now` with the lock held (the loop its body
+``_step_held``, since it holds the publishers' handles already): it advances
+the due steps, publishes each and then the hardware-interface state.  The
 simulation_interfaces services
 (:mod:`corexy_sim.ros.sim_control`) are offered when that package is installed;
 without it the node starts all the same and logs what is off.
@@ -37,7 +38,7 @@ import functools
 import math
 import threading
 import time
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
@@ -46,7 +47,7 @@ from corexy_sim.model.measurement import MeasuredState, MeasurementParams
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
 from corexy_sim.ros.codecs import topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
-from corexy_sim.ros.markers import fill_markers, MachineGeometry
+from corexy_sim.ros.markers import MachineGeometry, markers_codec
 from corexy_sim.ros.messages import Backend, stamp_ns
 from corexy_sim.ros.node_params import (CORE_RANGES, describe_core, is_float, NODE_PARAMETERS,
                                         NodeParameter, READ_ONLY_CORE, README_NODE,
@@ -197,8 +198,9 @@ class CoreXYSimNode(Node):
         joint_sub = self.create_subscription(
             JointState, self.joint_commands_topic, self._on_joint_command,
             qos_profile(JOINT_COMMAND.qos), callback_group=intake, raw=True)
-        self._intake = ((command_sub, self._take_command),
-                        (joint_sub, self._take_joint_command))
+        # (handle, type, decoder) of each, looked up once: the tick takes from both.
+        self._intake = tuple((sub.handle, sub.msg_type, take) for sub, take in (
+            (command_sub, self._take_command), (joint_sub, self._take_joint_command)))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/set_paused', self._on_set_paused)
         self.create_service(Trigger, '~/step', self._on_step)
@@ -272,15 +274,20 @@ class CoreXYSimNode(Node):
                                          use_default_callbacks=False))
 
     def _create_publishers(self) -> None:
-        # Bound methods and messages paired once, so a step only calls them.
-        self._per_step = tuple((self._publisher(t).publish, self.codecs[t.name].encode_state)
+        # The per-step publishers' handles, held in use for each _step_now (see
+        # there); a step calls their publish_raw with its bytes.
+        self._step_handles: Tuple[Any, ...] = ()
+        # Bound methods and encoders paired once, so a step only calls them.
+        self._per_step = tuple((self._raw_publish(self._publisher(t)),
+                                self.codecs[t.name].encode_state_fast)
                                for t in PER_STEP if t.attribute != 'joint_states')
         joint_states = next(t for t in PER_STEP if t.attribute == 'joint_states')
         # Encoded apart: the hardware-interface topic republishes its bytes.
-        self._joint_publish = self._publisher(joint_states).publish
-        self._joint_encode = self.codecs[joint_states.name].encode_state
+        self._joint_publish = self._raw_publish(self._publisher(joint_states))
+        self._joint_encode = self.codecs[joint_states.name].encode_state_fast
         self._diagnostics_pub = self._publisher(DIAGNOSTICS)
         self._markers_pub = self._publisher(MARKERS)
+        self._markers_codec: Any = None
         self._clock_pub = None
         self.set_publish_clock(self._value('publish_clock'))
         self._hardware_pub = None
@@ -289,10 +296,16 @@ class CoreXYSimNode(Node):
         self._hardware_next_ns = 0
         self.set_hardware_states_rate(self._value('hardware_states_rate'))
 
+    def _raw_publish(self, publisher: Any) -> Callable[[bytes], None]:
+        # publish_raw of a per-step publisher, whose handle _step_now holds.
+        handle = publisher.handle
+        self._step_handles += (handle,)
+        return handle.publish_raw
+
     def _enable_clock(self) -> None:
         if self._clock_pub is None:
             self._clock_pub = self._publisher(CLOCK)
-        self._clock_publish = self._clock_pub.publish
+            self._clock_publish = self._raw_publish(self._clock_pub)
         self._clock_encode = self.codecs[CLOCK.name].encode
         self._publish_clock = True
 
@@ -305,21 +318,41 @@ class CoreXYSimNode(Node):
         next_markers = wake + self._marker_period if self._marker_period > 0.0 else math.inf
         stop = self._stop
         schedule = self.schedule
+        # The loop holds every handle it uses in use for its whole life (as rclpy's
+        # publish and take hold theirs per call), so a tick enters none: see
+        # _step_now.  Handles created later (clock, hardware) join under the lock.
+        held: List[Any] = []
+        try:
+            self._loop(period, wake, next_diagnostics, next_markers, stop, schedule, held)
+        finally:
+            for handle in reversed(held):
+                handle.__exit__(None, None, None)
+
+    def _loop(self, period: float, wake: float, next_diagnostics: float, next_markers: float,
+              stop: threading.Event, schedule: StepSchedule, held: List[Any]) -> None:
         while not stop.is_set():
             now = time.monotonic()
             if schedule.mode is Mode.AS_FAST_AS_POSSIBLE:
                 # Between chunks, give the GIL (and so the lock) to the executor.
                 time.sleep(0)
             elif now < wake:
-                stop.wait(wake - now)
+                # A plain sleep rather than stop.wait(): an Event's wait builds a
+                # Condition waiter (a lock, a list) every tick, about half a point of
+                # a core at 250 Hz on the 2-CPU VM; stop is still seen within one
+                # timer_period (at most 0.1 s).
+                time.sleep(wake - now)
                 continue
             # The next wake-up keeps its phase; after a stall it restarts from now
             # (the stepper catches the due steps up, within its cap).
             wake = wake + period if wake + period > now else now + period
             try:
                 with self._lock:
+                    if len(held) < len(self._intake) + len(self._step_handles):
+                        for handle in self._loop_handles()[len(held):]:
+                            handle.__enter__()
+                            held.append(handle)
                     self._take_commands()
-                    self._step_now()
+                    self._step_held()
                     if now >= next_diagnostics:
                         next_diagnostics = now + self._diagnostics_period
                         self._publish_diagnostics()
@@ -360,6 +393,30 @@ class CoreXYSimNode(Node):
         The one path that steps the device: the stepping loop, ``step_on_command``,
         ``~/step``, StepSimulation and SimulateSteps all call it, with the lock held.
         """
+        # The publishers' handles are held in use for the whole call, as rclpy's
+        # Publisher.publish holds its one for each message: a publisher destroyed
+        # meanwhile is then destroyed when released, and each message costs only
+        # publish_raw (no handle, type check and method layers, about 2 us each,
+        # six messages a step).  Lazily created publishers (clock, hardware) join
+        # the tuple under the lock.
+        handles = self._step_handles
+        held = 0
+        try:
+            for handle in handles:
+                handle.__enter__()
+                held += 1
+            return self._step_held()
+        finally:
+            for handle in handles[:held]:
+                handle.__exit__(None, None, None)
+
+    def _loop_handles(self) -> Tuple[Any, ...]:
+        # What the stepping loop holds: the command subscriptions', then the
+        # per-step publishers' (only ever appended to, so the loop enters the tail).
+        return tuple(handle for handle, _, _ in self._intake) + self._step_handles
+
+    def _step_held(self) -> int:
+        # _step_now with the publishers' handles held (by it, or by the loop).
         done = self.stepper.tick(self._publish_step)
         if not done:
             return 0
@@ -382,7 +439,7 @@ class CoreXYSimNode(Node):
         """Publish the hardware-interface JointState at ``rate`` [Hz] of sim time; 0 stops it."""
         if rate > 0.0 and self._hardware_pub is None:
             self._hardware_pub = self._publisher(HARDWARE_STATES)
-            self._hardware_publish = self._hardware_pub.publish
+            self._hardware_publish = self._raw_publish(self._hardware_pub)
         self._hardware_next_ns = 0
         self._hardware_period_ns = max(1, int(round(1e9 / rate))) if rate > 0.0 else 0
 
@@ -394,14 +451,13 @@ class CoreXYSimNode(Node):
         # judges, so the watchdog measures the controller, not the executor.
         if self.schedule.mode.on_request:
             return  # the executor takes them (CommandIntake)
-        for sub, take in self._intake:
-            handle = sub.handle
-            with handle:
-                for _ in range(MAX_TAKES_PER_TICK):
-                    got = handle.take_message(sub.msg_type, True)
-                    if got is None:
-                        break
-                    take(got[0])
+        # (The loop holds the subscriptions' handles.)
+        for handle, msg_type, take in self._intake:
+            for _ in range(MAX_TAKES_PER_TICK):
+                got = handle.take_message(msg_type, True)
+                if got is None:
+                    break
+                take(got[0])
 
     def _take_joint_command(self, data: bytes) -> None:
         reason = self.guard.joint_command_cdr(data)
@@ -472,10 +528,15 @@ class CoreXYSimNode(Node):
         self.guard.latency.reset_window()
 
     def _publish_markers(self) -> None:
+        # Pre-serialized too (corexy_sim.ros.markers.markers_codec: the bytes of
+        # fill_markers' message); the travel limits may change at run time, so the
+        # codec is rebuilt when the geometry it was built for is no longer the one.
         p = self.device.params
         geometry = MachineGeometry.from_limits(p.x_min, p.x_max, p.y_min, p.y_max)
-        self._markers_pub.publish(fill_markers(self.backend, self.device, geometry,
-                                               self.frame_id))
+        codec = self._markers_codec
+        if codec is None or codec[0] != geometry:
+            codec = self._markers_codec = (geometry, markers_codec(geometry, self.frame_id))
+        self._markers_pub.publish(codec[1].encode_state(self.device))
 
     # -- services ------------------------------------------------------------------------
 
