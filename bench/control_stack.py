@@ -404,8 +404,9 @@ def measure(args) -> dict:
     sees the motor efforts of ``sim/joint_states``, and as the node's own
     ``watchdog_trip_age``) next to ``command_timeout`` plus one tick.
     """
+    extra = [f'controllers_file:={args.controllers_file}'] if args.controllers_file else []
     stack = Stack('active_controller:=effort_controller',
-                  f'command_timeout:={args.command_timeout}', *_scheduling_params(args))
+                  f'command_timeout:={args.command_timeout}', *_scheduling_params(args), *extra)
     bench = Client()
     windows: List[Dict[str, str]] = []   # one /diagnostics status per second
 
@@ -688,6 +689,7 @@ def main() -> int:
     m.add_argument('--stall-threshold', type=float, default=0.01,
                    help='report gaps of the stall sampler longer than this [s]')
     m.add_argument('--json', help='also write the numbers to this file')
+    m.add_argument('--controllers-file', help='instead of the installed config/controllers.yaml')
     t = sub.add_parser('track', help='record trajectory goals to a CSV')
     t.add_argument('--out', default='docs/figures/control_tracking.csv')
     t.add_argument('--pulley-radius', type=float, default=0.05)
