@@ -457,8 +457,11 @@ def cmd_identify(args) -> int:
         print(f'identify: warning: {line}', file=sys.stderr)
     for k, fit in enumerate(result.fit_percent):
         source = result.sources[k] if k < len(result.sources) else f'recording {k}'
-        _emit(f'{source}: ' + ', '.join(f'{part} x {v["x"]:.2f} %, y {v["y"]:.2f} %'
-                                        for part, v in fit.items()))
+        # A part that did not move along an axis has no fit (None, named in a warning).
+        _emit(f'{source}: ' + ', '.join(
+            f'{part} ' + ', '.join(f'{a} not defined' if v[a] is None else f'{a} {v[a]:.2f} %'
+                                   for a in 'xy')
+            for part, v in fit.items()))
     _emit(os.path.join(args.out, 'params.yaml'))
     return EXIT_OK
 

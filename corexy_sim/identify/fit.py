@@ -89,7 +89,8 @@ class IdentificationResult:
     :ivar ci95: 95 % intervals (low, high)
     :ivar prior_values: the prior's values
     :ivar correlations: pairs (a, b, r) of free parameters with |r| > 0.95
-    :ivar fit_percent: per recording, ``{'fit': {'x': %, 'y': %}, 'holdout': {...}}``:
+    :ivar fit_percent: per recording, ``{'fit': {'x': %, 'y': %}, 'holdout': {...}}``
+        (None where a part did not move along that axis, with a warning):
         100 (1 - |q - q_sim| / |q - mean q|), MATLAB ``compare``'s NRMSE fit
     :ivar rms_residual_mm: per recording, ``{'x': mm, 'y': mm}`` over the whole recording
     :ivar warnings: one line per problem (unexcited parameters, wide intervals)
@@ -895,6 +896,13 @@ def identify(recordings: Sequence[Recording], prior: CoreXYParams,
                                                      say, stage)
     hard = int(sum(1 for d in range(4) if lower[d] > 0.0 and math.isfinite(upper[d])
                    and upper[d] >= lower[d]))
+    if noise > 0.0:
+        # Under noise the output-error searches' sets are not 95 % intervals (measured on
+        # the bench's noisy cases: 0.01-0.1 % wide and 2-25 % off the truth, the cost
+        # being piecewise constant and carrying every other event's misfit); the
+        # breakaway brackets, the one-sided ones included, are certain: the interval
+        # is theirs alone.
+        rows, bounds, hard = _certain_rows(lower, upper)
     static_ci = _static_intervals(problem, values, statics, rows, bounds, hard, notes)
     return _finish(problem, values, fit, smooth, statics, static_ci, notes, counts,
                    lower, upper, delay_steps * step, time.perf_counter() - clock, say)
@@ -1191,6 +1199,22 @@ def _interval_rows(lower: np.ndarray, upper: np.ndarray, line_lo: np.ndarray,
     return rows, bounds
 
 
+def _certain_rows(lower: np.ndarray, upper: np.ndarray) -> Tuple[np.ndarray, np.ndarray, int]:
+    """
+    Return (rows (m, 4), bounds (m, 2), m): every facet bound proved by the data.
+
+    A facet with a breakaway bracket gives (lower, upper), one with held steps
+    only gives (lower, inf) [N m]; nothing fitted enters them.
+    """
+    rows, bounds = [], []
+    for d in range(4):
+        if lower[d] > 0.0 and (not math.isfinite(upper[d]) or upper[d] >= lower[d]):
+            rows.append(_FACETS[d])
+            bounds.append((lower[d], upper[d]))
+    return (np.array(rows).reshape(-1, 4), np.array(bounds, dtype=np.float64).reshape(-1, 2),
+            len(rows))
+
+
 def _search_unbracketed(problem: _Problem, st: '_Statics', values: Dict[str, float],
                         capjac: np.ndarray, rows: list, bounds: list, lower: np.ndarray,
                         upper: np.ndarray, sigma2: float, notes: Dict[str, str],
@@ -1351,6 +1375,9 @@ def _polytope_extent(a: np.ndarray, bounds: np.ndarray,
     optimize = require('scipy.optimize', 'identification')
     a_ub = np.vstack([a, -a])
     b_ub = np.concatenate([bounds[:, 1], -bounds[:, 0]])
+    # A side without a bound (a facet known from below only) is no constraint.
+    keep = np.isfinite(b_ub)
+    a_ub, b_ub = a_ub[keep], b_ub[keep]
     box = [(f, None) for f in floor]
     out = []
     for j in range(a.shape[1]):
@@ -1468,25 +1495,42 @@ def _other_warnings(free: List[str], smooth: List[str], counts, estimates: Dict[
     return warnings
 
 
-def _fit_figures(preps: List[_Prepared], sims: List[np.ndarray]):
-    """Return per recording the fit in percent (fitting, held out) and the RMS in mm."""
-    fit_percent, rms = [], []
-    for pr, s in zip(preps, sims):
+def _fit_figures(preps: List[_Prepared], sims: List[np.ndarray], noise: float = 0.0):
+    """
+    Return per recording the fit in percent (fitting, held out), the RMS in mm, warnings.
+
+    A part whose measured axis did not move (its spread within the rest band, 8 noise
+    levels, or exactly constant) has no fit percent (NRMSE divides by the motion): it
+    is None, and a warning says why, never a bare NaN.
+    """
+    fit_percent, rms, warnings = [], [], []
+    tol = 1e-12 + 8.0 * noise
+    for i, (pr, s) in enumerate(zip(preps, sims)):
         entry = {}
         for part, sl in (('fit', slice(0, pr.split)), ('holdout', slice(pr.split, None))):
             entry[part] = {}
             for a, axis in enumerate('xy'):
                 meas = pr.q[sl, a]
+                why = None
                 if len(meas) < 2:
-                    entry[part][axis] = float('nan')
+                    why = f'it has {len(meas)} sample(s)'
+                elif np.ptp(meas) <= tol:
+                    why = (f'the collar did not move along {axis} in it (spread '
+                           f'{np.ptp(meas) * 1e6:.3g} um, within the noise band '
+                           f'{tol * 1e6:.3g} um)')
+                if why is not None:
+                    entry[part][axis] = None
+                    label = 'fitting' if part == 'fit' else 'held-out'
+                    warnings.append(f'fit of recordings[{i}] ({pr.source}), {label} part, '
+                                    f'axis {axis}: not defined, {why}')
                     continue
                 den = np.linalg.norm(meas - meas.mean())
                 num = np.linalg.norm(meas - s[sl, a])
-                entry[part][axis] = float(100.0 * (1.0 - num / den)) if den > 0 else float('nan')
+                entry[part][axis] = float(100.0 * (1.0 - num / den))
         fit_percent.append(entry)
         rms.append({axis: float(np.sqrt(np.mean((pr.q[:, a] - s[:, a]) ** 2)) * 1e3)
                     for a, axis in enumerate('xy')})
-    return fit_percent, rms
+    return fit_percent, rms, warnings
 
 
 def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_note, counts,
@@ -1513,7 +1557,8 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
         fit, smooth, estimates, sigma2 if own is None else own)
     warnings += _static_report(statics, static_ci, static_note, estimates, std, ci)
     warnings += _other_warnings(space.free, smooth, counts, estimates, std)
-    fit_percent, rms = _fit_figures(preps, sims)
+    fit_percent, rms, fit_warnings = _fit_figures(preps, sims, problem.noise)
+    warnings += fit_warnings
     params = space.params(estimates, prior.time_step)
     for w in warnings:
         say('warning: ' + w)

@@ -80,6 +80,13 @@ def params_yaml_text(result) -> str:
     return '\n'.join(lines) + '\n'
 
 
+def _percent(value) -> str:
+    # A part that did not move along an axis has no fit (see the warnings).
+    if value is None or not math.isfinite(value):
+        return 'not defined (no motion)'
+    return f'{value:.3f}'
+
+
 def markdown(result) -> str:
     """Return ``report.md``: the report for people."""
     out = ['# Identification report', '']
@@ -96,9 +103,8 @@ def markdown(result) -> str:
     for i, source in enumerate(result.sources):
         f = result.fit_percent[i]
         r = result.rms_residual_mm[i]
-        out.append(f'| {source} | {f["fit"]["x"]:.3f} | {f["fit"]["y"]:.3f} | '
-                   f'{f["holdout"]["x"]:.3f} | {f["holdout"]["y"]:.3f} | {r["x"]:.4g} | '
-                   f'{r["y"]:.4g} |')
+        cells = [_percent(f[part][axis]) for part in ('fit', 'holdout') for axis in 'xy']
+        out.append(f'| {source} | ' + ' | '.join(cells) + f' | {r["x"]:.4g} | {r["y"]:.4g} |')
     noise = result.info.get('noise_m')
     if noise is not None:
         out += ['', f'Position noise estimated from the data: {noise * 1e3:.4g} mm '

@@ -204,3 +204,25 @@ def test_default_set_on_the_shipped_excitation_noise_free():
         else:
             assert res.estimates[name] == pytest.approx(true, rel=1e-4), name
     assert math.isfinite(res.rms_residual_mm[0]['x'])
+
+
+def test_a_held_out_part_without_motion_has_no_fit_and_says_why(tmp_path):
+    pytest.importorskip('matplotlib')
+    pytest.importorskip('yaml')
+    # 3 s of levels, then 1.5 s of zero volts: the held-out last 25 % (1.125 s) starts
+    # after the collar has stopped (friction stops it within a few tens of ms).
+    volts = np.vstack([levels_input(3.0, 7), np.zeros((1500, 2))])
+    hidden = CoreXYParams(rotor_inertia=0.002)
+    rec = simulate(hidden, volts)
+    res = identify([rec], CoreXYParams(), free=['rotor_inertia'])
+    assert np.ptp(rec.x[-1125:]) == 0.0 and np.ptp(rec.y[-1125:]) == 0.0
+    for axis in 'xy':
+        assert res.fit_percent[0]['holdout'][axis] is None
+        assert res.fit_percent[0]['fit'][axis] > 99.99
+        assert any('held-out part' in w and f'axis {axis}: not defined' in w
+                   for w in res.warnings), res.warnings
+    out = tmp_path / 'fit'
+    res.write(str(out))
+    report = json.loads((out / 'report.json').read_text())
+    assert report['recordings'][0]['fit_percent']['holdout'] == {'x': None, 'y': None}
+    assert 'not defined (no motion)' in (out / 'report.md').read_text()
