@@ -21,7 +21,7 @@ import os
 
 from corexy_sim.device import CoreXYDevice
 from corexy_sim.errors import InputError
-from corexy_sim.identify.excitation import design_excitation
+from corexy_sim.identify.excitation import design_excitation, refinement_brackets
 from corexy_sim.identify.fit import DEFAULT_FREE, identify
 from corexy_sim.identify.recording import Recording
 from corexy_sim.model.params import CoreXYParams
@@ -226,3 +226,58 @@ def test_a_held_out_part_without_motion_has_no_fit_and_says_why(tmp_path):
     report = json.loads((out / 'report.json').read_text())
     assert report['recordings'][0]['fit_percent']['holdout'] == {'x': None, 'y': None}
     assert 'not defined (no motion)' in (out / 'report.md').read_text()
+
+
+def _sensed(truth: CoreXYParams, volts: np.ndarray, seed: int) -> Recording:
+    """Run the machine through the node's sensor model (4096 counts, 20 um noise)."""
+    from corexy_sim.model.measurement import quantize_angle
+    traj = CoreXYDevice(truth).run(volts)
+    th1 = np.concatenate([[0.0], traj.theta_1])
+    th2 = np.concatenate([[0.0], traj.theta_2])
+    q1 = np.array([quantize_angle(a, 4096) for a in th1])
+    q2 = np.array([quantize_angle(a, 4096) for a in th2])
+    rng = np.random.default_rng(seed)
+    r = truth.pulley_radius
+    x = r * (q1 + q2) / 2.0 + 20e-6 * rng.standard_normal(len(q1))
+    y = r * (q1 - q2) / 2.0 + 20e-6 * rng.standard_normal(len(q1))
+    applied = np.column_stack([traj.v1, traj.v2])
+    v = np.vstack([applied, applied[-1:]])
+    t = np.arange(len(volts) + 1) * truth.time_step
+    return Recording('hidden+sensor', t, v[:, 0], v[:, 1], x=x, y=y)
+
+
+def test_noisy_static_intervals_hold_the_truth():
+    # A machine of the issue's range (bench/identify_fit.py case 3), both passes, on
+    # which the output-error searches of the facets without a breakaway put S_y and S_w
+    # 19-21 % low in intervals 0.04-0.2 % wide: the static intervals must come from the
+    # certain brackets, and a wide one must be named.
+    from corexy_sim.identify.fit import _FACETS, STATIC_PRECISION
+    from corexy_sim.model.friction import group_capacities
+    truth = CoreXYParams().replace(
+        rotor_inertia=0.0005935, pulley_inertia=0.000731, back_emf_constant=0.05337,
+        belt_tension_1=1.982, belt_tension_2=1.15, mu_belt_1_static=1.027,
+        mu_belt_1_kinetic=0.3351, mu_belt_2_static=0.6718, mu_belt_2_kinetic=0.4666,
+        mu_rail_x_static=0.5026, mu_rail_x_kinetic=0.2798, mu_rail_y_static=0.8579,
+        mu_rail_y_kinetic=0.485)
+    prior = CoreXYParams().replace(belt_tension_1=truth.belt_tension_1,
+                                   belt_tension_2=truth.belt_tension_2)
+    rec = _sensed(truth, design_excitation(CoreXYParams(), 60.0, 1), 1003)
+    first = identify([rec], prior)
+    # The second pass as `corexy-sim excite --refine FIT` designs it from the first fit.
+    raw = first.info['support_brackets_Nm']
+    brackets = refinement_brackets(first.params, [raw[g][0] for g in 'xyuw'],
+                                   [raw[g][1] for g in 'xyuw'])
+    rec2 = _sensed(truth, design_excitation(first.params, 80.0, 2, brackets=brackets), 1503)
+    res = identify([rec, rec2], prior)
+    supports = _FACETS @ np.array(group_capacities(truth))
+    for d, g in enumerate('xyuw'):
+        lo, hi = res.info['support_brackets_Nm'][g]
+        assert lo <= supports[d] <= hi, (g, lo, supports[d], hi)
+    for name in DEFAULT_FREE:
+        if 'static' not in name:
+            continue
+        lo, hi = res.ci95[name]
+        true = getattr(truth, name)
+        assert lo <= true <= hi, (name, lo, true, hi)
+        if hi - lo > 2 * STATIC_PRECISION * res.estimates[name]:
+            assert any(w.startswith(name) for w in res.warnings), (name, res.warnings)
