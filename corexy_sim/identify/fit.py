@@ -1449,16 +1449,23 @@ def _smooth_uncertainty(fit, smooth: List[str], estimates: Dict[str, float], sig
 
 def _static_report(statics: List[str], static_ci, static_note: Dict[str, str],
                    estimates: Dict[str, float], std: Dict[str, float],
-                   ci: Dict[str, Tuple[float, float]]) -> List[str]:
-    """Fill the statics' intervals and std errors; return their warnings."""
+                   ci: Dict[str, Tuple[float, float]], certain: bool = False) -> List[str]:
+    """
+    Fill the statics' intervals and std errors; return their warnings.
+
+    ``certain``: the intervals are the breakaway brackets' alone (noisy recordings),
+    not the output-error searches' (which still place the value).
+    """
     warnings = []
     for n in statics:
         lo, hi = static_ci[n]
         ci[n] = (lo, hi)
         std[n] = (hi - lo) / (2 * 1.96)
         if n in static_note:
-            warnings.append(f'{n}: not pinned by the recording ({static_note[n]}); the value '
-                            'is the prior ratio to the kinetic one, its interval a guess; '
+            tail = ('its 95 % interval is what the breakaway brackets leave (the search '
+                    'only places the value)' if certain else
+                    'the value is the prior ratio to the kinetic one, its interval a guess')
+            warnings.append(f'{n}: not pinned by the recording ({static_note[n]}); {tail}; '
                             'excite it with ' + '; '.join(
                                 _BREAKAWAY_HINT[g] for g in 'xyuw' if f'facet {g}' in
                                 static_note[n]))
@@ -1555,7 +1562,8 @@ def _finish(problem: _Problem, values, fit, smooth, statics, static_ci, static_n
     own = getattr(fit[0], 'sigma2', None) if fit is not None else None
     std, ci, correlations, warnings = _smooth_uncertainty(
         fit, smooth, estimates, sigma2 if own is None else own)
-    warnings += _static_report(statics, static_ci, static_note, estimates, std, ci)
+    warnings += _static_report(statics, static_ci, static_note, estimates, std, ci,
+                               certain=problem.noise > 0.0)
     warnings += _other_warnings(space.free, smooth, counts, estimates, std)
     fit_percent, rms, fit_warnings = _fit_figures(preps, sims, problem.noise)
     warnings += fit_warnings
