@@ -163,6 +163,9 @@ def main() -> int:
             lo, hi = res.ci95[name]
             row['errors'][name] = (est - true) / true
             row['covered'][name] = bool(lo <= true <= hi)
+            # The z-score (error over the reported standard error): how honest it is.
+            sd = res.std_errors.get(name, math.nan)
+            row.setdefault('z', {})[name] = (est - true) / sd if sd > 0 else math.nan
         rows.append(row)
         worst_smooth = max(abs(e) for n, e in row['errors'].items() if 'static' not in n)
         worst_static = max(abs(e) for n, e in row['errors'].items() if 'static' in n)
