@@ -404,7 +404,9 @@ def measure(args) -> dict:
     sees the motor efforts of ``sim/joint_states``, and as the node's own
     ``watchdog_trip_age``) next to ``command_timeout`` plus one tick.
     """
-    extra = [f'controllers_file:={args.controllers_file}'] if args.controllers_file else []
+    # getattr: test_control_load builds its own argument namespace, without this option.
+    controllers = getattr(args, 'controllers_file', None)
+    extra = [f'controllers_file:={controllers}'] if controllers else []
     stack = Stack('active_controller:=effort_controller',
                   f'command_timeout:={args.command_timeout}', *_scheduling_params(args), *extra)
     bench = Client()
