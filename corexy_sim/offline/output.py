@@ -36,7 +36,7 @@ import os
 import shutil
 import signal
 import tempfile
-from typing import Iterable, Iterator, Optional
+from typing import Iterable, Iterator, List, Optional
 
 from corexy_sim.errors import CoreXYError
 
@@ -83,25 +83,49 @@ class Terminated(BaseException):
         return 128 + self.signum
 
 
+#: The terminating signal caught by :func:`terminate_on_signals`' handler, if any.
+_caught: List[int] = []
+
+
+def raise_if_terminated() -> None:
+    """
+    Raise :class:`Terminated` again if a terminating signal has been caught.
+
+    The handler raises where the main thread happens to be, and that may be a
+    finalizer (``__del__`` of an llvmlite object, run by the garbage collector),
+    where Python prints the exception and carries on: the signal would be lost and
+    the run would finish and commit.  The caught signal is kept, so a check before
+    committing outputs (:class:`StagedFolder`) and at the end of
+    :func:`terminate_on_signals` still ends the run as the signal asked.
+    """
+    if _caught:
+        raise Terminated(_caught[0])
+
+
 @contextlib.contextmanager
 def terminate_on_signals() -> Iterator[None]:
     """
     Raise :class:`Terminated` in the main thread on SIGTERM, SIGHUP or SIGINT while active.
 
     After the first signal the others are ignored, so the cleanup it starts is
-    not interrupted again.  The previous handlers come back on exit.
+    not interrupted again.  The previous handlers come back on exit; a signal
+    whose exception was swallowed (see :func:`raise_if_terminated`) is raised then.
     """
     def handler(signum, frame):
         for s in TERMINATING_SIGNALS:
             signal.signal(s, signal.SIG_IGN)
+        _caught.append(signum)
         raise Terminated(signum)
 
+    _caught.clear()
     previous = {s: signal.signal(s, handler) for s in TERMINATING_SIGNALS}
     try:
         yield
+        raise_if_terminated()
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
+        _caught.clear()
 
 
 def _stage_prefix(out: str, kind: str) -> str:
@@ -243,6 +267,11 @@ class StagedFolder:
     def __exit__(self, kind, value, traceback) -> None:
         """Commit on success, remove the temporary folder otherwise."""
         if kind is None:
+            try:
+                raise_if_terminated()   # a signal a finalizer swallowed: do not commit
+            except Terminated:
+                self.discard()
+                raise
             self.commit()
             return
         self.discard()

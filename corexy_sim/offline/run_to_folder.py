@@ -25,11 +25,21 @@ import os
 from typing import Callable, Optional, Sequence
 
 from corexy_sim.errors import require
-from corexy_sim.offline.output import check_out, StagedFolder
+from corexy_sim.offline.output import check_out, raise_if_terminated, StagedFolder
 from corexy_sim.offline.runner import (CHUNK, Collector, COMPILED_MIN_STEPS, CsvSink,
                                        MIN_CSV_ROW_BYTES, PLOT_ROWS, Progress, step_count,
                                        stream)
 from corexy_sim.offline.scenario import Scenario
+
+
+def _checked(progress: Optional[Progress]) -> Progress:
+    # After every chunk: a signal whose exception a finalizer swallowed stops the run
+    # there (output.raise_if_terminated), not only at the commit.
+    def report(done: int, total: int) -> None:
+        raise_if_terminated()
+        if progress is not None:
+            progress(done, total)
+    return report
 
 
 class RunResult:
@@ -103,7 +113,8 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
                 sinks.insert(0, csv_sink)
                 chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,
-                       progress=progress, chunk=chunk, measurement=scen.measurement)
+                       progress=_checked(progress), chunk=chunk,
+                       measurement=scen.measurement)
         except BaseException:
             if recorder is not None:
                 recorder.close()

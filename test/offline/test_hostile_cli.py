@@ -548,3 +548,38 @@ def test_run_to_folder_stops_cleanly_on_a_bad_input_part_way(tmp_path):
     # The in-memory API gives the same error.
     with pytest.raises(runner.RunError):
         runner.run(scen.device(), scen.signal, scen.duration)
+
+
+class _SignalsInFinalizer:
+    """An object whose finalizer sends this process ``signum`` and keeps running Python."""
+
+    def __init__(self, signum):
+        self.signum = signum
+
+    def __del__(self):
+        os.kill(os.getpid(), self.signum)
+        # The Python handler runs at the next bytecode boundary, i.e. in here, where an
+        # exception is printed and dropped (as when llvmlite's ObjectRef.__del__ runs).
+        for _ in range(10000):
+            pass
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGHUP], ids=['SIGTERM', 'SIGHUP'])
+def test_a_signal_swallowed_by_a_finalizer_still_ends_the_run(tmp_path, signum, monkeypatch):
+    # CI saw it: SIGHUP's Terminated raised inside a garbage-collected llvmlite object's
+    # __del__, dropped there, and the run went on to commit its outputs with status 0.
+    from corexy_sim.offline.output import StagedFolder, terminate_on_signals, Terminated
+    out = tmp_path / 'out'
+    dropped = []   # what Python printed as 'Exception ignored in ...'
+    monkeypatch.setattr(sys, 'unraisablehook', lambda u: dropped.append(u.exc_value))
+    with pytest.raises(Terminated) as caught:
+        with terminate_on_signals():
+            with StagedFolder(str(out)) as tmp:
+                (tmp_path / 'marker').write_text(tmp)
+                pathlib.Path(tmp, 'trajectory.csv').write_text('t\n0\n')
+                _SignalsInFinalizer(signum)   # dropped at once: __del__ runs here
+                assert [type(e) for e in dropped] == [Terminated]   # swallowed there
+    assert caught.value.signum == signum
+    assert not out.exists(), 'outputs committed after a terminating signal'
+    assert not pathlib.Path((tmp_path / 'marker').read_text()).exists()
+    assert signal.getsignal(signum) not in (signal.SIG_IGN,), 'handlers not restored'
