@@ -258,31 +258,51 @@ def _valid_steps(q: np.ndarray, axis: int, noise: float) -> Tuple[np.ndarray, np
     return ok, np.sign(groups)
 
 
-def _windows(stretches, axis: int, length: int, noise: float):
-    """
-    Cut each stretch into windows of ``length`` steps over which the row holds.
+#: Window lengths [steps] of the window fit, longest first: each sliding run is cut
+#: into as many of the longest as fit, the rest into the shorter ones.  A constant
+#: force's effect on a window's positions, once its start position and velocity are
+#: projected out, grows with its length (about as L^2 over L samples), so the
+#: capacities' information per second of sliding grows steeply with it: measured on
+#: bench case 0 (two passes, 20 um noise), the rail x share of c_x has a standard
+#: error of 3.7 % with 40-step windows only, 1.0 % with 80, 0.31 % with 160 and
+#: 0.09 % with 320.  The shortest keep the short slides.
+WINDOW_LENGTHS = (320, 160, 80, 40)
 
-    :returns: (positions (w, length + 1), voltages V (w, length), signs (w, 3)), or
-        None if no window holds
+
+def _windows(stretches, axis: int, lengths: Sequence[int], noise: float):
     """
-    qs, vs, ss = [], [], []
+    Cut each stretch into windows over which the row holds, longest lengths first.
+
+    :param lengths: the window lengths [steps], longest first
+    :returns: a list of (positions (w, L + 1), voltages V (w, L), signs (w, 3)), one
+        per length L that got a window, or None if no window holds
+    """
+    lengths = sorted({int(n) for n in lengths}, reverse=True)
+    got: Dict[int, Tuple[list, list, list]] = {n: ([], [], []) for n in lengths}
     for q, volts in stretches:
         ok, sg = _valid_steps(q, axis, noise)
         v = volts[:, 0] + volts[:, 1] if axis == 0 else volts[:, 0] - volts[:, 1]
-        k = 0
         n = len(ok)
-        while k + length <= n:
-            seg = slice(k, k + length)
-            if ok[seg].all() and (sg[seg] == sg[k]).all():
-                qs.append(q[k:k + length + 1, axis])
-                vs.append(v[k:k + length])
-                ss.append(sg[k] * np.array([1.0, 1.0, _ROW_SIGN_W[axis]]))
-                k += length
-            else:
+        k = 0
+        while k < n:
+            if not ok[k]:
                 k += 1
-    if not qs:
-        return None
-    return np.array(qs), np.array(vs), np.array(ss)
+                continue
+            # The run of steps from k over which the row holds with k's signs.
+            end = k + 1
+            while end < n and ok[end] and (sg[end] == sg[k]).all():
+                end += 1
+            start = k
+            for length in lengths:
+                while end - start >= length:
+                    qs, vs, ss = got[length]
+                    qs.append(q[start:start + length + 1, axis])
+                    vs.append(v[start:start + length])
+                    ss.append(sg[k] * np.array([1.0, 1.0, _ROW_SIGN_W[axis]]))
+                    start += length
+            k = end
+    out = [(np.array(qs), np.array(vs), np.array(ss)) for qs, vs, ss in got.values() if qs]
+    return out or None
 
 
 def _window_residuals(theta: np.ndarray, wins: list, tau: float) -> np.ndarray:
@@ -297,57 +317,64 @@ def _window_residuals(theta: np.ndarray, wins: list, tau: float) -> np.ndarray:
     for axis in (0, 1):
         if wins[axis] is None:
             continue
-        qw, vw, sw = wins[axis]
         m = theta[axis]
         e, p1, p2 = step_factors(-theta[2] / m, tau)
-        u = (vw - (sw @ theta[[3 + g for g in _ROW_GROUPS[axis]]])[:, None]) / m
-        n_w, length = vw.shape
-        forced = np.zeros((n_w, length + 1))
-        v = np.zeros(n_w)
-        for j in range(length):
-            forced[:, j + 1] = forced[:, j] + p1 * v + p2 * u[:, j]
-            v = e * v + p1 * u[:, j]
-        h = np.zeros(length + 1)
-        for j in range(length):
-            h[j + 1] = h[j] + p1 * e ** j
-        basis = np.column_stack([np.ones(length + 1), h])
-        qb, _ = np.linalg.qr(basis)
-        r = qw - forced
-        out.append((r - (r @ qb) @ qb.T).ravel())
+        for qw, vw, sw in wins[axis]:
+            u = (vw - (sw @ theta[[3 + g for g in _ROW_GROUPS[axis]]])[:, None]) / m
+            n_w, length = vw.shape
+            forced = np.zeros((n_w, length + 1))
+            v = np.zeros(n_w)
+            for j in range(length):
+                forced[:, j + 1] = forced[:, j] + p1 * v + p2 * u[:, j]
+                v = e * v + p1 * u[:, j]
+            h = np.zeros(length + 1)
+            for j in range(length):
+                h[j + 1] = h[j] + p1 * e ** j
+            basis = np.column_stack([np.ones(length + 1), h])
+            qb, _ = np.linalg.qr(basis)
+            r = qw - forced
+            out.append((r - (r @ qb) @ qb.T).ravel())
     return np.concatenate(out) if out else np.zeros(0)
+
+
+def _count(wins: list) -> int:
+    # The windows of both axes, every length.
+    return sum(len(w[0]) for axis in wins if axis is not None for w in axis)
 
 
 def window_fit(stretches: Sequence[Tuple[np.ndarray, np.ndarray]], tau: float,
                start: np.ndarray, noise: float,
-               length: int = 40) -> Tuple[np.ndarray, np.ndarray, Dict[str, object]]:
+               lengths: Sequence[int] = WINDOW_LENGTHS
+               ) -> Tuple[np.ndarray, np.ndarray, Dict[str, object]]:
     """
     Estimate the seven smooth combinations from noisy positions, window by window.
 
-    Windows of ``length`` steps over which the x row (or the y row) of the sliding
-    equation holds with fixed signs; in each the zoh solution from an unknown start
-    state (projected out, linear) is fitted to the measured positions: an output
-    error on short stretches, with no derivative of the data, so white position
-    noise leaves it unbiased.  Windows with an event inside (their residual beyond
-    three times the median window's) are set aside and the fit repeated.
+    Windows over which the x row (or the y row) of the sliding equation holds with
+    fixed signs, each run cut into windows of the given lengths, longest first
+    (:data:`WINDOW_LENGTHS`); in each the zoh solution from an unknown start state
+    (projected out, linear) is fitted to the measured positions: an output error on
+    short stretches, with no derivative of the data, so white position noise leaves
+    it unbiased.  Windows with an event inside (their residual RMS beyond three
+    times the median window's) are set aside and the fit repeated.
 
     :param stretches: as :func:`recurrence_fit`
     :param tau: the time step T [s]
     :param start: the seven combinations to start from (as :func:`recurrence_fit`)
     :param noise: the position noise [m] (sets which steps surely slide)
-    :param length: steps per window
+    :param lengths: the window lengths [steps] (the shortest is the least run used)
     :returns: (the combinations (7,), the windows' steps per group x, y, u, w, numbers:
         ``windows``, ``rms_m``, ``sigma2`` the residual variance per degree of
         freedom [m^2], ``jac`` the residuals' Jacobian in the combinations (the
         covariance is sigma2 (J^T J)^-1), ``rank``)
     """
     optimize = __import__('scipy.optimize', fromlist=['least_squares'])
-    wins = [_windows(stretches, axis, length, noise) for axis in (0, 1)]
+    wins = [_windows(stretches, axis, lengths, noise) for axis in (0, 1)]
     counts = np.zeros(4)
     theta = np.array(start, dtype=np.float64)
     info: Dict[str, object] = {'windows': 0, 'rms_m': math.inf, 'sigma2': math.inf,
                                'jac': None, 'rank': 0}
     for _ in range(3):
-        n_win = sum(len(w[0]) for w in wins if w is not None)
+        n_win = _count(wins)
         if n_win < 8:
             return theta, counts, info
         scale = np.abs(theta)
@@ -357,28 +384,36 @@ def window_fit(stretches: Sequence[Tuple[np.ndarray, np.ndarray]], tau: float,
         theta = sol.x * scale
         # Set aside the windows with an event left in, then fit again without them.
         r = _window_residuals(theta, wins, tau)
+        # Per window the residual RMS per degree of freedom (L + 1 samples, two taken
+        # by the start), against the axis' median window over every length.
         pos, changed = 0, False
         for axis in (0, 1):
             if wins[axis] is None:
                 continue
-            qw = wins[axis][0]
-            per = np.sqrt(np.mean(r[pos:pos + qw.size].reshape(qw.shape) ** 2, axis=1))
-            pos += qw.size
-            keep = per <= 3.0 * np.median(per) + 1e-15
-            if not keep.all():
-                wins[axis] = tuple(a[keep] for a in wins[axis])
-                changed = True
+            per = []
+            for qw, _, _ in wins[axis]:
+                block = r[pos:pos + qw.size].reshape(qw.shape)
+                per.append(np.sqrt(np.sum(block ** 2, axis=1) / (qw.shape[1] - 2)))
+                pos += qw.size
+            limit = 3.0 * np.median(np.concatenate(per)) + 1e-15
+            kept = []
+            for win, rms in zip(wins[axis], per):
+                keep = rms <= limit
+                changed = changed or not keep.all()
+                if keep.any():
+                    kept.append(tuple(a[keep] for a in win))
+            wins[axis] = kept or None
         if not changed:
             break
     r = _window_residuals(theta, wins, tau)
-    n_win = sum(len(w[0]) for w in wins if w is not None)
+    n_win = _count(wins)
     dof = max(len(r) - 2 * n_win - len(theta), 1)
     jac = sol.jac / scale
     sv = np.linalg.svd(jac / np.maximum(np.linalg.norm(jac, axis=0), 1e-300),
                        compute_uv=False)
     for axis in (0, 1):
         if wins[axis] is not None:
-            counts[list(_ROW_GROUPS[axis])] += wins[axis][1].size
+            counts[list(_ROW_GROUPS[axis])] += sum(w[1].size for w in wins[axis])
     info.update(windows=n_win, rms_m=float(np.sqrt(np.mean(r * r))),
                 sigma2=float(r @ r) / dof, jac=jac,
                 rank=int(np.sum(sv > 1e-8 * sv[0])) if sv[0] > 0 else 0)

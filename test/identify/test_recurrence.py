@@ -16,7 +16,8 @@
 """The exact first stage: the zoh recurrence against the simulator and the matrix exponential."""
 
 from corexy_sim.device import CoreXYDevice
-from corexy_sim.identify.recurrence import recurrence_fit, step_factors, window_fit
+from corexy_sim.identify.recurrence import (recurrence_fit, step_factors, window_fit,
+                                            WINDOW_LENGTHS)
 from corexy_sim.identify.structure import combinations
 from corexy_sim.model.params import CoreXYParams
 import numpy as np
@@ -135,3 +136,24 @@ def test_the_window_fit_on_noisy_positions_recovers_them_and_knows_how_well():
     np.testing.assert_allclose(theta, truth, rtol=0.01)
     # The residual is the noise: sigma about 20 um.
     assert 15e-6 < np.sqrt(info['sigma2']) < 25e-6
+
+
+def test_longer_windows_know_the_capacities_better_and_stay_honest():
+    # The same noisy record cut into 40-step windows only and into the default lengths
+    # (longest first): a constant force shows in a window's positions as about L^2 once
+    # its start is projected out, so the long windows must pin the kinetic capacities
+    # several times better, and both covariances must still describe the actual error.
+    volts = _levels(8.0, 4)
+    q = _record(HIDDEN, volts)
+    noisy = q + 20e-6 * np.random.default_rng(5).standard_normal(q.shape)
+    truth = combinations(HIDDEN)[:7]
+    sds = {}
+    for lengths in ((40,), WINDOW_LENGTHS):
+        theta, counts, info = window_fit([(noisy, volts)], HIDDEN.time_step, truth * 1.1,
+                                         20e-6, lengths=lengths)
+        assert info['rank'] == 7 and (counts > 0).all()
+        sd = np.sqrt(np.diag(info['sigma2'] * np.linalg.inv(info['jac'].T @ info['jac'])))
+        assert np.all(np.abs(theta - truth) <= 4.5 * sd), (lengths, (theta - truth) / sd)
+        sds[lengths] = sd
+    assert max(WINDOW_LENGTHS) > 40
+    assert np.all(sds[WINDOW_LENGTHS][3:] < 0.5 * sds[(40,)][3:]), sds
