@@ -24,7 +24,7 @@ The method, in four stages, none of which needs a good starting guess:
    differentiation) gives the masses, the damping and the four kinetic
    capacities to rounding; on noisy ones the window fit
    (:func:`~corexy_sim.identify.recurrence.window_fit`, the zoh solution over
-   short sliding windows with each window's start projected out) from an
+   sliding windows of 40-320 steps with each window's start projected out) from an
    equation-error start (Eq. 34 integrated over windows, velocities from a
    local polynomial).
 2. **Breakaway brackets** for the static capacities: every step the collar
