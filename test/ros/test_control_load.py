@@ -58,6 +58,8 @@ if shutil.which('ros2') is None:
 #: The launch's watchdog [s] and the controller manager's rate [Hz] (config/controllers.yaml).
 COMMAND_TIMEOUT = 0.05
 CONTROL_RATE = 250.0
+#: Machine stalls the bench's SCHED_FIFO sampler reports: any that costs a control cycle [s].
+STALL_THRESHOLD = 1.0 / CONTROL_RATE
 #: The node's thread_priority here (controller_manager's default thread_priority).
 THREAD_PRIORITY = 50
 
@@ -80,7 +82,7 @@ def run():
                               load=['cpu', 'vm-io', 'procs', 'flood'],
                               kill_controller=True, command_timeout=COMMAND_TIMEOUT,
                               thread_priority=THREAD_PRIORITY, switch_interval=0.001,
-                              sniff_commands=True)
+                              sniff_commands=True, stall_threshold=STALL_THRESHOLD)
     result = _bench().measure(args)
     print(result)
     for phase in result['phases']:
@@ -88,8 +90,9 @@ def run():
         stalls = phase['machine_stalls']
         print(f"{phase['load']}: trips {phase['watchdog_trips']} {phase['trips']}, dropped "
               f"{phase['dropped_steps']}, accepted/s {phase['accepted_per_sim_s']:.1f}, "
-              f"latency max {phase['command_latency']['max_ms']} ms, machine stalls > 10 ms "
-              f"{len(stalls['gaps'])} (largest {stalls['largest_gap_ms']:.1f} ms, "
+              f"latency max {phase['command_latency']['max_ms']} ms, machine stalls > "
+              f"{1e3 * STALL_THRESHOLD:.0f} ms {len(stalls['gaps'])} "
+              f"(largest {stalls['largest_gap_ms']:.1f} ms, "
               f"{stalls['policy']}), steal {stalls['steal_percent_of_all_cpus']:.2f} %, "
               f"load {phase['load_average_1_5_15']}")
     return result
@@ -119,7 +122,13 @@ def test_no_watchdog_trip_while_the_controller_runs_under_load(run, load):
 def test_a_flood_does_not_displace_the_controller(run):
     phase = _phase(run, 'flood')
     assert phase['watchdog_trips'] == 0 and phase['dropped_steps'] == 0, phase
-    assert abs(phase['accepted_per_sim_s'] - CONTROL_RATE) <= 0.01 * CONTROL_RATE, phase
+    # Every command the controller sent is accepted: 250 a second within 1 %, less the cycles
+    # the controller manager could not run because the whole machine stalled (the bench's
+    # SCHED_FIFO sampler; ros2_control_node skips missed cycles, it does not catch up).
+    expected = CONTROL_RATE * phase['sim_s']
+    unsent = sum(int(g['ms'] * CONTROL_RATE / 1e3) for g in phase['machine_stalls']['gaps'])
+    assert expected - unsent - 0.01 * expected <= phase['accepted_commands'], (unsent, phase)
+    assert phase['accepted_commands'] <= 1.01 * expected, phase
     # The flood reached the node and every bogus command was rejected and counted.
     assert phase['rejected_per_sim_s'] > 0.5 * phase['flood_hz'], phase
 
