@@ -629,10 +629,7 @@ def set_run_threads(n: int) -> int:
     compiled = load_compiled()
     if compiled is None:
         return 1
-    # The compiled module is the one that imports numba (test_layout); use its handle.
-    numba = compiled.numba
-    numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
-    return numba.get_num_threads()
+    return compiled.set_threads(n)
 
 
 def concurrent_runs_safe() -> bool:
@@ -649,11 +646,7 @@ def concurrent_runs_safe() -> bool:
     if compiled is None:
         return True
     BatchDevices(n=2).run(np.zeros((1, 2, 2)))
-    try:
-        layer = compiled.numba.threading_layer()
-    except ValueError:  # pragma: no cover (the run above started it)
-        return False
-    return layer in _THREAD_SAFE_LAYERS
+    return compiled.threading_layer() in _THREAD_SAFE_LAYERS
 
 
 __all__ = ['BatchDevices', 'coefficient_table', 'concurrent_runs_safe', 'MAX_DEVICES',

@@ -33,7 +33,7 @@ import contextlib
 import hashlib
 import pathlib
 import sys
-from typing import Iterator
+from typing import Iterator, Optional
 
 from corexy_sim.solvers import article, common, drive, exact, zoh
 import numpy as np
@@ -217,3 +217,22 @@ def run_article(table, index, volts, state, flags, saturated, hist, rec, codes, 
 SERIAL = (one_zoh, one_exact, one_article)
 #: The parallel driver of each solver (a batch), by its registry index.
 DRIVERS = (run_zoh, run_exact, run_article)
+
+
+def set_threads(n: int) -> int:
+    """
+    Set numba's thread count for the calling thread, capped at the threads it started.
+
+    :param n: threads, >= 1 (checked by the caller)
+    :returns: the count now in effect for this thread
+    """
+    numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
+    return numba.get_num_threads()
+
+
+def threading_layer() -> Optional[str]:
+    """Return the threading layer numba chose (``tbb``, ``omp``, ``workqueue``); None before."""
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return None
