@@ -31,7 +31,7 @@ rclpy = pytest.importorskip(
 
 from corexy_sim.errors import ParameterError  # noqa: E402, I100
 from corexy_sim.model.params import PARAMETER_NAMES  # noqa: E402
-from corexy_sim.ros.messages import DEAD_ZONE_FIELDS  # noqa: E402
+from corexy_sim.ros.messages import DEAD_ZONE_FIELDS, stamp_ns  # noqa: E402
 from corexy_sim.ros.node import CoreXYSimNode  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.context import Context  # noqa: E402
@@ -833,34 +833,36 @@ def test_a_flood_of_bad_commands_does_not_displace_the_good_ones(harness):
     assert 'does not drive' in s.last_reject_reason
 
 
+def _stamp_ns(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
 def test_hardware_states_come_at_their_rate_on_the_sim_time_grid(harness):
+    # Real time: at most one per 4 ms period of sim time (the newest state of the
+    # tick that reaches it; one tick that catches up several periods publishes once),
+    # the same state as the every-step topic at that stamp, and rate 0 stops them.
+    # How many a tick publishes is checked on an exact grid in lockstep (below): in
+    # real time the count depends on how often the machine lets the ticks run.
     from sensor_msgs.msg import JointState
     h = harness(hardware_states_rate=250.0, hardware_states_topic='sim/hardware')
     hardware, full = [], []
     h.tester.create_subscription(JointState, 'sim/hardware', hardware.append, 1000)
     h.tester.create_subscription(JointState, 'joint_states', full.append, 1000)
     h.command(OUTSIDE)
-    assert h.wait_for(lambda: len(hardware) > 60, timeout=5.0)
-    h.spin_for(0.1)
-
-    def ns(msg):
-        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-    # At most one per 4 ms period of sim time (the newest state of the tick that
-    # reaches it; one tick that catches up several periods publishes once, and this
-    # process's own subscribers hold its ticks back now and then).
-    stamps = [ns(m) for m in hardware]
+    assert h.wait_for(lambda: len(hardware) > 60, timeout=30.0), len(hardware)
+    stamps = [_stamp_ns(m) for m in hardware]
     periods = [t // 4_000_000 for t in stamps]
     assert all(b > a for a, b in zip(periods, periods[1:])), stamps[:10]
-    assert len(stamps) >= 0.25 * (stamps[-1] - stamps[0]) / 4_000_000, stamps[:10]
-    # The same state as the every-step topic at that stamp.  Paused, so that this
-    # executor catches up with the 1 kHz topic's backlog (a loaded machine).
+    # Paused, so that this executor catches up with the 1 kHz topic's backlog (a
+    # loaded machine); sim time then stays at `paused`.
     assert h.call(SetBool, '/corexy_sim/set_paused', SetBool.Request(data=True)).success
-    h.spin_for(0.5)
+    with h.sim._lock:
+        paused = stamp_ns(h.sim.device.t)
 
     def shared():
-        by_stamp = {ns(m): m for m in full}
-        return [(m, by_stamp[ns(m)]) for m in hardware if ns(m) in by_stamp]
-    assert h.wait_for(lambda: len(shared()) >= 20, timeout=10.0)
+        by_stamp = {_stamp_ns(m): m for m in full}
+        return [(m, by_stamp[_stamp_ns(m)]) for m in hardware if _stamp_ns(m) in by_stamp]
+    assert h.wait_for(lambda: len(shared()) >= 20, timeout=30.0)
     assert all(list(a.position) == list(b.position) and list(a.effort) == list(b.effort)
                for a, b in shared())
     # Refused: a negative or NaN rate; 0 stops it.
@@ -869,10 +871,41 @@ def test_hardware_states_come_at_their_rate_on_the_sim_time_grid(harness):
         assert not result.successful and 'hardware_states_rate' in result.reason
     assert h.sim.set_parameters([Parameter('hardware_states_rate', value=0.0)])[0].successful
     assert h.call(SetBool, '/corexy_sim/set_paused', SetBool.Request(data=False)).success
+    # Judged by stamps, not by arrival: whatever was in flight at the pause carries a
+    # stamp up to `paused`; 100 steps later on the every-step topic, none after it.
+    assert h.wait_for(lambda: full and _stamp_ns(full[-1]) > paused + 100_000_000, 30.0)
     h.spin_for(0.1)
-    seen, steps = len(hardware), h.sim.schedule.steps
-    h.spin_for(0.3)
-    assert len(hardware) == seen and h.sim.schedule.steps > steps + 100
+    assert max(_stamp_ns(m) for m in hardware) <= paused, (paused, _stamp_ns(hardware[-1]))
+
+
+def test_hardware_states_in_lockstep_are_the_first_state_of_each_period(harness):
+    # Ticks of 3 steps (1 ms each) against a 4 ms period: a tick publishes its last
+    # state exactly when it reaches a period no tick reached before (the first tick
+    # always), i.e. at 3, 6, 9, 12, 18, 21, 24, 30, 33, 36, 42 ... ms.  The steps
+    # come only on request, so this is the grid whatever the machine's load.
+    from sensor_msgs.msg import JointState
+    h = harness(lockstep=True, lockstep_steps=3, hardware_states_rate=250.0,
+                hardware_states_topic='sim/hardware')
+    hardware, full = [], []
+    h.tester.create_subscription(JointState, 'sim/hardware', hardware.append, 1000)
+    h.tester.create_subscription(JointState, 'joint_states', full.append, 1000)
+    h.command(OUTSIDE)
+    assert h.accepted(1)
+    ticks = 40
+    for _ in range(ticks):
+        response = h.call(Trigger, 'corexy_sim/step', Trigger.Request())
+        assert response.success, response.message
+    ends = [3_000_000 * k for k in range(1, ticks + 1)]
+    expected = [t for k, t in enumerate(ends)
+                if k == 0 or t // 4_000_000 > ends[k - 1] // 4_000_000]
+    assert expected[:8] == [3_000_000, 6_000_000, 9_000_000, 12_000_000, 18_000_000,
+                            21_000_000, 24_000_000, 30_000_000]
+    # (Not asserted: too few or too many show in the comparison below.)
+    h.wait_for(lambda: len(full) == 3 * ticks and len(hardware) >= len(expected), 30.0)
+    h.spin_for(0.1)
+    assert [_stamp_ns(m) for m in hardware] == expected
+    by_stamp = {_stamp_ns(m): m for m in full}
+    assert all(list(m.position) == list(by_stamp[_stamp_ns(m)].position) for m in hardware)
 
 
 def test_publishers_created_at_run_time_publish_and_the_loop_lets_go(harness):
@@ -881,7 +914,11 @@ def test_publishers_created_at_run_time_publish_and_the_loop_lets_go(harness):
     # every step / at their rate, and destroying the node stops the loop cleanly.
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    h = harness(publish_clock=False, hardware_states_rate=0.0)
+    # At a tenth of real time: this one process both publishes and takes all six
+    # per-step topics, and at load 7-10 its executor fell so far behind at 1 kHz
+    # that it took one /clock in 40-140 (reliable, but KEEP_LAST: a reader that far
+    # behind loses the oldest).  Every step is still a step at 100 Hz.
+    h = harness(publish_clock=False, hardware_states_rate=0.0, real_time_factor=0.1)
     clocks, hardware = [], []
     h.tester.create_subscription(Clock, '/clock', clocks.append, 1000)
     h.tester.create_subscription(JointState, 'hardware_joint_states', hardware.append, 1000)
@@ -890,8 +927,9 @@ def test_publishers_created_at_run_time_publish_and_the_loop_lets_go(harness):
     assert all(r.successful for r in h.sim.set_parameters(
         [Parameter('publish_clock', value=True),
          Parameter('hardware_states_rate', value=100.0)]))
-    assert h.wait_for(lambda: len(clocks) > 200 and len(hardware) > 20)
+    assert h.wait_for(lambda: len(clocks) > 200 and len(hardware) > 20, timeout=30.0)
     ns = [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in clocks]
-    assert all(b - a == 1_000_000 for a, b in zip(ns, ns[1:]))  # every step, in order
+    gaps = [(a, b - a) for a, b in zip(ns, ns[1:]) if b - a != 1_000_000]
+    assert not gaps, (len(ns), gaps[:10])  # every step, in order
     h.sim.destroy_node()
     assert not h.sim._thread.is_alive()
