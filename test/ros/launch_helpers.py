@@ -25,6 +25,10 @@ What the launch_testing tests share: the installed launch files and a test node.
   after ``super().setUpClass()``) and torn down with every node added to the
   executor; :meth:`~LaunchTestCase.wait_for`, :meth:`~LaunchTestCase.spin_for`
   and :meth:`~LaunchTestCase.call` spin it (ros_helpers).
+  :meth:`~LaunchTestCase.wait_for_startup` waits, up to :data:`STARTUP_TIMEOUT`,
+  for a sign that the launched processes are up: a test's own deadlines then
+  start from there, not from ReadyToTest (which comes as soon as the processes
+  are started, tens of seconds before they publish on a loaded machine).
 
 Import it after the test file's skips (it imports rclpy and launch); launch_test
 loads a test file without its folder on ``sys.path``, so the file adds it first.
@@ -44,6 +48,11 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 import ros_helpers
+
+
+#: Wall-clock limit [s] for launched processes to come up (python imports, DDS
+#: discovery): a few seconds on an idle machine, tens of seconds at load 7-10.
+STARTUP_TIMEOUT = 120.0
 
 
 def node_process(executable: str) -> int:
@@ -146,6 +155,19 @@ class LaunchTestCase(unittest.TestCase):
     def wait_for(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
         """Spin until ``predicate()`` holds or ``timeout`` [s] passes; return it."""
         return ros_helpers.wait_for(self.executor, predicate, timeout)
+
+    def wait_for_startup(self, predicate: Callable[[], bool], what: str,
+                         timeout: float = STARTUP_TIMEOUT) -> None:
+        """
+        Spin until ``predicate()`` holds: the sign ``what`` that the launch is up.
+
+        :param predicate: e.g. "a message of the node arrived"
+        :param what: the sign, for the failure message
+        :param timeout: wall-clock limit [s]
+        :raises AssertionError: if it does not hold within ``timeout``
+        """
+        if not self.wait_for(predicate, timeout):
+            self.fail(f'not up within {timeout} s: {what}')
 
     def spin_for(self, seconds: float) -> None:
         """Spin for ``seconds`` [s] of wall-clock time."""

@@ -35,7 +35,8 @@ _WHY = 'needs ROS 2 Jazzy (launch_testing, rclpy) and the built package: .ci/ros
 rclpy = pytest.importorskip('rclpy', reason=_WHY)
 pytest.importorskip('launch_testing', reason=_WHY)
 
-from geometry_msgs.msg import PoseStamped  # noqa: E402, I100 (after the skip)
+from corexy_sim.ros.topics import COMMAND  # noqa: E402, I100 (after the skip)
+from geometry_msgs.msg import PoseStamped  # noqa: E402
 import launch  # noqa: E402
 import launch_helpers  # noqa: E402
 import launch_ros.actions  # noqa: E402
@@ -78,6 +79,13 @@ class TestNamespacedSim(launch_helpers.LaunchTestCase):
         cls.poses = []
         cls.node.create_subscription(PoseStamped, 'collar/pose', cls.poses.append, 10)
 
+    def setUp(self):
+        # The node's first pose, and the controller's publisher on its command topic:
+        # each test's own deadline starts once both processes are up.
+        self.wait_for_startup(
+            lambda: self.poses and self.node.count_publishers(COMMAND.name) > 0,
+            f'collar/pose and a publisher on {COMMAND.name} in /{NAMESPACE}')
+
     def test_the_params_file_reaches_the_renamed_node(self):
         request = GetParameters.Request(names=['belt_tension_1'])
         response = self.call(GetParameters, f'/{NAMESPACE}/{NAME}/get_parameters', request,
@@ -92,7 +100,7 @@ class TestNamespacedSim(launch_helpers.LaunchTestCase):
                 return False
             p = self.poses[-1].pose.position
             return abs(p.x - GOAL[0]) < 2e-3 and abs(p.y - GOAL[1]) < 2e-3
-        self.assertTrue(self.wait_for(at_goal, timeout=20.0))
+        self.assertTrue(self.wait_for(at_goal, timeout=30.0), self.poses[-1].pose.position)
 
     def test_diagnostics_status_is_the_full_node_name(self):
         from diagnostic_msgs.msg import DiagnosticArray
@@ -100,7 +108,7 @@ class TestNamespacedSim(launch_helpers.LaunchTestCase):
         sub = self.node.create_subscription(
             DiagnosticArray, '/diagnostics', lambda a: names.update(s.name for s in a.status),
             10)
-        self.assertTrue(self.wait_for(lambda: names, timeout=10.0))
+        self.assertTrue(self.wait_for(lambda: names, timeout=30.0))
         self.node.destroy_subscription(sub)
         self.assertIn(f'/{NAMESPACE}/{NAME}', names)
 
