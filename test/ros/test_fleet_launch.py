@@ -79,6 +79,9 @@ MOVES = {'m1': (3.0, 3.0), 'm2': (3.0, -3.0)}
 #: What /diagnostics told about m1 while it was paused at the start and at the end of
 #: the recording (filled by the prefix run, checked after its shutdown).
 RECORDED_STEPS = {}
+#: The TF lookups each machine's track must hold (while it moves and at rest) for its
+#: "only along its own axis" to mean anything.
+MIN_SAMPLES = 11
 BAG = os.path.join(tempfile.mkdtemp(prefix='corexy_fleet_'), 'm1_bag')
 
 
@@ -172,13 +175,15 @@ class TestFleet(launch_helpers.LaunchTestCase):
     def can(self, buffer, base, collar):
         return self.buffers[buffer].can_transform(base, collar, Time())
 
-    def move(self, frames, distance=0.05, timeout=20.0):
+    def move(self, frames, distance=0.05, timeout=60.0, samples=MIN_SAMPLES):
         """
         Drive each machine along its own axis until its pose moved ``distance`` [m], then 0 V.
 
         Until the stack's discovery has settled (slow on a loaded machine) the commands may
         not arrive yet, so a fixed time would not do.  Every 20 ms each machine's TF lookup
-        is taken, also while it comes to rest: return them, {machine: [(x, y), ...]}.
+        is taken, also while it comes to rest (at least 0.3 s, and until each machine has
+        ``samples`` lookups: a machine that stalls for tens of ms lets this loop go round
+        less often): return them, {machine: [(x, y), ...]}.
         """
         start = {m: self.pose(m)[1:] for m in MACHINES}
         going = set(MACHINES)
@@ -197,8 +202,9 @@ class TestFleet(launch_helpers.LaunchTestCase):
                     if math.hypot(p.x - start[m][0], p.y - start[m][1]) > distance:
                         going.discard(m)
         self.assertFalse(going, f'{going} did not move within {timeout} s')
-        deadline = time.monotonic() + 0.3
-        while time.monotonic() < deadline:
+        rest = time.monotonic() + 0.3
+        while time.monotonic() < rest or (min(len(t) for t in track.values()) < samples
+                                          and time.monotonic() < rest + 30.0):
             for m in MACHINES:
                 self.effort[m].publish(Float64MultiArray(data=[0.0, 0.0]))
             self.spin_for(0.02)
@@ -221,7 +227,7 @@ class TestFleet(launch_helpers.LaunchTestCase):
         """Return the step count /diagnostics reports twice the same while paused."""
         self.steps.pop(machine, None)
         first = None
-        deadline = time.monotonic() + 15.0
+        deadline = time.monotonic() + 30.0
         while time.monotonic() < deadline:
             self.spin_for(0.1)
             value = self.steps.get(machine)
@@ -273,7 +279,7 @@ class TestFleet(launch_helpers.LaunchTestCase):
             track = self.move(frames)
             # While both move, each lookup follows its own machine: m1's collar only ever
             # along x, m2's only along y (frames that collided would mix the two).
-            self.assertGreater(min(len(t) for t in track.values()), 10)
+            self.assertGreaterEqual(min(len(t) for t in track.values()), MIN_SAMPLES)
             self.assertLess(max(abs(y - start['m1'][1]) for _, y in track['m1']), 1e-6)
             self.assertLess(max(abs(x - start['m2'][0]) for x, _ in track['m2']), 1e-6)
             for m, (base, collar, buffer) in frames.items():
@@ -287,7 +293,7 @@ class TestFleet(launch_helpers.LaunchTestCase):
                     x, y = self.collar(buffer, base, collar)
                     last.update(tf=(x, y), pose=(px, py))
                     return math.hypot(x - px, y - py) < 1e-3
-                self.assertTrue(self.wait_for(agree, 10.0), f'{m}: {last}')
+                self.assertTrue(self.wait_for(agree, 30.0), f'{m}: {last}')
         moved = {m: (self.collar(b, base, c)[0] - start[m][0],
                      self.collar(b, base, c)[1] - start[m][1])
                  for m, (base, c, b) in frames.items()}
@@ -297,7 +303,11 @@ class TestFleet(launch_helpers.LaunchTestCase):
         self.assertLess(abs(moved['m2'][0]), 1e-6, moved)
         if mode == 'prefix':
             self.set_paused('m1', True)
-            RECORDED_STEPS['end'] = self.steps_while_paused('m1')
+            end = self.steps_while_paused('m1')
+            # m1 is paused: whatever the recorder still has to take of its last steps
+            # (a stalled recorder lags) arrives meanwhile, before the shutdown stops it.
+            self.spin_for(2.0)
+            RECORDED_STEPS['end'] = end
             self.assertEqual(self.broadcast_frames, {m: {f'{m}/base_link'} for m in MACHINES})
             # Diagnostics per machine: the nodes' and the controller managers' statuses.
             for m in MACHINES:
