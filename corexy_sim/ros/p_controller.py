@@ -78,8 +78,12 @@ class PController(Node):
         self.commands = 0
         self.resends = 0
         self.lockstep = bool(self._p('lockstep'))
-        # Reliable and deep enough for a period's states: lockstep needs each of them.
-        state_qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        # Lockstep needs each state of a period: reliable and deep enough for them.  The
+        # timer acts on the newest state only: with a queue, an executor that fell behind
+        # the 1 kHz states (a loaded machine) took them oldest first and controlled on
+        # states up to the queue's length (100 ms) old.
+        state_qos = QoSProfile(depth=100 if self.lockstep else 1,
+                               reliability=ReliabilityPolicy.RELIABLE)
         pose, twist, dead_zone = STATE_TOPICS
         self.create_subscription(PoseStamped, pose, self._on_pose, state_qos)
         self.create_subscription(TwistStamped, twist, self._on_twist, state_qos)

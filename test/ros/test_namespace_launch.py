@@ -46,6 +46,7 @@ import launch_testing.markers  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
 from rcl_interfaces.srv import GetParameters  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 NAMESPACE, NAME = 'xy', 'machine_1'
 GOAL = (0.04, -0.02)
@@ -78,6 +79,9 @@ class TestNamespacedSim(launch_helpers.LaunchTestCase):
         super().setUpClass()
         cls.poses = []
         cls.node.create_subscription(PoseStamped, 'collar/pose', cls.poses.append, 10)
+        # The controller's commands, for the failure message.
+        cls.commands = []
+        cls.node.create_subscription(Float64MultiArray, COMMAND.name, cls.commands.append, 10)
 
     def setUp(self):
         # The node's first pose, and the controller's publisher on its command topic:
@@ -100,7 +104,11 @@ class TestNamespacedSim(launch_helpers.LaunchTestCase):
                 return False
             p = self.poses[-1].pose.position
             return abs(p.x - GOAL[0]) < 2e-3 and abs(p.y - GOAL[1]) < 2e-3
-        self.assertTrue(self.wait_for(at_goal, timeout=30.0), self.poses[-1].pose.position)
+        if not self.wait_for(at_goal, timeout=30.0):
+            pose = self.poses[-1]
+            self.fail(f'collar at {pose.pose.position} (stamp {pose.header.stamp}) after '
+                      f'{len(self.commands)} commands, the last '
+                      f'{list(self.commands[-1].data) if self.commands else None}')
 
     def test_diagnostics_status_is_the_full_node_name(self):
         from diagnostic_msgs.msg import DiagnosticArray

@@ -526,6 +526,35 @@ def test_simulate_steps_action_with_feedback_and_cancel(harness):
     client.destroy()
 
 
+def test_the_timer_controller_acts_on_the_newest_state(harness):
+    # States that came while its executor was held up (a loaded machine): the timer
+    # controller's first take is the newest of them, not the oldest of a queue.
+    from corexy_sim.ros.p_controller import PController
+    from rclpy.duration import Duration
+    from rclpy.executors import SingleThreadedExecutor as Executor
+    h = harness()
+    # In a namespace of its own: only this test's poses reach it, not the sim's.
+    controller = PController(context=h.context, namespace='lone')
+    executor = Executor(context=h.context)
+    executor.add_node(controller)
+    pub = h.tester.create_publisher(PoseStamped, '/lone/collar/pose',
+                                    QoSProfile(depth=100,
+                                               reliability=ReliabilityPolicy.RELIABLE))
+    try:
+        assert wait_for(executor, lambda: pub.get_subscription_count() == 1, 10.0)
+        for k in range(1, 21):
+            msg = PoseStamped()
+            msg.pose.position.x = 0.001 * k
+            pub.publish(msg)
+        assert pub.wait_for_all_acked(Duration(seconds=10))
+        executor.spin_once(timeout_sec=5.0)
+        assert controller.x == 0.02, controller.x
+    finally:
+        executor.remove_node(controller)
+        controller.destroy_node()
+        executor.shutdown()
+
+
 def test_step_on_command_closed_loop_is_bit_identical(harness):
     from corexy_sim.ros.p_controller import PController
     h = harness(lockstep=True, lockstep_steps=4, step_on_command=True, command_timeout=0.0)
