@@ -31,6 +31,15 @@ controller manager at 250 Hz), waits for the controllers and then:
     ``write()``, every control cycle) to the first tick of the node that steps
     with it.  ``--kill-controller`` then kills ros2_control_node and times the
     0 V.
+``floor``
+    the stack as shipped against ``hardware:=mock`` (the same joints and
+    controllers on ros2_control's mock_components/GenericSystem, no sim_node),
+    alternately, ``--rounds`` rounds of ``--seconds``: each process's CPU and its
+    threads' split (CPU and wake-ups a second, from /proc/PID/task), the effort
+    controller driven as in ``measure``.
+``ab``
+    the same for any ``--variant NAME:ITEMS`` (launch arguments ``a:=b`` and
+    ``env:KEY=VALUE``), alternately: the A/B of a change to the stack.
 ``track``
     switches to joint_trajectory_controller, sends FollowJointTrajectory goals
     and records its ``controller_state`` (reference, feedback, error, output) and
@@ -43,6 +52,8 @@ built (see .ci/ros_tests.sh)::
     python3 bench/control_stack.py measure --seconds 60 --load cpu vm-io procs --kill-controller
     python3 bench/control_stack.py measure --seconds 30 --load flood --flood-rate 5000
     python3 bench/control_stack.py track --out docs/figures/control_tracking.csv
+    python3 bench/control_stack.py floor --seconds 60 --rounds 2
+    python3 bench/control_stack.py ab --variant base: --variant rt0:thread_priority:=0
 """
 
 import argparse
@@ -120,9 +131,16 @@ def _scheduling_params(args) -> List[str]:
 class Stack:
     """``ros2 launch corexy_sim control.launch.py`` in its own process group."""
 
-    def __init__(self, *arguments: str):
+    def __init__(self, *arguments: str, env: Optional[Dict[str, str]] = None):
+        """
+        Start the launch.
+
+        :param arguments: its ``a:=b`` arguments
+        :param env: variables to set for the launch and its processes (e.g. CYCLONEDDS_URI)
+        """
         self.process = subprocess.Popen(['ros2', 'launch', 'corexy_sim', 'control.launch.py',
                                          *arguments], start_new_session=True,
+                                        env={**os.environ, **(env or {})},
                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def stop(self) -> None:
@@ -583,6 +601,161 @@ def _trips(d0: Dict[str, str], d1: Dict[str, str], windows: List[Dict[str, str]]
     return trips
 
 
+def thread_times(pid: int) -> Dict[int, tuple]:
+    """
+    Return every thread of a process as ``{tid: (name, cpu_s, voluntary, involuntary, rt)}``.
+
+    ``cpu_s`` is user + system time [s] (/proc/PID/task/TID/stat); the two counts are
+    the thread's context switches (/proc/PID/task/TID/status): a voluntary one is a
+    wait given up (a sleep, a blocking wait), i.e. about one wake-up.  ``rt`` is its
+    real-time priority (0: normal scheduling), which tells ros2_control_node's update
+    thread from its executor threads (all named after the process).  A thread that
+    ends between the listing and the read is left out.
+    """
+    threads = {}
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
+                head, tail = f.read().rsplit(')', 1)
+            with open(f'/proc/{pid}/task/{tid}/status') as f:
+                status = dict(line.split(':', 1) for line in f if ':' in line)
+        except FileNotFoundError:
+            continue
+        fields = tail.split()
+        threads[int(tid)] = (head.split('(', 1)[1],
+                             (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK'),
+                             int(status['voluntary_ctxt_switches']),
+                             int(status['nonvoluntary_ctxt_switches']), int(fields[37]))
+    return threads
+
+
+def thread_split(t0: Dict[int, tuple], t1: Dict[int, tuple], span: float) -> List[dict]:
+    """
+    Return the threads' CPU [% of one core] and wake-ups [1/s] between two readings.
+
+    One row per thread that used CPU or woke (the costliest first), then one
+    ``(idle)`` row counting the rest; ``rt`` is the real-time priority.
+    """
+    rows, idle = [], 0
+    for tid, (name, cpu, vol, invol, rt) in t1.items():
+        if tid not in t0:
+            continue
+        row = {'thread': name, 'tid': tid, 'rt': rt,
+               'cpu_percent': round(100.0 * (cpu - t0[tid][1]) / span, 2),
+               'wakeups_per_s': round((vol - t0[tid][2]) / span, 1),
+               'preempted_per_s': round((invol - t0[tid][3]) / span, 1)}
+        if row['cpu_percent'] or row['wakeups_per_s'] >= 0.5:
+            rows.append(row)
+        else:
+            idle += 1
+    rows.sort(key=lambda r: (-r['cpu_percent'], -r['wakeups_per_s']))
+    return rows + [{'thread': '(idle)', 'threads': idle}]
+
+
+#: The processes of the stack the A/B measures (sim_node is absent with hardware:=mock).
+STACK_PROCESSES = ('sim_node', 'ros2_control_node', 'robot_state_publisher')
+
+
+def _variant(text: str) -> tuple:
+    """
+    Parse ``--variant NAME:ITEM,ITEM,...``: launch arguments ``a:=b`` and ``env:KEY=VALUE``.
+
+    :raises argparse.ArgumentTypeError: if the text has no ``NAME:`` or an item is neither
+    """
+    name, sep, rest = text.partition(':')
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f'--variant {text!r}: expected NAME:ITEMS (ITEMS '
+                                         'comma-separated a:=b launch arguments or '
+                                         'env:KEY=VALUE, or empty)')
+    launch, env = [], {}
+    for item in filter(None, rest.split(',')):
+        if item.startswith('env:') and '=' in item:
+            key, value = item[4:].split('=', 1)
+            env[key] = value
+        elif ':=' in item:
+            launch.append(item)
+        else:
+            raise argparse.ArgumentTypeError(f'--variant {text!r}: {item!r} is neither '
+                                             'a:=b nor env:KEY=VALUE')
+    return name, launch, env
+
+
+def ab_round(name: str, launch: List[str], env: Dict[str, str], seconds: float,
+             warmup: float) -> dict:
+    """
+    Run one stack variant with the effort controller driven; return its CPU figures.
+
+    The bench drives ``effort_controller/commands`` as ``measure`` does (3 V
+    alternating every 0.1 s) and reads, over ``seconds`` after ``warmup``, each
+    process's CPU [% of one core] and its threads' split (:func:`thread_split`).
+    """
+    stack = Stack('active_controller:=effort_controller', *launch, env=env)
+    bench = Client()
+    try:
+        bench.wait_for_controllers({'joint_state_broadcaster': 'active',
+                                    'effort_controller': 'active'})
+        pub = bench.node.create_publisher(Float64MultiArray, 'effort_controller/commands', 10)
+        bench.spin_for(warmup)
+        pids = {}
+        for process in STACK_PROCESSES:
+            try:
+                pids[process] = child_pid(stack.process.pid, process)
+            except RuntimeError:
+                pass  # sim_node under hardware:=mock
+        load0 = os.getloadavg()
+        cpu0 = {p: cpu_seconds(pid) for p, pid in pids.items()}
+        threads0 = {p: thread_times(pid) for p, pid in pids.items()}
+        wall0 = time.monotonic()
+        k = 0
+        while time.monotonic() < wall0 + seconds:
+            k += 1
+            v = 3.0 * (1 if (k // 5) % 2 else -1)
+            pub.publish(Float64MultiArray(data=[v, v]))
+            bench.spin_for(0.1)
+        span = time.monotonic() - wall0
+        cpu = {p: 100.0 * (cpu_seconds(pid) - cpu0[p]) / span for p, pid in pids.items()}
+        split = {p: thread_split(threads0[p], thread_times(pid), span)
+                 for p, pid in pids.items()}
+        load1 = os.getloadavg()
+    finally:
+        bench.close()
+        stack.stop()
+    return {'variant': name, 'launch': launch, 'env': env, 'wall_s': round(span, 2),
+            'cpu_percent_of_one_core': {p: round(c, 2) for p, c in cpu.items()},
+            'cpu_percent_stack_total': round(sum(cpu.values()), 2),
+            'load_average_1min_start_end': [round(load0[0], 2), round(load1[0], 2)],
+            'threads': split}
+
+
+def ab(args) -> dict:
+    """
+    Alternate the ``--variant`` stacks for ``--rounds`` rounds; return every round and medians.
+
+    ``floor`` is this with the stack as shipped against ``hardware:=mock``.
+    """
+    rounds = []
+    for r in range(args.rounds):
+        for name, launch, env in args.variant:
+            result = ab_round(name, launch, env, args.seconds, args.warmup)
+            result['round'] = r + 1
+            rounds.append(result)
+            print(json.dumps({k: result[k] for k in ('variant', 'round',
+                                                     'cpu_percent_of_one_core',
+                                                     'cpu_percent_stack_total',
+                                                     'load_average_1min_start_end')}),
+                  file=sys.stderr, flush=True)
+    medians = {}
+    for name, _, _ in args.variant:
+        mine = [r for r in rounds if r['variant'] == name]
+        processes = sorted({p for r in mine for p in r['cpu_percent_of_one_core']})
+        medians[name] = {
+            **{p: round(statistics.median(r['cpu_percent_of_one_core'].get(p, 0.0)
+                                          for r in mine), 2) for p in processes},
+            'total': round(statistics.median(r['cpu_percent_stack_total'] for r in mine), 2)}
+    return {'rounds': rounds, 'medians': medians, 'nproc': os.cpu_count(),
+            'machine': f'{os.cpu_count()} CPUs, {_cpu_model()}'}
+
+
 def _cpu_model() -> str:
     with open('/proc/cpuinfo') as f:
         for line in f:
@@ -692,6 +865,17 @@ def main() -> int:
                    help='report gaps of the stall sampler longer than this [s]')
     m.add_argument('--json', help='also write the numbers to this file')
     m.add_argument('--controllers-file', help='instead of the installed config/controllers.yaml')
+    for mode, text in (('ab', 'alternate stack variants, CPU and threads of each'),
+                       ('floor', 'the stack as shipped against hardware:=mock (no sim_node)')):
+        a = sub.add_parser(mode, help=text)
+        a.add_argument('--seconds', type=float, default=60.0, help='per round [s]')
+        a.add_argument('--warmup', type=float, default=5.0)
+        a.add_argument('--rounds', type=int, default=2)
+        if mode == 'ab':
+            a.add_argument('--variant', type=_variant, action='append', required=True,
+                           help='NAME:ITEMS, ITEMS comma-separated launch arguments a:=b '
+                           'and env:KEY=VALUE (e.g. "base:" "mock:hardware:=mock")')
+        a.add_argument('--json', help='also write the numbers to this file')
     t = sub.add_parser('track', help='record trajectory goals to a CSV')
     t.add_argument('--out', default='docs/figures/control_tracking.csv')
     t.add_argument('--pulley-radius', type=float, default=0.05)
@@ -699,6 +883,14 @@ def main() -> int:
     args = parser.parse_args()
     if args.mode == 'measure':
         numbers = measure(args)
+        print(json.dumps(numbers, indent=2))
+        if args.json:
+            with open(args.json, 'w') as f:
+                json.dump(numbers, f, indent=2)
+    elif args.mode in ('ab', 'floor'):
+        if args.mode == 'floor':
+            args.variant = [_variant('shipped:'), _variant('mock:hardware:=mock')]
+        numbers = ab(args)
         print(json.dumps(numbers, indent=2))
         if args.json:
             with open(args.json, 'w') as f:

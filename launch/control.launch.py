@@ -17,7 +17,8 @@ The virtual CoreXY machine under the standard ros2_control stack.
 
 ``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy] [name:=m1]
 [frame_prefix:=auto] [namespaced_tf:=false] [use_sim_time:=true]
-[active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]``
+[active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]
+[hardware:=mock]``
 
 Starts sim_node (its JointState output on ``sim/joint_states`` every step, the
 same for the hardware interface on ``sim/hardware_joint_states`` at the
@@ -42,6 +43,11 @@ joint_state_broadcaster's ``frame_id``, the RViz configuration with the
 machine's fixed frame) are in one temporary folder per launch, removed when the
 launch shuts down; launch_ros would leave a ``/tmp/launch_params_*`` file behind
 for each dict of parameters.
+
+``hardware:=mock`` runs the same joints and controllers on ros2_control's own
+``mock_components/GenericSystem`` and starts no sim_node: the controller
+manager's and robot_state_publisher's cost without the simulator (the floor
+``bench/control_stack.py floor`` measures), or a dry run of the controllers.
 """
 
 import os
@@ -66,6 +72,8 @@ JOINT_STATES_TOPIC = STACK_NAMES['joint_states_topic']
 #: What the hardware interface reads: the same JointState once per control cycle.
 HARDWARE_STATES_TOPIC = STACK_NAMES['hardware_states_topic']
 CONTROLLERS = ('effort_controller', 'joint_trajectory_controller')
+#: ``hardware:=``: the node's topics (JointStateTopicSystem) or ros2_control's mock.
+HARDWARE = ('topic', 'mock')
 
 
 def control_rate(controllers_file: str) -> float:
@@ -114,6 +122,10 @@ def _setup(context, *args, **kwargs):
     if active not in CONTROLLERS:
         raise RuntimeError(f'active_controller:={active} is invalid: must be one of '
                            f'{", ".join(CONTROLLERS)}')
+    hardware = get('hardware')
+    if hardware not in HARDWARE:
+        raise RuntimeError(f'hardware:={hardware} is invalid: must be one of '
+                           f'{", ".join(HARDWARE)}')
     name = get('name')
     # rcl's rule (corexy_sim.ros.params_file); a file rcl refuses stops the launch here.
     document = load_document(params_file)
@@ -125,7 +137,8 @@ def _setup(context, *args, **kwargs):
     remap_tf = tf_remappings(namespaced_tf)
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),
-        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, HARDWARE_STATES_TOPIC, base))
+        {**xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, HARDWARE_STATES_TOPIC, base),
+         'hardware': hardware})
     # The files written for the processes (parameters, RViz's config) are in a folder of
     # this launch, removed at its shutdown (launch_folder), so that none is left behind.
     folder, cleanup = launch_folder('corexy_control_')
@@ -146,8 +159,8 @@ def _setup(context, *args, **kwargs):
                    'publish_clock': use_sim_time})],
                arguments=['--ros-args', '--log-level', get('log_level')],
                respawn=respawn, respawn_delay=float(get('respawn_delay')))
-    actions = cleanup + warnings + [
-        sim,
+    # hardware:=mock: the controllers on ros2_control's mock, no simulator at all.
+    actions = cleanup + warnings + ([sim] if hardware == 'topic' else []) + [
         Node(package='robot_state_publisher', executable='robot_state_publisher',
              namespace=namespace, output='screen', remappings=remap_tf,
              parameters=[parameters_file(folder, 'robot_state_publisher', {
@@ -161,7 +174,7 @@ def _setup(context, *args, **kwargs):
                  folder, 'ros2_control_node', {'diagnostic_updater.use_fqn': True})],
              remappings=[('~/robot_description', 'robot_description')]),
     ]
-    if respawn:
+    if respawn and hardware == 'topic':
         actions += respawn_notices(sim, (
             'Meanwhile the controllers run on: JointStateTopicSystem keeps the last state it '
             'received (stale), joint_state_broadcaster and TF repeat it' +
@@ -230,4 +243,8 @@ def generate_launch_description() -> LaunchDescription:
                               'the other one is loaded inactive'),
         DeclareLaunchArgument('rviz', default_value='false',
                               description='true: start RViz with rviz/corexy.rviz'),
+        DeclareLaunchArgument('hardware', default_value='topic',
+                              description="topic: the hardware interface on the node's topics; "
+                              "mock: ros2_control's mock_components/GenericSystem and no "
+                              'sim_node (the controllers alone)'),
     ] + declare('log_level') + fleet_arguments() + [OpaqueFunction(function=_setup)])

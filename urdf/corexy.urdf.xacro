@@ -41,6 +41,9 @@
                              controller manager's namespace
     joint_states_topic       where it reads the state (the node's joint_states_topic)
     ros2_control             true: add the <ros2_control> blocks
+    hardware                 topic (default): JointStateTopicSystem on the node's topics;
+                             mock: ros2_control's mock_components/GenericSystem, no node
+                             (the controller manager's own cost: bench/control_stack.py floor)
     base_frame               the root link (default base_link): the node's frame_id without
                              a prefix; robot_state_publisher's frame_prefix prefixes every
                              link on TF (m1/base_link, m1/collar, ...), the URDF keeps the
@@ -59,6 +62,7 @@
   <xacro:arg name="joint_states_topic" default="sim/joint_states"/>
   <xacro:arg name="ros2_control" default="true"/>
   <xacro:arg name="base_frame" default="base_link"/>
+  <xacro:arg name="hardware" default="topic"/>
 
   <!-- Finite numbers for the URDF (urdfdom reads no "inf") and for the drawing. -->
   <xacro:property name="unlimited" value="1000.0"/>
@@ -86,6 +90,10 @@
   <xacro:property name="front" value="${dy_lo - margin}"/>
   <xacro:property name="back" value="${dy_hi + margin}"/>
   <xacro:property name="rail" value="0.02"/>
+  <xacro:property name="hardware" value="$(arg hardware)"/>
+  <!-- control.launch.py refuses other values of hardware -->
+  <xacro:property name="plugin" value="${'mock_components/GenericSystem' if hardware == 'mock'
+      else 'joint_state_topic_hardware_interface/JointStateTopicSystem'}"/>
 
   <material name="frame_grey"><color rgba="0.6 0.6 0.6 1.0"/></material>
   <material name="gantry_dark"><color rgba="0.3 0.3 0.3 1.0"/></material>
@@ -185,7 +193,7 @@
     -->
     <ros2_control name="corexy_motors" type="system">
       <hardware>
-        <plugin>joint_state_topic_hardware_interface/JointStateTopicSystem</plugin>
+        <plugin>${plugin}</plugin>
         <param name="joint_commands_topic">$(arg joint_commands_topic)</param>
         <param name="joint_states_topic">$(arg joint_states_topic)</param>
         <!-- -1: publish the command every cycle, also when it equals the effort state (the
@@ -212,7 +220,7 @@
 
     <ros2_control name="corexy_axes" type="system">
       <hardware>
-        <plugin>joint_state_topic_hardware_interface/JointStateTopicSystem</plugin>
+        <plugin>${plugin}</plugin>
         <param name="joint_commands_topic">$(arg joint_commands_topic)_axes_unused</param>
         <param name="joint_states_topic">$(arg joint_states_topic)</param>
       </hardware>
