@@ -158,7 +158,8 @@ class Client:
     """The bench's node: subscriptions, service calls and spinning."""
 
     def __init__(self):
-        rclpy.init()
+        # Not sys.argv: rcl would read a --variant's a:=b as a remapping rule.
+        rclpy.init(args=[sys.argv[0]])
         self.node = rclpy.create_node('corexy_control_bench')
         self.diagnostics: Dict[str, str] = {}
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._diag, 10)

@@ -18,7 +18,7 @@ The virtual CoreXY machine under the standard ros2_control stack.
 ``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy] [name:=m1]
 [frame_prefix:=auto] [namespaced_tf:=false] [use_sim_time:=true]
 [active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]
-[hardware:=mock]``
+[hardware:=mock] [stack_cpus:=1]``
 
 Starts sim_node (its JointState output on ``sim/joint_states`` every step, the
 same for the hardware interface on ``sim/hardware_joint_states`` at the
@@ -48,9 +48,14 @@ for each dict of parameters.
 ``mock_components/GenericSystem`` and starts no sim_node: the controller
 manager's and robot_state_publisher's cost without the simulator (the floor
 ``bench/control_stack.py floor`` measures), or a dry run of the controllers.
+``stack_cpus:=1`` starts sim_node, ros2_control_node and robot_state_publisher
+under ``taskset -c 1`` (a CPU list): on a virtual machine a wake-up of a thread on
+the same CPU is cheaper than one sent to another (README, The stack's CPU).
 """
 
 import os
+import re
+import shutil
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from corexy_sim.ros.description import (frame_prefix, node_parameters, robot_description,
@@ -111,6 +116,24 @@ def _thread_priority(value: str) -> int:
     return priority
 
 
+def _stack_prefix(cpus: str) -> str:
+    """
+    Return the ``prefix`` of the stack's three processes for ``stack_cpus:=`` ('' for none).
+
+    :raises RuntimeError: if it is not a CPU list as taskset takes it (0, 1, 0-1, 0,2), or
+        taskset is not installed
+    """
+    cpus = cpus.strip()
+    if not cpus:
+        return ''
+    if not re.fullmatch(r'\d+(-\d+)?(,\d+(-\d+)?)*', cpus):
+        raise RuntimeError(f'stack_cpus:={cpus!r}: must be a CPU list as taskset -c takes '
+                           "it (1, 0-1, 0,2) or '' (no pinning)")
+    if shutil.which('taskset') is None:
+        raise RuntimeError(f'stack_cpus:={cpus}: needs taskset (util-linux), not found')
+    return f'taskset -c {cpus}'
+
+
 def _setup(context, *args, **kwargs):
     share = get_package_share_directory('corexy_sim')
     get = getter(context)
@@ -144,6 +167,8 @@ def _setup(context, *args, **kwargs):
     folder, cleanup = launch_folder('corexy_control_')
     sim_time = parameters_file(folder, 'use_sim_time', {'use_sim_time': use_sim_time})
     respawn = truthy(get('respawn'))
+    pinned = _stack_prefix(get('stack_cpus'))
+    prefix_kw = {'prefix': pinned} if pinned else {}
     # The params file first; then what the stack needs.  frame_id is the file's own
     # (stack_frame) with the machine's prefix, so a file can still choose it.
     sim = Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
@@ -158,18 +183,18 @@ def _setup(context, *args, **kwargs):
                    'thread_priority': _thread_priority(get('thread_priority')),
                    'publish_clock': use_sim_time})],
                arguments=['--ros-args', '--log-level', get('log_level')],
-               respawn=respawn, respawn_delay=float(get('respawn_delay')))
+               respawn=respawn, respawn_delay=float(get('respawn_delay')), **prefix_kw)
     # hardware:=mock: the controllers on ros2_control's mock, no simulator at all.
     actions = cleanup + warnings + ([sim] if hardware == 'topic' else []) + [
         Node(package='robot_state_publisher', executable='robot_state_publisher',
-             namespace=namespace, output='screen', remappings=remap_tf,
+             namespace=namespace, output='screen', remappings=remap_tf, **prefix_kw,
              parameters=[parameters_file(folder, 'robot_state_publisher', {
                  'robot_description': urdf, 'frame_prefix': prefix}), sim_time]),
         # The controller manager takes the URDF from robot_state_publisher's topic; its
         # diagnostics are named by its full name (/m1/controller_manager: ...), so that two
         # machines' statuses differ.
         Node(package='controller_manager', executable='ros2_control_node', namespace=namespace,
-             output='screen',
+             output='screen', **prefix_kw,
              parameters=[controllers_file, sim_time, parameters_file(
                  folder, 'ros2_control_node', {'diagnostic_updater.use_fqn': True})],
              remappings=[('~/robot_description', 'robot_description')]),
@@ -247,4 +272,8 @@ def generate_launch_description() -> LaunchDescription:
                               description="topic: the hardware interface on the node's topics; "
                               "mock: ros2_control's mock_components/GenericSystem and no "
                               'sim_node (the controllers alone)'),
+        DeclareLaunchArgument('stack_cpus', default_value='',
+                              description='a CPU list (taskset -c: 1, 0-1): sim_node, '
+                              'ros2_control_node and robot_state_publisher run on those CPUs '
+                              "only (fewer cross-CPU wake-ups); '': anywhere"),
     ] + declare('log_level') + fleet_arguments() + [OpaqueFunction(function=_setup)])

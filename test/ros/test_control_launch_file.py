@@ -286,3 +286,32 @@ def test_respawn_restarts_sim_node_and_logs_it():
     sim = nodes(actions)[('corexy_sim', 'sim_node')]
     assert sim._ExecuteLocal__respawn is True and sim._ExecuteLocal__respawn_delay == 1.5
     assert len(_process_handlers(actions)) == 2
+
+
+def test_hardware_mock_starts_no_node_and_puts_the_mock_in_the_urdf():
+    found = nodes(build(hardware='mock'))
+    assert ('corexy_sim', 'sim_node') not in found
+    assert ('controller_manager', 'ros2_control_node') in found
+    urdf = _text(parameters(found[('robot_state_publisher', 'robot_state_publisher')])[
+        'robot_description'])
+    assert urdf.count('<plugin>mock_components/GenericSystem</plugin>') == 2
+    assert '<plugin>joint_state_topic_hardware_interface' not in urdf
+    with pytest.raises(RuntimeError, match='hardware'):
+        build(hardware='gazebo')
+
+
+def test_stack_cpus_pins_the_three_processes_or_is_refused_by_name():
+    def prefix(node):
+        # launch_ros's default prefix is the launch-prefix configuration, '' when unset.
+        return _plain(node.process_description.prefix)
+
+    stack = (('corexy_sim', 'sim_node'), ('controller_manager', 'ros2_control_node'),
+             ('robot_state_publisher', 'robot_state_publisher'))
+    pinned = nodes(build(stack_cpus='0-1'))
+    for key, node in pinned.items():
+        assert prefix(node) == ('taskset -c 0-1' if key in stack else ''), key
+    for key, node in nodes(build()).items():
+        assert prefix(node) == '', key
+    for bad in ('x', '1;rm', '-1', '1,'):
+        with pytest.raises(RuntimeError, match='stack_cpus'):
+            build(stack_cpus=bad)

@@ -61,7 +61,7 @@ BEFORE = {
         ('thread_priority', '50'),
         ('active_controller', 'effort_controller'), ('rviz', 'false'),
         # Added by issue 16: ros2_control's mock instead of the node (the CPU floor).
-        ('hardware', 'topic'),
+        ('hardware', 'topic'), ('stack_cpus', ''),
         ('log_level', 'info')] + _FLEET,
     'record.launch.py': [
         ('namespace', ''), ('stack', 'false'), ('output', ''), ('storage', 'mcap')],
