@@ -49,8 +49,9 @@ for each dict of parameters.
 manager's and robot_state_publisher's cost without the simulator (the floor
 ``bench/control_stack.py floor`` measures), or a dry run of the controllers.
 ``stack_cpus:=1`` starts sim_node, ros2_control_node and robot_state_publisher
-under ``taskset -c 1`` (a CPU list): on a virtual machine a wake-up of a thread on
-the same CPU is cheaper than one sent to another (README, The stack's CPU).
+under ``taskset -c 1`` (a CPU list), which cut ros2_control_node's CPU on the
+2-CPU virtual machine, likely by sparing its wake-ups the trip to another CPU
+(README, The stack's CPU).
 """
 
 import os

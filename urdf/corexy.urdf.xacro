@@ -189,7 +189,10 @@
       every joint of its block into the command's name array but only the commanded interfaces
       into effort, so state-only joints in the motors' block would make its commands
       misaligned (4 names, 2 efforts), which the node rejects.  The axes' block has no command
-      interfaces, and its trigger_joint_command_threshold inf keeps its write() from publishing.
+      interfaces, yet write() publishes a JointState of its names (no values) to the _axes_unused
+      topic whenever x or y is off 0 (trigger_joint_command_threshold compares the position
+      states with commands that stay 0).  A threshold of inf silences it, but did not lower
+      ros2_control_node's CPU (README, The stack's CPU), so it is left as it is.
     -->
     <ros2_control name="corexy_motors" type="system">
       <hardware>
@@ -223,11 +226,6 @@
         <plugin>${plugin}</plugin>
         <param name="joint_commands_topic">$(arg joint_commands_topic)_axes_unused</param>
         <param name="joint_states_topic">$(arg joint_states_topic)</param>
-        <!-- inf: never publish.  write() publishes whenever the sum of |position state -
-             position command| exceeds the threshold (default 0); with no command interfaces
-             the commands stay 0, so the default published a JointState of names and no
-             values 250 times a second whenever x or y was off 0, for nobody. -->
-        <param name="trigger_joint_command_threshold">inf</param>
       </hardware>
       <joint name="gantry_y">
         <state_interface name="position"><param name="initial_value">${y0}</param></state_interface>

@@ -88,10 +88,6 @@ class TestControlStack(launch_helpers.LaunchTestCase):
         cls.effort_pub = cls.node.create_publisher(Float64MultiArray,
                                                    'effort_controller/commands', 10)
         cls.bad_pub = cls.node.create_publisher(JointState, 'sim/joint_commands', 1)
-        # Where the axes' block's write() would publish (nobody needs it: it must not).
-        cls.axes_commands = []
-        cls.node.create_subscription(JointState, 'sim/joint_commands_axes_unused',
-                                     cls.axes_commands.append, 100)
         cls.tf_buffer = tf2_ros.Buffer()
         cls.tf_listener = tf2_ros.TransformListener(cls.tf_buffer, cls.node, spin_thread=False)
 
@@ -175,9 +171,6 @@ class TestControlStack(launch_helpers.LaunchTestCase):
         self.assertGreater(pose.x - pose_x0, 0.005, 'collar/pose did not move +x')
         # TF and the pose agree on where the collar is (TF is a little older).
         self.assertAlmostEqual(x1, pose.x, delta=0.002)
-        # The collar off (0, 0) for over a second, yet the axes' block (no command
-        # interfaces, trigger_joint_command_threshold inf) published nothing.
-        self.assertEqual(len(self.axes_commands), 0, 'the axes block published commands')
 
     def test_3_bad_joint_state_commands_are_rejected_and_the_stack_keeps_running(self):
         self.wait_for_states({'effort_controller': 'active'})

@@ -183,21 +183,6 @@ def test_ros2_control_blocks_use_the_topic_system_and_the_node_topics():
     assert [j.get('name') for j in blocks['corexy_axes'].findall('joint')] == list(AXIS_JOINTS)
 
 
-def test_the_axes_block_never_publishes_commands():
-    # JointStateTopicSystem::write() publishes unless sum |position state - position
-    # command| <= trigger_joint_command_threshold; the axes have no command interfaces,
-    # so their position commands stay 0 and the sum is |x| + |y|, up to the URDF limits.
-    robot = urdf()
-    block = _blocks(robot)['corexy_axes']
-    params = {p.get('name'): p.text for p in block.find('hardware').findall('param')}
-    threshold = float(params['trigger_joint_command_threshold'])
-    j = joints(robot)
-    farthest = sum(max(abs(float(j[name].find('limit').get(k))) for k in ('lower', 'upper'))
-                   for name in AXIS_JOINTS)
-    assert farthest == 2000.0  # the "unlimited" 1000 m each
-    assert farthest <= threshold
-
-
 def test_hardware_mock_puts_ros2_controls_mock_in_both_blocks():
     shipped, mock = _blocks(urdf()), _blocks(urdf(hardware='mock'))
     assert set(mock) == set(shipped)
