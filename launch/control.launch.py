@@ -17,7 +17,8 @@ The virtual CoreXY machine under the standard ros2_control stack.
 
 ``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy] [name:=m1]
 [frame_prefix:=auto] [namespaced_tf:=false] [use_sim_time:=true]
-[active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]``
+[active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]
+[hardware:=mock] [stack_cpus:=1]``
 
 Starts sim_node (its JointState output on ``sim/joint_states`` every step, the
 same for the hardware interface on ``sim/hardware_joint_states`` at the
@@ -42,9 +43,20 @@ joint_state_broadcaster's ``frame_id``, the RViz configuration with the
 machine's fixed frame) are in one temporary folder per launch, removed when the
 launch shuts down; launch_ros would leave a ``/tmp/launch_params_*`` file behind
 for each dict of parameters.
+
+``hardware:=mock`` runs the same joints and controllers on ros2_control's own
+``mock_components/GenericSystem`` and starts no sim_node: the controller
+manager's and robot_state_publisher's cost without the simulator (the floor
+``bench/control_stack.py floor`` measures), or a dry run of the controllers.
+``stack_cpus:=1`` starts sim_node, ros2_control_node and robot_state_publisher
+under ``taskset -c 1`` (a CPU list), which cut ros2_control_node's CPU on the
+2-CPU virtual machine, likely by sparing its wake-ups the trip to another CPU
+(README, The stack's CPU).
 """
 
 import os
+import re
+import shutil
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from corexy_sim.ros.description import (frame_prefix, node_parameters, robot_description,
@@ -66,6 +78,8 @@ JOINT_STATES_TOPIC = STACK_NAMES['joint_states_topic']
 #: What the hardware interface reads: the same JointState once per control cycle.
 HARDWARE_STATES_TOPIC = STACK_NAMES['hardware_states_topic']
 CONTROLLERS = ('effort_controller', 'joint_trajectory_controller')
+#: ``hardware:=``: the node's topics (JointStateTopicSystem) or ros2_control's mock.
+HARDWARE = ('topic', 'mock')
 
 
 def control_rate(controllers_file: str) -> float:
@@ -103,6 +117,24 @@ def _thread_priority(value: str) -> int:
     return priority
 
 
+def _stack_prefix(cpus: str) -> str:
+    """
+    Return the ``prefix`` of the stack's three processes for ``stack_cpus:=`` ('' for none).
+
+    :raises RuntimeError: if it is not a CPU list as taskset takes it (0, 1, 0-1, 0,2), or
+        taskset is not installed
+    """
+    cpus = cpus.strip()
+    if not cpus:
+        return ''
+    if not re.fullmatch(r'\d+(-\d+)?(,\d+(-\d+)?)*', cpus):
+        raise RuntimeError(f'stack_cpus:={cpus!r}: must be a CPU list as taskset -c takes '
+                           "it (1, 0-1, 0,2) or '' (no pinning)")
+    if shutil.which('taskset') is None:
+        raise RuntimeError(f'stack_cpus:={cpus}: needs taskset (util-linux), not found')
+    return f'taskset -c {cpus}'
+
+
 def _setup(context, *args, **kwargs):
     share = get_package_share_directory('corexy_sim')
     get = getter(context)
@@ -114,6 +146,10 @@ def _setup(context, *args, **kwargs):
     if active not in CONTROLLERS:
         raise RuntimeError(f'active_controller:={active} is invalid: must be one of '
                            f'{", ".join(CONTROLLERS)}')
+    hardware = get('hardware')
+    if hardware not in HARDWARE:
+        raise RuntimeError(f'hardware:={hardware} is invalid: must be one of '
+                           f'{", ".join(HARDWARE)}')
     name = get('name')
     # rcl's rule (corexy_sim.ros.params_file); a file rcl refuses stops the launch here.
     document = load_document(params_file)
@@ -125,12 +161,15 @@ def _setup(context, *args, **kwargs):
     remap_tf = tf_remappings(namespaced_tf)
     urdf = robot_description(
         os.path.join(share, 'urdf', 'corexy.urdf.xacro'),
-        xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, HARDWARE_STATES_TOPIC, base))
+        {**xacro_arguments(parameters, JOINT_COMMANDS_TOPIC, HARDWARE_STATES_TOPIC, base),
+         'hardware': hardware})
     # The files written for the processes (parameters, RViz's config) are in a folder of
     # this launch, removed at its shutdown (launch_folder), so that none is left behind.
     folder, cleanup = launch_folder('corexy_control_')
     sim_time = parameters_file(folder, 'use_sim_time', {'use_sim_time': use_sim_time})
     respawn = truthy(get('respawn'))
+    pinned = _stack_prefix(get('stack_cpus'))
+    prefix_kw = {'prefix': pinned} if pinned else {}
     # The params file first; then what the stack needs.  frame_id is the file's own
     # (stack_frame) with the machine's prefix, so a file can still choose it.
     sim = Node(package='corexy_sim', executable='sim_node', name=name, namespace=namespace,
@@ -145,23 +184,23 @@ def _setup(context, *args, **kwargs):
                    'thread_priority': _thread_priority(get('thread_priority')),
                    'publish_clock': use_sim_time})],
                arguments=['--ros-args', '--log-level', get('log_level')],
-               respawn=respawn, respawn_delay=float(get('respawn_delay')))
-    actions = cleanup + warnings + [
-        sim,
+               respawn=respawn, respawn_delay=float(get('respawn_delay')), **prefix_kw)
+    # hardware:=mock: the controllers on ros2_control's mock, no simulator at all.
+    actions = cleanup + warnings + ([sim] if hardware == 'topic' else []) + [
         Node(package='robot_state_publisher', executable='robot_state_publisher',
-             namespace=namespace, output='screen', remappings=remap_tf,
+             namespace=namespace, output='screen', remappings=remap_tf, **prefix_kw,
              parameters=[parameters_file(folder, 'robot_state_publisher', {
                  'robot_description': urdf, 'frame_prefix': prefix}), sim_time]),
         # The controller manager takes the URDF from robot_state_publisher's topic; its
         # diagnostics are named by its full name (/m1/controller_manager: ...), so that two
         # machines' statuses differ.
         Node(package='controller_manager', executable='ros2_control_node', namespace=namespace,
-             output='screen',
+             output='screen', **prefix_kw,
              parameters=[controllers_file, sim_time, parameters_file(
                  folder, 'ros2_control_node', {'diagnostic_updater.use_fqn': True})],
              remappings=[('~/robot_description', 'robot_description')]),
     ]
-    if respawn:
+    if respawn and hardware == 'topic':
         actions += respawn_notices(sim, (
             'Meanwhile the controllers run on: JointStateTopicSystem keeps the last state it '
             'received (stale), joint_state_broadcaster and TF repeat it' +
@@ -230,4 +269,12 @@ def generate_launch_description() -> LaunchDescription:
                               'the other one is loaded inactive'),
         DeclareLaunchArgument('rviz', default_value='false',
                               description='true: start RViz with rviz/corexy.rviz'),
+        DeclareLaunchArgument('hardware', default_value='topic',
+                              description="topic: the hardware interface on the node's topics; "
+                              "mock: ros2_control's mock_components/GenericSystem and no "
+                              'sim_node (the controllers alone)'),
+        DeclareLaunchArgument('stack_cpus', default_value='',
+                              description='a CPU list (taskset -c: 1, 0-1): sim_node, '
+                              'ros2_control_node and robot_state_publisher run on those CPUs '
+                              "only (fewer cross-CPU wake-ups); '': anywhere"),
     ] + declare('log_level') + fleet_arguments() + [OpaqueFunction(function=_setup)])
