@@ -42,6 +42,7 @@ from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Seq
 from corexy_sim.device import DeviceState
 from corexy_sim.errors import require
 from corexy_sim.model.params import CoreXYParams
+from corexy_sim.offline.background import BackgroundFile, background_enabled
 from corexy_sim.ros.codecs import stamps_ns, topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
@@ -141,22 +142,44 @@ def _bulk_classes():
             for part in data:
                 chunk.bio.write(part)
 
+        def __init__(self, *args: Any, **kwargs: Any):
+            super().__init__(*args, **kwargs)
+            # The file's writes in a background thread (they release the GIL): the
+            # main thread goes on encoding the next steps meanwhile.
+            if background_enabled():
+                self.bio = BackgroundFile(self.bio, self.bio.tell())
+
         def close_chunk(self) -> None:
-            """Close the pending chunk (McapWriter's, its message index from arrays)."""
-            rec = BytesIO()
-            write_uint64(rec, self.chunk.message_start_time)
-            write_uint64(rec, self.chunk.message_end_time)
-            write_uint64(rec, self.chunk.bio.tell())
-            write_uint32(rec, 0)
-            compressed = self.compressor(self.chunk.bio.getvalue())
-            write_string(rec, self.compression)
-            write_uint64(rec, len(compressed))
-            rec.write(compressed)
+            """
+            Close the pending chunk: McapWriter's records, the same bytes.
+
+            The Chunk record is written as its fields, then the chunk's buffer
+            itself (not copied into a record first); the message index comes from
+            the (log time, offset) arrays.
+            """
+            chunk = self.chunk
+            size = chunk.bio.tell()
+            compressed = (self.compressor(chunk.bio.getvalue()) if self.compression
+                          else chunk.bio.getbuffer())
+            name = self.compression.encode()
+            head = BytesIO()
+            write_uint64(head, chunk.message_start_time)
+            write_uint64(head, chunk.message_end_time)
+            write_uint64(head, size)
+            write_uint32(head, 0)
+            write_uint32(head, len(name))
+            head.write(name)
+            write_uint64(head, len(compressed))
             chunk_start = self.bio.tell()
-            write_record(self.bio, 0x06, rec)
+            self.bio.write(b'\x06' + (head.tell() + len(compressed)).to_bytes(8, 'little'))
+            self.bio.write(head.getbuffer())
+            if isinstance(self.bio, BackgroundFile):
+                self.bio.write_owned(compressed)   # never written again: a new chunk follows
+            else:
+                self.bio.write(compressed)
             chunk_end = self.bio.tell()
             offsets = []
-            for cid, msgs in self.chunk.msgs.items():
+            for cid, msgs in chunk.msgs.items():
                 offsets.append((cid, self.bio.tell()))
                 index = np.concatenate([np.asarray(m, dtype=np.uint64).reshape(-1, 2)
                                         for m in msgs])
@@ -166,8 +189,8 @@ def _bulk_classes():
                 rec.write(index.astype('<u8').tobytes())
                 write_record(self.bio, 0x07, rec)
             rec = BytesIO()
-            write_uint64(rec, self.chunk.message_start_time)
-            write_uint64(rec, self.chunk.message_end_time)
+            write_uint64(rec, chunk.message_start_time)
+            write_uint64(rec, chunk.message_end_time)
             write_uint64(rec, chunk_start)
             write_uint64(rec, chunk_end - chunk_start)
             write_uint32(rec, len(offsets) * 10)
@@ -177,9 +200,9 @@ def _bulk_classes():
             write_uint64(rec, self.bio.tell() - chunk_end)
             write_string(rec, self.compression)
             write_uint64(rec, len(compressed))
-            write_uint64(rec, self.chunk.bio.tell())
+            write_uint64(rec, size)
             self.chunks.append(rec)
-            self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), type(self.chunk.msgs)(list))
+            self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), type(chunk.msgs)(list))
 
     class BulkWriter(Writer):
         """rosbags' rosbag2 Writer whose MCAP storage also takes blocks of records."""
@@ -188,7 +211,8 @@ def _bulk_classes():
 
         def write_steps(self, connections: Sequence[Any], stamps: np.ndarray,
                         rows: Sequence[np.ndarray],
-                        extras: Sequence[Tuple[int, Any, bytes]] = ()) -> None:
+                        extras: Sequence[Tuple[int, Any, bytes]] = (),
+                        block: Optional[np.ndarray] = None) -> None:
             """
             Write n steps of messages in the node's order.
 
@@ -200,6 +224,8 @@ def _bulk_classes():
             :param rows: per connection, the n encoded messages, (n, size) uint8
             :param extras: (step j, connection, serialized message) written after
                 step j's per-step messages, in step order
+            :param block: the steps' MCAP Message records as :func:`_records`
+                builds them from ``rows`` (e.g. :class:`StepRecords`), if built already
             """
             storage = self.storage
             if not isinstance(storage, BulkMcapWriter) or (
@@ -208,7 +234,7 @@ def _bulk_classes():
                 return
             if not len(stamps):
                 return
-            _write_blocks(storage, connections, stamps, rows, extras)
+            _write_blocks(storage, connections, stamps, rows, extras, block)
             for conn in connections:
                 self.counts[conn.id] += len(stamps)
             for _, conn, _ in extras:
@@ -232,11 +258,15 @@ def _write_each(writer: Any, connections: Sequence[Any], stamps: np.ndarray,
 
 
 def _write_blocks(storage: Any, connections: Sequence[Any], stamps: np.ndarray,
-                  rows: Sequence[np.ndarray], extras: Sequence[Tuple[int, Any, bytes]]) -> None:
+                  rows: Sequence[np.ndarray], extras: Sequence[Tuple[int, Any, bytes]],
+                  block: Optional[np.ndarray] = None) -> None:
     # BulkWriter.write_steps into a BulkMcapWriter: blocks of steps that keep the
     # pending chunk near rosbags' 1 MiB, each closed as rosbags would.
     n = len(stamps)
-    block, offsets = _records(connections, stamps, rows)
+    if block is None:
+        block, offsets = _records(connections, stamps, rows)
+    else:
+        offsets = _record_starts([r.shape[1] for r in rows])[:-1]
     stride = block.shape[1]
     extra_steps = np.array([e[0] for e in extras], dtype=np.int64)
     done = e = 0
@@ -351,7 +381,7 @@ def _records(connections: Sequence[Any], stamps: np.ndarray,
     # Row j: step j's MCAP Message records, one per connection; and where each starts.
     n = len(stamps)
     sizes = [r.shape[1] for r in rows]
-    starts = np.cumsum([0] + [MCAP_MESSAGE_HEAD + size for size in sizes]).tolist()
+    starts = _record_starts(sizes)
     head = np.zeros(starts[-1], dtype=np.uint8)
     for conn, size, off in zip(connections, sizes, starts):
         head[off:off + MCAP_MESSAGE_HEAD] = np.frombuffer(
@@ -364,6 +394,89 @@ def _records(connections: Sequence[Any], stamps: np.ndarray,
         block[:, off + 23:off + 31] = le
         block[:, off + MCAP_MESSAGE_HEAD:off + MCAP_MESSAGE_HEAD + data.shape[1]] = data
     return block, starts[:-1]
+
+
+def _record_starts(sizes: Sequence[int]) -> List[int]:
+    # Where each message record of a step starts in its row, and the row's length.
+    return np.cumsum([0] + [MCAP_MESSAGE_HEAD + size for size in sizes]).tolist()
+
+
+class StepRecords:
+    """
+    A step's MCAP Message records of the per-step topics, encoded for a chunk in one array.
+
+    What :func:`_records` builds from the codecs' rows, written in place: one
+    row of the template (each record's head, each codec's
+    :attr:`~corexy_sim.ros.codecs.Codec.template`) copied to every step, then the
+    stamps (log and publish time, each message's ``sec`` / ``nanosec``) and the
+    changing values through one structured view of the whole row (no per-topic
+    rows, no copy of them).  The same bytes.
+
+    :param connections: one per topic, in a step's order (their ``id``)
+    :param codecs: the topics' :class:`~corexy_sim.ros.codecs.Codec`, same order
+    """
+
+    def __init__(self, connections: Sequence[Any], codecs: Sequence[Any]):
+        self.codecs = tuple(codecs)
+        sizes = [c.size for c in self.codecs]
+        starts = _record_starts(sizes)
+        #: Bytes of one step's records.
+        self.stride = starts[-1]
+        #: Where each topic's record starts in a step's row.
+        self.offsets = starts[:-1]
+        self.sizes = sizes
+        head = np.zeros(self.stride, dtype=np.uint8)
+        names, formats, places = [], [], []
+        self._columns: List[Tuple[str, Any]] = []   # (view field, what goes there)
+        for i, (conn, codec, off) in enumerate(zip(connections, self.codecs, self.offsets)):
+            head[off:off + MCAP_MESSAGE_HEAD] = np.frombuffer(
+                _message_record(conn.id, 0, b'\x00' * codec.size)[:MCAP_MESSAGE_HEAD],
+                dtype=np.uint8)
+            body = off + MCAP_MESSAGE_HEAD
+            head[body:body + codec.size] = np.frombuffer(codec.template, dtype=np.uint8)
+            for kind, place in (('log', off + 15), ('publish', off + 23)):
+                names.append(f'{kind}{i}')
+                formats.append('<u8')
+                places.append(place)
+                self._columns.append((names[-1], 'stamp'))
+            row = codec.row_dtype
+            for name in row.names:
+                dtype, place = row.fields[name][:2]
+                names.append(f'{name}_{i}')
+                formats.append(dtype)
+                places.append(body + place)
+                if name.startswith('sec'):
+                    self._columns.append((names[-1], 'sec'))
+                elif name.startswith('nanosec'):
+                    self._columns.append((names[-1], 'nanosec'))
+                else:
+                    self._columns.append((names[-1], codec.fields[int(name[1:])]))
+        self._head = head
+        self._dtype = np.dtype({'names': names, 'formats': formats, 'offsets': places,
+                                'itemsize': self.stride})
+
+    def encode(self, columns: Mapping[str, np.ndarray], stamps: np.ndarray) -> np.ndarray:
+        """
+        Return the records of n steps, shape (n, :attr:`stride`) uint8.
+
+        :param columns: the codecs' fields, (n,) arrays (booleans become 1.0 / 0.0)
+        :param stamps: sim time of each step [ns], int64, shape (n,), within int32
+            seconds (:func:`~corexy_sim.ros.codecs.stamps_ns` checks it)
+        """
+        n = len(stamps)
+        block = np.empty((n, self.stride), dtype=np.uint8)
+        block[:] = self._head
+        view = block.view(self._dtype).reshape(n)
+        sec, nanosec = np.divmod(stamps, 10 ** 9)
+        values = {'stamp': stamps, 'sec': sec, 'nanosec': nanosec}
+        for field, source in self._columns:
+            view[field] = values[source] if source in values else columns[source]
+        return block
+
+    def rows(self, block: np.ndarray) -> List[np.ndarray]:
+        """Return each topic's messages in ``block``, views of shape (n, size)."""
+        return [block[:, off + MCAP_MESSAGE_HEAD:off + MCAP_MESSAGE_HEAD + size]
+                for off, size in zip(self.offsets, self.sizes)]
 
 
 class ProbedEncoder:
@@ -491,6 +604,7 @@ class BagRecorder:
         self._step_topics = [t.name for t in PER_STEP] + [CLOCK.name]
         # The markers depend on (t, x, y) only: a template, checked on probes.
         self._markers = ProbedEncoder(self._marker_bytes)
+        self._records: Optional[StepRecords] = None
         self._open = False
 
     def start(self) -> 'BagRecorder':
@@ -543,7 +657,11 @@ class BagRecorder:
         if not n:
             return
         stamps = stamps_ns(cols['t'])
-        rows = [self.codecs[name].encode_states(cols, stamps) for name in self._step_topics]
+        conns = [self.connections[name][0] for name in self._step_topics]
+        if self._records is None:
+            self._records = StepRecords(conns, [self.codecs[name] for name in self._step_topics])
+        block = self._records.encode(cols, stamps)
+        rows = self._records.rows(block)
         k = np.asarray(cols['step_count'], dtype=np.int64) - 1
         extras = []
         markers, markers_type = self.connections[MARKERS.name]
@@ -568,8 +686,7 @@ class BagRecorder:
                                        hardware_id=self.node_name)
                 extras.append((j, diagnostics,
                                self.typestore.serialize_cdr(msg, diagnostics_type)))
-        conns = [self.connections[name][0] for name in self._step_topics]
-        self.writer.write_steps(conns, stamps, rows, extras)
+        self.writer.write_steps(conns, stamps, rows, extras, block=block)
         for conn in conns:
             self.counts[conn.topic] += n
         for _, conn, _ in extras:

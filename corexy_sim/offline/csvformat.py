@@ -29,7 +29,7 @@ over a row template does it all.  numba is reached through
 """
 
 import math
-from typing import Any, Sequence, Union
+from typing import Any, NamedTuple, Sequence, Union
 
 import numpy as np
 
@@ -105,18 +105,42 @@ def format_percent(columns: Sequence[Cell], kinds: Sequence[str],
     return (template * n) % tuple(table.ravel().tolist())
 
 
-def _format_compiled(columns, kinds, n) -> str:
-    digits_of, write_rows = _compiled()
+def _format_compiled(columns, kinds, n) -> Any:
+    return format_prepared(prepare(columns, kinds, n), 0, n)
+
+
+class Prepared(NamedTuple):
+    """A chunk's cells copied into the compiled formatter's arrays (:func:`prepare`)."""
+
+    #: The float cells, shape (n, floats).
+    table: np.ndarray
+    #: Per column 0 float, 1 bool, 2 constant, shape (columns,).
+    kind_codes: np.ndarray
+    #: The constant cells' UTF-8 bytes, one after the other.
+    const_bytes: np.ndarray
+    #: Bytes of each column's constant (0 where not constant), shape (columns,).
+    const_len: np.ndarray
+    #: The bool cells as 0 / 1, shape (n, max(1, bools)).
+    bool_table: np.ndarray
+    #: Bytes a row takes at most.
+    width: int
+
+
+def prepare(columns: Sequence[Cell], kinds: Sequence[str], n: int) -> Prepared:
+    """
+    Copy n rows of cells into the compiled formatter's arrays.
+
+    What :func:`format_prepared` reads is a copy: the caller may reuse its
+    columns at once (the CSV sink formats in a background thread).
+
+    :param columns: as :func:`format_rows`, arrays of shape (n,)
+    :param kinds: as :func:`format_rows`
+    :param n: rows
+    """
     floats = [c for c, k in zip(columns, kinds) if k == 'float']
     table = np.empty((n, len(floats)), dtype=np.float64)
     for j, col in enumerate(floats):
         table[:, j] = col
-    mant, expo, special = digits_of(table)
-    # The values the compiled digits cannot vouch for, formatted by Python in row order.
-    flagged = table[special == 4]
-    text = ''.join(f'%.{DIGITS}g' % v for v in flagged.tolist()).encode('ascii')
-    lengths = np.array([len(f'%.{DIGITS}g' % v) for v in flagged.tolist()], dtype=np.int64)
-    fallback = np.frombuffer(text, dtype=np.uint8) if text else np.zeros(0, np.uint8)
     kind_codes = np.array([{'float': _FLOAT, 'bool': _BOOL, 'const': _CONST}[k]
                            for k in kinds], dtype=np.int64)
     consts = [c.encode('utf-8') if k == 'const' else b'' for c, k in zip(columns, kinds)]
@@ -127,8 +151,35 @@ def _format_compiled(columns, kinds, n) -> str:
     for j, col in enumerate(bools):
         bool_table[:, j] = col != 0
     width = 24 * len(floats) + 2 * len(kinds) + int(const_len.sum()) + 1
-    return write_rows(mant, expo, special, fallback, lengths, kind_codes, const_bytes,
-                      const_len, bool_table, width)
+    return Prepared(table, kind_codes, const_bytes, const_len, bool_table, width)
+
+
+def format_prepared(prep: Prepared, lo: int, hi: int) -> np.ndarray:
+    """
+    Return the CSV lines of rows [lo, hi) of a :func:`prepare`'d chunk, UTF-8, uint8.
+
+    Compiled (numba must be there: :func:`compiled_available`); releases the GIL
+    while it writes the digits, so two threads can format two row ranges at once.
+
+    :param prep: the chunk
+    :param lo: first row
+    :param hi: the row after the last
+    """
+    digits_of, write_rows = _compiled()
+    table = prep.table[lo:hi]
+    mant, expo, special = digits_of(table)
+    # The values the compiled digits cannot vouch for, formatted by Python in row order.
+    flagged = table[special == 4]
+    text = ''.join(f'%.{DIGITS}g' % v for v in flagged.tolist()).encode('ascii')
+    lengths = np.array([len(f'%.{DIGITS}g' % v) for v in flagged.tolist()], dtype=np.int64)
+    fallback = np.frombuffer(text, dtype=np.uint8) if text else np.zeros(0, np.uint8)
+    return write_rows(mant, expo, special, fallback, lengths, prep.kind_codes,
+                      prep.const_bytes, prep.const_len, prep.bool_table[lo:hi], prep.width)
+
+
+def compiled_available() -> bool:
+    """Whether the compiled formatter is there (numba, and ``COREXY_SIM_JIT`` not 0)."""
+    return _compiled() is not None
 
 
 _CACHE = []

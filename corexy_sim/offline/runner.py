@@ -74,6 +74,9 @@ COLLECT_BYTES_PER_STEP = 400
 #: --threshold``), and a short run never compiles anything.
 COMPILED_MIN_STEPS = 80_000
 
+#: A chunk of at least twice this many rows is formatted in two halves at once.
+SPLIT_MIN_ROWS = 1024
+
 #: Fields read off the device every step (flags decode into the stuck_* columns).
 _PER_STEP = ('t', 'x', 'y', 'dx', 'dy', 'v1', 'v2', 'i1', 'i2', 'flags', 'tau_x', 'tau_y',
              'friction_x', 'friction_y', 'saturated')
@@ -153,16 +156,35 @@ class CsvSink:
     :func:`corexy_sim.offline.csvformat.format_rows` (compiled with numba, the
     same text; for 12 digits) or by one ``%`` over a row template.
 
+    With the compiled formatter, a chunk's cells are copied at the call and
+    formatted and written by a background thread
+    (:class:`corexy_sim.offline.background.OrderedWorker`, chunks in order, at
+    most :data:`~corexy_sim.offline.background.DEPTH` waiting), the rows of a
+    chunk split over two threads where the process may use two cores: the
+    formatter releases the GIL, so this overlaps the stepping and the bag.  An
+    error of that thread (a full disk) is raised by a later call or by
+    :meth:`close`; leaving the ``with`` block by an exception drops what was not
+    written yet.  The text is the same either way.
+
     :param path: the file to create
     :param digits: significant digits of the float columns
     :param compiled: use the compiled formatter (where numba is there)
+    :param background: format and write in background threads (None: with the
+        compiled formatter, unless ``COREXY_SIM_OFFLINE_THREADS=0``)
     """
 
-    def __init__(self, path: str, digits: int = 12, compiled: bool = True):
+    def __init__(self, path: str, digits: int = 12, compiled: bool = True,
+                 background: Optional[bool] = None):
         self.fmt = f'%.{digits}g'
         self.digits = digits
         self.compiled = compiled
+        if background is None:
+            from corexy_sim.offline.background import background_enabled
+            background = background_enabled()
+        self.background = background
         self.rows = 0
+        self._worker: Any = None
+        self._helper: Any = None
         # Binary: the compiled formatter's bytes go out as they are.
         self._file = open(path, 'wb')
         self._file.write((','.join(COLUMNS) + '\n').encode('ascii'))
@@ -186,24 +208,82 @@ class CsvSink:
             else:
                 cells.append(col)
                 kinds.append('float')
-        if self.digits == csvformat.DIGITS and self.compiled:
-            data = csvformat.format_rows_bytes(cells, kinds)
+        if self.digits == csvformat.DIGITS and self.compiled and csvformat.compiled_available():
+            prep = csvformat.prepare(cells, kinds, n)
+            if self.background:
+                self._submit(prep, n)
+            else:
+                self._file.write(csvformat.format_prepared(prep, 0, n))
         else:
-            data = csvformat.format_percent(cells, kinds, self.fmt).encode('utf-8')
-        self._file.write(data)
+            self._file.write(csvformat.format_percent(cells, kinds, self.fmt).encode('utf-8'))
         self.rows += n
 
+    def _submit(self, prep: Any, n: int) -> None:
+        from corexy_sim.offline.background import OrderedWorker
+        from corexy_sim.offline.csvformat import format_prepared
+        if self._worker is None:
+            self._worker = OrderedWorker(name='corexy-sim-csv')
+            # The first chunk alone: numba loads the formatter's cached code once.
+            first = True
+        else:
+            first = False
+        write = self._file.write
+        half = n // 2
+        if first or half < SPLIT_MIN_ROWS or _usable_cores() < 2:
+            self._worker.submit(lambda: write(format_prepared(prep, 0, n)))
+            return
+        if self._helper is None:
+            from concurrent.futures import ThreadPoolExecutor
+            self._helper = ThreadPoolExecutor(1, thread_name_prefix='corexy-sim-csv-half')
+        helper = self._helper
+
+        def both_halves() -> None:
+            second = helper.submit(format_prepared, prep, half, n)
+            write(format_prepared(prep, 0, half))
+            write(second.result())
+        self._worker.submit(both_halves)
+
     def close(self) -> None:
-        """Flush and close the file."""
+        """Write what is left, flush and close the file; raise a background error."""
+        try:
+            if self._worker is not None:
+                self._worker.close()
+        except BaseException:
+            self.abort()
+            raise
+        self._stop_helper()
         self._file.close()
+
+    def abort(self) -> None:
+        """Drop what was not written yet, close the file."""
+        if self._worker is not None:
+            self._worker.abort()
+        self._stop_helper()
+        self._file.close()
+
+    def _stop_helper(self) -> None:
+        if self._helper is not None:
+            self._helper.shutdown(wait=True, cancel_futures=True)
+            self._helper = None
 
     def __enter__(self) -> 'CsvSink':
         """Return the sink."""
         return self
 
-    def __exit__(self, *exc) -> None:
-        """Close the file."""
-        self.close()
+    def __exit__(self, kind, value, traceback) -> None:
+        """Close the file; on an exception, drop what was not written yet."""
+        if kind is None:
+            self.close()
+        else:
+            self.abort()
+
+
+def _usable_cores() -> int:
+    # The cores this process may run on (a CPU mask or a container may give fewer).
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 class Collector:

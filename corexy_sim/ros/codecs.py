@@ -326,6 +326,18 @@ class Codec:
             view[f'f{k}'] = col.astype(np.float64)
         return rows
 
+    @property
+    def row_dtype(self) -> np.dtype:
+        """
+        The structured dtype of one message (itemsize :attr:`size`) over its changing slots.
+
+        Fields ``sec0``, ``nanosec0``, ... (int32, uint32: each stamp slot) and
+        ``f0``, ``f1``, ... (float64: the :attr:`fields`, in order) at their byte
+        offsets; :meth:`encode_chunk` writes them over rows of :attr:`template`.
+        For writing messages into a larger record in place.
+        """
+        return self._dtype
+
     def encode_state(self, state: Any) -> bytes:
         """
         Return the message of one state.

@@ -1,0 +1,196 @@
+# Copyright 2026 The corexy_sim Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Work an offline run hands to a background thread: the CSV's formatting, the bag's writes.
+
+A run's main thread steps the device and encodes the bag; the CSV's compiled
+formatter (numba, ``nogil``) and the file writes (system calls) release the GIL,
+so on a machine with two cores they can go on beside it.  :class:`OrderedWorker`
+runs jobs one after the other in one thread, in the order they were submitted,
+with a bounded queue (memory stays a few chunks); :class:`BackgroundFile` is a
+write-only binary file whose writes that thread does, in order, with
+``tell()`` counting what was handed to it.
+
+Errors: the first exception a job raises (``OSError`` of a full disk, ...) is
+raised again in the caller's thread at the next :meth:`~OrderedWorker.submit`
+or at :meth:`~OrderedWorker.close`; later jobs are skipped.  Signals: Python
+runs its handlers in the main thread only, and every wait here (a full queue,
+the join) can be interrupted by them, so a :class:`~corexy_sim.offline.output.Terminated`
+raised there ends the run as before; :meth:`~OrderedWorker.abort` then drops the
+queued jobs and waits for the running one (a chunk: milliseconds), so that
+nothing writes into a folder being removed.
+"""
+
+import os
+import queue
+import threading
+from typing import Any, Callable, Optional
+
+#: Jobs waiting at most (a submit blocks beyond): the memory of a few chunks.
+DEPTH = 4
+#: ``COREXY_SIM_OFFLINE_THREADS=0`` keeps the CSV's formatting and the bag's writes in
+#: the main thread (the same bytes; for comparisons).
+THREADS_VARIABLE = 'COREXY_SIM_OFFLINE_THREADS'
+_STOP = object()
+
+
+def background_enabled() -> bool:
+    """Whether runs use background threads (unless ``COREXY_SIM_OFFLINE_THREADS=0``)."""
+    return os.environ.get(THREADS_VARIABLE, '1').strip() != '0'
+
+
+class OrderedWorker:
+    """
+    Run callables in one background thread, one after the other, in submission order.
+
+    :param depth: jobs that may wait in the queue (a submit blocks beyond)
+    :param name: the thread's name
+    """
+
+    def __init__(self, depth: int = DEPTH, name: str = 'corexy-sim-worker'):
+        self._queue: 'queue.Queue[Any]' = queue.Queue(maxsize=max(1, int(depth)))
+        self._error: Optional[BaseException] = None
+        self._closed = False
+        # A daemon: a process that dies of an error elsewhere never hangs on it
+        # (close and abort, always called by the sinks, join it).
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        while True:
+            job = self._queue.get()
+            if job is _STOP:
+                return
+            if self._error is None:
+                try:
+                    job()
+                except BaseException as e:  # handed to the caller's thread
+                    self._error = e
+
+    def raise_error(self) -> None:
+        """Raise the first exception a job raised, if any (the later jobs were skipped)."""
+        if self._error is not None:
+            raise self._error
+
+    def submit(self, job: Callable[[], Any]) -> None:
+        """
+        Queue ``job()`` (waits while :data:`DEPTH` jobs are queued).
+
+        :raises BaseException: the first error of an earlier job
+        """
+        if self._closed:
+            raise ValueError('submit to a closed OrderedWorker')
+        self.raise_error()
+        self._queue.put(job)
+
+    def close(self) -> None:
+        """
+        Run every queued job, stop the thread; raise the first error of a job.
+
+        :raises BaseException: the first error of a job
+        """
+        if not self._closed:
+            self._closed = True
+            self._queue.put(_STOP)
+            self._thread.join()
+        self.raise_error()
+
+    def abort(self) -> None:
+        """Drop the queued jobs, wait for the running one, stop the thread (no error)."""
+        if self._closed:
+            return
+        self._closed = True
+        while True:
+            try:
+                self._queue.get_nowait()
+            except queue.Empty:
+                break
+        self._queue.put(_STOP)
+        self._thread.join()
+
+
+class BackgroundFile:
+    """
+    A write-only binary file whose writes a background thread does, in order.
+
+    Small writes gather in a buffer handed over at ``flush_bytes``; :meth:`write_owned`
+    hands a large buffer over as it is (no copy: the caller never changes it
+    again).  :meth:`tell` is the position after everything written so far.
+
+    :param raw: the open file (binary, written at its current position)
+    :param position: its current position [bytes]
+    :param flush_bytes: hand small writes over once this many have gathered
+    :param depth: buffers waiting at most (:class:`OrderedWorker`)
+    """
+
+    def __init__(self, raw: Any, position: int = 0, flush_bytes: int = 1 << 20,
+                 depth: int = 16):
+        self.raw = raw
+        self._pos = int(position)
+        self._pending = bytearray()
+        self._flush_bytes = int(flush_bytes)
+        self._worker = OrderedWorker(depth, name='corexy-sim-file')
+        self.closed = False
+
+    def write(self, data: Any) -> int:
+        """Append ``data`` (bytes-like, copied); return its length."""
+        size = memoryview(data).nbytes
+        self._pending += data
+        self._pos += size
+        if len(self._pending) >= self._flush_bytes:
+            self._hand_over()
+        return size
+
+    def write_owned(self, data: Any) -> int:
+        """Append ``data`` without copying it; the caller must never change it again."""
+        size = memoryview(data).nbytes
+        self._hand_over()
+        self._worker.submit(lambda: self.raw.write(data))
+        self._pos += size
+        return size
+
+    def _hand_over(self) -> None:
+        if self._pending:
+            data, self._pending = self._pending, bytearray()
+            self._worker.submit(lambda: self.raw.write(data))
+
+    def tell(self) -> int:
+        """Return the position after everything written [bytes]."""
+        return self._pos
+
+    def flush(self) -> None:
+        """Hand the gathered writes over (they reach the file in the background)."""
+        self._hand_over()
+
+    def close(self) -> None:
+        """Write everything, close the file; raise the first error of a write."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            self._hand_over()
+            self._worker.close()
+        except BaseException:
+            self._worker.abort()
+            raise
+        finally:
+            self.raw.close()
+
+    def abort(self) -> None:
+        """Drop what was not written yet, close the file (no error)."""
+        if not self.closed:
+            self.closed = True
+            self._worker.abort()
+            self.raw.close()
