@@ -193,4 +193,7 @@ class BackgroundFile:
         if not self.closed:
             self.closed = True
             self._worker.abort()
-            self.raw.close()
+            try:
+                self.raw.close()
+            except OSError:   # the write that failed already said so
+                pass

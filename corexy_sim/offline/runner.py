@@ -219,17 +219,19 @@ class CsvSink:
         self.rows += n
 
     def _submit(self, prep: Any, n: int) -> None:
-        from corexy_sim.offline.background import OrderedWorker
+        from corexy_sim.offline.background import BackgroundFile, OrderedWorker
         from corexy_sim.offline.csvformat import format_prepared
-        if self._worker is None:
+        first = self._worker is None
+        if first:
+            # Formatting in one thread, the writes in another: chunk k + 1 is formatted
+            # while chunk k is written.
+            self._file = BackgroundFile(self._file, self._file.tell())
             self._worker = OrderedWorker(name='corexy-sim-csv')
-            # The first chunk alone: numba loads the formatter's cached code once.
-            first = True
-        else:
-            first = False
-        write = self._file.write
+        # Called by the formatting thread only (after this thread's header).
+        write = self._file.write_owned
         half = n // 2
         if first or half < SPLIT_MIN_ROWS or _usable_cores() < 2:
+            # The first chunk alone: numba loads the formatter's cached code once.
             self._worker.submit(lambda: write(format_prepared(prep, 0, n)))
             return
         if self._helper is None:
@@ -259,7 +261,7 @@ class CsvSink:
         if self._worker is not None:
             self._worker.abort()
         self._stop_helper()
-        self._file.close()
+        getattr(self._file, 'abort', self._file.close)()
 
     def _stop_helper(self) -> None:
         if self._helper is not None:
