@@ -34,7 +34,9 @@ path) with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder) and again
 with that cache filled: what a newcomer's first call costs.  ``--bounds`` times
 what bounds a short run, by CPU time: interpreter start, each import, 60 000
 interpreted steps, the CSV rows by ``%`` and by the compiled formatter.
-``--threshold`` (alone) times runs of 20 s to 100 s interpreted and compiled,
+``--threads-off`` adds this tree with ``COREXY_SIM_OFFLINE_THREADS=0`` (no
+background threads: the same bytes, written by the main thread alone);
+``--repeat-long N`` times the longer cases N times too.  ``--threshold`` (alone) times runs of 20 s to 100 s interpreted and compiled,
 CSV only and with ``--bag`` (and the baseline's compiled runs): where they cross
 is the runner's threshold.  ``--json FILE``
 writes the results.  Not a test: the numbers depend on the machine and its load.
@@ -253,6 +255,11 @@ def main() -> None:
     parser.add_argument('--threshold', action='store_true', help='only time runs of several '
                         'lengths interpreted and compiled (where runner.COMPILED_MIN_STEPS '
                         'belongs), CPU seconds')
+    parser.add_argument('--repeat-long', type=int, default=1, help='timed runs per case of '
+                        'more than 60 s (best)')
+    parser.add_argument('--threads-off', action='store_true', help='also time this tree with '
+                        'COREXY_SIM_OFFLINE_THREADS=0 (the CSV and the bag written by the main '
+                        'thread alone)')
     parser.add_argument('--json', help='write the results to this file')
     args = parser.parse_args()
     cases = QUICK if args.quick else CASES + (LONG if args.long else ())
@@ -266,6 +273,10 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as work:
         trees = {'this tree': str(ROOT)}
+        envs = {}
+        if args.threads_off:
+            trees['threads off'] = str(ROOT)
+            envs['threads off'] = {'COREXY_SIM_OFFLINE_THREADS': '0'}
         if args.baseline != 'none':
             trees[f'baseline {args.baseline}'] = extract(args.baseline, work)
         out = os.path.join(work, 'out')
@@ -280,16 +291,16 @@ def main() -> None:
             path = os.path.join(work, f'{duration:g}.yaml')
             with open(path, 'w', encoding='utf-8') as f:
                 yaml.safe_dump(dict(SCENARIO, duration=duration), f)
-            repeat = args.repeat if duration <= 60 else 1
+            repeat = args.repeat if duration <= 60 else args.repeat_long
             best = {}
             # The baseline of the hour-long case alone would take a quarter of an hour.
             here = {k: v for k, v in trees.items() if duration <= 600 or k == 'this tree'}
             if duration <= 60:
                 for name, tree in here.items():
-                    run_once(tree, path, out, bag)   # warm: page cache, numba cache
+                    run_once(tree, path, out, bag, envs.get(name))   # warm: page, numba cache
             for _ in range(repeat):
                 for name, tree in here.items():
-                    r = run_once(tree, path, out, bag)
+                    r = run_once(tree, path, out, bag, envs.get(name))
                     if name not in best or r['wall_s'] < best[name]['wall_s']:
                         best[name] = r
             row = {'duration_s': duration, 'bag': bag, 'goal_x_real_time': goal,
