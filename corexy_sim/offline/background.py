@@ -36,7 +36,7 @@ nothing writes into a folder being removed.
 import os
 import queue
 import threading
-from typing import Any, Callable, Optional
+from typing import Any, Callable, List, Optional
 
 #: Jobs waiting at most (a submit blocks beyond): the memory of a few chunks.
 DEPTH = 4
@@ -63,6 +63,7 @@ class OrderedWorker:
         self._queue: 'queue.Queue[Any]' = queue.Queue(maxsize=max(1, int(depth)))
         self._error: Optional[BaseException] = None
         self._closed = False
+        self._dropping = False
         # A daemon: a process that dies of an error elsewhere never hangs on it
         # (close and abort, always called by the sinks, join it).
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
@@ -73,7 +74,7 @@ class OrderedWorker:
             job = self._queue.get()
             if job is _STOP:
                 return
-            if self._error is None:
+            if self._error is None and not self._dropping:
                 try:
                     job()
                 except BaseException as e:  # handed to the caller's thread
@@ -102,77 +103,97 @@ class OrderedWorker:
         :raises BaseException: the first error of a job
         """
         if not self._closed:
-            self._closed = True
             self._queue.put(_STOP)
-            self._thread.join()
+            self._closed = True
+        self._thread.join()
         self.raise_error()
 
     def abort(self) -> None:
         """Drop the queued jobs, wait for the running one, stop the thread (no error)."""
-        if self._closed:
-            return
-        self._closed = True
+        # Also after a close() that a signal interrupted: its queued jobs are dropped too.
+        self._closed = self._dropping = True
         while True:
             try:
                 self._queue.get_nowait()
             except queue.Empty:
                 break
-        self._queue.put(_STOP)
-        self._thread.join()
+        if self._thread.is_alive():
+            self._queue.put(_STOP)
+            self._thread.join()
 
 
 class BackgroundFile:
     """
     A write-only binary file whose writes a background thread does, in order.
 
-    Small writes gather in a buffer handed over at ``flush_bytes``; :meth:`write_owned`
-    hands a large buffer over as it is (no copy: the caller never changes it
-    again).  :meth:`tell` is the position after everything written so far.
+    Writes gather into batches of about ``batch_bytes``, each written by one
+    ``os.writev`` call in the thread (one release of the GIL per batch, not per
+    buffer: a thread that takes the GIL back often slows the main thread);
+    small writes are copied, :meth:`write_owned` keeps a reference (the caller
+    never changes the buffer again).  :meth:`tell` is the position after
+    everything written so far.
 
-    :param raw: the open file (binary, written at its current position)
+    :param raw: the open file (binary; its buffered bytes are flushed first, then
+        the batches go to its descriptor at its current position)
     :param position: its current position [bytes]
-    :param flush_bytes: hand small writes over once this many have gathered
-    :param depth: buffers waiting at most (:class:`OrderedWorker`)
+    :param batch_bytes: hand a batch over once this many bytes have gathered
+    :param depth: batches waiting at most (:class:`OrderedWorker`)
     """
 
-    def __init__(self, raw: Any, position: int = 0, flush_bytes: int = 1 << 20,
-                 depth: int = 16):
+    def __init__(self, raw: Any, position: int = 0, batch_bytes: int = 4 << 20,
+                 depth: int = 4):
+        raw.flush()
         self.raw = raw
+        self._fd = raw.fileno()
         self._pos = int(position)
-        self._pending = bytearray()
-        self._flush_bytes = int(flush_bytes)
+        self._small = bytearray()
+        self._batch: List[Any] = []
+        self._batch_size = 0
+        self._batch_bytes = int(batch_bytes)
         self._worker = OrderedWorker(depth, name='corexy-sim-file')
         self.closed = False
 
     def write(self, data: Any) -> int:
         """Append ``data`` (bytes-like, copied); return its length."""
         size = memoryview(data).nbytes
-        self._pending += data
+        self._small += data
         self._pos += size
-        if len(self._pending) >= self._flush_bytes:
-            self._hand_over()
+        if len(self._small) >= _SMALL_BYTES:
+            self._keep_small()
+            self._maybe_hand_over()
         return size
 
     def write_owned(self, data: Any) -> int:
         """Append ``data`` without copying it; the caller must never change it again."""
-        size = memoryview(data).nbytes
-        self._hand_over()
-        self._worker.submit(lambda: self.raw.write(data))
-        self._pos += size
-        return size
+        view = memoryview(data).cast('B')
+        self._keep_small()
+        if view.nbytes:
+            self._batch.append(view)
+            self._batch_size += view.nbytes
+            self._pos += view.nbytes
+        self._maybe_hand_over()
+        return view.nbytes
 
-    def _hand_over(self) -> None:
-        if self._pending:
-            data, self._pending = self._pending, bytearray()
-            self._worker.submit(lambda: self.raw.write(data))
+    def _keep_small(self) -> None:
+        if self._small:
+            self._batch.append(self._small)
+            self._batch_size += len(self._small)
+            self._small = bytearray()
+
+    def _maybe_hand_over(self, force: bool = False) -> None:
+        if self._batch and (force or self._batch_size >= self._batch_bytes):
+            batch, fd = self._batch, self._fd
+            self._batch, self._batch_size = [], 0
+            self._worker.submit(lambda: write_all(fd, batch))
 
     def tell(self) -> int:
         """Return the position after everything written [bytes]."""
         return self._pos
 
     def flush(self) -> None:
-        """Hand the gathered writes over (they reach the file in the background)."""
-        self._hand_over()
+        """Hand everything gathered over (it reaches the file in the background)."""
+        self._keep_small()
+        self._maybe_hand_over(force=True)
 
     def close(self) -> None:
         """Write everything, close the file; raise the first error of a write."""
@@ -180,7 +201,7 @@ class BackgroundFile:
             return
         self.closed = True
         try:
-            self._hand_over()
+            self.flush()
             self._worker.close()
         except BaseException:
             self._worker.abort()
@@ -197,3 +218,31 @@ class BackgroundFile:
                 self.raw.close()
             except OSError:   # the write that failed already said so
                 pass
+
+
+#: Small writes are copied together up to this size before joining a batch [bytes].
+_SMALL_BYTES = 1 << 16
+_IOV_MAX = 1024
+
+
+def write_all(fd: int, buffers: List[Any]) -> None:
+    """
+    Write ``buffers`` one after the other to the file descriptor ``fd``, whole.
+
+    ``os.writev`` of up to 1024 buffers a call (partial writes continued).
+
+    :param fd: an open file descriptor
+    :param buffers: bytes-like objects, C-contiguous
+    :raises OSError: as the system call
+    """
+    views = [memoryview(b).cast('B') for b in buffers]
+    views = [v for v in views if v.nbytes]
+    while views:
+        done = os.writev(fd, views[:_IOV_MAX])
+        k = 0
+        while k < len(views) and done >= views[k].nbytes:
+            done -= views[k].nbytes
+            k += 1
+        views = views[k:]
+        if done:
+            views[0] = views[0][done:]

@@ -108,8 +108,9 @@ def run_to_folder(scen: Scenario, out: str, bag: bool = False, plot: bool = Fals
             plot_rows = Collector(stride=max(1, n // PLOT_ROWS), last=n - 1)
             sinks.append(plot_rows)
         try:
+            # With the bag, the main thread is busy: the CSV in one thread, not two.
             with CsvSink(os.path.join(tmp, 'trajectory.csv'),
-                         compiled=n >= COMPILED_MIN_STEPS) as csv_sink:
+                         compiled=n >= COMPILED_MIN_STEPS, split=not bag) as csv_sink:
                 sinks.insert(0, csv_sink)
                 chunk = chunk or CHUNK
                 stream(scen.device(), scen.signal, scen.duration, sinks=sinks,

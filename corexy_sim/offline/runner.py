@@ -160,7 +160,7 @@ class CsvSink:
     formatted and written by a background thread
     (:class:`corexy_sim.offline.background.OrderedWorker`, chunks in order, at
     most :data:`~corexy_sim.offline.background.DEPTH` waiting), the rows of a
-    chunk split over two threads where the process may use two cores: the
+    chunk split over two threads where the process may use two cores (``split``): the
     formatter releases the GIL, so this overlaps the stepping and the bag.  An
     error of that thread (a full disk) is raised by a later call or by
     :meth:`close`; leaving the ``with`` block by an exception drops what was not
@@ -171,10 +171,13 @@ class CsvSink:
     :param compiled: use the compiled formatter (where numba is there)
     :param background: format and write in background threads (None: with the
         compiled formatter, unless ``COREXY_SIM_OFFLINE_THREADS=0``)
+    :param split: format a chunk's two halves at once (where two cores are there);
+        off where the main thread has work of its own (the bag): a third thread
+        taking the GIL back twice a chunk would slow it more than it helps
     """
 
     def __init__(self, path: str, digits: int = 12, compiled: bool = True,
-                 background: Optional[bool] = None):
+                 background: Optional[bool] = None, split: bool = True):
         self.fmt = f'%.{digits}g'
         self.digits = digits
         self.compiled = compiled
@@ -182,6 +185,7 @@ class CsvSink:
             from corexy_sim.offline.background import background_enabled
             background = background_enabled()
         self.background = background
+        self.split = split
         self.rows = 0
         self._worker: Any = None
         self._helper: Any = None
@@ -230,7 +234,7 @@ class CsvSink:
         # Called by the formatting thread only (after this thread's header).
         write = self._file.write_owned
         half = n // 2
-        if first or half < SPLIT_MIN_ROWS or _usable_cores() < 2:
+        if first or not self.split or half < SPLIT_MIN_ROWS or _usable_cores() < 2:
             # The first chunk alone: numba loads the formatter's cached code once.
             self._worker.submit(lambda: write(format_prepared(prep, 0, n)))
             return

@@ -94,7 +94,7 @@ def test_background_file_writes_the_same_bytes_and_counts_them(tmp_path):
             f.write(part)
     raw = open(tmp_path / 'background', 'wb')
     raw.write(b'head')
-    out = BackgroundFile(raw, 4, flush_bytes=100000, depth=2)
+    out = BackgroundFile(raw, 4, batch_bytes=100000, depth=2)
     expected = 4
     for k, part in enumerate(parts):
         if k % 3 == 0:
@@ -109,7 +109,7 @@ def test_background_file_writes_the_same_bytes_and_counts_them(tmp_path):
 
 @pytest.mark.skipif(not os.path.exists('/dev/full'), reason='needs /dev/full (Linux)')
 def test_a_full_disk_seen_by_the_background_thread_is_raised_at_close():
-    out = BackgroundFile(open('/dev/full', 'wb', buffering=0), flush_bytes=10)
+    out = BackgroundFile(open('/dev/full', 'wb', buffering=0), batch_bytes=10)
     out.write(b'x' * 100)
     with pytest.raises(OSError) as err:
         out.close()
