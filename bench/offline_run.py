@@ -36,10 +36,10 @@ what bounds a short run, by CPU time: interpreter start, each import, 60 000
 interpreted steps, the CSV rows by ``%`` and by the compiled formatter.
 ``--threads-off`` adds this tree with ``COREXY_SIM_OFFLINE_THREADS=0`` (no
 background threads: the same bytes, written by the main thread alone);
-``--repeat-long N`` times the longer cases N times too.  ``--threshold`` (alone) times runs of 20 s to 100 s interpreted and compiled,
-CSV only and with ``--bag`` (and the baseline's compiled runs): where they cross
-is the runner's threshold.  ``--json FILE``
-writes the results.  Not a test: the numbers depend on the machine and its load.
+``--repeat-long N`` times the longer cases N times too.  ``--threshold``
+(alone) times runs of 20 s to 100 s interpreted and compiled, CSV only and with
+``--bag`` (and the baseline's compiled runs): where they cross is the runner's
+threshold.  ``--json FILE`` writes the results.  Not a test: the numbers depend on the machine and its load.
 """
 
 import argparse
