@@ -39,7 +39,8 @@ background threads: the same bytes, written by the main thread alone);
 ``--repeat-long N`` times the longer cases N times too.  ``--threshold``
 (alone) times runs of 20 s to 100 s interpreted and compiled, CSV only and with
 ``--bag`` (and the baseline's compiled runs): where they cross is the runner's
-threshold.  ``--json FILE`` writes the results.  Not a test: the numbers depend on the machine and its load.
+threshold.  ``--json FILE`` writes the results.  Not a test: the numbers depend on
+the machine and its load.
 """
 
 import argparse
