@@ -42,7 +42,7 @@ from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Seq
 from corexy_sim.device import DeviceState
 from corexy_sim.errors import require
 from corexy_sim.model.params import CoreXYParams
-from corexy_sim.offline.background import BackgroundFile, background_enabled
+from corexy_sim.offline.background import background_enabled, BackgroundFile
 from corexy_sim.ros.codecs import stamps_ns, topic_codecs
 from corexy_sim.ros.diagnostics import fill_diagnostics
 from corexy_sim.ros.markers import fill_markers, MachineGeometry
@@ -102,13 +102,9 @@ def _bulk_classes():
     # Built on first use: rosbags is an optional dependency.
     if _CLASSES:
         return _CLASSES
-    from io import BytesIO
-
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionMode
-    from rosbags.rosbag2.storage_mcap import (McapWriter, PendingChunk, write_record,
-                                              write_string, write_uint16, write_uint32,
-                                              write_uint64)
+    from rosbags.rosbag2.storage_mcap import McapWriter
 
     class BulkMcapWriter(McapWriter):
         """rosbags' MCAP storage writer, plus runs of pre-encoded message records."""
@@ -150,59 +146,8 @@ def _bulk_classes():
                 self.bio = BackgroundFile(self.bio, self.bio.tell())
 
         def close_chunk(self) -> None:
-            """
-            Close the pending chunk: McapWriter's records, the same bytes.
-
-            The Chunk record is written as its fields, then the chunk's buffer
-            itself (not copied into a record first); the message index comes from
-            the (log time, offset) arrays.
-            """
-            chunk = self.chunk
-            size = chunk.bio.tell()
-            compressed = (self.compressor(chunk.bio.getvalue()) if self.compression
-                          else chunk.bio.getbuffer())
-            name = self.compression.encode()
-            head = BytesIO()
-            write_uint64(head, chunk.message_start_time)
-            write_uint64(head, chunk.message_end_time)
-            write_uint64(head, size)
-            write_uint32(head, 0)
-            write_uint32(head, len(name))
-            head.write(name)
-            write_uint64(head, len(compressed))
-            chunk_start = self.bio.tell()
-            self.bio.write(b'\x06' + (head.tell() + len(compressed)).to_bytes(8, 'little'))
-            self.bio.write(head.getbuffer())
-            if isinstance(self.bio, BackgroundFile):
-                self.bio.write_owned(compressed)   # never written again: a new chunk follows
-            else:
-                self.bio.write(compressed)
-            chunk_end = self.bio.tell()
-            offsets = []
-            for cid, msgs in chunk.msgs.items():
-                offsets.append((cid, self.bio.tell()))
-                index = np.concatenate([np.asarray(m, dtype=np.uint64).reshape(-1, 2)
-                                        for m in msgs])
-                rec = BytesIO()
-                write_uint16(rec, cid)
-                write_uint32(rec, len(index) * 16)
-                rec.write(index.astype('<u8').tobytes())
-                write_record(self.bio, 0x07, rec)
-            rec = BytesIO()
-            write_uint64(rec, chunk.message_start_time)
-            write_uint64(rec, chunk.message_end_time)
-            write_uint64(rec, chunk_start)
-            write_uint64(rec, chunk_end - chunk_start)
-            write_uint32(rec, len(offsets) * 10)
-            for cid, offset in offsets:
-                write_uint16(rec, cid)
-                write_uint64(rec, offset)
-            write_uint64(rec, self.bio.tell() - chunk_end)
-            write_string(rec, self.compression)
-            write_uint64(rec, len(compressed))
-            write_uint64(rec, size)
-            self.chunks.append(rec)
-            self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), type(chunk.msgs)(list))
+            """Close the pending chunk: McapWriter's records, the same bytes."""
+            _close_chunk(self)
 
     class BulkWriter(Writer):
         """rosbags' rosbag2 Writer whose MCAP storage also takes blocks of records."""
@@ -244,6 +189,62 @@ def _bulk_classes():
 
     _CLASSES.extend([BulkWriter, BulkMcapWriter])
     return _CLASSES
+
+
+def _close_chunk(self: Any) -> None:
+    # BulkMcapWriter.close_chunk: the Chunk record written as its fields, then the
+    # chunk's buffer itself (not copied into a record first); the message index
+    # from the (log time, offset) arrays.  The same bytes as rosbags' McapWriter.
+    from io import BytesIO
+
+    from rosbags.rosbag2.storage_mcap import (PendingChunk, write_record, write_string,
+                                              write_uint16, write_uint32, write_uint64)
+    chunk = self.chunk
+    size = chunk.bio.tell()
+    compressed = (self.compressor(chunk.bio.getvalue()) if self.compression
+                  else chunk.bio.getbuffer())
+    name = self.compression.encode()
+    head = BytesIO()
+    write_uint64(head, chunk.message_start_time)
+    write_uint64(head, chunk.message_end_time)
+    write_uint64(head, size)
+    write_uint32(head, 0)
+    write_uint32(head, len(name))
+    head.write(name)
+    write_uint64(head, len(compressed))
+    chunk_start = self.bio.tell()
+    self.bio.write(b'\x06' + (head.tell() + len(compressed)).to_bytes(8, 'little'))
+    self.bio.write(head.getbuffer())
+    if isinstance(self.bio, BackgroundFile):
+        self.bio.write_owned(compressed)   # never written again: a new chunk follows
+    else:
+        self.bio.write(compressed)
+    chunk_end = self.bio.tell()
+    offsets = []
+    for cid, msgs in chunk.msgs.items():
+        offsets.append((cid, self.bio.tell()))
+        index = np.concatenate([np.asarray(m, dtype=np.uint64).reshape(-1, 2)
+                                for m in msgs])
+        rec = BytesIO()
+        write_uint16(rec, cid)
+        write_uint32(rec, len(index) * 16)
+        rec.write(index.astype('<u8').tobytes())
+        write_record(self.bio, 0x07, rec)
+    rec = BytesIO()
+    write_uint64(rec, chunk.message_start_time)
+    write_uint64(rec, chunk.message_end_time)
+    write_uint64(rec, chunk_start)
+    write_uint64(rec, chunk_end - chunk_start)
+    write_uint32(rec, len(offsets) * 10)
+    for cid, offset in offsets:
+        write_uint16(rec, cid)
+        write_uint64(rec, offset)
+    write_uint64(rec, self.bio.tell() - chunk_end)
+    write_string(rec, self.compression)
+    write_uint64(rec, len(compressed))
+    write_uint64(rec, size)
+    self.chunks.append(rec)
+    self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), type(chunk.msgs)(list))
 
 
 def _write_each(writer: Any, connections: Sequence[Any], stamps: np.ndarray,

@@ -30,6 +30,7 @@ import subprocess
 import sys
 import threading
 import time
+import types
 
 from corexy_sim.offline import background, csvformat, runner
 from corexy_sim.offline.background import BackgroundFile, OrderedWorker
@@ -170,10 +171,7 @@ def test_step_records_are_the_codec_rows_in_mcap_records():
     from corexy_sim.ros.codecs import stamps_ns, topic_codecs
     codecs = list(topic_codecs('frame_ü').values())
 
-    class Connection:
-        def __init__(self, cid):
-            self.id = cid
-    connections = [Connection(cid) for cid in (3, 1, 7, 2, 5, 4)]
+    connections = [types.SimpleNamespace(id=cid) for cid in (3, 1, 7, 2, 5, 4)]
     assert len(connections) == len(codecs)
     rng = np.random.default_rng(9)
     n = 700
