@@ -40,15 +40,39 @@ from typing import Any, Callable, List, Optional
 
 #: Jobs waiting at most (a submit blocks beyond): the memory of a few chunks.
 DEPTH = 4
-#: ``COREXY_SIM_OFFLINE_THREADS=0`` keeps the CSV's formatting and the bag's writes in
-#: the main thread (the same bytes; for comparisons).
+#: ``COREXY_SIM_OFFLINE_THREADS``: ``0`` keeps the CSV's formatting and the bag's writes
+#: in the main thread, ``1`` always uses the background threads, unset (or ``auto``)
+#: uses them where a core is free (:func:`background_enabled`).  The same bytes.
 THREADS_VARIABLE = 'COREXY_SIM_OFFLINE_THREADS'
 _STOP = object()
 
 
 def background_enabled() -> bool:
-    """Whether runs use background threads (unless ``COREXY_SIM_OFFLINE_THREADS=0``)."""
-    return os.environ.get(THREADS_VARIABLE, '1').strip() != '0'
+    """
+    Whether a run uses background threads (:data:`THREADS_VARIABLE`).
+
+    By default where a core is free for them: the process may use two cores or
+    more and the 1-minute load average is below that count less one.  On a machine
+    whose cores are all busy the threads only trade the GIL back and forth
+    (measured: 0.7 s more CPU for 600 s with the bag at a load of 3 on 2 cores).
+    """
+    value = os.environ.get(THREADS_VARIABLE, 'auto').strip().lower()
+    if value in ('0', '1'):
+        return value == '1'
+    cores = usable_cores()
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = 0.0
+    return cores >= 2 and load < cores - 1
+
+
+def usable_cores() -> int:
+    """Return the cores this process may run on (a CPU mask or a container may give fewer)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 class OrderedWorker:

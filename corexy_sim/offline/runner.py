@@ -170,7 +170,7 @@ class CsvSink:
     :param digits: significant digits of the float columns
     :param compiled: use the compiled formatter (where numba is there)
     :param background: format and write in background threads (None: with the
-        compiled formatter, unless ``COREXY_SIM_OFFLINE_THREADS=0``)
+        compiled formatter, where :func:`~corexy_sim.offline.background.background_enabled`)
     :param split: format a chunk's two halves at once (where two cores are there);
         off where the main thread has work of its own (the bag): a third thread
         taking the GIL back twice a chunk would slow it more than it helps
@@ -223,7 +223,7 @@ class CsvSink:
         self.rows += n
 
     def _submit(self, prep: Any, n: int) -> None:
-        from corexy_sim.offline.background import BackgroundFile, OrderedWorker
+        from corexy_sim.offline.background import BackgroundFile, OrderedWorker, usable_cores
         from corexy_sim.offline.csvformat import format_prepared
         first = self._worker is None
         if first:
@@ -234,7 +234,7 @@ class CsvSink:
         # Called by the formatting thread only (after this thread's header).
         write = self._file.write_owned
         half = n // 2
-        if first or not self.split or half < SPLIT_MIN_ROWS or _usable_cores() < 2:
+        if first or not self.split or half < SPLIT_MIN_ROWS or usable_cores() < 2:
             # The first chunk alone: numba loads the formatter's cached code once.
             self._worker.submit(lambda: write(format_prepared(prep, 0, n)))
             return
@@ -282,14 +282,6 @@ class CsvSink:
             self.close()
         else:
             self.abort()
-
-
-def _usable_cores() -> int:
-    # The cores this process may run on (a CPU mask or a container may give fewer).
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
 
 
 class Collector:

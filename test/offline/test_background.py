@@ -118,6 +118,15 @@ def test_a_full_disk_seen_by_the_background_thread_is_raised_at_close():
     assert out.raw.closed
 
 
+def test_the_threads_variable_switches_them_on_and_off(monkeypatch):
+    for value, expected in (('0', False), ('1', True), (' 1 ', True)):
+        monkeypatch.setenv(background.THREADS_VARIABLE, value)
+        assert background.background_enabled() is expected
+    monkeypatch.setenv(background.THREADS_VARIABLE, 'auto')
+    if background.usable_cores() < 2:
+        assert background.background_enabled() is False   # no core to spare, ever
+
+
 def _chunks(seed):
     # Chunks of the CSV's columns: hostile and random floats, constant columns, bools.
     rng = np.random.default_rng(seed)
@@ -225,7 +234,7 @@ def test_runs_with_threads_without_and_without_numba_write_the_same_bytes(tmp_pa
     pytest.importorskip('rosbags')
     # 6000 steps in chunks of 2500: the CSV's second chunk is formatted in halves,
     # the bag spans several MCAP chunks.
-    threaded = _forced_run(tmp_path, tmp_path / 'threaded')
+    threaded = _forced_run(tmp_path, tmp_path / 'threaded', **{background.THREADS_VARIABLE: '1'})
     main_only = _forced_run(tmp_path, tmp_path / 'main', **{background.THREADS_VARIABLE: '0'})
     interpreted = _forced_run(tmp_path, tmp_path / 'interpreted', COREXY_SIM_JIT='0')
     assert threaded == main_only == interpreted

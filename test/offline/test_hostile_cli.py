@@ -428,7 +428,9 @@ def test_signal_mid_run_cleans_up(tmp_path, signum, existing):
         out.mkdir()
         (out / 'keep.txt').write_text('mine')
         argv.append('--force')
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    # The background threads on whatever the load (they are on by default where a core
+    # is free): a signal must end the run cleanly with them too.
+    env = dict(os.environ, PYTHONPATH=str(ROOT), COREXY_SIM_OFFLINE_THREADS='1')
     proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.cli', *argv],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
