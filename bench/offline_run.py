@@ -34,8 +34,9 @@ path) with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder) and again
 with that cache filled: what a newcomer's first call costs.  ``--bounds`` times
 what bounds a short run, by CPU time: interpreter start, each import, 60 000
 interpreted steps, the CSV rows by ``%`` and by the compiled formatter.
-``--threads-off`` adds this tree with ``COREXY_SIM_OFFLINE_THREADS=0`` (no
-background threads: the same bytes, written by the main thread alone);
+``--threads-off`` adds this tree with ``COREXY_SIM_OFFLINE_THREADS=1`` and ``=0``
+(background threads forced on, and off: the same bytes, written by the main
+thread alone; "this tree" decides by the load, as by default);
 ``--repeat-long N`` times the longer cases N times too.  ``--threshold``
 (alone) times runs of 20 s to 100 s interpreted and compiled, CSV only and with
 ``--bag`` (and the baseline's compiled runs): where they cross is the runner's
@@ -242,6 +243,19 @@ def threshold(work: str, repeat: int, baseline: str) -> list:
     return rows
 
 
+def configurations(args, work: str):
+    """Return {name: source folder} and {name: environment} of every configuration timed."""
+    trees = {'this tree': str(ROOT)}
+    envs = {}
+    if args.threads_off:
+        for name, value in (('threads on', '1'), ('threads off', '0')):
+            trees[name] = str(ROOT)
+            envs[name] = {'COREXY_SIM_OFFLINE_THREADS': value}
+    if args.baseline != 'none':
+        trees[f'baseline {args.baseline}'] = extract(args.baseline, work)
+    return trees, envs
+
+
 def main() -> None:
     """Time every case for this tree and the baseline; print the table."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -259,8 +273,8 @@ def main() -> None:
     parser.add_argument('--repeat-long', type=int, default=1, help='timed runs per case of '
                         'more than 60 s (best)')
     parser.add_argument('--threads-off', action='store_true', help='also time this tree with '
-                        'COREXY_SIM_OFFLINE_THREADS=0 (the CSV and the bag written by the main '
-                        'thread alone)')
+                        'COREXY_SIM_OFFLINE_THREADS=1 and =0 (background threads forced on, '
+                        'and off: the CSV and the bag written by the main thread alone)')
     parser.add_argument('--json', help='write the results to this file')
     args = parser.parse_args()
     cases = QUICK if args.quick else CASES + (LONG if args.long else ())
@@ -273,13 +287,7 @@ def main() -> None:
         write_json(args.json, results)
         return
     with tempfile.TemporaryDirectory() as work:
-        trees = {'this tree': str(ROOT)}
-        envs = {}
-        if args.threads_off:
-            trees['threads off'] = str(ROOT)
-            envs['threads off'] = {'COREXY_SIM_OFFLINE_THREADS': '0'}
-        if args.baseline != 'none':
-            trees[f'baseline {args.baseline}'] = extract(args.baseline, work)
+        trees, envs = configurations(args, work)
         out = os.path.join(work, 'out')
         # Warm numba's cache (a fresh tree compiles on its first long run): one run
         # of each tree past the compiled threshold before anything is timed.
@@ -295,7 +303,8 @@ def main() -> None:
             repeat = args.repeat if duration <= 60 else args.repeat_long
             best = {}
             # The baseline of the hour-long case alone would take a quarter of an hour.
-            here = {k: v for k, v in trees.items() if duration <= 600 or k == 'this tree'}
+            here = {k: v for k, v in trees.items()
+                    if duration <= 600 or not k.startswith('baseline')}
             if duration <= 60:
                 for name, tree in here.items():
                     run_once(tree, path, out, bag, envs.get(name))   # warm: page, numba cache
