@@ -51,20 +51,18 @@ def background_enabled() -> bool:
     """
     Whether a run uses background threads (:data:`THREADS_VARIABLE`).
 
-    By default where a core is free for them: the process may use two cores or
-    more and the 1-minute load average is below that count less one.  On a machine
-    whose cores are all busy the threads only trade the GIL back and forth
-    (measured: 0.7 s more CPU for 600 s with the bag at a load of 3 on 2 cores).
+    By default wherever the process may run on two cores or more (its CPU mask, a
+    container's limit): deterministic, whatever the machine's load is at the start.
+    Measured (2-core VM, load about 1 from the benchmark itself): 600 s with the
+    bag 2.95 s wall against 3.72 s without the threads, CSV only 1.84 against 1.97 s;
+    on a machine whose cores are all busy the threads cost CPU (0.4-0.7 s in
+    600 s) for little or no gain in wall time, and ``COREXY_SIM_OFFLINE_THREADS=0``
+    turns them off.
     """
     value = os.environ.get(THREADS_VARIABLE, 'auto').strip().lower()
     if value in ('0', '1'):
         return value == '1'
-    cores = usable_cores()
-    try:
-        load = os.getloadavg()[0]
-    except OSError:
-        load = 0.0
-    return cores >= 2 and load < cores - 1
+    return usable_cores() >= 2
 
 
 def usable_cores() -> int:

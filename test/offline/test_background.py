@@ -123,8 +123,11 @@ def test_the_threads_variable_switches_them_on_and_off(monkeypatch):
         monkeypatch.setenv(background.THREADS_VARIABLE, value)
         assert background.background_enabled() is expected
     monkeypatch.setenv(background.THREADS_VARIABLE, 'auto')
-    if background.usable_cores() < 2:
-        assert background.background_enabled() is False   # no core to spare, ever
+    assert background.background_enabled() is (background.usable_cores() >= 2)
+    monkeypatch.setattr(background, 'usable_cores', lambda: 1)
+    assert background.background_enabled() is False   # no core to spare
+    monkeypatch.setattr(background, 'usable_cores', lambda: 2)
+    assert background.background_enabled() is True
 
 
 def _chunks(seed):
