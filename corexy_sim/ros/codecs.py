@@ -329,7 +329,7 @@ class Codec:
     @property
     def row_dtype(self) -> np.dtype:
         """
-        The structured dtype of one message (itemsize :attr:`size`) over its changing slots.
+        Return the structured dtype of one message (itemsize :attr:`size`), its changing slots.
 
         Fields ``sec0``, ``nanosec0``, ... (int32, uint32: each stamp slot) and
         ``f0``, ``f1``, ... (float64: the :attr:`fields`, in order) at their byte
