@@ -55,7 +55,7 @@ setup(
                  'dask[distributed]', 'pyarrow', 'numba>=0.59',
                  'flake8', 'flake8-blind-except', 'flake8-builtins', 'flake8-class-newline',
                  'flake8-comprehensions', 'flake8-deprecated', 'flake8-docstrings',
-                 'flake8-import-order', 'flake8-quotes', 'pydocstyle'],
+                 'flake8-import-order', 'flake8-quotes', 'pydocstyle>=6.2'],
     },
     zip_safe=True,
     maintainer='corexy_sim developers',

@@ -68,8 +68,11 @@ def test_flake8():
 @pytest.mark.pep257
 def test_pep257():
     pytest.importorskip('pydocstyle', reason='pydocstyle is installed by .ci/run')
+    # pydocstyle (>= 6.2) exempts @property docstrings from D401; ament_pep257 does not, so
+    # the property decorators are set to a name nothing uses.
     result = subprocess.run([sys.executable, '-m', 'pydocstyle', '--ignore=' + ','.join(
-        PEP257_IGNORE), *map(str, _python_files())], cwd=ROOT, capture_output=True, text=True)
+        PEP257_IGNORE), '--property-decorators=no_property_exemption',
+        *map(str, _python_files())], cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
 
 
