@@ -135,21 +135,28 @@ def _stack_prefix(cpus: str) -> str:
     return f'taskset -c {cpus}'
 
 
+def _one_of(get, argument: str, choices) -> str:
+    """
+    Return the launch argument's value if it is one of ``choices``.
+
+    :raises RuntimeError: naming the argument, its value and the choices
+    """
+    value = get(argument)
+    if value not in choices:
+        raise RuntimeError(f'{argument}:={value} is invalid: must be one of '
+                           f'{", ".join(choices)}')
+    return value
+
+
 def _setup(context, *args, **kwargs):
     share = get_package_share_directory('corexy_sim')
     get = getter(context)
     namespace = get('namespace')
     params_file = get('params_file')
     controllers_file = get('controllers_file')
-    active = get('active_controller')
+    active = _one_of(get, 'active_controller', CONTROLLERS)
     use_sim_time = truthy(get('use_sim_time'))
-    if active not in CONTROLLERS:
-        raise RuntimeError(f'active_controller:={active} is invalid: must be one of '
-                           f'{", ".join(CONTROLLERS)}')
-    hardware = get('hardware')
-    if hardware not in HARDWARE:
-        raise RuntimeError(f'hardware:={hardware} is invalid: must be one of '
-                           f'{", ".join(HARDWARE)}')
+    hardware = _one_of(get, 'hardware', HARDWARE)
     name = get('name')
     # rcl's rule (corexy_sim.ros.params_file); a file rcl refuses stops the launch here.
     document = load_document(params_file)
