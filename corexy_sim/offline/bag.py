@@ -93,6 +93,8 @@ def _rosbags():
 #: Bytes before a message's data in an MCAP Message record: opcode (1), record
 #: length (8), channel id (2), sequence (4), log time (8), publish time (8).
 MCAP_MESSAGE_HEAD = 31
+#: Where a Message record's log time and publish time (uint64 each) start in it [bytes].
+MCAP_LOG_TIME_AT, MCAP_PUBLISH_TIME_AT = 15, 23
 #: A pending MCAP chunk is closed once it exceeds this size [bytes] (rosbags' rule).
 MCAP_CHUNK_BYTES = 2 ** 20
 _CLASSES: List[Any] = []
@@ -381,18 +383,13 @@ def _records(connections: Sequence[Any], stamps: np.ndarray,
              rows: Sequence[np.ndarray]) -> Tuple[np.ndarray, List[int]]:
     # Row j: step j's MCAP Message records, one per connection; and where each starts.
     n = len(stamps)
-    sizes = [r.shape[1] for r in rows]
-    starts = _record_starts(sizes)
-    head = np.zeros(starts[-1], dtype=np.uint8)
-    for conn, size, off in zip(connections, sizes, starts):
-        head[off:off + MCAP_MESSAGE_HEAD] = np.frombuffer(
-            _message_record(conn.id, 0, b'\x00' * size)[:MCAP_MESSAGE_HEAD], dtype=np.uint8)
+    head, starts = _record_heads(connections, [r.shape[1] for r in rows])
     block = np.empty((n, starts[-1]), dtype=np.uint8)
     block[:] = head
     le = stamps.astype('<u8').view(np.uint8).reshape(n, 8)
     for data, off in zip(rows, starts):
-        block[:, off + 15:off + 23] = le
-        block[:, off + 23:off + 31] = le
+        for at in (MCAP_LOG_TIME_AT, MCAP_PUBLISH_TIME_AT):
+            block[:, off + at:off + at + 8] = le
         block[:, off + MCAP_MESSAGE_HEAD:off + MCAP_MESSAGE_HEAD + data.shape[1]] = data
     return block, starts[:-1]
 
@@ -400,6 +397,18 @@ def _records(connections: Sequence[Any], stamps: np.ndarray,
 def _record_starts(sizes: Sequence[int]) -> List[int]:
     # Where each message record of a step starts in its row, and the row's length.
     return np.cumsum([0] + [MCAP_MESSAGE_HEAD + size for size in sizes]).tolist()
+
+
+def _record_heads(connections: Sequence[Any],
+                  sizes: Sequence[int]) -> Tuple[np.ndarray, List[int]]:
+    # One step's row with each Message record's head (stamps 0, bodies 0), and
+    # _record_starts of it.
+    starts = _record_starts(sizes)
+    head = np.zeros(starts[-1], dtype=np.uint8)
+    for conn, size, off in zip(connections, sizes, starts):
+        head[off:off + MCAP_MESSAGE_HEAD] = np.frombuffer(
+            _message_record(conn.id, 0, b'\x00' * size)[:MCAP_MESSAGE_HEAD], dtype=np.uint8)
+    return head, starts
 
 
 class StepRecords:
@@ -420,22 +429,19 @@ class StepRecords:
     def __init__(self, connections: Sequence[Any], codecs: Sequence[Any]):
         self.codecs = tuple(codecs)
         sizes = [c.size for c in self.codecs]
-        starts = _record_starts(sizes)
+        head, starts = _record_heads(connections, sizes)
         #: Bytes of one step's records.
         self.stride = starts[-1]
         #: Where each topic's record starts in a step's row.
         self.offsets = starts[:-1]
         self.sizes = sizes
-        head = np.zeros(self.stride, dtype=np.uint8)
         names, formats, places = [], [], []
         self._columns: List[Tuple[str, Any]] = []   # (view field, what goes there)
-        for i, (conn, codec, off) in enumerate(zip(connections, self.codecs, self.offsets)):
-            head[off:off + MCAP_MESSAGE_HEAD] = np.frombuffer(
-                _message_record(conn.id, 0, b'\x00' * codec.size)[:MCAP_MESSAGE_HEAD],
-                dtype=np.uint8)
+        for i, (codec, off) in enumerate(zip(self.codecs, self.offsets)):
             body = off + MCAP_MESSAGE_HEAD
             head[body:body + codec.size] = np.frombuffer(codec.template, dtype=np.uint8)
-            for kind, place in (('log', off + 15), ('publish', off + 23)):
+            for kind, place in (('log', off + MCAP_LOG_TIME_AT),
+                                ('publish', off + MCAP_PUBLISH_TIME_AT)):
                 names.append(f'{kind}{i}')
                 formats.append('<u8')
                 places.append(place)
