@@ -181,11 +181,12 @@ class CsvSink:
         self.fmt = f'%.{digits}g'
         self.digits = digits
         self.compiled = compiled
+        from corexy_sim.offline.background import background_enabled, usable_cores
         if background is None:
-            from corexy_sim.offline.background import background_enabled
             background = background_enabled()
         self.background = background
-        self.split = split
+        # The halves at once only where two cores can take them (the CPU mask, once).
+        self.split = split and usable_cores() >= 2
         self.rows = 0
         self._worker: Any = None
         self._helper: Any = None
@@ -223,7 +224,7 @@ class CsvSink:
         self.rows += n
 
     def _submit(self, prep: Any, n: int) -> None:
-        from corexy_sim.offline.background import BackgroundFile, OrderedWorker, usable_cores
+        from corexy_sim.offline.background import BackgroundFile, OrderedWorker
         from corexy_sim.offline.csvformat import format_prepared
         first = self._worker is None
         if first:
@@ -234,7 +235,7 @@ class CsvSink:
         # Called by the formatting thread only (after this thread's header).
         write = self._file.write_owned
         half = n // 2
-        if first or not self.split or half < SPLIT_MIN_ROWS or usable_cores() < 2:
+        if first or not self.split or half < SPLIT_MIN_ROWS:
             # The first chunk alone: numba loads the formatter's cached code once.
             self._worker.submit(lambda: write(format_prepared(prep, 0, n)))
             return
