@@ -47,7 +47,7 @@ from typing import List, Optional, Sequence
 from corexy_sim.errors import (CoreXYError, MissingExtra, OFFLINE_EXTRA, ParameterError,
                                ParamsFileError)
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES, PARAMETER_UNITS
-from corexy_sim.offline.output import terminate_on_signals, Terminated
+from corexy_sim.offline.output import terminate_on_signals, Terminated, written_outputs
 from corexy_sim.offline.run_to_folder import run_to_folder
 from corexy_sim.ros import params_file
 
@@ -371,16 +371,10 @@ def cmd_sweep(args) -> int:
     from corexy_sim.sweep import load, run_sweep
     plan = load(args.spec)
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    try:
-        run_sweep(plan, args.out, scheduler=args.scheduler, workers=args.workers,
-                  resume=args.resume, chunk_size=args.chunk_size,
-                  connect_timeout=args.connect_timeout, log=log,
-                  heatmaps=not args.no_heatmaps)
-    except (Terminated, KeyboardInterrupt) as e:
-        # The finished chunks are on disk: say how to finish, not 'nothing was written'.
-        print(f'corexy-sim sweep: interrupted; the finished chunks are kept in {args.out}: '
-              f'run again with --resume to finish only what is missing', file=sys.stderr)
-        return getattr(e, 'exit_status', 130)
+    # A signal or Ctrl-C is reported by main (_after_signal): the finished chunks stay.
+    run_sweep(plan, args.out, scheduler=args.scheduler, workers=args.workers,
+              resume=args.resume, chunk_size=args.chunk_size,
+              connect_timeout=args.connect_timeout, log=log, heatmaps=not args.no_heatmaps)
     return EXIT_OK
 
 
@@ -654,10 +648,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f'{name}: error: {_one_line(e)}', file=sys.stderr)
         return EXIT_USAGE
     except Terminated as e:
-        print(f'{name}: {e}; nothing was written', file=sys.stderr)
+        print(f'{name}: {e}; {_after_signal(args)}', file=sys.stderr)
         return e.exit_status
     except KeyboardInterrupt:
-        print(f'{name}: interrupted; nothing was written', file=sys.stderr)
+        print(f'{name}: interrupted; {_after_signal(args)}', file=sys.stderr)
         return 130
     except BrokenPipeError:
         # '| head' closed the pipe: stop quietly, as a C tool ended by SIGPIPE would.
@@ -669,6 +663,20 @@ def main(argv: Optional[List[str]] = None) -> int:
             except (OSError, ValueError):
                 pass
         return EXIT_BROKEN_PIPE
+
+
+def _after_signal(args) -> str:
+    # What a signal left: it may land after the outputs were committed, before the
+    # command returned; a sweep keeps its finished chunks either way.
+    done = written_outputs()
+    if args.command == 'sweep':
+        if done:
+            return f'the sweep was complete: {args.out} is whole'
+        return (f'the finished chunks are kept in {args.out}: run again with --resume to '
+                f'finish only what is missing')
+    if not done:
+        return 'nothing was written'
+    return ', '.join(done) + (' is' if len(done) == 1 else ' are') + ' complete'
 
 
 def _one_line(error: BaseException) -> str:

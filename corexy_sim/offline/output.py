@@ -86,6 +86,52 @@ class Terminated(BaseException):
 #: The terminating signal caught by :func:`terminate_on_signals`' handler, if any.
 _caught: List[int] = []
 
+#: The outputs made whole since :func:`terminate_on_signals` was entered (real paths).
+_written: List[str] = []
+
+
+def record_written(path: str) -> None:
+    """
+    Note that ``path`` now holds a command's complete output.
+
+    A signal may still arrive after that and before the command returns; its
+    message then names what is whole instead of claiming nothing was written.
+
+    :param path: the output (folder or file) just committed
+    """
+    _written.append(path)
+
+
+def written_outputs() -> List[str]:
+    """Return the outputs made whole since :func:`terminate_on_signals` was entered."""
+    return list(_written)
+
+
+#: How many :func:`signals_held` blocks are open (the handler then only notes the signal).
+_held = [0]
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[None]:
+    """
+    Hold off the terminating signals for the block (a commit that must not stop halfway).
+
+    Under :func:`terminate_on_signals` a signal sent meanwhile is noted and its
+    :class:`Terminated` raised when the block ends: the process may have other
+    threads (numba's, the background writers), any of which the kernel may pick to
+    take a process-wide signal, so masking it in this thread alone would not hold
+    it.  The mask still holds off other handlers (Python's ``KeyboardInterrupt``).
+    """
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, set(TERMINATING_SIGNALS))
+    _held[0] += 1
+    try:
+        yield
+    finally:
+        _held[0] -= 1
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    if not _held[0]:
+        raise_if_terminated()
+
 
 def raise_if_terminated() -> None:
     """
@@ -115,9 +161,11 @@ def terminate_on_signals() -> Iterator[None]:
         for s in TERMINATING_SIGNALS:
             signal.signal(s, signal.SIG_IGN)
         _caught.append(signum)
-        raise Terminated(signum)
+        if not _held[0]:
+            raise Terminated(signum)
 
     _caught.clear()
+    _written.clear()
     previous = {s: signal.signal(s, handler) for s in TERMINATING_SIGNALS}
     try:
         yield
@@ -287,8 +335,10 @@ class StagedFolder:
 
     def commit(self) -> None:
         """Replace ``out`` by the temporary folder (signals held off meanwhile)."""
-        blocked = set(TERMINATING_SIGNALS)
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+        with signals_held():
+            self._swap()
+
+    def _swap(self) -> None:
         try:
             aside = None
             if os.path.lexists(self.out):
@@ -303,10 +353,9 @@ class StagedFolder:
                     os.rename(aside, self.out)
                 raise
             self.path = None
+            record_written(self.out)
             if aside is not None:
                 shutil.rmtree(aside, ignore_errors=True)
         except OSError as e:
             self.discard()
             raise OutputError(self.option, self.out, f'cannot be replaced: {e.strerror}') from None
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)

@@ -39,6 +39,7 @@ import uuid
 
 from corexy_sim.batch import concurrent_runs_safe
 from corexy_sim.errors import MissingExtra
+from corexy_sim.offline.output import raise_if_terminated
 from corexy_sim.sweep import store
 from corexy_sim.sweep.metrics import REFERENCE_METRICS
 from corexy_sim.sweep.report import Summary, SUMMARY_FILE
@@ -225,14 +226,23 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
             client.close()
         if cluster is not None:
             cluster.close()
+    # A signal that the cluster's close (or a finalizer) swallowed ends the sweep here,
+    # the parts kept for --resume, rather than after the merge.
+    raise_if_terminated()
     summary = Summary(plan)
-    store.merge(out, plan, visit=summary.visit)
-    wall = time.perf_counter() - t0
-    with open(os.path.join(out, SUMMARY_FILE), 'w', encoding='utf-8') as f:
-        f.write(summary.markdown(wall, where))
     files = [store.RESULTS_FILE, store.SPEC_FILE, SUMMARY_FILE]
-    if heatmaps:
-        files += summary.heatmaps(out)
+    took = [0.0]
+
+    def report():
+        # Before results.parquet appears: its presence means nothing is left to do.
+        took[0] = time.perf_counter() - t0
+        with open(os.path.join(out, SUMMARY_FILE), 'w', encoding='utf-8') as f:
+            f.write(summary.markdown(took[0], where))
+        if heatmaps:
+            files.extend(summary.heatmaps(out))
+
+    store.merge(out, plan, visit=summary.visit, before_commit=report)
+    wall = took[0]
     if os.path.exists(os.path.join(out, store.TRAJECTORIES_FILE)):
         files.append(store.TRAJECTORIES_FILE)
     status = dict(summary.status)
@@ -261,6 +271,7 @@ def _run_chunks(plan, out, chunks, client, n_workers, threads, total, log, every
         ref = reference_path(plan) if need_ref and chunks else None
         for a, b in chunks:
             store.write_part(out, plan, a, b, run_chunk(plan, a, b, ref))
+            raise_if_terminated()
             done += b - a
             progress()
         progress(final=True)
@@ -293,6 +304,7 @@ def _run_chunks(plan, out, chunks, client, n_workers, threads, total, log, every
         cols = fut.result()
         fut.release()
         store.write_part(out, plan, a, b, cols)
+        raise_if_terminated()
         done += b - a
         progress()
         submit(futures)

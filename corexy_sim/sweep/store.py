@@ -31,6 +31,7 @@ import re
 from typing import Dict, Iterator, List, Tuple
 
 from corexy_sim.errors import require
+from corexy_sim.offline.output import record_written, signals_held
 from corexy_sim.sweep.spec import Plan, SpecError
 import numpy as np
 
@@ -193,18 +194,41 @@ def iter_parts(out: str, runs: int) -> Iterator:
         yield pq.read_table(os.path.join(out, PARTS_DIR, part_name(a, b)))
 
 
-def merge(out: str, plan: Plan, visit=None) -> None:
+def merge(out: str, plan: Plan, visit=None, before_commit=None) -> None:
     """
     Merge the parts in run order into DIR/results.parquet, then remove them.
 
+    results.parquet is put in place last, with the terminating signals held off
+    until the parts are gone: its presence means DIR is complete.  Anything that
+    stops the merge earlier leaves the parts for ``--resume``.
+
     :param visit: called with each table in run order (for the summary), or None
+    :param before_commit: called once the merged table and the trajectories are
+        written, before results.parquet appears (the summary, the heatmaps), or None
     :raises RuntimeError: if a run has no part (a bug: the caller ran them all)
     """
-    pa, pq = pyarrow()
     if missing_ranges(done_ranges(out, plan.runs), plan.runs):
         raise RuntimeError('merge called with runs missing')
     path = os.path.join(out, RESULTS_FILE)
     tmp = f'{path}.tmp-{os.getpid()}'
+    try:
+        _merge_parts(out, plan, tmp, visit)
+        if plan.trajectory_runs:
+            _merge_tracks(out, plan)
+        if before_commit is not None:
+            before_commit()
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    with signals_held():
+        os.replace(tmp, path)
+        _remove_parts(out, plan)
+        record_written(out)
+
+
+def _merge_parts(out: str, plan: Plan, tmp: str, visit) -> None:
+    pa, pq = pyarrow()
     pending = []
     count = 0
     with pq.ParquetWriter(tmp, schema(plan)) as writer:
@@ -221,12 +245,12 @@ def merge(out: str, plan: Plan, visit=None) -> None:
         if count:
             writer.write_table(pa.concat_tables(pending).combine_chunks(),
                                row_group_size=ROW_GROUP)
-    os.replace(tmp, path)
     # The merge's buffers go back to the system (pyarrow's pool would keep them).
     pa.default_memory_pool().release_unused()
+
+
+def _remove_parts(out: str, plan: Plan) -> None:
     folder = os.path.join(out, PARTS_DIR)
-    if plan.trajectory_runs:
-        _merge_tracks(out, plan)
     for a, b in done_ranges(out, plan.runs):
         os.remove(os.path.join(folder, part_name(a, b)))
         track = os.path.join(folder, 'traj-' + part_name(a, b))

@@ -585,3 +585,27 @@ def test_a_signal_swallowed_by_a_finalizer_still_ends_the_run(tmp_path, signum, 
     assert not out.exists(), 'outputs committed after a terminating signal'
     assert not pathlib.Path((tmp_path / 'marker').read_text()).exists()
     assert signal.getsignal(signum) not in (signal.SIG_IGN,), 'handlers not restored'
+
+
+def test_a_signal_during_the_commit_names_the_complete_output(tmp_path, capsys, monkeypatch):
+    # The commit holds the signals off; one sent meanwhile is raised just after it,
+    # when the folder is in place: the message must not say 'nothing was written'.
+    from corexy_sim.offline.output import StagedFolder
+    (tmp_path / 's.yaml').write_text(OK)
+    out = tmp_path / 'out'
+    swap = StagedFolder._swap
+
+    def interrupted(self):
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(10000):   # a signal not held off would be raised here
+            pass
+        swap(self)
+
+    monkeypatch.setattr(StagedFolder, '_swap', interrupted)
+    status = cli.main(['run', str(tmp_path / 's.yaml'), '--out', str(out), '-q'])
+    err = capsys.readouterr().err
+    assert status == 143, err
+    assert f'terminated by SIGTERM; {out} is complete' in err, err
+    assert (out / 'trajectory.csv').read_text().count('\n') == 51   # header + 50 steps
+    assert not leftovers(tmp_path)
+    assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_IGN,)

@@ -113,3 +113,24 @@ def cli(*args, timeout=120, **kw):
     return subprocess.run([sys.executable, '-m', 'corexy_sim.cli', *map(str, args)],
                           cwd=str(ROOT), env=env, capture_output=True, text=True,
                           timeout=timeout, **kw)
+
+
+def interrupted_outcome(returncode: int, err: str, out, whole) -> int:
+    """
+    Check a sweep that got SIGINT after its first part; return the parts it kept.
+
+    Usually it stopped with its parts kept and says ``--resume``.  If every chunk and
+    the merge were done before the signal was handled, DIR must be whole (results.parquet
+    equal to ``whole``, no parts left) and the message must say so: then 0 is returned.
+    """
+    out = pathlib.Path(out)
+    assert returncode == 130, err
+    if (out / 'results.parquet').exists():
+        assert 'the sweep was complete' in err, err
+        assert not (out / 'parts').exists()
+        assert_same_bits(whole, read(out / 'results.parquet'))
+        return 0
+    assert '--resume' in err, err
+    kept = [p for p in (out / 'parts').iterdir() if p.suffix == '.parquet']
+    assert kept
+    return len(kept)

@@ -33,7 +33,8 @@ import time
 from corexy_sim.cli import main
 import numpy as np
 import pytest
-from sweep_util import assert_same_bits, direct_batch, read, ROOT, SPEC, write_spec
+from sweep_util import (assert_same_bits, direct_batch, interrupted_outcome, read, ROOT, SPEC,
+                        write_spec)
 
 pytest.importorskip('distributed', reason='the sweep extra (dask[distributed]) is missing')
 pytest.importorskip('pyarrow', reason='the sweep extra (pyarrow) is missing')
@@ -157,17 +158,15 @@ def test_ctrl_c_then_resume_gives_the_same_table(cluster, slow_table, tmp_path, 
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 130, err
-    assert '--resume' in err
-    assert not (cut / 'results.parquet').exists()
-    kept = [p for p in (cut / 'parts').iterdir() if p.suffix == '.parquet']
     # Usually some of the 12 chunks are still to do; on an idle machine they may all have
-    # finished before the signal was handled (the merge had not run: no results.parquet).
-    # Either way --resume must give the same table.
-    assert 0 < len(kept) <= 12
+    # finished before the signal was handled.  Either way the table must be the same.
+    kept = interrupted_outcome(proc.returncode, err, cut, whole)
+    if not kept:
+        return
+    assert kept <= 12
     assert main(['sweep', spec, '--out', str(cut), '--scheduler', cluster['address'],
                  '--resume', '--chunk-size', '3', '--no-heatmaps']) == 0
-    assert f'{24 - 2 * len(kept)} to run' in capsys.readouterr().err
+    assert f'{24 - 2 * kept} to run' in capsys.readouterr().err
     assert_same_bits(whole, read(cut / 'results.parquet'))
 
 

@@ -31,7 +31,7 @@ import time
 
 from corexy_sim.cli import main
 import pytest
-from sweep_util import assert_same_bits, read, ROOT, SPEC, write_spec
+from sweep_util import assert_same_bits, interrupted_outcome, read, ROOT, SPEC, write_spec
 
 pytest.importorskip('distributed', reason='the sweep extra (dask[distributed]) is missing')
 pytest.importorskip('pyarrow', reason='the sweep extra (pyarrow) is missing')
@@ -100,11 +100,10 @@ def test_ctrl_c_then_resume_on_the_in_process_cluster(tmp_path, capsys):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 130, err
-    assert '--resume' in err and not (cut / 'results.parquet').exists()
-    kept = [p for p in (cut / 'parts').iterdir() if p.suffix == '.parquet']
-    # On an idle machine all 24 chunks may be done before the signal is handled.
-    assert 0 < len(kept) <= 24
+    kept = interrupted_outcome(proc.returncode, err, cut, whole)
+    if not kept:
+        return
+    assert kept <= 24
     assert main(['sweep', spec, '--out', str(cut), '--resume', '--no-heatmaps']) == 0
-    assert f'{24 - len(kept)} to run' in capsys.readouterr().err
+    assert f'{24 - kept} to run' in capsys.readouterr().err
     assert_same_bits(whole, read(cut / 'results.parquet'))
