@@ -53,8 +53,16 @@ export PYTHONUNBUFFERED=1
 # colcon as a command where it is one, else as the module of the python that has it
 # (a pyenv python's console scripts may lack a shim).
 if command -v colcon > /dev/null; then colcon=(colcon); else colcon=(python3 -m colcon); fi
-echo "ros_tests: building corexy_sim from $repo in $ws"
-(cd "$ws" && "${colcon[@]}" build --packages-select corexy_sim --base-paths "$repo" \
+# corexy_sim and, where the ros2_control headers are installed, its hardware component
+# (hardware/: colcon does not look inside a package's folder, so it is named here).
+packages=(corexy_sim)
+paths=("$repo")
+if [[ -f "$(dirname "$ros_setup")/share/hardware_interface/package.xml" ]]; then
+  packages+=(corexy_sim_hardware)
+  paths+=("$repo/hardware")
+fi
+echo "ros_tests: building ${packages[*]} from $repo in $ws"
+(cd "$ws" && "${colcon[@]}" build --packages-select "${packages[@]}" --base-paths "${paths[@]}" \
    --build-base "$ws/build" --install-base "$ws/install" \
    --event-handlers console_direct-) > "$ws/build.log" 2>&1 || {
   cat "$ws/build.log"; echo "ros_tests: colcon build failed" >&2; exit 1; }
@@ -133,6 +141,12 @@ fi
 # The ament linters, as `colcon test` runs them (from the package's source folder).
 (cd "$repo" && "$py" -m pytest -q -p no:cacheprovider test/test_flake8.py test/test_pep257.py \
    test/test_copyright.py) || status=1
+# The C++ component's ament linters (uncrustify and cppcheck are not in this installation).
+if [[ " ${packages[*]} " == *" corexy_sim_hardware "* ]]; then
+  (cd "$repo/hardware" && ament_cpplint src && ament_lint_cmake CMakeLists.txt \
+     && ament_xmllint package.xml corexy_sim_hardware.xml && ament_copyright src CMakeLists.txt) \
+     > "$ws/hardware_lint.log" 2>&1 || { cat "$ws/hardware_lint.log"; status=1; }
+fi
 # A bag written offline by `corexy-sim run --bag` (see .ci/run) must open with ros2 bag.
 if [[ -n "${BAG_TO_CHECK:-}" ]]; then
   info="$(ros2 bag info "$BAG_TO_CHECK" 2>&1)" || { echo "$info"; status=1; }

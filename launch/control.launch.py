@@ -18,7 +18,7 @@ The virtual CoreXY machine under the standard ros2_control stack.
 ``ros2 launch corexy_sim control.launch.py [params_file:=my.yaml] [namespace:=xy] [name:=m1]
 [frame_prefix:=auto] [namespaced_tf:=false] [use_sim_time:=true]
 [active_controller:=joint_trajectory_controller] [rviz:=true] [respawn:=true]
-[hardware:=mock] [stack_cpus:=1]``
+[hardware:=topic|polled|mock] [stack_cpus:=1]``
 
 Starts sim_node (its JointState output on ``sim/joint_states`` every step, the
 same for the hardware interface on ``sim/hardware_joint_states`` at the
@@ -27,7 +27,7 @@ controller manager's ``update_rate``, commands on ``sim/joint_commands``, frame
 robot_state_publisher with the URDF expanded from ``urdf/corexy.urdf.xacro``
 (travel limits, pulley radius and supply voltage from the node's parameters
 file), ``ros2_control_node`` with ``config/controllers.yaml`` (two
-JointStateTopicSystem hardware components) and the spawners:
+hardware components, see ``hardware:=`` below) and the spawners:
 joint_state_broadcaster and the active controller, the other controller loaded
 inactive.
 
@@ -44,6 +44,13 @@ machine's fixed frame) are in one temporary folder per launch, removed when the
 launch shuts down; launch_ros would leave a ``/tmp/launch_params_*`` file behind
 for each dict of parameters.
 
+``hardware:=polled`` (the default ``auto`` where it is installed, ``topic``
+otherwise, the choice logged) uses this repository's own component,
+``corexy_sim_hardware/PolledTopicSystem`` (``hardware/``, C++, built beside the
+package), in place of JointStateTopicSystem: the same topics and messages, but
+the state is taken in ``read()`` by the update thread from a subscription no
+executor spins, so the 250 state messages a second no longer wake the
+controller manager's executor (README, The stack's CPU).
 ``hardware:=mock`` runs the same joints and controllers on ros2_control's own
 ``mock_components/GenericSystem`` and starts no sim_node: the controller
 manager's and robot_state_publisher's cost without the simulator (the floor
@@ -78,8 +85,11 @@ JOINT_STATES_TOPIC = STACK_NAMES['joint_states_topic']
 #: What the hardware interface reads: the same JointState once per control cycle.
 HARDWARE_STATES_TOPIC = STACK_NAMES['hardware_states_topic']
 CONTROLLERS = ('effort_controller', 'joint_trajectory_controller')
-#: ``hardware:=``: the node's topics (JointStateTopicSystem) or ros2_control's mock.
-HARDWARE = ('topic', 'mock')
+#: ``hardware:=``: the node's topics (JointStateTopicSystem, or this repository's
+#: PolledTopicSystem; ``auto`` the latter where it is installed) or ros2_control's mock.
+HARDWARE = ('auto', 'topic', 'polled', 'mock')
+#: The package of PolledTopicSystem (hardware/ in this repository).
+POLLED_PACKAGE = 'corexy_sim_hardware'
 
 
 def control_rate(controllers_file: str) -> float:
@@ -148,6 +158,39 @@ def _one_of(get, argument: str, choices) -> str:
     return value
 
 
+def _polled_installed() -> bool:
+    try:
+        get_package_share_directory(POLLED_PACKAGE)
+    except PackageNotFoundError:
+        return False
+    return True
+
+
+_BUILD_POLLED = (f'colcon build --base-paths src src/corexy_sim/hardware --packages-select '
+                 f'corexy_sim {POLLED_PACKAGE}')
+
+
+def _choose_hardware(get):
+    """
+    Return (the hardware:= to use, LogInfo actions saying what ``auto`` chose).
+
+    :raises RuntimeError: for ``polled`` without its package (pluginlib would only say,
+        once the controller manager is up, that the class is unknown)
+    """
+    hardware = _one_of(get, 'hardware', HARDWARE)
+    if hardware == 'polled' and not _polled_installed():
+        raise RuntimeError(f'hardware:=polled needs the {POLLED_PACKAGE} package, which is not '
+                           f'installed: build it beside corexy_sim ({_BUILD_POLLED}), or use '
+                           f'hardware:=topic')
+    if hardware != 'auto':
+        return hardware, []
+    if _polled_installed():
+        return 'polled', [LogInfo(msg='hardware:=auto: corexy_sim_hardware/PolledTopicSystem')]
+    return 'topic', [LogInfo(msg=f'hardware:=auto: JointStateTopicSystem ({POLLED_PACKAGE} is '
+                                 f'not installed; for the lighter PolledTopicSystem: '
+                                 f'{_BUILD_POLLED})')]
+
+
 def _setup(context, *args, **kwargs):
     share = get_package_share_directory('corexy_sim')
     get = getter(context)
@@ -156,7 +199,7 @@ def _setup(context, *args, **kwargs):
     controllers_file = get('controllers_file')
     active = _one_of(get, 'active_controller', CONTROLLERS)
     use_sim_time = truthy(get('use_sim_time'))
-    hardware = _one_of(get, 'hardware', HARDWARE)
+    hardware, chosen = _choose_hardware(get)
     name = get('name')
     # rcl's rule (corexy_sim.ros.params_file); a file rcl refuses stops the launch here.
     document = load_document(params_file)
@@ -193,7 +236,7 @@ def _setup(context, *args, **kwargs):
                arguments=['--ros-args', '--log-level', get('log_level')],
                respawn=respawn, respawn_delay=float(get('respawn_delay')), **prefix_kw)
     # hardware:=mock: the controllers on ros2_control's mock, no simulator at all.
-    actions = cleanup + warnings + ([sim] if hardware == 'topic' else []) + [
+    actions = cleanup + warnings + chosen + ([sim] if hardware != 'mock' else []) + [
         Node(package='robot_state_publisher', executable='robot_state_publisher',
              namespace=namespace, output='screen', remappings=remap_tf, **prefix_kw,
              parameters=[parameters_file(folder, 'robot_state_publisher', {
@@ -207,10 +250,10 @@ def _setup(context, *args, **kwargs):
                  folder, 'ros2_control_node', {'diagnostic_updater.use_fqn': True})],
              remappings=[('~/robot_description', 'robot_description')]),
     ]
-    if respawn and hardware == 'topic':
+    if respawn and hardware != 'mock':
         actions += respawn_notices(sim, (
-            'Meanwhile the controllers run on: JointStateTopicSystem keeps the last state it '
-            'received (stale), joint_state_broadcaster and TF repeat it' +
+            'Meanwhile the controllers run on: the hardware interface keeps the last state '
+            'it received (stale), joint_state_broadcaster and TF repeat it' +
             (', and /clock stops' if use_sim_time else '') + '.'))
     spawn = ['--param-file', controllers_file, '--controller-manager', 'controller_manager',
              '--controller-manager-timeout', '60']
@@ -276,10 +319,14 @@ def generate_launch_description() -> LaunchDescription:
                               'the other one is loaded inactive'),
         DeclareLaunchArgument('rviz', default_value='false',
                               description='true: start RViz with rviz/corexy.rviz'),
-        DeclareLaunchArgument('hardware', default_value='topic',
-                              description="topic: the hardware interface on the node's topics; "
-                              "mock: ros2_control's mock_components/GenericSystem and no "
-                              'sim_node (the controllers alone)'),
+        DeclareLaunchArgument('hardware', default_value='auto',
+                              description='auto: polled where corexy_sim_hardware is '
+                              "installed, else topic; topic: JointStateTopicSystem on the node's "
+                              'topics; polled: corexy_sim_hardware/PolledTopicSystem on the '
+                              "same topics, read without waking the controller manager's "
+                              "executor (less CPU; build hardware/); mock: ros2_control's "
+                              'mock_components/GenericSystem and no sim_node (the controllers '
+                              'alone)'),
         DeclareLaunchArgument('stack_cpus', default_value='',
                               description='a CPU list (taskset -c: 1, 0-1): sim_node, '
                               'ros2_control_node and robot_state_publisher run on those CPUs '

@@ -42,6 +42,8 @@
     joint_states_topic       where it reads the state (the node's joint_states_topic)
     ros2_control             true: add the <ros2_control> blocks
     hardware                 topic (default): JointStateTopicSystem on the node's topics;
+                             polled: corexy_sim_hardware/PolledTopicSystem (hardware/) on
+                             the same topics, the state taken in read() without an executor;
                              mock: ros2_control's mock_components/GenericSystem, no node
                              (the controller manager's own cost: bench/control_stack.py floor)
     base_frame               the root link (default base_link): the node's frame_id without
@@ -93,6 +95,7 @@
   <xacro:property name="hardware" value="$(arg hardware)"/>
   <!-- control.launch.py refuses other values of hardware -->
   <xacro:property name="plugin" value="${'mock_components/GenericSystem' if hardware == 'mock'
+      else 'corexy_sim_hardware/PolledTopicSystem' if hardware == 'polled'
       else 'joint_state_topic_hardware_interface/JointStateTopicSystem'}"/>
 
   <material name="frame_grey"><color rgba="0.6 0.6 0.6 1.0"/></material>

@@ -16,8 +16,10 @@
 The whole ros2_control stack of ``control.launch.py``, driven as a user would (launch_testing).
 
 The real controller_manager with the real
-``joint_state_topic_hardware_interface/JointStateTopicSystem`` talks to the
-installed sim_node; joint_state_broadcaster, effort_controller and
+``joint_state_topic_hardware_interface/JointStateTopicSystem`` (``hardware:=topic``,
+the default) or this repository's ``corexy_sim_hardware/PolledTopicSystem``
+(``hardware:=polled``, built from ``hardware/`` by .ci/ros_tests.sh) talks to the
+installed sim_node, the same tests for each; joint_state_broadcaster, effort_controller and
 joint_trajectory_controller come from ``config/controllers.yaml``,
 robot_state_publisher builds TF from the URDF.  Run with ``launch_test`` (or
 pytest < 9) after the package is built and sourced: .ci/ros_tests.sh, which
@@ -43,7 +45,8 @@ for _module in ('launch_testing', 'controller_manager', 'control_msgs', 'tf2_ros
     pytest.importorskip(_module, reason=_WHY)
 
 from control_msgs.action import FollowJointTrajectory  # noqa: E402, I100 (after the skip)
-from controller_manager_msgs.srv import ListControllers, SwitchController  # noqa: E402
+from controller_manager_msgs.srv import (ListControllers, ListHardwareComponents,  # noqa: E402
+                                         SwitchController)
 from corexy_sim.ros.scheduling import fifo_permitted, thread_policies  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
@@ -65,11 +68,17 @@ GOAL_TOLERANCE = 0.05
 PULLEY_RADIUS = 0.05  # [m], the shipped config
 
 
+#: hardware:= of each run, and the plugin it must load in both components.
+PLUGINS = {'topic': 'joint_state_topic_hardware_interface/JointStateTopicSystem',
+           'polled': 'corexy_sim_hardware/PolledTopicSystem'}
+
+
 @pytest.mark.launch_test
 @launch_testing.markers.keep_alive
-def generate_test_description():
+@launch_testing.parametrize('hardware', list(PLUGINS))
+def generate_test_description(hardware):
     """Start control.launch.py with the installed files, as `ros2 launch` would."""
-    stack = launch_helpers.include('control.launch.py')
+    stack = launch_helpers.include('control.launch.py', hardware=hardware)
     return launch.LaunchDescription([stack, launch_testing.actions.ReadyToTest()]), {}
 
 
@@ -143,6 +152,20 @@ class TestControlStack(launch_helpers.LaunchTestCase):
         return self.diagnostics[key]
 
     # -- tests (in name order) ---------------------------------------------------------
+
+    def test_0_both_components_run_the_chosen_plugin(self, hardware):
+        deadline = time.monotonic() + 60.0
+        components = []
+        while time.monotonic() < deadline:
+            components = self.call(ListHardwareComponents,
+                                   '/controller_manager/list_hardware_components',
+                                   ListHardwareComponents.Request(), timeout=30.0).component
+            if len(components) == 2 and all(c.state.label == 'active' for c in components):
+                break
+            self.spin_for(0.5)
+        self.assertEqual(sorted((c.name, c.plugin_name, c.state.label) for c in components),
+                         [('corexy_axes', PLUGINS[hardware], 'active'),
+                          ('corexy_motors', PLUGINS[hardware], 'active')])
 
     def test_1_controllers_come_up(self):
         states = self.wait_for_states({'joint_state_broadcaster': 'active',

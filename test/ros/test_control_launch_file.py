@@ -23,6 +23,7 @@ the warnings.  The whole stack running is test_control_launch.py.
 
 import importlib.util
 import pathlib
+import re
 
 import pytest
 
@@ -31,7 +32,10 @@ launch = pytest.importorskip('launch', reason='needs ROS 2 Jazzy launch: .ci/ros
 pytest.importorskip('launch_ros', reason='needs ROS 2 Jazzy launch_ros: .ci/ros_tests.sh')
 pytest.importorskip('xacro', reason='needs the ROS xacro package: .ci/ros_tests.sh')
 
-from launch_ros.actions import Node  # noqa: E402, I100 (after the skip)
+from ament_index_python.packages import (get_package_share_directory,  # noqa: E402, I100
+                                         PackageNotFoundError)
+from launch.actions import LogInfo  # noqa: E402
+from launch_ros.actions import Node  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -56,7 +60,11 @@ def _module():
 # their fixtures (the control launch's folder then went to /tmp).
 def build(**arguments):
     """Return the actions of control.launch.py for launch arguments (defaults for the rest)."""
-    module = _module()
+    return build_with(_module(), **arguments)
+
+
+def build_with(module, **arguments):
+    """Return the actions of an already loaded control.launch.py module (see :func:`build`)."""
     context = launch.LaunchContext()
     description = module.generate_launch_description()
     for entity in description.entities:
@@ -149,11 +157,14 @@ def test_travel_limits_of_the_params_file_reach_the_urdf(tmp_path):
 def test_a_params_file_that_misses_the_node_is_warned_about(tmp_path):
     path = tmp_path / 'old.yaml'
     path.write_text('corexy_sim:\n  ros__parameters:\n    x_max: 0.3\n')
-    actions = build(params_file=str(path), namespace='xy')
-    logs = [a for a in actions if isinstance(a, launch.actions.LogInfo)]
-    assert len(logs) == 1
-    assert '/xy/corexy_sim' in _plain(logs[0].msg)
-    assert not [a for a in build(params_file=str(path)) if isinstance(a, launch.actions.LogInfo)]
+    def logs(actions):   # not hardware:=auto's choice, logged every time
+        return [a for a in actions if isinstance(a, launch.actions.LogInfo)
+                and 'hardware:=auto' not in _plain(a.msg)]
+
+    found = logs(build(params_file=str(path), namespace='xy'))
+    assert len(found) == 1
+    assert '/xy/corexy_sim' in _plain(found[0].msg)
+    assert not logs(build(params_file=str(path)))
 
 
 def test_the_spawners_and_a_bad_active_controller():
@@ -298,6 +309,43 @@ def test_hardware_mock_starts_no_node_and_puts_the_mock_in_the_urdf():
     assert '<plugin>joint_state_topic_hardware_interface' not in urdf
     with pytest.raises(RuntimeError, match='hardware'):
         build(hardware='gazebo')
+
+
+def test_hardware_polled_puts_the_polled_component_in_the_urdf_or_says_what_to_build():
+    try:
+        get_package_share_directory('corexy_sim_hardware')
+    except PackageNotFoundError:
+        with pytest.raises(RuntimeError, match=r'hardware:=polled needs the corexy_sim_hardware'
+                                               r' package.*colcon build'):
+            build(hardware='polled')
+        return
+    found = nodes(build(hardware='polled'))
+    assert ('corexy_sim', 'sim_node') in found
+    urdf = _text(parameters(found[('robot_state_publisher', 'robot_state_publisher')])[
+        'robot_description'])
+    assert urdf.count('<plugin>corexy_sim_hardware/PolledTopicSystem</plugin>') == 2
+    assert '<plugin>joint_state_topic_hardware_interface' not in urdf
+
+
+def test_hardware_auto_is_polled_where_it_is_installed_and_says_which(monkeypatch):
+    def plugins(actions):
+        urdf = _text(parameters(nodes(actions)[('robot_state_publisher',
+                                                'robot_state_publisher')])['robot_description'])
+        return set(re.findall(r'<plugin>([^<]+)</plugin>', urdf))
+
+    def said(actions):
+        return [_plain(a.msg) for a in actions if isinstance(a, LogInfo)
+                and 'hardware:=auto' in _plain(a.msg)]
+
+    module = _module()
+    for installed, plugin in ((True, 'corexy_sim_hardware/PolledTopicSystem'),
+                              (False, 'joint_state_topic_hardware_interface/'
+                                      'JointStateTopicSystem')):
+        monkeypatch.setattr(module, '_polled_installed', lambda: installed)
+        actions = build_with(module)
+        assert plugins(actions) == {plugin}
+        assert len(said(actions)) == 1 and plugin.split('/')[1] in said(actions)[0]
+    assert 'colcon build --base-paths src src/corexy_sim/hardware' in said(actions)[0]
 
 
 def test_stack_cpus_pins_the_three_processes_or_is_refused_by_name():

@@ -183,11 +183,17 @@ def test_ros2_control_blocks_use_the_topic_system_and_the_node_topics():
     assert [j.get('name') for j in blocks['corexy_axes'].findall('joint')] == list(AXIS_JOINTS)
 
 
-def test_hardware_mock_puts_ros2_controls_mock_in_both_blocks():
-    shipped, mock = _blocks(urdf()), _blocks(urdf(hardware='mock'))
-    assert set(mock) == set(shipped)
-    for name, block in mock.items():
-        assert block.find('hardware').find('plugin').text == 'mock_components/GenericSystem'
+@pytest.mark.parametrize('hardware,plugin', [
+    ('mock', 'mock_components/GenericSystem'),
+    ('polled', 'corexy_sim_hardware/PolledTopicSystem')])
+def test_another_hardware_changes_only_the_plugin_of_both_blocks(hardware, plugin):
+    shipped, other = _blocks(urdf()), _blocks(urdf(hardware=hardware))
+    assert set(other) == set(shipped)
+    for name, block in other.items():
+        assert block.find('hardware').find('plugin').text == plugin
+        # The same topics and thresholds (the mock ignores them).
+        assert [(p.get('name'), p.text) for p in block.find('hardware').findall('param')] == \
+            [(p.get('name'), p.text) for p in shipped[name].find('hardware').findall('param')]
         # The same joints and interfaces: the controllers load as they do on the node.
         assert [(j.get('name'), [(i.tag, i.get('name')) for i in j]) for j in
                 block.findall('joint')] == [(j.get('name'), [(i.tag, i.get('name')) for i in j])

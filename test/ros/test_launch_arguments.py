@@ -60,8 +60,9 @@ BEFORE = {
         # Added after the move: sim_node's SCHED_FIFO priority under the stack.
         ('thread_priority', '50'),
         ('active_controller', 'effort_controller'), ('rviz', 'false'),
-        # Added by issue 16: ros2_control's mock instead of the node (the CPU floor).
-        ('hardware', 'topic'), ('stack_cpus', ''),
+        # Added by issue 16: the component (auto: PolledTopicSystem where it is built) or
+        # ros2_control's mock instead of the node (the CPU floor).
+        ('hardware', 'auto'), ('stack_cpus', ''),
         ('log_level', 'info')] + _FLEET,
     'record.launch.py': [
         ('namespace', ''), ('stack', 'false'), ('output', ''), ('storage', 'mcap')],
