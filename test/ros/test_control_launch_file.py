@@ -157,6 +157,7 @@ def test_travel_limits_of_the_params_file_reach_the_urdf(tmp_path):
 def test_a_params_file_that_misses_the_node_is_warned_about(tmp_path):
     path = tmp_path / 'old.yaml'
     path.write_text('corexy_sim:\n  ros__parameters:\n    x_max: 0.3\n')
+
     def logs(actions):   # not hardware:=auto's choice, logged every time
         return [a for a in actions if isinstance(a, launch.actions.LogInfo)
                 and 'hardware:=auto' not in _plain(a.msg)]
