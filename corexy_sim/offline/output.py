@@ -120,7 +120,8 @@ def signals_held() -> Iterator[None]:
     :class:`Terminated` raised when the block ends: the process may have other
     threads (numba's, the background writers), any of which the kernel may pick to
     take a process-wide signal, so masking it in this thread alone would not hold
-    it.  The mask still holds off other handlers (Python's ``KeyboardInterrupt``).
+    it.  Without that handler (Python's ``KeyboardInterrupt``) only this thread's
+    mask holds, which is enough where no other thread runs.
     """
     old = signal.pthread_sigmask(signal.SIG_BLOCK, set(TERMINATING_SIGNALS))
     _held[0] += 1
