@@ -102,18 +102,24 @@ public:
     rclcpp::NodeOptions options;
     options.use_global_arguments(false).start_parameter_services(false)
     .start_parameter_event_publisher(false).enable_rosout(false);
+    if (!efforts_.empty() && commands_topic.empty()) {
+      RCLCPP_ERROR(get_logger(), "<param name=\"joint_commands_topic\"> is missing");
+      return CallbackReturn::ERROR;
+    }
     const auto owner = get_node();
-    node_ = std::make_shared<rclcpp::Node>(
-      node_name(info.name), owner ? owner->get_namespace() : "/", options);
-    states_ = node_->create_subscription<sensor_msgs::msg::JointState>(
-      states_topic, rclcpp::SensorDataQoS(), [](sensor_msgs::msg::JointState::ConstSharedPtr) {});
-    if (!efforts_.empty()) {
-      if (commands_topic.empty()) {
-        RCLCPP_ERROR(get_logger(), "<param name=\"joint_commands_topic\"> is missing");
-        return CallbackReturn::ERROR;
+    try {   // an invalid topic name throws: refuse the component, not the process
+      node_ = std::make_shared<rclcpp::Node>(
+        node_name(info.name), owner ? owner->get_namespace() : "/", options);
+      states_ = node_->create_subscription<sensor_msgs::msg::JointState>(
+        states_topic, rclcpp::SensorDataQoS(),
+        [](sensor_msgs::msg::JointState::ConstSharedPtr) {});
+      if (!efforts_.empty()) {
+        commands_ = node_->create_publisher<sensor_msgs::msg::JointState>(
+          commands_topic, rclcpp::QoS(1));
       }
-      commands_ = node_->create_publisher<sensor_msgs::msg::JointState>(
-        commands_topic, rclcpp::QoS(1));
+    } catch (const std::exception & e) {
+      RCLCPP_ERROR(get_logger(), "%s: cannot create its topics: %s", info.name.c_str(), e.what());
+      return CallbackReturn::ERROR;
     }
     RCLCPP_INFO(
       get_logger(), "%s: state polled from %s in read(), %zu effort command(s) to %s",
