@@ -49,6 +49,20 @@ def write_spec(folder, spec) -> str:
     return path
 
 
+def run_alone(folder, spec) -> tuple:
+    """
+    Run a spec undisturbed, in this process without Dask (the reference of a test).
+
+    :returns: (the spec file written into ``folder``, the path of its results.parquet)
+    """
+    from corexy_sim.cli import main
+    path = write_spec(folder, spec)
+    out = pathlib.Path(folder) / 'out'
+    assert main(['sweep', path, '--out', str(out), '--workers', '0', '-q',
+                 '--no-heatmaps']) == 0
+    return path, out / 'results.parquet'
+
+
 def read(path):
     """Return a Parquet file as a pyarrow table."""
     import pyarrow.parquet as pq

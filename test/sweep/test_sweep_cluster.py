@@ -33,8 +33,8 @@ import time
 from corexy_sim.cli import main
 import numpy as np
 import pytest
-from sweep_util import (assert_same_bits, direct_batch, interrupted_outcome, read, ROOT, SPEC,
-                        write_spec)
+from sweep_util import (assert_same_bits, direct_batch, interrupted_outcome, read, ROOT,
+                        run_alone, SPEC, write_spec)
 
 pytest.importorskip('distributed', reason='the sweep extra (dask[distributed]) is missing')
 pytest.importorskip('pyarrow', reason='the sweep extra (pyarrow) is missing')
@@ -101,11 +101,8 @@ def cluster(tmp_path_factory):
 @pytest.fixture(scope='module')
 def slow_table(tmp_path_factory):
     """Run the SLOW sweep undisturbed, in this process without Dask: (spec path, table)."""
-    folder = tmp_path_factory.mktemp('slow')
-    spec = write_spec(folder, SLOW)
-    assert main(['sweep', spec, '--out', str(folder / 'whole'), '--workers', '0', '-q',
-                 '--no-heatmaps']) == 0
-    return spec, read(folder / 'whole' / 'results.parquet')
+    spec, results = run_alone(tmp_path_factory.mktemp('slow'), SLOW)
+    return spec, read(results)
 
 
 def _interrupted(spec, out, address):

@@ -30,7 +30,7 @@ from corexy_sim.offline.output import terminate_on_signals, Terminated
 from corexy_sim.sweep import from_dict, run_sweep, store
 from corexy_sim.sweep.report import Summary
 import pytest
-from sweep_util import assert_same_bits, read, SPEC, write_spec
+from sweep_util import assert_same_bits, read, run_alone, SPEC
 
 pytest.importorskip('pyarrow', reason='the sweep extra (pyarrow) is missing')
 
@@ -38,11 +38,8 @@ pytest.importorskip('pyarrow', reason='the sweep extra (pyarrow) is missing')
 @pytest.fixture(scope='module')
 def whole(tmp_path_factory):
     """Return (spec path, the uninterrupted results table)."""
-    folder = tmp_path_factory.mktemp('whole')
-    spec = write_spec(folder, SPEC)
-    assert main(['sweep', spec, '--out', str(folder / 'out'), '--workers', '0', '-q',
-                 '--no-heatmaps']) == 0
-    return spec, read(folder / 'out' / 'results.parquet')
+    spec, results = run_alone(tmp_path_factory.mktemp('whole'), SPEC)
+    return spec, read(results)
 
 
 def _sigint_self():

@@ -31,7 +31,7 @@ import time
 
 from corexy_sim.cli import main
 import pytest
-from sweep_util import assert_same_bits, interrupted_outcome, read, ROOT, SPEC, write_spec
+from sweep_util import assert_same_bits, interrupted_outcome, read, ROOT, run_alone, SPEC
 
 pytest.importorskip('distributed', reason='the sweep extra (dask[distributed]) is missing')
 pytest.importorskip('pyarrow', reason='the sweep extra (pyarrow) is missing')
@@ -40,11 +40,8 @@ pytest.importorskip('pyarrow', reason='the sweep extra (pyarrow) is missing')
 @pytest.fixture(scope='module')
 def alone(tmp_path_factory):
     """Run SPEC in this process without Dask; return (spec path, results.parquet bytes)."""
-    folder = tmp_path_factory.mktemp('alone')
-    spec = write_spec(folder, SPEC)
-    assert main(['sweep', spec, '--out', str(folder / 'out'), '--workers', '0', '-q',
-                 '--no-heatmaps']) == 0
-    return spec, (folder / 'out' / 'results.parquet').read_bytes()
+    spec, results = run_alone(tmp_path_factory.mktemp('alone'), SPEC)
+    return spec, results.read_bytes()
 
 
 @pytest.mark.parametrize('workers,chunk', [(1, None), (2, 5), (3, 1), (None, None)])
@@ -79,10 +76,8 @@ def test_workqueue_layer_steps_the_chunks_from_one_thread(alone, tmp_path):
 def test_ctrl_c_then_resume_on_the_in_process_cluster(tmp_path, capsys):
     slow = copy.deepcopy(SPEC)
     slow['scenario']['duration'] = 2.0
-    spec = write_spec(tmp_path, slow)
-    assert main(['sweep', spec, '--out', str(tmp_path / 'whole'), '--workers', '0', '-q',
-                 '--no-heatmaps']) == 0
-    whole = read(tmp_path / 'whole' / 'results.parquet')
+    spec, results = run_alone(tmp_path, slow)
+    whole = read(results)
     cut = tmp_path / 'cut'
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, '-m', 'corexy_sim.cli', 'sweep', spec, '--out',
