@@ -53,24 +53,6 @@ export PYTHONUNBUFFERED=1
 # colcon as a command where it is one, else as the module of the python that has it
 # (a pyenv python's console scripts may lack a shim).
 if command -v colcon > /dev/null; then colcon=(colcon); else colcon=(python3 -m colcon); fi
-# corexy_sim and, where the ros2_control headers are installed, its hardware component
-# (hardware/: colcon does not look inside a package's folder, so it is named here).
-packages=(corexy_sim)
-paths=("$repo")
-if [[ -f "$(dirname "$ros_setup")/share/hardware_interface/package.xml" ]]; then
-  packages+=(corexy_sim_hardware)
-  paths+=("$repo/hardware")
-fi
-echo "ros_tests: building ${packages[*]} from $repo in $ws"
-(cd "$ws" && "${colcon[@]}" build --packages-select "${packages[@]}" --base-paths "${paths[@]}" \
-   --build-base "$ws/build" --install-base "$ws/install" \
-   --event-handlers console_direct-) > "$ws/build.log" 2>&1 || {
-  cat "$ws/build.log"; echo "ros_tests: colcon build failed" >&2; exit 1; }
-set +u
-# shellcheck disable=SC1091
-source "$ws/install/local_setup.bash"
-set -u
-
 # missing_packages NAME...: print the ROS packages among NAME... that are not installed
 # (nothing when all are), or "(ament_index_python failed)".
 missing_packages() {
@@ -86,6 +68,24 @@ for name in sys.argv[1:]:
 print(' '.join(missing))
 PY
 }
+
+# corexy_sim and, where the ros2_control headers are installed, its hardware component
+# (hardware/: colcon does not look inside a package's folder, so it is named here).
+packages=(corexy_sim)
+paths=("$repo")
+if [[ -z "$(missing_packages hardware_interface)" ]]; then
+  packages+=(corexy_sim_hardware)
+  paths+=("$repo/hardware")
+fi
+echo "ros_tests: building ${packages[*]} from $repo in $ws"
+(cd "$ws" && "${colcon[@]}" build --packages-select "${packages[@]}" --base-paths "${paths[@]}" \
+   --build-base "$ws/build" --install-base "$ws/install" \
+   --event-handlers console_direct-) > "$ws/build.log" 2>&1 || {
+  cat "$ws/build.log"; echo "ros_tests: colcon build failed" >&2; exit 1; }
+set +u
+# shellcheck disable=SC1091
+source "$ws/install/local_setup.bash"
+set -u
 
 # Run from the workspace, not the repository, so that the installed package
 # (with its config, launch file and console script) is the one under test.
