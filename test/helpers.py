@@ -18,11 +18,13 @@ Shared helpers of the physics tests, derived from the article, not from the code
 :func:`article_capacities` recomputes the group capacities from Section 2.2's
 normal forces; :func:`holding_extent_lp` finds the holding octagon's extent by
 linear programming; :func:`run` drives a :class:`CoreXYDevice`;
-:func:`assert_batch_equals_singles` is the one "a batch is its single devices" check.
+:func:`assert_batch_equals_singles` is the one "a batch is its single devices" check;
+:func:`signal_self` sends this process a signal and lets its handler run at once.
 """
 
 import dataclasses
 import math
+import os
 from typing import Callable, List, Sequence, Tuple
 
 from corexy_sim.device import CoreXYDevice, DeviceState
@@ -139,3 +141,15 @@ def assert_batch_equals_singles(batch, singles: Sequence[CoreXYDevice]) -> List[
     missing = BATCH_STATE_FIELDS - set(compared)
     assert not missing, f'the batch lacks {sorted(missing)}'
     return compared + ['flags']
+
+
+def signal_self(signum: int) -> None:
+    """
+    Send this process ``signum`` and keep running Python until its handler has run.
+
+    The Python handler runs at the next bytecode boundary, i.e. in here: an exception
+    it raises comes out of this call (or is dropped, in a finalizer).
+    """
+    os.kill(os.getpid(), signum)
+    for _ in range(10000):
+        pass

@@ -38,6 +38,7 @@ from corexy_sim.errors import OFFLINE_EXTRA
 from corexy_sim.model.params import CoreXYParams, PARAMETER_NAMES
 from corexy_sim.offline import runner
 from corexy_sim.solvers import SOLVERS
+from helpers import signal_self
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -559,11 +560,9 @@ class _SignalsInFinalizer:
         self.signum = signum
 
     def __del__(self):
-        os.kill(os.getpid(), self.signum)
-        # The Python handler runs at the next bytecode boundary, i.e. in here, where an
-        # exception is printed and dropped (as when llvmlite's ObjectRef.__del__ runs).
-        for _ in range(10000):
-            pass
+        # The handler's exception is printed and dropped here (as when llvmlite's
+        # ObjectRef.__del__ runs).
+        signal_self(self.signum)
 
 
 @pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGHUP], ids=['SIGTERM', 'SIGHUP'])
@@ -596,9 +595,7 @@ def test_a_signal_during_the_commit_names_the_complete_output(tmp_path, capsys, 
     swap = StagedFolder._swap
 
     def interrupted(self):
-        os.kill(os.getpid(), signal.SIGTERM)
-        for _ in range(10000):   # a signal not held off would be raised here
-            pass
+        signal_self(signal.SIGTERM)   # a signal not held off would be raised here
         swap(self)
 
     monkeypatch.setattr(StagedFolder, '_swap', interrupted)

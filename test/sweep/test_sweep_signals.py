@@ -29,6 +29,7 @@ from corexy_sim.cli import main
 from corexy_sim.offline.output import terminate_on_signals, Terminated
 from corexy_sim.sweep import from_dict, run_sweep, store
 from corexy_sim.sweep.report import Summary
+from helpers import signal_self
 import pytest
 from sweep_util import assert_same_bits, read, run_alone, SPEC
 
@@ -40,12 +41,6 @@ def whole(tmp_path_factory):
     """Return (spec path, the uninterrupted results table)."""
     spec, results = run_alone(tmp_path_factory.mktemp('whole'), SPEC)
     return spec, read(results)
-
-
-def _sigint_self():
-    os.kill(os.getpid(), signal.SIGINT)
-    for _ in range(10000):   # the handler runs between bytecodes, here
-        pass
 
 
 def _parts(out):
@@ -69,7 +64,7 @@ def test_a_swallowed_signal_stops_at_the_next_chunk_and_never_merges(whole, tmp_
     def log(msg):
         if '/24 runs' in msg and not dropped:
             try:
-                _sigint_self()
+                signal_self(signal.SIGINT)
             except Terminated as e:   # as a finalizer would: printed and dropped
                 dropped.append(e)
 
@@ -92,7 +87,7 @@ def test_a_signal_while_the_summary_is_written_keeps_the_parts(whole, tmp_path, 
 
     def interrupted(self, *args):
         text = markdown(self, *args)
-        _sigint_self()
+        signal_self(signal.SIGINT)
         return text
 
     monkeypatch.setattr(Summary, 'markdown', interrupted)
@@ -115,7 +110,7 @@ def test_a_signal_during_the_commit_leaves_the_sweep_whole(whole, tmp_path, caps
     remove = store._remove_parts
 
     def interrupted(*args):
-        _sigint_self()   # held off until the parts are gone
+        signal_self(signal.SIGINT)   # held off until the parts are gone
         assert os.path.exists(out / 'results.parquet')
         remove(*args)
 
