@@ -32,9 +32,7 @@ launch = pytest.importorskip('launch', reason='needs ROS 2 Jazzy launch: .ci/ros
 pytest.importorskip('launch_ros', reason='needs ROS 2 Jazzy launch_ros: .ci/ros_tests.sh')
 pytest.importorskip('xacro', reason='needs the ROS xacro package: .ci/ros_tests.sh')
 
-from ament_index_python.packages import (get_package_share_directory,  # noqa: E402, I100
-                                         PackageNotFoundError)
-from launch.actions import LogInfo  # noqa: E402
+from launch.actions import LogInfo  # noqa: E402, I100 (after the skip)
 from launch_ros.actions import Node  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -313,9 +311,7 @@ def test_hardware_mock_starts_no_node_and_puts_the_mock_in_the_urdf():
 
 
 def test_hardware_polled_puts_the_polled_component_in_the_urdf_or_says_what_to_build():
-    try:
-        get_package_share_directory('corexy_sim_hardware')
-    except PackageNotFoundError:
+    if not _module()._polled_installed():
         with pytest.raises(RuntimeError, match=r'hardware:=polled needs the corexy_sim_hardware'
                                                r' package.*colcon build'):
             build(hardware='polled')
