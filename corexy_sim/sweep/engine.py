@@ -231,18 +231,18 @@ def run_sweep(plan: Plan, out: str, scheduler: Optional[str] = None,
     raise_if_terminated()
     summary = Summary(plan)
     files = [store.RESULTS_FILE, store.SPEC_FILE, SUMMARY_FILE]
-    took = [0.0]
+    wall = 0.0
 
     def report():
         # Before results.parquet appears: its presence means nothing is left to do.
-        took[0] = time.perf_counter() - t0
+        nonlocal wall
+        wall = time.perf_counter() - t0
         with open(os.path.join(out, SUMMARY_FILE), 'w', encoding='utf-8') as f:
-            f.write(summary.markdown(took[0], where))
+            f.write(summary.markdown(wall, where))
         if heatmaps:
             files.extend(summary.heatmaps(out))
 
     store.merge(out, plan, visit=summary.visit, before_commit=report)
-    wall = took[0]
     if os.path.exists(os.path.join(out, store.TRAJECTORIES_FILE)):
         files.append(store.TRAJECTORIES_FILE)
     status = dict(summary.status)
